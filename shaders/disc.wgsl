@@ -1,0 +1,104 @@
+// Discs and rings: instanced quads shaded by a circle SDF (see src/render/disc.rs).
+
+struct Globals {
+    center: vec2<f32>,
+    size_px: vec2<f32>,
+    pixels_per_metre: f32,
+    srgb_target: u32,
+    _pad: vec2<u32>,
+};
+
+@group(0) @binding(0) var<uniform> globals: Globals;
+
+// World metres (y up) to pixels (origin top-left, y down); same formula as Camera::world_to_pixel.
+fn world_to_px(p: vec2<f32>) -> vec2<f32> {
+    return vec2<f32>(
+        (p.x - globals.center.x) * globals.pixels_per_metre + globals.size_px.x * 0.5,
+        (globals.center.y - p.y) * globals.pixels_per_metre + globals.size_px.y * 0.5,
+    );
+}
+
+fn px_to_clip(q: vec2<f32>) -> vec4<f32> {
+    return vec4<f32>(q.x / globals.size_px.x * 2.0 - 1.0, 1.0 - q.y / globals.size_px.y * 2.0, 0.0, 1.0);
+}
+
+// Corner of a unit quad drawn as a 4-vertex triangle strip: (-1,-1), (1,-1), (-1,1), (1,1).
+fn quad_corner(vi: u32) -> vec2<f32> {
+    return vec2<f32>(f32(vi & 1u) * 2.0 - 1.0, f32((vi >> 1u) & 1u) * 2.0 - 1.0);
+}
+
+// Coverage of a pixel whose centre is `d` pixels outside an edge: a 1 px linear ramp.
+fn coverage(d: f32) -> f32 {
+    return clamp(0.5 - d, 0.0, 1.0);
+}
+
+// Straight-alpha sRGB colour times coverage, as premultiplied output in the target's encoding.
+fn premultiplied(c: vec4<f32>, cov: f32) -> vec4<f32> {
+    return finish(vec4<f32>(c.rgb * c.a, c.a) * cov);
+}
+
+// `a` over `b`, both premultiplied.
+fn over(a: vec4<f32>, b: vec4<f32>) -> vec4<f32> {
+    return a + b * (1.0 - a.a);
+}
+
+fn srgb_to_linear(c: vec3<f32>) -> vec3<f32> {
+    let lo = c / 12.92;
+    let hi = pow((c + vec3<f32>(0.055)) / 1.055, vec3<f32>(2.4));
+    return select(hi, lo, c <= vec3<f32>(0.04045));
+}
+
+// Premultiplied sRGB-space colour to what the target stores: unchanged for Unorm targets; for Srgb
+// targets decoded to linear so the hardware's encoding gives the scene's bytes back.
+fn finish(c: vec4<f32>) -> vec4<f32> {
+    if globals.srgb_target == 0u || c.a <= 0.0 {
+        return c;
+    }
+    return vec4<f32>(srgb_to_linear(c.rgb / c.a) * c.a, c.a);
+}
+
+struct VsOut {
+    @builtin(position) position: vec4<f32>,
+    @location(0) @interpolate(flat) center: vec2<f32>,
+    @location(1) @interpolate(flat) radius: f32,
+    @location(2) @interpolate(flat) outline_px: f32,
+    @location(3) @interpolate(flat) fill: vec4<f32>,
+    @location(4) @interpolate(flat) outline: vec4<f32>,
+};
+
+@vertex
+fn vs_main(
+    @builtin(vertex_index) vi: u32,
+    @location(0) center: vec2<f32>,
+    @location(1) radius_m: f32,
+    @location(2) outline_px: f32,
+    @location(3) fill: vec4<f32>,
+    @location(4) outline: vec4<f32>,
+) -> VsOut {
+    let c = world_to_px(center);
+    let r = radius_m * globals.pixels_per_metre;
+    var out: VsOut;
+    out.position = px_to_clip(c + quad_corner(vi) * (r + 1.0));
+    out.center = c;
+    out.radius = r;
+    out.outline_px = outline_px;
+    out.fill = fill;
+    out.outline = outline;
+    return out;
+}
+
+@fragment
+fn fs_main(in: VsOut) -> @location(0) vec4<f32> {
+    let d = length(in.position.xy - in.center) - in.radius;
+    let cov = coverage(d);
+    if cov <= 0.0 {
+        discard;
+    }
+    var inner = 1.0;
+    if in.outline_px > 0.0 {
+        inner = coverage(d + in.outline_px);
+    }
+    let fill = vec4<f32>(in.fill.rgb * in.fill.a, in.fill.a);
+    let outline = vec4<f32>(in.outline.rgb * in.outline.a, in.outline.a);
+    return finish(mix(outline, fill, inner) * cov);
+}

@@ -1,0 +1,112 @@
+// Round-capped segments: instanced quads shaded by a capsule SDF (see src/render/line.rs).
+
+struct Globals {
+    center: vec2<f32>,
+    size_px: vec2<f32>,
+    pixels_per_metre: f32,
+    srgb_target: u32,
+    _pad: vec2<u32>,
+};
+
+@group(0) @binding(0) var<uniform> globals: Globals;
+
+// World metres (y up) to pixels (origin top-left, y down); same formula as Camera::world_to_pixel.
+fn world_to_px(p: vec2<f32>) -> vec2<f32> {
+    return vec2<f32>(
+        (p.x - globals.center.x) * globals.pixels_per_metre + globals.size_px.x * 0.5,
+        (globals.center.y - p.y) * globals.pixels_per_metre + globals.size_px.y * 0.5,
+    );
+}
+
+fn px_to_clip(q: vec2<f32>) -> vec4<f32> {
+    return vec4<f32>(q.x / globals.size_px.x * 2.0 - 1.0, 1.0 - q.y / globals.size_px.y * 2.0, 0.0, 1.0);
+}
+
+// Corner of a unit quad drawn as a 4-vertex triangle strip: (-1,-1), (1,-1), (-1,1), (1,1).
+fn quad_corner(vi: u32) -> vec2<f32> {
+    return vec2<f32>(f32(vi & 1u) * 2.0 - 1.0, f32((vi >> 1u) & 1u) * 2.0 - 1.0);
+}
+
+// Coverage of a pixel whose centre is `d` pixels outside an edge: a 1 px linear ramp.
+fn coverage(d: f32) -> f32 {
+    return clamp(0.5 - d, 0.0, 1.0);
+}
+
+// Straight-alpha sRGB colour times coverage, as premultiplied output in the target's encoding.
+fn premultiplied(c: vec4<f32>, cov: f32) -> vec4<f32> {
+    return finish(vec4<f32>(c.rgb * c.a, c.a) * cov);
+}
+
+// `a` over `b`, both premultiplied.
+fn over(a: vec4<f32>, b: vec4<f32>) -> vec4<f32> {
+    return a + b * (1.0 - a.a);
+}
+
+fn srgb_to_linear(c: vec3<f32>) -> vec3<f32> {
+    let lo = c / 12.92;
+    let hi = pow((c + vec3<f32>(0.055)) / 1.055, vec3<f32>(2.4));
+    return select(hi, lo, c <= vec3<f32>(0.04045));
+}
+
+// Premultiplied sRGB-space colour to what the target stores: unchanged for Unorm targets; for Srgb
+// targets decoded to linear so the hardware's encoding gives the scene's bytes back.
+fn finish(c: vec4<f32>) -> vec4<f32> {
+    if globals.srgb_target == 0u || c.a <= 0.0 {
+        return c;
+    }
+    return vec4<f32>(srgb_to_linear(c.rgb / c.a) * c.a, c.a);
+}
+
+struct VsOut {
+    @builtin(position) position: vec4<f32>,
+    @location(0) @interpolate(flat) a: vec2<f32>,
+    @location(1) @interpolate(flat) b: vec2<f32>,
+    @location(2) @interpolate(flat) half_width: f32,
+    @location(3) @interpolate(flat) color: vec4<f32>,
+};
+
+@vertex
+fn vs_main(
+    @builtin(vertex_index) vi: u32,
+    @location(0) a: vec2<f32>,
+    @location(1) b: vec2<f32>,
+    @location(2) width_px: f32,
+    @location(3) color: vec4<f32>,
+) -> VsOut {
+    let pa = world_to_px(a);
+    let pb = world_to_px(b);
+    // Sub-pixel lines: draw 1 px wide, fade by the width.
+    let half_width = max(width_px, 1.0) * 0.5;
+    let alpha = color.a * clamp(width_px, 0.0, 1.0);
+    let len = length(pb - pa);
+    var dir = vec2<f32>(1.0, 0.0);
+    if len > 1e-6 {
+        dir = (pb - pa) / len;
+    }
+    let normal = vec2<f32>(-dir.y, dir.x);
+    let ext = half_width + 1.0;
+    let corner = quad_corner(vi);
+    let along = select(-ext, len + ext, corner.x > 0.0);
+    let p = pa + dir * along + normal * (corner.y * ext);
+
+    var out: VsOut;
+    out.position = px_to_clip(p);
+    out.a = pa;
+    out.b = pb;
+    out.half_width = half_width;
+    out.color = vec4<f32>(color.rgb, alpha);
+    return out;
+}
+
+@fragment
+fn fs_main(in: VsOut) -> @location(0) vec4<f32> {
+    let p = in.position.xy;
+    let ab = in.b - in.a;
+    let h = clamp(dot(p - in.a, ab) / max(dot(ab, ab), 1e-12), 0.0, 1.0);
+    let d = length(p - in.a - ab * h) - in.half_width;
+    let cov = coverage(d);
+    if cov <= 0.0 {
+        discard;
+    }
+    return premultiplied(in.color, cov);
+}

@@ -1,0 +1,124 @@
+// Markers: instanced quads shaded by one of four SDFs (see src/render/marker.rs).
+
+struct Globals {
+    center: vec2<f32>,
+    size_px: vec2<f32>,
+    pixels_per_metre: f32,
+    srgb_target: u32,
+    _pad: vec2<u32>,
+};
+
+@group(0) @binding(0) var<uniform> globals: Globals;
+
+// World metres (y up) to pixels (origin top-left, y down); same formula as Camera::world_to_pixel.
+fn world_to_px(p: vec2<f32>) -> vec2<f32> {
+    return vec2<f32>(
+        (p.x - globals.center.x) * globals.pixels_per_metre + globals.size_px.x * 0.5,
+        (globals.center.y - p.y) * globals.pixels_per_metre + globals.size_px.y * 0.5,
+    );
+}
+
+fn px_to_clip(q: vec2<f32>) -> vec4<f32> {
+    return vec4<f32>(q.x / globals.size_px.x * 2.0 - 1.0, 1.0 - q.y / globals.size_px.y * 2.0, 0.0, 1.0);
+}
+
+// Corner of a unit quad drawn as a 4-vertex triangle strip: (-1,-1), (1,-1), (-1,1), (1,1).
+fn quad_corner(vi: u32) -> vec2<f32> {
+    return vec2<f32>(f32(vi & 1u) * 2.0 - 1.0, f32((vi >> 1u) & 1u) * 2.0 - 1.0);
+}
+
+// Coverage of a pixel whose centre is `d` pixels outside an edge: a 1 px linear ramp.
+fn coverage(d: f32) -> f32 {
+    return clamp(0.5 - d, 0.0, 1.0);
+}
+
+// Straight-alpha sRGB colour times coverage, as premultiplied output in the target's encoding.
+fn premultiplied(c: vec4<f32>, cov: f32) -> vec4<f32> {
+    return finish(vec4<f32>(c.rgb * c.a, c.a) * cov);
+}
+
+// `a` over `b`, both premultiplied.
+fn over(a: vec4<f32>, b: vec4<f32>) -> vec4<f32> {
+    return a + b * (1.0 - a.a);
+}
+
+fn srgb_to_linear(c: vec3<f32>) -> vec3<f32> {
+    let lo = c / 12.92;
+    let hi = pow((c + vec3<f32>(0.055)) / 1.055, vec3<f32>(2.4));
+    return select(hi, lo, c <= vec3<f32>(0.04045));
+}
+
+// Premultiplied sRGB-space colour to what the target stores: unchanged for Unorm targets; for Srgb
+// targets decoded to linear so the hardware's encoding gives the scene's bytes back.
+fn finish(c: vec4<f32>) -> vec4<f32> {
+    if globals.srgb_target == 0u || c.a <= 0.0 {
+        return c;
+    }
+    return vec4<f32>(srgb_to_linear(c.rgb / c.a) * c.a, c.a);
+}
+
+struct VsOut {
+    @builtin(position) position: vec4<f32>,
+    @location(0) @interpolate(flat) center: vec2<f32>,
+    @location(1) @interpolate(flat) half_size: f32,
+    @location(2) @interpolate(flat) kind: u32,
+    @location(3) @interpolate(flat) color: vec4<f32>,
+};
+
+@vertex
+fn vs_main(
+    @builtin(vertex_index) vi: u32,
+    @location(0) pos: vec2<f32>,
+    @location(1) size_px: f32,
+    @location(2) kind: u32,
+    @location(3) color: vec4<f32>,
+) -> VsOut {
+    let c = world_to_px(pos);
+    let half_size = size_px * 0.5;
+    var out: VsOut;
+    out.position = px_to_clip(c + quad_corner(vi) * (half_size + 2.0));
+    out.center = c;
+    out.half_size = half_size;
+    out.kind = kind;
+    out.color = color;
+    return out;
+}
+
+fn sd_segment(p: vec2<f32>, a: vec2<f32>, b: vec2<f32>) -> f32 {
+    let ab = b - a;
+    let h = clamp(dot(p - a, ab) / max(dot(ab, ab), 1e-12), 0.0, 1.0);
+    return length(p - a - ab * h);
+}
+
+@fragment
+fn fs_main(in: VsOut) -> @location(0) vec4<f32> {
+    let q = in.position.xy - in.center;
+    let h = in.half_size;
+    var d: f32;
+    switch in.kind {
+        case 1u: {
+            // X: two diagonals inside the circle of radius h, stroke size/5 (at least 1.5 px).
+            let stroke = max(1.5, 0.4 * h) * 0.5;
+            let k = (h - stroke) * 0.70710678;
+            d = min(
+                sd_segment(q, vec2<f32>(-k, -k), vec2<f32>(k, k)),
+                sd_segment(q, vec2<f32>(-k, k), vec2<f32>(k, -k)),
+            ) - stroke;
+        }
+        case 2u: {
+            d = (abs(q.x) + abs(q.y) - h) * 0.70710678;
+        }
+        case 3u: {
+            let b = abs(q) - vec2<f32>(h * 0.8);
+            d = length(max(b, vec2<f32>(0.0))) + min(max(b.x, b.y), 0.0);
+        }
+        default: {
+            d = length(q) - h;
+        }
+    }
+    let cov = coverage(d);
+    if cov <= 0.0 {
+        discard;
+    }
+    return premultiplied(in.color, cov);
+}

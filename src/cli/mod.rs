@@ -1,0 +1,66 @@
+//! Subcommand implementations and the error-to-exit-code mapping.
+
+#[cfg(feature = "gpu")]
+pub mod render;
+pub mod run;
+
+use vrcsim::sim::scenario::{BUILTINS, Scenario, ScenarioError};
+
+/// An error with the exit code it maps to (2: bad input or usage, 1: anything else).
+pub struct CliError {
+    pub code: u8,
+    pub error: anyhow::Error,
+}
+
+impl CliError {
+    pub fn input(e: impl Into<anyhow::Error>) -> Self {
+        Self { code: 2, error: e.into() }
+    }
+
+    pub fn failure(e: impl Into<anyhow::Error>) -> Self {
+        Self { code: 1, error: e.into() }
+    }
+}
+
+impl From<ScenarioError> for CliError {
+    fn from(e: ScenarioError) -> Self {
+        Self::input(e)
+    }
+}
+
+pub type CliResult = Result<(), CliError>;
+
+/// `vrcsim scenarios`: one line per built-in.
+pub fn scenarios() -> CliResult {
+    let mut text = String::new();
+    for (name, _) in BUILTINS {
+        let s = Scenario::load(name)?;
+        text.push_str(&format!("{name:<18} {:>3} robots  {}\n", s.robot_count(), s.description));
+    }
+    print_stdout(&text)
+}
+
+/// Writes to stdout; a closed pipe (`vrcsim scenarios | head -1`) is not an error.
+pub fn print_stdout(text: &str) -> CliResult {
+    use std::io::Write;
+    match std::io::stdout().lock().write_all(text.as_bytes()) {
+        Err(e) if e.kind() != std::io::ErrorKind::BrokenPipe => Err(CliError::failure(e)),
+        _ => Ok(()),
+    }
+}
+
+/// Loads a scenario with `--set` overrides plus the `--seed` / `--duration` shortcuts, validated.
+pub fn load_scenario(name: &str, sets: &[String], seed: Option<u64>, duration: Option<f64>) -> Result<Scenario, CliError> {
+    let mut all: Vec<String> = sets.to_vec();
+    if let Some(s) = seed {
+        all.push(format!("seed={s}"));
+    }
+    if let Some(d) = duration {
+        all.push(format!("duration={d}"));
+    }
+    let mut s = vrcsim::sim::scenario::load_with_overrides(name, &all)?;
+    if s.name.is_empty() {
+        s.name = name.to_owned();
+    }
+    Ok(s)
+}

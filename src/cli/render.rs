@@ -1,0 +1,105 @@
+//! `vrcsim render`: offscreen PNG frames of a run, no display needed.
+
+use super::{CliError, CliResult, load_scenario};
+use clap::Args;
+use std::path::PathBuf;
+use vrcsim::offscreen::{FrameWriter, OffscreenError};
+use vrcsim::render::Camera;
+use vrcsim::scene::{self, ViewOptions};
+use vrcsim::sim::World;
+
+#[derive(Args, Debug)]
+pub struct RenderArgs {
+    /// A built-in scenario name (see `vrcsim scenarios`) or a path to a TOML file.
+    #[arg(long, short)]
+    pub scenario: String,
+    /// Override a scenario field by its dotted TOML path, e.g. `formation.a=0.8`. Repeatable.
+    #[arg(long = "set", value_name = "KEY=VALUE")]
+    pub sets: Vec<String>,
+    /// Seed of the run's RNG (overrides the scenario's `seed`).
+    #[arg(long)]
+    pub seed: Option<u64>,
+    /// Output folder for frame_00000.png, ... (created if missing).
+    #[arg(long, value_name = "DIR")]
+    pub out: PathBuf,
+    /// Frame size in pixels.
+    #[arg(long, value_name = "WxH", default_value = "800x600", value_parser = parse_size)]
+    pub size: (u32, u32),
+    /// Stop after this many frames.
+    #[arg(long, value_name = "N", conflicts_with = "duration")]
+    pub frames: Option<usize>,
+    /// Simulated seconds to render (overrides the scenario's `duration`).
+    #[arg(long, value_name = "SECS")]
+    pub duration: Option<f64>,
+    /// Render one frame every K simulation steps (default: one per 1/30 s of simulated time).
+    #[arg(long, value_name = "K", value_parser = clap::value_parser!(u64).range(1..))]
+    pub every: Option<u64>,
+    /// Draw every layer (slots, waypoints, d0 rings, forces, detection radius...).
+    #[arg(long)]
+    pub all_layers: bool,
+}
+
+/// Parses `WxH` (each 1..=8192).
+pub fn parse_size(s: &str) -> Result<(u32, u32), String> {
+    let (w, h) = s.split_once(['x', 'X']).ok_or_else(|| format!("`{s}`: expected WxH, e.g. 800x600"))?;
+    let parse = |v: &str| -> Result<u32, String> {
+        let n: u32 = v.trim().parse().map_err(|_| format!("`{s}`: `{v}` is not a whole number of pixels"))?;
+        if (1..=8192).contains(&n) { Ok(n) } else { Err(format!("`{s}`: sizes must be 1 to 8192 pixels")) }
+    };
+    Ok((parse(w)?, parse(h)?))
+}
+
+fn offscreen_error(e: OffscreenError) -> CliError {
+    match e {
+        OffscreenError::NotADirectory(..) | OffscreenError::CreateDir { .. } | OffscreenError::NotWritable { .. } => {
+            CliError::input(anyhow::Error::new(e).context("--out"))
+        }
+        other => CliError::failure(other),
+    }
+}
+
+pub fn run(args: &RenderArgs) -> CliResult {
+    let scenario = load_scenario(&args.scenario, &args.sets, args.seed, args.duration)?;
+    let mut world = World::new(scenario)?;
+    // The output folder is checked before the GPU is touched or a step is taken.
+    vrcsim::offscreen::prepare_output_dir(&args.out).map_err(offscreen_error)?;
+    let mut writer = FrameWriter::create(&args.out, args.size).map_err(offscreen_error)?;
+    let every = args.every.unwrap_or_else(|| (1.0 / (30.0 * world.dt())).round().max(1.0) as u64);
+    let view = if args.all_layers { ViewOptions::all() } else { ViewOptions::default() };
+    let camera = Camera::fit(scene::world_bounds(&world), args.size);
+    let total_steps = (world.scenario.duration / world.dt()).ceil() as u64;
+    let expected = args.frames.unwrap_or((total_steps / every + 1) as usize);
+    let bar = indicatif::ProgressBar::new(expected as u64);
+    bar.set_style(
+        indicatif::ProgressStyle::with_template("{msg} [{bar:30}] {pos}/{len} frames {per_sec}")
+            .expect("the template is valid")
+            .progress_chars("=> "),
+    );
+    bar.set_message(format!("rendering {}", world.scenario.name));
+    let start = std::time::Instant::now();
+    loop {
+        writer.push(&scene::build(&world, &view), &camera).map_err(offscreen_error)?;
+        bar.inc(1);
+        if args.frames.is_some_and(|n| writer.frames() >= n) || world.finished() {
+            break;
+        }
+        for _ in 0..every {
+            world.step();
+            if world.finished() {
+                break;
+            }
+        }
+    }
+    let frames = writer.finish().map_err(offscreen_error)?;
+    bar.finish_and_clear();
+    let secs = start.elapsed().as_secs_f64();
+    eprintln!(
+        "wrote {frames} frames ({}x{}) to {} in {secs:.2} s ({:.1} frames/s), sim time {:.2} s",
+        args.size.0,
+        args.size.1,
+        args.out.display(),
+        frames as f64 / secs.max(1e-9),
+        world.time
+    );
+    Ok(())
+}

@@ -1,0 +1,12 @@
+//! vrcsim: a sandbox for multi-robot formation control around a Virtual Robot's Center (VRc).
+//!
+//! Data flows one way: scenario -> [`sim::World`] -> [`scene::Scene`] -> renderer -> window or PNG.
+//! [`sim`] is the pure simulation core (no GPU, window or clock); it builds with
+//! `--no-default-features`.
+
+#[cfg(feature = "gpu")]
+pub mod offscreen;
+#[cfg(feature = "gpu")]
+pub mod render;
+pub mod scene;
+pub mod sim;

@@ -1,0 +1,46 @@
+//! The `vrcsim` command line (DESIGN.md's contract): `run`, `scenarios`, and with the `gpu` / `app`
+//! features the renderer and the window.
+//!
+//! Exit codes: 0 success, 2 bad usage or bad input (the message names the file, field and problem),
+//! 1 any other failure (the message says what and what to try).
+
+mod cli;
+
+use clap::{Parser, Subcommand};
+use std::process::ExitCode;
+
+#[derive(Parser)]
+#[command(name = "vrcsim", version, about = "Multi-robot formation control sandbox (VRc formations, obstacle passing, adaptive control)")]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Subcommand)]
+enum Command {
+    /// Run a scenario headless and report what happened.
+    Run(cli::run::RunArgs),
+    /// Render a run offscreen to PNG frames (no display needed).
+    #[cfg(feature = "gpu")]
+    Render(cli::render::RenderArgs),
+    /// List the built-in scenarios.
+    Scenarios,
+}
+
+fn main() -> ExitCode {
+    env_logger::Builder::from_env(env_logger::Env::default().default_filter_or("warn")).init();
+    let cli = Cli::parse();
+    let result = match cli.command {
+        Command::Run(args) => cli::run::run(&args),
+        #[cfg(feature = "gpu")]
+        Command::Render(args) => cli::render::run(&args),
+        Command::Scenarios => cli::scenarios(),
+    };
+    match result {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) => {
+            eprintln!("error: {:#}", e.error);
+            ExitCode::from(e.code)
+        }
+    }
+}

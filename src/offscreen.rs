@@ -1,0 +1,539 @@
+//! Offscreen rendering: a [`Scene`] into a texture, read back into an [`image::RgbaImage`], and a
+//! pipelined PNG frame writer for `vrcsim render`.
+//!
+//! How it works: frames are rendered into `Rgba8Unorm` textures (so the scene's sRGB bytes come back
+//! exactly), copied into mappable buffers whose rows are padded to
+//! `wgpu::COPY_BYTES_PER_ROW_ALIGNMENT` (256 bytes), mapped, and the padding is stripped row by row.
+//! [`Offscreen::render`] does this one frame at a time. [`FrameWriter`] overlaps the stages: it keeps
+//! a ring of [`RING`] texture + readback-buffer slots, so frame `n` is rendered and its copy queued
+//! while frames `n-1`, `n-2` are still in flight; a slot is only waited on when the ring comes round
+//! to it. Read-back pixels go over a bounded channel to encoder threads, which write
+//! `DIR/frame_NNNNN.png` with fast PNG settings, atomically (a temporary file in the same directory,
+//! then a rename), so a reader never sees half a frame. Frame indices are assigned at `push` time, so
+//! names are right whatever order the threads finish in.
+
+use crate::render::{Camera, ContextError, GpuContext, GpuError, Renderer};
+use crate::scene::Scene;
+use image::codecs::png::{CompressionType, FilterType, PngEncoder};
+use image::{ImageEncoder, RgbaImage};
+use std::collections::VecDeque;
+use std::io::Write;
+use std::path::{Path, PathBuf};
+use std::sync::mpsc;
+use std::sync::{Arc, Mutex};
+use std::thread::JoinHandle;
+
+/// Texture format of every offscreen frame: byte-exact, sRGB-encoded values.
+pub const FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Rgba8Unorm;
+/// Frames a [`FrameWriter`] keeps in flight between rendering and readback.
+pub const RING: usize = 3;
+/// PNG encoder threads of a [`FrameWriter`].
+const ENCODER_THREADS: usize = 2;
+/// Read-back frames that may wait for an encoder before `push` blocks (bounds memory).
+const QUEUED_FRAMES: usize = 4;
+
+#[derive(Debug, thiserror::Error)]
+pub enum OffscreenError {
+    #[error(transparent)]
+    Context(#[from] ContextError),
+    #[error(transparent)]
+    Gpu(#[from] GpuError),
+    #[error("output path {0} exists and is not a directory; give a directory for --out")]
+    NotADirectory(PathBuf),
+    #[error("cannot create output directory {path}: {source}")]
+    CreateDir {
+        path: PathBuf,
+        #[source]
+        source: std::io::Error,
+    },
+    #[error("output directory {path} is not writable: {source}")]
+    NotWritable {
+        path: PathBuf,
+        #[source]
+        source: std::io::Error,
+    },
+    #[error("writing {path}: {source}")]
+    Write {
+        path: PathBuf,
+        #[source]
+        source: std::io::Error,
+    },
+    #[error("encoding {path} as PNG: {source}")]
+    Encode {
+        path: PathBuf,
+        #[source]
+        source: image::ImageError,
+    },
+    #[error("frame size {0}x{1} is not supported: both sides must be between 1 and {2} pixels")]
+    BadSize(u32, u32, u32),
+    #[error("a PNG encoder thread panicked")]
+    EncoderPanicked,
+}
+
+/// Bytes per row of a readback buffer: `width * 4` rounded up to 256.
+pub fn padded_bytes_per_row(width: u32) -> u32 {
+    let align = wgpu::COPY_BYTES_PER_ROW_ALIGNMENT;
+    (width * 4).div_ceil(align) * align
+}
+
+/// The file name of frame `index`: `frame_00000.png`.
+pub fn frame_file_name(index: usize) -> String {
+    format!("frame_{index:05}.png")
+}
+
+fn check_size(ctx: &GpuContext, (w, h): (u32, u32)) -> Result<(), OffscreenError> {
+    let max = ctx.device.limits().max_texture_dimension_2d;
+    if w == 0 || h == 0 || w > max || h > max {
+        return Err(OffscreenError::BadSize(w, h, max));
+    }
+    Ok(())
+}
+
+/// One render target with its readback buffer and, while a frame is in flight, what to wait for.
+struct Slot {
+    size: (u32, u32),
+    texture: wgpu::Texture,
+    view: wgpu::TextureView,
+    buffer: wgpu::Buffer,
+    pending: Option<Pending>,
+}
+
+struct Pending {
+    index: usize,
+    submission: wgpu::SubmissionIndex,
+    mapped: mpsc::Receiver<Result<(), wgpu::BufferAsyncError>>,
+}
+
+impl Slot {
+    fn new(device: &wgpu::Device, size: (u32, u32)) -> Self {
+        let texture = device.create_texture(&wgpu::TextureDescriptor {
+            label: Some("vrcsim offscreen frame"),
+            size: wgpu::Extent3d {
+                width: size.0,
+                height: size.1,
+                depth_or_array_layers: 1,
+            },
+            mip_level_count: 1,
+            sample_count: 1,
+            dimension: wgpu::TextureDimension::D2,
+            format: FORMAT,
+            usage: wgpu::TextureUsages::RENDER_ATTACHMENT | wgpu::TextureUsages::COPY_SRC,
+            view_formats: &[],
+        });
+        let view = texture.create_view(&wgpu::TextureViewDescriptor::default());
+        let buffer = device.create_buffer(&wgpu::BufferDescriptor {
+            label: Some("vrcsim offscreen readback"),
+            size: u64::from(padded_bytes_per_row(size.0)) * u64::from(size.1),
+            usage: wgpu::BufferUsages::COPY_DST | wgpu::BufferUsages::MAP_READ,
+            mapped_at_creation: false,
+        });
+        Self {
+            size,
+            texture,
+            view,
+            buffer,
+            pending: None,
+        }
+    }
+
+    /// Renders `scene`, queues the copy into the readback buffer and asks for it to be mapped.
+    fn start(
+        &mut self,
+        ctx: &GpuContext,
+        renderer: &mut Renderer,
+        scene: &Scene,
+        camera: &Camera,
+        index: usize,
+    ) {
+        let mut encoder = ctx
+            .device
+            .create_command_encoder(&wgpu::CommandEncoderDescriptor {
+                label: Some("vrcsim offscreen frame"),
+            });
+        renderer.draw(
+            &ctx.device,
+            &ctx.queue,
+            &mut encoder,
+            scene,
+            camera,
+            &self.view,
+        );
+        encoder.copy_texture_to_buffer(
+            wgpu::TexelCopyTextureInfo {
+                texture: &self.texture,
+                mip_level: 0,
+                origin: wgpu::Origin3d::ZERO,
+                aspect: wgpu::TextureAspect::All,
+            },
+            wgpu::TexelCopyBufferInfo {
+                buffer: &self.buffer,
+                layout: wgpu::TexelCopyBufferLayout {
+                    offset: 0,
+                    bytes_per_row: Some(padded_bytes_per_row(self.size.0)),
+                    rows_per_image: Some(self.size.1),
+                },
+            },
+            wgpu::Extent3d {
+                width: self.size.0,
+                height: self.size.1,
+                depth_or_array_layers: 1,
+            },
+        );
+        let submission = ctx.queue.submit([encoder.finish()]);
+        let (tx, rx) = mpsc::channel();
+        self.buffer
+            .slice(..)
+            .map_async(wgpu::MapMode::Read, move |r| {
+                // The receiver only goes away with the writer; nothing to report to then.
+                let _ = tx.send(r);
+            });
+        self.pending = Some(Pending {
+            index,
+            submission,
+            mapped: rx,
+        });
+    }
+
+    /// Waits for the frame in flight, if any, and copies its rows (padding stripped) into `out`.
+    fn finish_into(
+        &mut self,
+        ctx: &GpuContext,
+        out: &mut Vec<u8>,
+    ) -> Result<Option<usize>, OffscreenError> {
+        let Some(pending) = self.pending.take() else {
+            return Ok(None);
+        };
+        let mapped = match pending.mapped.try_recv() {
+            Ok(r) => r,
+            Err(_) => {
+                ctx.device
+                    .poll(wgpu::PollType::Wait {
+                        submission_index: Some(pending.submission),
+                        timeout: None,
+                    })
+                    .map_err(|e| GpuError::Readback(e.to_string()))?;
+                pending
+                    .mapped
+                    .try_recv()
+                    .map_err(|_| GpuError::Readback("the buffer was never mapped".to_owned()))?
+            }
+        };
+        mapped.map_err(|e| GpuError::Readback(e.to_string()))?;
+        {
+            let data = self
+                .buffer
+                .slice(..)
+                .get_mapped_range()
+                .map_err(|e| GpuError::Readback(e.to_string()))?;
+            let row = self.size.0 as usize * 4;
+            let padded = padded_bytes_per_row(self.size.0) as usize;
+            out.clear();
+            out.reserve(row * self.size.1 as usize);
+            for chunk in data.chunks(padded).take(self.size.1 as usize) {
+                out.extend_from_slice(&chunk[..row]);
+            }
+        }
+        self.buffer.unmap();
+        ctx.check()?;
+        Ok(Some(pending.index))
+    }
+}
+
+/// Renders scenes to images, one at a time, on its own device.
+pub struct Offscreen {
+    ctx: GpuContext,
+    renderer: Renderer,
+    slot: Option<Slot>,
+}
+
+impl Offscreen {
+    /// A renderer on a new headless context ([`GpuContext::new_headless`]).
+    pub fn new() -> Result<Self, OffscreenError> {
+        Ok(Self::with_context(GpuContext::new_headless()?))
+    }
+
+    pub fn with_context(ctx: GpuContext) -> Self {
+        let renderer = Renderer::new(&ctx.device, FORMAT);
+        Self {
+            ctx,
+            renderer,
+            slot: None,
+        }
+    }
+
+    pub fn context(&self) -> &GpuContext {
+        &self.ctx
+    }
+
+    /// Renders `scene` through `camera` into an image of `camera.size_px`.
+    pub fn render(&mut self, scene: &Scene, camera: &Camera) -> Result<RgbaImage, OffscreenError> {
+        check_size(&self.ctx, camera.size_px)?;
+        let slot = match &mut self.slot {
+            Some(slot) if slot.size == camera.size_px => slot,
+            _ => self
+                .slot
+                .insert(Slot::new(&self.ctx.device, camera.size_px)),
+        };
+        slot.start(&self.ctx, &mut self.renderer, scene, camera, 0);
+        let mut pixels = Vec::new();
+        slot.finish_into(&self.ctx, &mut pixels)?;
+        let (w, h) = camera.size_px;
+        RgbaImage::from_raw(w, h, pixels).ok_or_else(|| {
+            GpuError::Readback("read back fewer bytes than the frame has".to_owned()).into()
+        })
+    }
+}
+
+/// Makes sure `dir` can take frames: creates it if missing; an existing non-directory or an
+/// unwritable directory is an error. Called before any GPU work.
+pub fn prepare_output_dir(dir: &Path) -> Result<(), OffscreenError> {
+    if dir.exists() && !dir.is_dir() {
+        return Err(OffscreenError::NotADirectory(dir.to_owned()));
+    }
+    std::fs::create_dir_all(dir).map_err(|source| OffscreenError::CreateDir {
+        path: dir.to_owned(),
+        source,
+    })?;
+    let probe = dir.join(format!(".vrcsim-write-test-{}", std::process::id()));
+    let written = std::fs::File::create(&probe).and_then(|mut f| f.write_all(b"ok"));
+    let _ = std::fs::remove_file(&probe);
+    written.map_err(|source| OffscreenError::NotWritable {
+        path: dir.to_owned(),
+        source,
+    })
+}
+
+/// A read-back frame on its way to an encoder thread.
+struct Job {
+    index: usize,
+    size: (u32, u32),
+    pixels: Vec<u8>,
+}
+
+/// Writes scenes as `DIR/frame_00000.png`, `frame_00001.png`, ... with rendering, readback and PNG
+/// encoding overlapped. Call [`FrameWriter::finish`] to wait for the last frames and get any error.
+pub struct FrameWriter {
+    ctx: GpuContext,
+    renderer: Renderer,
+    dir: PathBuf,
+    size: (u32, u32),
+    slots: Vec<Slot>,
+    /// Slots with a frame in flight, oldest first.
+    in_flight: VecDeque<usize>,
+    next_index: usize,
+    jobs: Option<mpsc::SyncSender<Job>>,
+    /// Pixel buffers the encoders are done with, for reuse.
+    recycled: mpsc::Receiver<Vec<u8>>,
+    workers: Vec<JoinHandle<()>>,
+    failure: Arc<Mutex<Option<OffscreenError>>>,
+}
+
+impl FrameWriter {
+    /// Checks `dir` first ([`prepare_output_dir`]), then opens a headless GPU context.
+    pub fn create(dir: impl Into<PathBuf>, size_px: (u32, u32)) -> Result<Self, OffscreenError> {
+        let dir = dir.into();
+        prepare_output_dir(&dir)?;
+        Self::new(GpuContext::new_headless()?, dir, size_px)
+    }
+
+    /// A writer on an existing context; checks `dir` before building anything on the GPU.
+    pub fn new(
+        ctx: GpuContext,
+        dir: impl Into<PathBuf>,
+        size_px: (u32, u32),
+    ) -> Result<Self, OffscreenError> {
+        let dir = dir.into();
+        prepare_output_dir(&dir)?;
+        check_size(&ctx, size_px)?;
+        let renderer = Renderer::new(&ctx.device, FORMAT);
+        let slots = (0..RING).map(|_| Slot::new(&ctx.device, size_px)).collect();
+        let (jobs, rx) = mpsc::sync_channel::<Job>(QUEUED_FRAMES);
+        let rx = Arc::new(Mutex::new(rx));
+        let (recycle_tx, recycled) = mpsc::channel();
+        let failure = Arc::new(Mutex::new(None));
+        let workers = (0..ENCODER_THREADS)
+            .map(|_| {
+                let rx = Arc::clone(&rx);
+                let recycle = recycle_tx.clone();
+                let failure = Arc::clone(&failure);
+                let dir = dir.clone();
+                std::thread::spawn(move || encoder_loop(&rx, &recycle, &failure, &dir))
+            })
+            .collect();
+        Ok(Self {
+            ctx,
+            renderer,
+            dir,
+            size: size_px,
+            slots,
+            in_flight: VecDeque::with_capacity(RING),
+            next_index: 0,
+            jobs: Some(jobs),
+            recycled,
+            workers,
+            failure,
+        })
+    }
+
+    pub fn dir(&self) -> &Path {
+        &self.dir
+    }
+
+    pub fn size_px(&self) -> (u32, u32) {
+        self.size
+    }
+
+    /// Frames accepted so far.
+    pub fn frames(&self) -> usize {
+        self.next_index
+    }
+
+    /// Queues `scene` as the next frame, seen through `camera` (its size is taken to be the
+    /// writer's); returns the frame's index. Fails with the first error of an earlier frame.
+    pub fn push(&mut self, scene: &Scene, camera: &Camera) -> Result<usize, OffscreenError> {
+        self.take_failure()?;
+        if self.in_flight.len() == RING {
+            self.drain_oldest()?;
+        }
+        let slot = (0..RING)
+            .find(|i| !self.in_flight.contains(i))
+            .expect("a ring slot is free after draining the oldest");
+        let mut camera = *camera;
+        camera.size_px = self.size;
+        let index = self.next_index;
+        self.slots[slot].start(&self.ctx, &mut self.renderer, scene, &camera, index);
+        self.in_flight.push_back(slot);
+        self.next_index += 1;
+        // Let finished copies complete their mapping without blocking.
+        let _ = self.ctx.device.poll(wgpu::PollType::Poll);
+        Ok(index)
+    }
+
+    /// [`FrameWriter::push`] with the camera fitted to the scene's bounds.
+    pub fn push_fit(&mut self, scene: &Scene) -> Result<usize, OffscreenError> {
+        let camera = Camera::fit(scene.bounds, self.size);
+        self.push(scene, &camera)
+    }
+
+    /// Waits for every frame to be written; returns how many were, or the first error.
+    pub fn finish(mut self) -> Result<usize, OffscreenError> {
+        let mut result = Ok(());
+        while !self.in_flight.is_empty() && result.is_ok() {
+            result = self.drain_oldest();
+        }
+        drop(self.jobs.take());
+        let mut panicked = false;
+        for worker in self.workers.drain(..) {
+            panicked |= worker.join().is_err();
+        }
+        result?;
+        self.take_failure()?;
+        if panicked {
+            return Err(OffscreenError::EncoderPanicked);
+        }
+        Ok(self.next_index)
+    }
+
+    fn take_failure(&self) -> Result<(), OffscreenError> {
+        let mut slot = self
+            .failure
+            .lock()
+            .unwrap_or_else(std::sync::PoisonError::into_inner);
+        slot.take().map_or(Ok(()), Err)
+    }
+
+    /// Reads back the oldest frame in flight and hands it to the encoders.
+    fn drain_oldest(&mut self) -> Result<(), OffscreenError> {
+        let Some(slot) = self.in_flight.pop_front() else {
+            return Ok(());
+        };
+        let mut pixels = self.recycled.try_recv().unwrap_or_default();
+        if let Some(index) = self.slots[slot].finish_into(&self.ctx, &mut pixels)? {
+            let job = Job {
+                index,
+                size: self.size,
+                pixels,
+            };
+            let sent = self.jobs.as_ref().map(|jobs| jobs.send(job));
+            if !matches!(sent, Some(Ok(()))) {
+                return Err(OffscreenError::EncoderPanicked);
+            }
+        }
+        Ok(())
+    }
+}
+
+impl Drop for FrameWriter {
+    fn drop(&mut self) {
+        // Without `finish`, still let the encoders end (frames already read back get written).
+        drop(self.jobs.take());
+        for worker in self.workers.drain(..) {
+            let _ = worker.join();
+        }
+    }
+}
+
+fn encoder_loop(
+    jobs: &Mutex<mpsc::Receiver<Job>>,
+    recycle: &mpsc::Sender<Vec<u8>>,
+    failure: &Mutex<Option<OffscreenError>>,
+    dir: &Path,
+) {
+    loop {
+        // The guard is dropped at the end of this statement, so the other thread can wait in turn.
+        let job = match jobs.lock() {
+            Ok(rx) => rx.recv(),
+            Err(_) => return,
+        };
+        let Ok(job) = job else {
+            return; // the writer is finished
+        };
+        if let Err(e) = write_png(dir, &job) {
+            let mut slot = failure
+                .lock()
+                .unwrap_or_else(std::sync::PoisonError::into_inner);
+            if slot.is_none() {
+                *slot = Some(e);
+            }
+        }
+        let _ = recycle.send(job.pixels);
+    }
+}
+
+/// Encodes one frame to a temporary file beside its final name, then renames it into place.
+fn write_png(dir: &Path, job: &Job) -> Result<(), OffscreenError> {
+    let name = frame_file_name(job.index);
+    let path = dir.join(&name);
+    let tmp = dir.join(format!(".{name}.tmp"));
+    let result = (|| {
+        let file = std::fs::File::create(&tmp).map_err(|source| OffscreenError::Write {
+            path: tmp.clone(),
+            source,
+        })?;
+        let mut out = std::io::BufWriter::with_capacity(1 << 18, file);
+        PngEncoder::new_with_quality(&mut out, CompressionType::Fast, FilterType::Up)
+            .write_image(
+                &job.pixels,
+                job.size.0,
+                job.size.1,
+                image::ExtendedColorType::Rgba8,
+            )
+            .map_err(|source| OffscreenError::Encode {
+                path: path.clone(),
+                source,
+            })?;
+        out.flush().map_err(|source| OffscreenError::Write {
+            path: tmp.clone(),
+            source,
+        })?;
+        drop(out);
+        std::fs::rename(&tmp, &path).map_err(|source| OffscreenError::Write {
+            path: path.clone(),
+            source,
+        })
+    })();
+    if result.is_err() {
+        let _ = std::fs::remove_file(&tmp);
+    }
+    result
+}

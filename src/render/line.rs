@@ -1,0 +1,49 @@
+//! Round-capped line segments (trails, paths, polylines), one instance each.
+//!
+//! How it works: each [`Line`] becomes a [`LineInstance`]; the vertex shader projects both ends to
+//! pixels and spans a quad along the segment, widened by half the line width plus one pixel of margin
+//! on every side. The fragment shader measures the pixel centre's distance to the segment (a capsule
+//! SDF) and shades `clamp(0.5 - d, 0, 1)`. Lines thinner than a pixel are drawn one pixel wide with
+//! their alpha scaled by the width, so they fade rather than break up.
+
+use super::PipelineShared;
+use super::buffer::Instanced;
+use super::gpu_types::LineInstance;
+use crate::scene::Line;
+
+pub(super) struct LineRenderer(Instanced<LineInstance>);
+
+impl LineRenderer {
+    pub fn new(shared: &PipelineShared<'_>) -> Self {
+        let module = shared
+            .device
+            .create_shader_module(wgpu::include_wgsl!("../../shaders/line.wgsl"));
+        Self(Instanced::new(
+            shared,
+            "vrcsim line",
+            &module,
+            &LineInstance::ATTRIBUTES,
+        ))
+    }
+
+    pub fn prepare(&mut self, device: &wgpu::Device, queue: &wgpu::Queue, lines: &[Line]) {
+        let staging = &mut self.0.instances.staging;
+        staging.clear();
+        staging.extend(
+            lines
+                .iter()
+                .filter(|l| l.a.is_finite() && l.b.is_finite() && l.width_px > 0.0)
+                .map(|l| LineInstance {
+                    a: l.a.to_array(),
+                    b: l.b.to_array(),
+                    width_px: l.width_px,
+                    color: l.color,
+                }),
+        );
+        self.0.instances.upload(device, queue);
+    }
+
+    pub fn paint(&self, pass: &mut wgpu::RenderPass<'_>) {
+        self.0.paint(pass);
+    }
+}

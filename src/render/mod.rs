@@ -1,0 +1,282 @@
+//! GPU renderer: turns a [`Scene`] seen through a [`Camera`] into pixels on any `wgpu::TextureView`.
+//!
+//! How it works: [`Renderer`] is long-lived and holds only GPU resources: one pipeline per primitive
+//! kind (each in its own file, paired with `shaders/<same name>.wgsl`, compiled in with
+//! `include_wgsl!`), one instance buffer per kind that grows on demand and is reused every frame, a
+//! single uniform buffer of [`gpu_types::Globals`] and the one bind group that points at it. A frame
+//! is: write the globals, copy each kind's instances into its buffer (`Queue::write_buffer`), then
+//! one render pass that clears to the background and issues **one instanced draw per kind** in the
+//! scene's layer order (grid, polygons, lines, discs, robots, markers, arrows), then egui's text pass
+//! (labels, legend, grid numbers) into the same pass.
+//!
+//! Anti-aliasing is done without MSAA: every primitive is a screen-space quad one pixel larger than
+//! its shape, and the fragment shader computes the signed distance `d` (pixels) from the pixel centre
+//! to the shape's edge and uses `clamp(0.5 - d, 0, 1)` as coverage, a 1 px smooth edge. Polygons get
+//! the same ramp from a 1 px feather strip around their triangulated fill. Because the coverage is
+//! computed arithmetically, software rasterisers (llvmpipe, lavapipe) and GPUs agree on the picture.
+//! Shaders output premultiplied alpha blended with `src + (1 - src.a) dst` in the colour space of the
+//! target; for a `Unorm` target that is sRGB space, as the scene specifies.
+
+pub mod camera;
+pub mod context;
+pub mod gpu_types;
+
+mod arrow;
+mod buffer;
+mod disc;
+mod grid;
+mod line;
+mod marker;
+mod polygon;
+mod robot;
+mod text;
+
+pub use camera::Camera;
+pub use context::{ContextError, GpuContext, GpuError};
+
+use crate::scene::Scene;
+use gpu_types::Globals;
+
+/// Draws scenes. Build once per device and target format, then call [`Renderer::draw`] every frame.
+pub struct Renderer {
+    format: wgpu::TextureFormat,
+    globals: wgpu::Buffer,
+    globals_bind_group: wgpu::BindGroup,
+    grid: grid::GridRenderer,
+    polygon: polygon::PolygonRenderer,
+    line: line::LineRenderer,
+    disc: disc::DiscRenderer,
+    robot: robot::RobotRenderer,
+    marker: marker::MarkerRenderer,
+    arrow: arrow::ArrowRenderer,
+    text: text::TextRenderer,
+}
+
+/// What each primitive renderer needs to build its pipeline.
+struct PipelineShared<'a> {
+    device: &'a wgpu::Device,
+    layout: &'a wgpu::PipelineLayout,
+    format: wgpu::TextureFormat,
+}
+
+/// How a pipeline's one vertex buffer is read.
+struct VertexInput<'a> {
+    stride: u64,
+    step_mode: wgpu::VertexStepMode,
+    attributes: &'a [wgpu::VertexAttribute],
+    topology: wgpu::PrimitiveTopology,
+}
+
+impl PipelineShared<'_> {
+    /// The pipeline shape every primitive uses: `vs_main`/`fs_main`, one vertex buffer, no depth,
+    /// premultiplied-alpha blending, no culling (quads and polygons come in either winding).
+    fn pipeline(
+        &self,
+        label: &str,
+        module: &wgpu::ShaderModule,
+        input: &VertexInput<'_>,
+    ) -> wgpu::RenderPipeline {
+        self.device
+            .create_render_pipeline(&wgpu::RenderPipelineDescriptor {
+                label: Some(label),
+                layout: Some(self.layout),
+                vertex: wgpu::VertexState {
+                    module,
+                    entry_point: Some("vs_main"),
+                    compilation_options: wgpu::PipelineCompilationOptions::default(),
+                    buffers: &[Some(wgpu::VertexBufferLayout {
+                        array_stride: input.stride,
+                        step_mode: input.step_mode,
+                        attributes: input.attributes,
+                    })],
+                },
+                primitive: wgpu::PrimitiveState {
+                    topology: input.topology,
+                    cull_mode: None,
+                    ..wgpu::PrimitiveState::default()
+                },
+                depth_stencil: None,
+                multisample: wgpu::MultisampleState::default(),
+                fragment: Some(wgpu::FragmentState {
+                    module,
+                    entry_point: Some("fs_main"),
+                    compilation_options: wgpu::PipelineCompilationOptions::default(),
+                    targets: &[Some(wgpu::ColorTargetState {
+                        format: self.format,
+                        blend: Some(wgpu::BlendState::PREMULTIPLIED_ALPHA_BLENDING),
+                        write_mask: wgpu::ColorWrites::ALL,
+                    })],
+                }),
+                multiview_mask: None,
+                cache: None,
+            })
+    }
+}
+
+impl Renderer {
+    /// Builds every pipeline for targets of `format` (the offscreen path uses `Rgba8Unorm`; a window
+    /// may use its surface's format, `*Srgb` ones included).
+    pub fn new(device: &wgpu::Device, format: wgpu::TextureFormat) -> Self {
+        let globals = device.create_buffer(&wgpu::BufferDescriptor {
+            label: Some("vrcsim globals"),
+            size: size_of::<Globals>() as u64,
+            usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
+            mapped_at_creation: false,
+        });
+        let bind_group_layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
+            label: Some("vrcsim globals"),
+            entries: &[wgpu::BindGroupLayoutEntry {
+                binding: 0,
+                visibility: wgpu::ShaderStages::VERTEX_FRAGMENT,
+                ty: wgpu::BindingType::Buffer {
+                    ty: wgpu::BufferBindingType::Uniform,
+                    has_dynamic_offset: false,
+                    min_binding_size: wgpu::BufferSize::new(size_of::<Globals>() as u64),
+                },
+                count: None,
+            }],
+        });
+        let globals_bind_group = device.create_bind_group(&wgpu::BindGroupDescriptor {
+            label: Some("vrcsim globals"),
+            layout: &bind_group_layout,
+            entries: &[wgpu::BindGroupEntry {
+                binding: 0,
+                resource: globals.as_entire_binding(),
+            }],
+        });
+        let layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
+            label: Some("vrcsim primitives"),
+            bind_group_layouts: &[Some(&bind_group_layout)],
+            immediate_size: 0,
+        });
+        let shared = PipelineShared {
+            device,
+            layout: &layout,
+            format,
+        };
+        Self {
+            format,
+            globals,
+            globals_bind_group,
+            grid: grid::GridRenderer::new(&shared),
+            polygon: polygon::PolygonRenderer::new(&shared),
+            line: line::LineRenderer::new(&shared),
+            disc: disc::DiscRenderer::new(&shared),
+            robot: robot::RobotRenderer::new(&shared),
+            marker: marker::MarkerRenderer::new(&shared),
+            arrow: arrow::ArrowRenderer::new(&shared),
+            text: text::TextRenderer::new(device, format),
+        }
+    }
+
+    /// The target format this renderer was built for.
+    pub fn format(&self) -> wgpu::TextureFormat {
+        self.format
+    }
+
+    /// Records the whole frame into `encoder`: uploads this frame's data (through `queue`), then one
+    /// render pass that clears `target` to the scene's background and draws every layer.
+    ///
+    /// `target` must be a view of a texture of this renderer's format and of `camera.size_px`. The
+    /// per-frame buffers are reused, so **submit `encoder` before calling `draw` again**; uploads made
+    /// with `Queue::write_buffer` land at the start of the next submission.
+    pub fn draw(
+        &mut self,
+        device: &wgpu::Device,
+        queue: &wgpu::Queue,
+        encoder: &mut wgpu::CommandEncoder,
+        scene: &Scene,
+        camera: &Camera,
+        target: &wgpu::TextureView,
+    ) {
+        let srgb = self.format.is_srgb();
+        let globals = Globals {
+            center: camera.center.to_array(),
+            size_px: camera.size_f32().to_array(),
+            pixels_per_metre: camera.pixels_per_metre,
+            srgb_target: u32::from(srgb),
+            _pad: [0; 2],
+        };
+        queue.write_buffer(&self.globals, 0, bytemuck::bytes_of(&globals));
+
+        self.grid
+            .prepare(device, queue, scene.grid.as_ref(), camera);
+        self.polygon.prepare(device, queue, &scene.polygons);
+        self.line.prepare(device, queue, &scene.lines);
+        self.disc.prepare(device, queue, &scene.discs);
+        self.robot.prepare(device, queue, &scene.robots);
+        self.marker.prepare(device, queue, &scene.markers);
+        self.arrow.prepare(device, queue, &scene.arrows);
+        self.text.prepare(device, queue, encoder, scene, camera);
+
+        let mut pass = encoder
+            .begin_render_pass(&wgpu::RenderPassDescriptor {
+                label: Some("vrcsim scene"),
+                color_attachments: &[Some(wgpu::RenderPassColorAttachment {
+                    view: target,
+                    depth_slice: None,
+                    resolve_target: None,
+                    ops: wgpu::Operations {
+                        load: wgpu::LoadOp::Clear(clear_color(scene.background, srgb)),
+                        store: wgpu::StoreOp::Store,
+                    },
+                })],
+                depth_stencil_attachment: None,
+                timestamp_writes: None,
+                occlusion_query_set: None,
+                multiview_mask: None,
+            })
+            // egui-wgpu wants a `RenderPass<'static>`; the pass keeps what it uses alive.
+            .forget_lifetime();
+        pass.set_bind_group(0, &self.globals_bind_group, &[]);
+        self.grid.paint(&mut pass);
+        self.polygon.paint(&mut pass);
+        self.line.paint(&mut pass);
+        self.disc.paint(&mut pass);
+        self.robot.paint(&mut pass);
+        self.marker.paint(&mut pass);
+        self.arrow.paint(&mut pass);
+        self.text.paint(&mut pass);
+        drop(pass);
+        self.text.finish();
+    }
+
+    /// [`Renderer::draw`] into a fresh encoder, submitted at once; returns the submission to wait on.
+    pub fn render(
+        &mut self,
+        device: &wgpu::Device,
+        queue: &wgpu::Queue,
+        scene: &Scene,
+        camera: &Camera,
+        target: &wgpu::TextureView,
+    ) -> wgpu::SubmissionIndex {
+        let mut encoder = device.create_command_encoder(&wgpu::CommandEncoderDescriptor {
+            label: Some("vrcsim frame"),
+        });
+        self.draw(device, queue, &mut encoder, scene, camera, target);
+        queue.submit([encoder.finish()])
+    }
+}
+
+/// The background as a clear value: the sRGB bytes themselves for a `Unorm` target (stored exactly),
+/// decoded to linear for an `*Srgb` target (re-encoded to the same bytes on store).
+fn clear_color(c: crate::scene::Rgba, srgb_target: bool) -> wgpu::Color {
+    let ch = |b: u8| {
+        let v = f64::from(b) / 255.0;
+        if srgb_target { srgb_to_linear(v) } else { v }
+    };
+    wgpu::Color {
+        r: ch(c[0]),
+        g: ch(c[1]),
+        b: ch(c[2]),
+        a: f64::from(c[3]) / 255.0,
+    }
+}
+
+fn srgb_to_linear(v: f64) -> f64 {
+    if v <= 0.04045 {
+        v / 12.92
+    } else {
+        ((v + 0.055) / 1.055).powf(2.4)
+    }
+}

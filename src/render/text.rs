@@ -1,0 +1,201 @@
+//! Text: scene labels, the legend box and the grid's metre numbers, drawn by egui into the same pass.
+//!
+//! How it works: this is the one layer without its own WGSL; glyph rasterisation and the font atlas
+//! are egui's (`default_fonts`), drawn by `egui_wgpu::Renderer` with `RendererOptions::PREDICTABLE`
+//! (no dithering, software texture filtering) so pixels repeat across adapters. Each frame that has
+//! any text runs one egui pass with a background-layer painter (no widgets, 1 pixel per point),
+//! tessellates it, uploads font-atlas changes and vertices, and paints after the SDF layers. Frames
+//! without text skip egui entirely. The `egui::Context` kept here is only the font and layout cache.
+
+use super::camera::Camera;
+use super::grid;
+use crate::scene::{Align, Anchor, Label, LegendEntry, Rgba, Scene};
+use egui::{Align2, Color32, FontId, Pos2, Rect, Stroke, StrokeKind, Vec2 as EVec2};
+
+/// Legend layout, pixels.
+const LEGEND_MARGIN: f32 = 8.0;
+const LEGEND_PADDING: f32 = 6.0;
+const LEGEND_ROW: f32 = 18.0;
+const LEGEND_SWATCH: f32 = 12.0;
+const LEGEND_TEXT: f32 = 13.0;
+
+pub(super) struct TextRenderer {
+    ctx: egui::Context,
+    renderer: egui_wgpu::Renderer,
+    /// Grid numbers this frame (scratch).
+    grid_labels: Vec<Label>,
+    primitives: Vec<egui::ClippedPrimitive>,
+    screen: egui_wgpu::ScreenDescriptor,
+    to_free: Vec<egui::TextureId>,
+}
+
+impl TextRenderer {
+    pub fn new(device: &wgpu::Device, format: wgpu::TextureFormat) -> Self {
+        Self {
+            ctx: egui::Context::default(),
+            renderer: egui_wgpu::Renderer::new(
+                device,
+                format,
+                egui_wgpu::RendererOptions::PREDICTABLE,
+            ),
+            grid_labels: Vec::new(),
+            primitives: Vec::new(),
+            screen: egui_wgpu::ScreenDescriptor {
+                size_in_pixels: [1, 1],
+                pixels_per_point: 1.0,
+            },
+            to_free: Vec::new(),
+        }
+    }
+
+    pub fn prepare(
+        &mut self,
+        device: &wgpu::Device,
+        queue: &wgpu::Queue,
+        encoder: &mut wgpu::CommandEncoder,
+        scene: &Scene,
+        camera: &Camera,
+    ) {
+        self.primitives.clear();
+        self.grid_labels.clear();
+        if let Some(g) = &scene.grid {
+            grid::number_labels(g, camera, &mut self.grid_labels);
+        }
+        if self.grid_labels.is_empty() && scene.labels.is_empty() && scene.legend.is_empty() {
+            return;
+        }
+        let size = camera.size_f32();
+        let input = egui::RawInput {
+            screen_rect: Some(Rect::from_min_size(Pos2::ZERO, EVec2::new(size.x, size.y))),
+            ..egui::RawInput::default()
+        };
+        let grid_labels = &self.grid_labels;
+        let mut output = self.ctx.run_pass(input, |ctx| {
+            let painter = ctx.layer_painter(egui::LayerId::background());
+            for label in grid_labels.iter().chain(&scene.labels) {
+                paint_label(&painter, label, camera);
+            }
+            paint_legend(&painter, &scene.legend, scene.background, size.x);
+        });
+        let mut textures = std::mem::take(&mut output.textures_delta);
+        for (id, deltas) in &textures.set {
+            for delta in deltas {
+                self.renderer.update_texture(device, queue, *id, delta);
+            }
+        }
+        self.to_free.extend(textures.free.drain());
+        // Every delta is applied above (or queued in `to_free`).
+        textures.clear();
+        let shapes = std::mem::take(&mut output.shapes);
+        self.primitives = self.ctx.tessellate(shapes, output.pixels_per_point);
+        self.screen = egui_wgpu::ScreenDescriptor {
+            size_in_pixels: [camera.size_px.0.max(1), camera.size_px.1.max(1)],
+            pixels_per_point: output.pixels_per_point,
+        };
+        // Paint callbacks are never used, so there are no extra command buffers to submit.
+        let _no_callbacks =
+            self.renderer
+                .update_buffers(device, queue, encoder, &self.primitives, &self.screen);
+    }
+
+    pub fn paint(&self, pass: &mut wgpu::RenderPass<'static>) {
+        if !self.primitives.is_empty() {
+            self.renderer.render(pass, &self.primitives, &self.screen);
+        }
+    }
+
+    /// Frees the textures egui no longer needs, after the frame that last used them was recorded.
+    pub fn finish(&mut self) {
+        for id in self.to_free.drain(..) {
+            self.renderer.free_texture(&id);
+        }
+    }
+}
+
+fn color32(c: Rgba) -> Color32 {
+    Color32::from_rgba_unmultiplied(c[0], c[1], c[2], c[3])
+}
+
+fn align2(a: Align) -> Align2 {
+    match a {
+        Align::TopLeft => Align2::LEFT_TOP,
+        Align::TopRight => Align2::RIGHT_TOP,
+        Align::Center => Align2::CENTER_CENTER,
+        Align::BottomLeft => Align2::LEFT_BOTTOM,
+        Align::BottomRight => Align2::RIGHT_BOTTOM,
+    }
+}
+
+fn paint_label(painter: &egui::Painter, label: &Label, camera: &Camera) {
+    let at = match label.anchor {
+        Anchor::World(p) => camera.world_to_pixel(p),
+        Anchor::Screen(p) => p,
+    };
+    if !(at.is_finite() && label.size_px.is_finite() && label.size_px > 0.0) {
+        return;
+    }
+    painter.text(
+        Pos2::new(at.x, at.y),
+        align2(label.align),
+        &label.text,
+        FontId::proportional(label.size_px),
+        color32(label.color),
+    );
+}
+
+/// The legend: a box in the top-right corner, one row per entry (swatch, text), its colours chosen
+/// to contrast with the background.
+fn paint_legend(painter: &egui::Painter, legend: &[LegendEntry], background: Rgba, width: f32) {
+    if legend.is_empty() {
+        return;
+    }
+    let luminance = 0.299 * f32::from(background[0])
+        + 0.587 * f32::from(background[1])
+        + 0.114 * f32::from(background[2]);
+    let text_color = if luminance > 128.0 {
+        Color32::from_rgb(30, 30, 30)
+    } else {
+        Color32::from_rgb(230, 230, 230)
+    };
+    let galleys: Vec<_> = legend
+        .iter()
+        .map(|e| {
+            painter.layout_no_wrap(
+                e.text.clone(),
+                FontId::proportional(LEGEND_TEXT),
+                text_color,
+            )
+        })
+        .collect();
+    let text_width = galleys.iter().map(|g| g.size().x).fold(0.0, f32::max);
+    let box_size = EVec2::new(
+        2.0 * LEGEND_PADDING + LEGEND_SWATCH + LEGEND_PADDING + text_width,
+        2.0 * LEGEND_PADDING + LEGEND_ROW * legend.len() as f32,
+    );
+    let min = Pos2::new((width - LEGEND_MARGIN - box_size.x).round(), LEGEND_MARGIN);
+    let frame = Rect::from_min_size(min, box_size);
+    let fill = Color32::from_rgba_unmultiplied(background[0], background[1], background[2], 230);
+    painter.rect(
+        frame,
+        3.0,
+        fill,
+        Stroke::new(1.0, text_color.gamma_multiply(0.5)),
+        StrokeKind::Inside,
+    );
+    for (row, (entry, galley)) in legend.iter().zip(galleys).enumerate() {
+        let top = min.y + LEGEND_PADDING + LEGEND_ROW * row as f32;
+        let swatch = Rect::from_min_size(
+            Pos2::new(
+                min.x + LEGEND_PADDING,
+                top + (LEGEND_ROW - LEGEND_SWATCH) * 0.5,
+            ),
+            EVec2::splat(LEGEND_SWATCH),
+        );
+        painter.rect_filled(swatch, 2.0, color32(entry.color));
+        let text_pos = Pos2::new(
+            swatch.max.x + LEGEND_PADDING,
+            top + ((LEGEND_ROW - galley.size().y) * 0.5).round(),
+        );
+        painter.galley(text_pos, galley, text_color);
+    }
+}

@@ -1,0 +1,650 @@
+//! Plain draw data in world coordinates: *what* to draw, never *how*.
+//!
+//! `scene::build(&World, &ViewOptions)` turns a simulation state into a [`Scene`]; the renderer
+//! (`render::Renderer::draw`) turns a `Scene` into pixels. A `Scene` holds no GPU handles, so it can be
+//! built and inspected in tests without a GPU, and hand-made scenes can exercise the renderer.
+//!
+//! Conventions: world coordinates in metres (x right, y up); sizes that must stay legible at any zoom
+//! (line widths, marker sizes, text) are in physical pixels. Colours are sRGB-encoded bytes with straight
+//! (non-premultiplied) alpha, blended in sRGB space like egui, so a fully opaque colour lands in the
+//! output image byte for byte.
+
+pub use glam::Vec2;
+
+/// sRGB-encoded colour, straight alpha.
+pub type Rgba = [u8; 4];
+
+/// Axis-aligned world rectangle (metres).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Bounds {
+    pub min: Vec2,
+    pub max: Vec2,
+}
+
+impl Bounds {
+    /// Smallest bounds holding every point; `None` for no points.
+    pub fn around(points: impl IntoIterator<Item = Vec2>) -> Option<Self> {
+        let mut it = points.into_iter();
+        let first = it.next()?;
+        let (min, max) = it.fold((first, first), |(lo, hi), p| (lo.min(p), hi.max(p)));
+        Some(Self { min, max })
+    }
+
+    /// The same bounds grown by `margin` metres on every side.
+    #[must_use]
+    pub fn expanded(self, margin: f32) -> Self {
+        Self {
+            min: self.min - Vec2::splat(margin),
+            max: self.max + Vec2::splat(margin),
+        }
+    }
+
+    pub fn size(&self) -> Vec2 {
+        self.max - self.min
+    }
+
+    pub fn center(&self) -> Vec2 {
+        (self.min + self.max) * 0.5
+    }
+}
+
+/// Metre grid with labelled axes, drawn behind everything else over the whole view.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Grid {
+    /// Spacing of the minor lines, metres (typical 1.0).
+    pub spacing_m: f32,
+    pub line: Rgba,
+    /// Colour of the x = 0 and y = 0 axes.
+    pub axis: Rgba,
+    /// Draw the metre numbers along the view's edges.
+    pub labels: bool,
+}
+
+/// A filled simple polygon (convex or not, either winding); the renderer triangulates it.
+#[derive(Clone, Debug, PartialEq)]
+pub struct FilledPolygon {
+    pub points: Vec<Vec2>,
+    pub fill: Rgba,
+}
+
+/// A straight segment with round caps, `width_px` wide on screen.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Line {
+    pub a: Vec2,
+    pub b: Vec2,
+    pub width_px: f32,
+    pub color: Rgba,
+}
+
+/// A disc of world radius, optionally outlined; a ring is a disc with a transparent fill.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Disc {
+    pub center: Vec2,
+    pub radius_m: f32,
+    pub fill: Rgba,
+    pub outline: Rgba,
+    /// Outline width in pixels, drawn inside the radius; 0 for none.
+    pub outline_px: f32,
+}
+
+/// A differential-drive robot seen from above: body disc, heading tick and both wheels, to scale.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct RobotGlyph {
+    pub center: Vec2,
+    /// Heading, radians CCW from +x.
+    pub heading: f32,
+    /// Body radius, metres.
+    pub radius_m: f32,
+    pub body: Rgba,
+    /// Outline, heading tick and wheels.
+    pub detail: Rgba,
+}
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum MarkerKind {
+    Dot,
+    Cross,
+    Diamond,
+    Square,
+}
+
+/// A fixed-size symbol at a world point (VRc, slots, waypoints, path points, goal).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Marker {
+    pub pos: Vec2,
+    pub kind: MarkerKind,
+    pub size_px: f32,
+    pub color: Rgba,
+}
+
+/// An arrow from `from` to `to` (world), shaft `width_px` wide, head sized from the width.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Arrow {
+    pub from: Vec2,
+    pub to: Vec2,
+    pub width_px: f32,
+    pub color: Rgba,
+}
+
+/// Where a label's anchor point is.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Anchor {
+    /// A world point (moves with the camera).
+    World(Vec2),
+    /// Pixels from the view's top-left corner (fixed on screen).
+    Screen(Vec2),
+}
+
+/// Which point of the text's box sits on the anchor.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Align {
+    TopLeft,
+    TopRight,
+    Center,
+    BottomLeft,
+    BottomRight,
+}
+
+#[derive(Clone, Debug, PartialEq)]
+pub struct Label {
+    pub anchor: Anchor,
+    pub align: Align,
+    pub text: String,
+    pub size_px: f32,
+    pub color: Rgba,
+}
+
+/// One legend entry: a colour swatch and its meaning, listed in a box in a view corner.
+#[derive(Clone, Debug, PartialEq)]
+pub struct LegendEntry {
+    pub color: Rgba,
+    pub text: String,
+}
+
+/// Everything one frame shows. Layers are drawn in field order: background, grid, polygons, lines,
+/// discs, robots, markers, arrows, labels, legend.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Scene {
+    pub background: Rgba,
+    /// What the camera fits by default (the scenario's map plus a margin).
+    pub bounds: Bounds,
+    pub grid: Option<Grid>,
+    pub polygons: Vec<FilledPolygon>,
+    pub lines: Vec<Line>,
+    pub discs: Vec<Disc>,
+    pub robots: Vec<RobotGlyph>,
+    pub markers: Vec<Marker>,
+    pub arrows: Vec<Arrow>,
+    pub labels: Vec<Label>,
+    pub legend: Vec<LegendEntry>,
+}
+
+impl Scene {
+    /// A scene with nothing in it but the background.
+    pub fn empty(background: Rgba, bounds: Bounds) -> Self {
+        Self {
+            background,
+            bounds,
+            grid: None,
+            polygons: Vec::new(),
+            lines: Vec::new(),
+            discs: Vec::new(),
+            robots: Vec::new(),
+            markers: Vec::new(),
+            arrows: Vec::new(),
+            labels: Vec::new(),
+            legend: Vec::new(),
+        }
+    }
+
+    /// Adds a polyline as round-capped segments; `closed` joins the last point to the first.
+    pub fn push_polyline(&mut self, points: &[Vec2], closed: bool, width_px: f32, color: Rgba) {
+        let n = points.len();
+        if n < 2 {
+            return;
+        }
+        let segments = if closed { n } else { n - 1 };
+        for i in 0..segments {
+            self.lines.push(Line {
+                a: points[i],
+                b: points[(i + 1) % n],
+                width_px,
+                color,
+            });
+        }
+    }
+}
+
+/// Which layers a scene shows; every one can be switched off.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[allow(clippy::struct_excessive_bools)]
+pub struct ViewOptions {
+    pub grid: bool,
+    pub obstacles: bool,
+    pub robots: bool,
+    /// The dead-reckoned pose as a faint ghost, where it differs from the true one.
+    pub ghosts: bool,
+    pub vrc: bool,
+    /// The formation polygon through the leader and the slots.
+    pub formation_polygon: bool,
+    /// The circle of radius `a` around the VRc.
+    pub a_circle: bool,
+    pub slots: bool,
+    pub waypoints: bool,
+    pub path: bool,
+    pub trails: bool,
+    pub detection_radius: bool,
+    pub d0_rings: bool,
+    /// Attractive (green) and repulsive (red) potential-field forces.
+    pub forces: bool,
+    /// Robot names next to the robots.
+    pub robot_labels: bool,
+    /// Scenario name, time and `a` in the top-left corner.
+    pub hud: bool,
+    pub legend: bool,
+}
+
+impl Default for ViewOptions {
+    fn default() -> Self {
+        Self {
+            grid: true,
+            obstacles: true,
+            robots: true,
+            ghosts: true,
+            vrc: true,
+            formation_polygon: true,
+            a_circle: false,
+            slots: true,
+            waypoints: false,
+            path: true,
+            trails: true,
+            detection_radius: false,
+            d0_rings: false,
+            forces: false,
+            robot_labels: true,
+            hud: true,
+            legend: true,
+        }
+    }
+}
+
+impl ViewOptions {
+    /// Every layer on.
+    pub fn all() -> Self {
+        Self {
+            a_circle: true,
+            waypoints: true,
+            detection_radius: true,
+            d0_rings: true,
+            forces: true,
+            ..Self::default()
+        }
+    }
+
+    /// Only the robots and obstacles (plus background).
+    pub fn minimal() -> Self {
+        Self {
+            grid: false,
+            obstacles: true,
+            robots: true,
+            ghosts: false,
+            vrc: false,
+            formation_polygon: false,
+            a_circle: false,
+            slots: false,
+            waypoints: false,
+            path: false,
+            trails: false,
+            detection_radius: false,
+            d0_rings: false,
+            forces: false,
+            robot_labels: false,
+            hud: false,
+            legend: false,
+        }
+    }
+}
+
+/// The colour scheme (sRGB bytes).
+pub mod palette {
+    use super::Rgba;
+    pub const BACKGROUND: Rgba = [250, 250, 248, 255];
+    pub const GRID: Rgba = [226, 226, 222, 255];
+    pub const AXIS: Rgba = [170, 170, 165, 255];
+    pub const OBSTACLE_FILL: Rgba = [128, 132, 140, 255];
+    pub const OBSTACLE_EDGE: Rgba = [60, 64, 72, 255];
+    pub const PATH: Rgba = [150, 150, 150, 255];
+    pub const VRC: Rgba = [70, 70, 190, 255];
+    pub const FORMATION: Rgba = [90, 90, 200, 170];
+    pub const DETAIL: Rgba = [30, 30, 35, 255];
+    pub const TEXT: Rgba = [25, 25, 30, 255];
+    pub const ATTRACTIVE: Rgba = [30, 150, 60, 230];
+    pub const REPULSIVE: Rgba = [210, 40, 40, 230];
+    /// The leader's colour.
+    pub const LEADER: Rgba = [214, 39, 40, 255];
+    /// Followers' colours, by follower index (cycled).
+    pub const FOLLOWERS: [Rgba; 8] = [
+        [31, 119, 180, 255],
+        [44, 160, 44, 255],
+        [255, 127, 14, 255],
+        [148, 103, 189, 255],
+        [140, 86, 75, 255],
+        [227, 119, 194, 255],
+        [188, 189, 34, 255],
+        [23, 190, 207, 255],
+    ];
+
+    /// A colour with another alpha.
+    pub fn with_alpha(c: Rgba, a: u8) -> Rgba {
+        [c[0], c[1], c[2], a]
+    }
+}
+
+use crate::sim::{Role, World};
+
+fn v2(p: glam::DVec2) -> Vec2 {
+    Vec2::new(p.x as f32, p.y as f32)
+}
+
+/// The body colour of a robot by its role.
+pub fn robot_color(role: Role) -> Rgba {
+    match role {
+        Role::Leader => palette::LEADER,
+        Role::Follower(k) => palette::FOLLOWERS[k % palette::FOLLOWERS.len()],
+    }
+}
+
+/// A robot's display name: "L", "F1", ... (with the team's number when there are several teams).
+pub fn robot_name(world: &World, i: usize) -> String {
+    let r = &world.robots[i];
+    let base = match r.role {
+        Role::Leader => "L".to_owned(),
+        Role::Follower(k) => format!("F{}", k + 1),
+    };
+    if world.teams.len() > 1 { format!("{base}.{}", r.team + 1) } else { base }
+}
+
+/// What the camera fits by default: the scenario's map, or everything in it plus 1 m.
+pub fn world_bounds(world: &World) -> Bounds {
+    if let Some(m) = &world.scenario.map {
+        return Bounds {
+            min: Vec2::new(m.min[0] as f32, m.min[1] as f32),
+            max: Vec2::new(m.max[0] as f32, m.max[1] as f32),
+        };
+    }
+    let mut pts: Vec<Vec2> = world.robots.iter().map(|r| v2(r.pose.pos())).collect();
+    for t in &world.teams {
+        pts.extend(t.path.points.iter().map(|p| v2(*p)));
+    }
+    for o in &world.obstacles.shapes {
+        pts.push(v2(o.min));
+        pts.push(v2(o.max));
+    }
+    Bounds::around(pts).unwrap_or(Bounds { min: Vec2::ZERO, max: Vec2::ONE }).expanded(1.0)
+}
+
+/// Turns the world's current state into draw data.
+#[allow(clippy::too_many_lines)]
+pub fn build(world: &World, view: &ViewOptions) -> Scene {
+    let mut scene = Scene::empty(palette::BACKGROUND, world_bounds(world));
+    let s = &world.scenario;
+    let radius = s.robot.radius as f32;
+    if view.grid {
+        scene.grid = Some(Grid {
+            spacing_m: 1.0,
+            line: palette::GRID,
+            axis: palette::AXIS,
+            labels: true,
+        });
+    }
+    if view.obstacles {
+        for o in &world.obstacles.shapes {
+            if let Some(points) = o.polygon() {
+                let pts: Vec<Vec2> = points.iter().map(|p| v2(*p)).collect();
+                scene.polygons.push(FilledPolygon {
+                    points: pts.clone(),
+                    fill: palette::OBSTACLE_FILL,
+                });
+                scene.push_polyline(&pts, true, 1.5, palette::OBSTACLE_EDGE);
+            } else if let Some((c, r)) = o.circle() {
+                scene.discs.push(Disc {
+                    center: v2(c),
+                    radius_m: r as f32,
+                    fill: palette::OBSTACLE_FILL,
+                    outline: palette::OBSTACLE_EDGE,
+                    outline_px: 1.5,
+                });
+            }
+        }
+    }
+    if view.path {
+        for t in &world.teams {
+            let pts: Vec<Vec2> = t.path.points.iter().map(|p| v2(*p)).collect();
+            scene.push_polyline(&pts, false, 1.5, palette::PATH);
+            for p in &pts[1..] {
+                scene.markers.push(Marker {
+                    pos: *p,
+                    kind: MarkerKind::Dot,
+                    size_px: 6.0,
+                    color: palette::PATH,
+                });
+            }
+            if let Some(end) = pts.last() {
+                scene.markers.push(Marker {
+                    pos: *end,
+                    kind: MarkerKind::Square,
+                    size_px: 10.0,
+                    color: palette::PATH,
+                });
+            }
+        }
+    }
+    if view.trails {
+        for r in &world.robots {
+            let n = r.trail.len();
+            let c = robot_color(r.role);
+            let mut prev: Option<Vec2> = None;
+            for (k, p) in r.trail.iter().chain(std::iter::once(&r.pose.pos())).enumerate() {
+                let p = v2(*p);
+                if let Some(a) = prev {
+                    // Fades from transparent (oldest) to 180 (newest).
+                    let alpha = (20.0 + 160.0 * k as f32 / n.max(1) as f32).min(180.0) as u8;
+                    scene.lines.push(Line {
+                        a,
+                        b: p,
+                        width_px: 1.5,
+                        color: palette::with_alpha(c, alpha),
+                    });
+                }
+                prev = Some(p);
+            }
+        }
+    }
+    for t in &world.teams {
+        let lead = &world.robots[t.leader];
+        let lp = v2(lead.pose.pos());
+        if view.formation_polygon {
+            let mut pts = vec![v2(world.seen_pose(t.leader).pos())];
+            pts.extend(t.slots.iter().map(|p| v2(*p)));
+            scene.push_polyline(&pts, true, 1.5, palette::FORMATION);
+        }
+        if view.a_circle {
+            scene.discs.push(Disc {
+                center: v2(t.vrc),
+                radius_m: t.a as f32,
+                fill: [0, 0, 0, 0],
+                outline: palette::FORMATION,
+                outline_px: 1.0,
+            });
+        }
+        if view.detection_radius {
+            scene.discs.push(Disc {
+                center: lp,
+                radius_m: s.sensing.detection_radius as f32,
+                fill: palette::with_alpha(palette::LEADER, 18),
+                outline: palette::with_alpha(palette::LEADER, 110),
+                outline_px: 1.0,
+            });
+        }
+        if view.vrc {
+            scene.markers.push(Marker {
+                pos: v2(t.vrc),
+                kind: MarkerKind::Cross,
+                size_px: 12.0,
+                color: palette::VRC,
+            });
+        }
+        if view.slots {
+            for &fi in &t.followers {
+                let f = &world.robots[fi];
+                scene.markers.push(Marker {
+                    pos: v2(t.slots[f.slot - 1]),
+                    kind: MarkerKind::Diamond,
+                    size_px: 10.0,
+                    color: palette::with_alpha(robot_color(f.role), 200),
+                });
+            }
+        }
+    }
+    if view.d0_rings {
+        for r in &world.robots {
+            scene.discs.push(Disc {
+                center: v2(r.pose.pos()),
+                radius_m: radius + s.potential.d0 as f32,
+                fill: [0, 0, 0, 0],
+                outline: [0, 0, 0, 60],
+                outline_px: 1.0,
+            });
+        }
+    }
+    if view.ghosts {
+        for r in &world.robots {
+            let moved = r.estimate.pos().distance(r.pose.pos()) > 0.01 || (r.estimate.theta - r.pose.theta).abs() > 0.02;
+            if moved {
+                scene.robots.push(RobotGlyph {
+                    center: v2(r.estimate.pos()),
+                    heading: r.estimate.theta as f32,
+                    radius_m: radius,
+                    body: palette::with_alpha(robot_color(r.role), 60),
+                    detail: palette::with_alpha(palette::DETAIL, 60),
+                });
+            }
+        }
+    }
+    if view.robots {
+        for r in &world.robots {
+            scene.robots.push(RobotGlyph {
+                center: v2(r.pose.pos()),
+                heading: r.pose.theta as f32,
+                radius_m: radius,
+                body: robot_color(r.role),
+                detail: palette::DETAIL,
+            });
+        }
+    }
+    if view.waypoints {
+        for r in &world.robots {
+            scene.markers.push(Marker {
+                pos: v2(r.waypoint),
+                kind: MarkerKind::Dot,
+                size_px: 6.0,
+                color: robot_color(r.role),
+            });
+        }
+    }
+    if view.forces {
+        // Forces are displacements (m); drawn to scale from the robot.
+        for r in &world.robots {
+            let p = r.pose.pos();
+            for (f, c) in [(r.force_attractive, palette::ATTRACTIVE), (r.force_repulsive, palette::REPULSIVE)] {
+                let f = f.clamp_length_max(s.potential.max_step * 2.0);
+                if f.length() > 0.02 {
+                    scene.arrows.push(Arrow {
+                        from: v2(p),
+                        to: v2(p + f),
+                        width_px: 2.0,
+                        color: c,
+                    });
+                }
+            }
+        }
+    }
+    if view.robot_labels {
+        for (i, r) in world.robots.iter().enumerate() {
+            scene.labels.push(Label {
+                anchor: Anchor::World(v2(r.pose.pos()) + Vec2::new(radius * 1.1, radius * 1.1)),
+                align: Align::BottomLeft,
+                text: robot_name(world, i),
+                size_px: 12.0,
+                color: palette::TEXT,
+            });
+        }
+    }
+    if view.hud {
+        let a: Vec<String> = world.teams.iter().map(|t| format!("{:.2}", t.a)).collect();
+        let name = if s.name.is_empty() { "scenario" } else { &s.name };
+        scene.labels.push(Label {
+            anchor: Anchor::Screen(Vec2::new(8.0, 6.0)),
+            align: Align::TopLeft,
+            text: format!("{name}   t = {:.2} s   a = {} m", world.time, a.join(", ")),
+            size_px: 14.0,
+            color: palette::TEXT,
+        });
+    }
+    if view.legend {
+        scene.legend.push(LegendEntry {
+            color: palette::LEADER,
+            text: "leader".to_owned(),
+        });
+        let n = world.teams.iter().map(|t| t.followers.len()).max().unwrap_or(0);
+        for k in 0..n.min(palette::FOLLOWERS.len()) {
+            scene.legend.push(LegendEntry {
+                color: palette::FOLLOWERS[k],
+                text: format!("follower {}", k + 1),
+            });
+        }
+        scene.legend.push(LegendEntry {
+            color: palette::VRC,
+            text: "VRc / formation".to_owned(),
+        });
+        if !world.obstacles.shapes.is_empty() {
+            scene.legend.push(LegendEntry {
+                color: palette::OBSTACLE_FILL,
+                text: "obstacle".to_owned(),
+            });
+        }
+    }
+    scene
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::sim::Scenario;
+
+    #[test]
+    fn every_layer_can_be_switched_off() {
+        let w = World::new(Scenario::load("paper-fig11").unwrap()).unwrap();
+        let all = build(&w, &ViewOptions::all());
+        assert!(all.grid.is_some() && !all.polygons.is_empty() && !all.labels.is_empty() && !all.legend.is_empty());
+        assert_eq!(all.robots.len(), 3);
+        let none = build(
+            &w,
+            &ViewOptions {
+                obstacles: false,
+                robots: false,
+                ..ViewOptions::minimal()
+            },
+        );
+        assert!(none.grid.is_none() && none.polygons.is_empty() && none.lines.is_empty() && none.discs.is_empty());
+        assert!(none.robots.is_empty() && none.markers.is_empty() && none.arrows.is_empty() && none.labels.is_empty());
+    }
+
+    #[test]
+    fn bounds_come_from_the_map() {
+        let w = World::new(Scenario::load("paper-fig11").unwrap()).unwrap();
+        let b = world_bounds(&w);
+        assert_eq!(b.min, Vec2::new(-4.0, -4.0));
+        assert_eq!(b.max, Vec2::new(15.0, 8.0));
+    }
+}

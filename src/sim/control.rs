@@ -1,0 +1,221 @@
+//! Tracking and adaptive controllers (SPEC 6-8).
+//!
+//! - Kanayama tracking (eq 20) of the safe waypoint: `v_f = v_w cos(theta_E) + K1 x_E`,
+//!   `omega_f = omega_w + K2 v_w y_E + K3 sin(theta_E)`, saturated to the robot's limits.
+//! - Adaptive kinematic layer (eq 22, 25): wheel speed commands `[[a1h, a2h], [a1h, -a2h]] [v_f, omega_f]`
+//!   with `d a1h/dt = gamma1 x_E v_f`, `d a2h/dt = gamma2 omega_f sin(theta_E) / K2`, projected onto
+//!   `[nominal (1 - f), nominal (1 + f)]` so the estimates stay bounded.
+//! - Adaptive torque layer (eq 27-33): `tau = -K_d E_c + Y_c P_hat - u_s`,
+//!   `u_s = (c0h + c1h |v|) tanh(E_c / eps)` (a smooth sign, so the torque does not chatter), and
+//!   `dP_hat/dt = -Gamma Y_c^T E_c - sigma (P_hat - P_0)`, `dc0h/dt = gamma3 |E_c| - sigma c0h`,
+//!   `dc1h/dt = gamma4 |v| |E_c| - sigma c1h`: the sigma (leakage) terms keep the estimates from
+//!   drifting under noise, at the price of a small bias towards the nominal values; `P_hat` is also
+//!   projected onto a bounded interval around the nominal values.
+
+use super::dynamics::MassParams;
+use super::robot::{Geometry, Pose, wrap};
+use super::scenario::ControlParams;
+use glam::DVec2;
+
+/// Eq 19's error in the robot frame: `x_E = cos(theta) dx + sin(theta) dy`,
+/// `y_E = -sin(theta) dx + cos(theta) dy`, `theta_E = wrap(theta_w - theta)`.
+pub fn tracking_error(robot: Pose, waypoint: DVec2, theta_w: f64) -> [f64; 3] {
+    let (dx, dy) = (waypoint.x - robot.x, waypoint.y - robot.y);
+    let (s, c) = robot.theta.sin_cos();
+    [c * dx + s * dy, -s * dx + c * dy, wrap(theta_w - robot.theta)]
+}
+
+/// Eq 20 (Kanayama): (v_f, omega_f) from the error and the reference (v_w, omega_w). Not saturated.
+pub fn kanayama(err: [f64; 3], v_w: f64, omega_w: f64, k1: f64, k2: f64, k3: f64) -> (f64, f64) {
+    let [xe, ye, te] = err;
+    (v_w * te.cos() + k1 * xe, omega_w + k2 * v_w * ye + k3 * te.sin())
+}
+
+/// The kinematic estimates a1h (of 1/r) and a2h (of L/(2r)) and their projection interval.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct KinematicEstimates {
+    pub a1: f64,
+    pub a2: f64,
+    pub a1_bounds: (f64, f64),
+    pub a2_bounds: (f64, f64),
+}
+
+impl KinematicEstimates {
+    pub fn nominal(g: Geometry, bound: f64) -> Self {
+        let a1 = 1.0 / g.wheel_radius;
+        let a2 = g.separation / (2.0 * g.wheel_radius);
+        Self {
+            a1,
+            a2,
+            a1_bounds: (a1 * (1.0 - bound), a1 * (1.0 + bound)),
+            a2_bounds: (a2 * (1.0 - bound), a2 * (1.0 + bound)),
+        }
+    }
+
+    /// Eq 22: wheel speed commands [w_rc, w_lc] for (v_f, omega_f).
+    pub fn wheel_commands(&self, v_f: f64, omega_f: f64) -> [f64; 2] {
+        [self.a1 * v_f + self.a2 * omega_f, self.a1 * v_f - self.a2 * omega_f]
+    }
+
+    /// Eq 25 with projection: one Euler step of the adaptation laws.
+    pub fn adapt(&mut self, err: [f64; 3], v_f: f64, omega_f: f64, gamma1: f64, gamma2: f64, k2: f64, dt: f64) {
+        let [xe, _, te] = err;
+        self.a1 = (self.a1 + dt * gamma1 * xe * v_f).clamp(self.a1_bounds.0, self.a1_bounds.1);
+        if k2 > 0.0 {
+            self.a2 = (self.a2 + dt * gamma2 * omega_f * te.sin() / k2).clamp(self.a2_bounds.0, self.a2_bounds.1);
+        }
+    }
+}
+
+/// The torque-layer estimates are projected onto `nominal +- P_BOUND |nominal|` (the plant's masses and
+/// inertias may be up to 10x the nominal ones).
+pub const P_BOUND: f64 = 10.0;
+
+/// State of the adaptive torque layer of one robot.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct TorqueLayer {
+    /// Estimate of P = [M11, M12, (r^2/L) m_c d_c].
+    pub p_hat: [f64; 3],
+    /// The nominal P the leakage pulls towards.
+    pub p_nominal: [f64; 3],
+    pub c0: f64,
+    pub c1: f64,
+    /// Previous wheel speed command, for its derivative.
+    pub prev_command: Option<[f64; 2]>,
+}
+
+impl TorqueLayer {
+    pub fn new(nominal: &MassParams) -> Self {
+        let p = nominal.p();
+        Self {
+            p_hat: p,
+            p_nominal: p,
+            c0: 0.0,
+            c1: 0.0,
+            prev_command: None,
+        }
+    }
+
+    /// Eq 30 as the plant integrator needs it: returns `(rest, damping)` with the torque on wheel i
+    /// `tau_i(w') = rest_i - damping_i w'_i` as a function of the wheel speed `w'` at the end of the step.
+    ///
+    /// The feedback parts (`-K_d E_c` and the smooth sign of `u_s`, linearised about the current error)
+    /// are handed to the plant to integrate implicitly (see `dynamics::step_wheels`): a wheel's inertia is
+    /// of order 1e-3 kg m^2, so any explicit torque feedback at the planner's 100 Hz would be unstable,
+    /// where a real robot closes this loop at a kHz. Also advances the adaptation laws (eq 33) by dt.
+    pub fn torque_terms(
+        &mut self,
+        c: &ControlParams,
+        command: [f64; 2],
+        wheels: [f64; 2],
+        thetadot: f64,
+        dt: f64,
+    ) -> ([f64; 2], [f64; 2]) {
+        let dv = match self.prev_command {
+            Some(prev) => [(command[0] - prev[0]) / dt, (command[1] - prev[1]) / dt],
+            None => [0.0, 0.0],
+        };
+        self.prev_command = Some(command);
+        let e = [wheels[0] - command[0], wheels[1] - command[1]];
+        // Y_c (eq 31).
+        let y = [[dv[0], dv[1], thetadot * command[1]], [dv[1], dv[0], -thetadot * command[0]]];
+        let yp = [
+            y[0][0] * self.p_hat[0] + y[0][1] * self.p_hat[1] + y[0][2] * self.p_hat[2],
+            y[1][0] * self.p_hat[0] + y[1][1] * self.p_hat[1] + y[1][2] * self.p_hat[2],
+        ];
+        let speed = (wheels[0] * wheels[0] + wheels[1] * wheels[1]).sqrt();
+        let e_norm = (e[0] * e[0] + e[1] * e[1]).sqrt();
+        let gain = self.c0 + self.c1 * speed;
+        let mut rest = [0.0; 2];
+        let mut damping = [0.0; 2];
+        for i in 0..2 {
+            let th = (e[i] / c.sign_eps).tanh();
+            let slope = gain * (1.0 - th * th) / c.sign_eps;
+            rest[i] = c.k_d * command[i] + yp[i] - gain * th + slope * wheels[i];
+            damping[i] = c.k_d + slope;
+        }
+        // Adaptation (eq 33) with leakage and projection.
+        for (k, p_hat) in self.p_hat.iter_mut().enumerate() {
+            let yte = y[0][k] * e[0] + y[1][k] * e[1];
+            let nominal = self.p_nominal[k];
+            let bound = P_BOUND * nominal.abs() + 1e-9;
+            *p_hat = (*p_hat + dt * (-c.gamma_p * yte - c.leakage * (*p_hat - nominal))).clamp(nominal - bound, nominal + bound);
+        }
+        self.c0 = (self.c0 + dt * (c.gamma3 * e_norm - c.leakage * self.c0)).clamp(0.0, C0_MAX);
+        self.c1 = (self.c1 + dt * (c.gamma4 * speed * e_norm - c.leakage * self.c1)).clamp(0.0, C1_MAX);
+        (rest, damping)
+    }
+}
+
+/// Upper bounds of the robust gains c0 (N m) and c1 (N m s/rad): the projection that keeps them finite.
+pub const C0_MAX: f64 = 2.0;
+pub const C1_MAX: f64 = 0.2;
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::sim::dynamics::step_wheels;
+    use crate::sim::scenario::RobotParams;
+
+    #[test]
+    fn error_transform_rotates_into_the_robot_frame() {
+        // Robot at (1, 1) facing +y; waypoint 2 m ahead and 1 m to its left (i.e. at (0, 3)).
+        let e = tracking_error(Pose::new(1.0, 1.0, std::f64::consts::FRAC_PI_2), DVec2::new(0.0, 3.0), 0.0);
+        assert!((e[0] - 2.0).abs() < 1e-12 && (e[1] - 1.0).abs() < 1e-12);
+        assert!((e[2] + std::f64::consts::FRAC_PI_2).abs() < 1e-12);
+    }
+
+    #[test]
+    fn kanayama_commands_match_eq_20() {
+        let (v, w) = kanayama([0.5, -0.2, 0.3], 0.4, 0.1, 2.0, 6.0, 4.0);
+        assert!((v - (0.4 * 0.3f64.cos() + 1.0)).abs() < 1e-12);
+        assert!((w - (0.1 + 6.0 * 0.4 * -0.2 + 4.0 * 0.3f64.sin())).abs() < 1e-12);
+    }
+
+    #[test]
+    fn adaptive_estimates_stay_in_their_bounds() {
+        let g = Geometry { wheel_radius: 0.035, separation: 0.23 };
+        let mut k = KinematicEstimates::nominal(g, 0.5);
+        for i in 0..10_000 {
+            let s = if i % 2000 < 1000 { 1.0 } else { -1.0 };
+            k.adapt([5.0 * s, 0.0, 1.2 * s], 3.0, 2.0 * s, 1e3, 1e3, 6.0, 0.01);
+            assert!(k.a1 >= k.a1_bounds.0 && k.a1 <= k.a1_bounds.1);
+            assert!(k.a2 >= k.a2_bounds.0 && k.a2 <= k.a2_bounds.1);
+        }
+        assert!(k.a1 == k.a1_bounds.0 || k.a1 == k.a1_bounds.1, "large gains saturate at a bound");
+    }
+
+    #[test]
+    fn torque_layer_drives_wheel_speed_error_to_zero_with_mismatched_plant() {
+        let r = RobotParams::default();
+        let nominal = MassParams::nominal(&r);
+        // True robot: 60% heavier, 2x the inertia, constant disturbance torque.
+        let plant = MassParams {
+            m_c: nominal.m_c * 1.6,
+            m_w: nominal.m_w * 1.6,
+            i_c: nominal.i_c * 2.0,
+            i_w: nominal.i_w * 2.0,
+            i_m: nominal.i_m * 2.0,
+            ..nominal
+        };
+        let c = ControlParams::default();
+        let mut layer = TorqueLayer::new(&nominal);
+        let dt = 0.01;
+        let mut w = [0.0, 0.0];
+        let mut last_err = 0.0;
+        for i in 0..3000 {
+            let t = i as f64 * dt;
+            // A smooth, changing wheel speed command.
+            let cmd = [8.0 + 4.0 * (0.5 * t).sin(), 8.0 - 4.0 * (0.5 * t).sin()];
+            let g = Geometry { wheel_radius: plant.wheel_radius, separation: plant.separation };
+            let thetadot = g.body_speeds(w).1;
+            let (rest, damping) = layer.torque_terms(&c, cmd, w, thetadot, dt);
+            w = step_wheels(&plant, w, thetadot, damping, rest, [0.02, 0.02], dt);
+            last_err = ((w[0] - cmd[0]).powi(2) + (w[1] - cmd[1]).powi(2)).sqrt();
+            assert!(w[0].is_finite() && w[1].is_finite());
+        }
+        // Starting from 8 rad/s of error, the layer tracks within 0.3 rad/s despite the mismatch and the
+        // disturbance (a plain P loop with the same K_d would sit at tau_d / K_d ~ 0.07 plus lag).
+        assert!(last_err < 0.3, "wheel speed error {last_err} rad/s");
+    }
+}

@@ -1,0 +1,100 @@
+//! The VRc formation (eq 9-11, SPEC 3): a virtual centre a distance `a` behind the leader, followers on
+//! the regular (N+1)-gon of circumradius `a` around it, and the column used when a gap is too narrow.
+
+use glam::DVec2;
+use std::f64::consts::TAU;
+
+/// Eq 9: the VRc, `a` behind the leader at `p_l` with heading reference `phi`.
+pub fn vrc(p_l: DVec2, phi: f64, a: f64) -> DVec2 {
+    p_l - a * DVec2::new(phi.cos(), phi.sin())
+}
+
+/// Angle of slot `k` (1-based) around the VRc, relative to the leader's direction: 2 pi k / (N+1).
+pub fn slot_angle(k: usize, n: usize) -> f64 {
+    TAU * k as f64 / (n + 1) as f64
+}
+
+/// Eq 10-11 generalised: slot `k` (1-based) of `n` followers,
+/// `VRc + a (cos(phi + 2 pi k/(N+1)), sin(...))`. For N = 2, slot 1 is the left one (+120 deg) and slot 2
+/// the right one (-120 deg).
+pub fn slot(p_l: DVec2, phi: f64, a: f64, k: usize, n: usize) -> DVec2 {
+    let ang = phi + slot_angle(k, n);
+    vrc(p_l, phi, a) + a * DVec2::new(ang.cos(), ang.sin())
+}
+
+/// Column slot `k` (1-based): single file behind the leader, `spacing` apart.
+pub fn column_slot(p_l: DVec2, phi: f64, spacing: f64, k: usize) -> DVec2 {
+    p_l - spacing * k as f64 * DVec2::new(phi.cos(), phi.sin())
+}
+
+/// Centre-to-centre spacing of the column: `formation.column_spacing`, or by default
+/// `2 radius + 2 margin + 0.1` m.
+pub fn column_spacing(f: &crate::sim::scenario::FormationParams, radius: f64) -> f64 {
+    if f.column_spacing > 0.0 { f.column_spacing } else { 2.0 * radius + 2.0 * f.margin + 0.1 }
+}
+
+/// How far the formation reaches to each side of the leader's heading line, per metre of `a`:
+/// (left, right). For N = 2 both are sin(120 deg) = sqrt(3)/2, so the follower spread is a sqrt(3).
+pub fn lateral_extent(n: usize) -> (f64, f64) {
+    (1..=n).fold((0.0f64, 0.0f64), |(l, r), k| {
+        let s = slot_angle(k, n).sin();
+        (l.max(s), r.max(-s))
+    })
+}
+
+/// Smallest `a` at which neighbouring polygon vertices (side 2 a sin(pi/(N+1))) are `2 radius + margin`
+/// apart centre to centre: condition 1, robots must not overlap.
+pub fn a_no_overlap(n: usize, radius: f64, margin: f64) -> f64 {
+    (2.0 * radius + margin) / (2.0 * (std::f64::consts::PI / (n + 1) as f64).sin())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use std::f64::consts::PI;
+
+    #[test]
+    fn two_followers_make_the_papers_equilateral_triangle() {
+        let l = DVec2::new(0.0, 2.0);
+        let phi = PI / 2.0;
+        let a = 1.0;
+        let f1 = slot(l, phi, a, 1, 2);
+        let f2 = slot(l, phi, a, 2, 2);
+        let side = 3f64.sqrt();
+        assert!((l.distance(f1) - side).abs() < 1e-12);
+        assert!((l.distance(f2) - side).abs() < 1e-12);
+        assert!((f1.distance(f2) - side).abs() < 1e-12);
+        // 60 degrees at the leader.
+        let ang = (f1 - l).angle_to(f2 - l).abs();
+        assert!((ang - PI / 3.0).abs() < 1e-12);
+        // Follower 1 is on the left of a leader heading north.
+        assert!(f1.x < l.x && f2.x > l.x);
+        // a = 0.55 gives the paper's 0.95 m.
+        assert!((l.distance(slot(l, phi, 0.55, 1, 2)) - 0.9526).abs() < 1e-3);
+        let (left, right) = lateral_extent(2);
+        assert!((left + right - side).abs() < 1e-12);
+    }
+
+    #[test]
+    fn n_followers_sit_on_a_regular_polygon() {
+        for n in [1, 3, 5, 8] {
+            let l = DVec2::new(1.0, -1.0);
+            let (phi, a) = (0.7, 1.3);
+            let c = vrc(l, phi, a);
+            let mut pts = vec![l];
+            pts.extend((1..=n).map(|k| slot(l, phi, a, k, n)));
+            let side = 2.0 * a * (PI / (n + 1) as f64).sin();
+            for i in 0..pts.len() {
+                assert!((pts[i].distance(c) - a).abs() < 1e-12, "circumradius");
+                let j = (i + 1) % pts.len();
+                assert!((pts[i].distance(pts[j]) - side).abs() < 1e-12, "n={n} side {i}-{j}");
+            }
+        }
+    }
+
+    #[test]
+    fn no_overlap_bound_makes_sides_two_radii_plus_margin() {
+        let a = a_no_overlap(2, 0.15, 0.05);
+        assert!((a * 3f64.sqrt() - 0.35).abs() < 1e-12);
+    }
+}

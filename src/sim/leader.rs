@@ -1,0 +1,104 @@
+//! The leader's path (SPEC 10): a polyline with a carrot point moving along it at the leader's speed,
+//! never more than `lookahead` ahead of the leader's projection on the path.
+
+use glam::DVec2;
+
+/// A polyline parametrised by arc length.
+#[derive(Clone, Debug)]
+pub struct Path {
+    pub points: Vec<DVec2>,
+    /// Cumulative arc length at each point, m.
+    cumulative: Vec<f64>,
+}
+
+impl Path {
+    /// The path from `start` through `points` (a first point equal to `start` is not repeated).
+    pub fn new(start: DVec2, points: &[[f64; 2]]) -> Self {
+        let mut pts = vec![start];
+        for p in points {
+            let q = DVec2::new(p[0], p[1]);
+            if q.distance(*pts.last().expect("pts starts non-empty")) > 1e-9 {
+                pts.push(q);
+            }
+        }
+        let mut cumulative = Vec::with_capacity(pts.len());
+        let mut s = 0.0;
+        cumulative.push(0.0);
+        for w in pts.windows(2) {
+            s += w[0].distance(w[1]);
+            cumulative.push(s);
+        }
+        Self { points: pts, cumulative }
+    }
+
+    pub fn length(&self) -> f64 {
+        *self.cumulative.last().expect("a path has at least one point")
+    }
+
+    pub fn end(&self) -> DVec2 {
+        *self.points.last().expect("a path has at least one point")
+    }
+
+    fn segment_at(&self, s: f64) -> usize {
+        let i = self.cumulative.partition_point(|&c| c <= s);
+        i.clamp(1, self.points.len().max(2) - 1) - 1
+    }
+
+    /// The point at arc length `s` (clamped to the path).
+    pub fn point_at(&self, s: f64) -> DVec2 {
+        if self.points.len() == 1 {
+            return self.points[0];
+        }
+        let s = s.clamp(0.0, self.length());
+        let i = self.segment_at(s);
+        let (a, b) = (self.points[i], self.points[i + 1]);
+        let len = self.cumulative[i + 1] - self.cumulative[i];
+        a + (b - a) * ((s - self.cumulative[i]) / len).clamp(0.0, 1.0)
+    }
+
+    /// Unit tangent at arc length `s` (the last segment's direction at the end).
+    pub fn tangent_at(&self, s: f64) -> Option<DVec2> {
+        if self.points.len() == 1 {
+            return None;
+        }
+        let i = self.segment_at(s.clamp(0.0, self.length()));
+        (self.points[i + 1] - self.points[i]).try_normalize()
+    }
+
+    /// Arc length of the point of the path nearest to `p`, searched from `s_hint - window` to
+    /// `s_hint + window` so a path that crosses itself is followed in order.
+    pub fn project(&self, p: DVec2, s_hint: f64, window: f64) -> f64 {
+        let mut best = (f64::INFINITY, s_hint);
+        for i in 0..self.points.len().saturating_sub(1) {
+            let (c0, c1) = (self.cumulative[i], self.cumulative[i + 1]);
+            if c1 < s_hint - window || c0 > s_hint + window {
+                continue;
+            }
+            let (a, b) = (self.points[i], self.points[i + 1]);
+            let ab = b - a;
+            let t = ((p - a).dot(ab) / ab.length_squared()).clamp(0.0, 1.0);
+            let d = p.distance(a + ab * t);
+            if d < best.0 {
+                best = (d, c0 + t * (c1 - c0));
+            }
+        }
+        best.1
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn arc_length_queries() {
+        let p = Path::new(DVec2::ZERO, &[[0.0, 0.0], [0.0, 2.0], [3.0, 2.0]]);
+        assert_eq!(p.points.len(), 3);
+        assert!((p.length() - 5.0).abs() < 1e-12);
+        assert!((p.point_at(1.0) - DVec2::new(0.0, 1.0)).length() < 1e-12);
+        assert!((p.point_at(3.0) - DVec2::new(1.0, 2.0)).length() < 1e-12);
+        assert!((p.point_at(99.0) - DVec2::new(3.0, 2.0)).length() < 1e-12);
+        assert!((p.tangent_at(4.0).unwrap() - DVec2::X).length() < 1e-12);
+        assert!((p.project(DVec2::new(2.0, 2.5), 3.0, 10.0) - 4.0).abs() < 1e-12);
+    }
+}

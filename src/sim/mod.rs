@@ -1,0 +1,930 @@
+//! The simulation core: a [`World`] built from a validated [`Scenario`], advanced only by
+//! [`World::step`]. Pure Rust on glam + parry2d + rand; no GPU, window, UI or wall clock.
+//!
+//! One step (SPEC 1-10), in order:
+//! 1. each team's leader senses obstacles and the formation size `a` follows what the gaps allow
+//!    (`sizing`), rate-limited, with the column fallback or a stop when nothing fits;
+//! 2. the VRc and the slots are placed (`formation`) and followers are (re)assigned to slots
+//!    (`switching`); the leader's carrot advances along its path (`leader`), slowed when followers lag;
+//! 3. every robot's target gets the potential field's repulsion (`potential`) and becomes a safe
+//!    waypoint, which Kanayama tracking turns into (v, omega) and the kinematic layer into wheel
+//!    commands (`control`);
+//! 4. the plant follows: instantly (`kinematic`, `adaptive`) or through the dynamic model and the
+//!    adaptive torque layer (`dynamic`); wheel slip moves the true pose while the encoders move the
+//!    estimate (`robot`);
+//! 5. collisions, separations and formation error are measured on the true poses.
+//!
+//! Controllers see the pose named by `noise.localization`: every robot's estimate (shared with its team,
+//! as over the paper's network) or the true one. The leader's heading reference `phi_L` is its own
+//! (seen) heading, unsmoothed: it is already smooth (rate- and acceleration-limited) and so never lags a
+//! turn on the spot.
+
+pub mod control;
+pub mod dynamics;
+pub mod formation;
+pub mod leader;
+pub mod obstacles;
+pub mod potential;
+pub mod robot;
+pub mod scenario;
+pub mod sizing;
+pub mod spatial;
+pub mod switching;
+pub mod telemetry;
+
+use control::{KinematicEstimates, TorqueLayer};
+use dynamics::MassParams;
+use leader::Path;
+use obstacles::ObstacleSet;
+pub use glam::DVec2;
+use rand::SeedableRng;
+use rand::rngs::StdRng;
+use rand_distr::{Distribution, Normal};
+use robot::{Geometry, Pose, wrap};
+pub use scenario::{ControlLevel, Localization, Scenario, ScenarioError, Switching};
+use sizing::Constriction;
+use spatial::Grid;
+
+/// Sim time between two trail points, s.
+pub const TRAIL_INTERVAL: f64 = 0.1;
+/// Most trail points kept per robot (60 s of history), so memory stays bounded on long runs.
+pub const TRAIL_LENGTH: usize = 600;
+
+/// After the last leader arrives, the run waits at most this long for the formation to settle, s.
+pub const SETTLE_TIMEOUT: f64 = 20.0;
+
+/// Clearance at which the speed governor stops a robot heading straight at an object, m.
+pub const GOVERNOR_STOP: f64 = 0.02;
+
+/// A robot's place in its team.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Role {
+    Leader,
+    /// 0-based follower index within the team (follower k+1 of the paper).
+    Follower(usize),
+}
+
+/// One robot: true and estimated state, what it is aiming at, and its controllers' state.
+#[derive(Clone, Debug)]
+pub struct Robot {
+    pub team: usize,
+    pub role: Role,
+    /// True pose.
+    pub pose: Pose,
+    /// Dead-reckoned pose.
+    pub estimate: Pose,
+    /// Wheel angular speeds [right, left], rad/s.
+    pub wheels: [f64; 2],
+    /// True body speeds of the last step.
+    pub v: f64,
+    pub omega: f64,
+    /// Commanded body speeds (v_f m/s, omega_f rad/s) after saturation.
+    pub command: (f64, f64),
+    pub wheel_command: [f64; 2],
+    /// Wheel torques [right, left], N m (dynamic level; 0 otherwise).
+    pub torque: [f64; 2],
+    /// Where the formation wants it (its slot, or the leader's carrot).
+    pub target: DVec2,
+    /// The safe waypoint it tracks.
+    pub waypoint: DVec2,
+    pub force_attractive: DVec2,
+    pub force_repulsive: DVec2,
+    /// Tracking error (x_E, y_E, theta_E) to the waypoint, m, m, rad.
+    pub error: [f64; 3],
+    /// Assigned slot (1-based); 0 for a leader.
+    pub slot: usize,
+    /// Distance from the true pose to the slot placed on the leader's true pose, m (0 for leaders).
+    pub slot_error: f64,
+    /// Distance from the pose the controllers see to the slot they aim at, m (0 for leaders): the error
+    /// the controllers can correct; `slot_error` adds the dead-reckoning drift no controller can see.
+    pub slot_error_seen: f64,
+    pub kinematic: KinematicEstimates,
+    pub torque_layer: TorqueLayer,
+    /// Distance driven (true), m.
+    pub path_length: f64,
+    /// In a local-minimum escape (SPEC 5).
+    pub escaping: bool,
+    /// Past true positions, one every `TRAIL_INTERVAL` s, at most `TRAIL_LENGTH` (oldest first).
+    pub trail: std::collections::VecDeque<DVec2>,
+    ref_velocity: DVec2,
+    ref_heading: Option<f64>,
+    ref_omega: f64,
+    prev_target: Option<DVec2>,
+    stuck_time: f64,
+    escape_time: f64,
+    escape_sign: f64,
+}
+
+/// What a team is doing about the gaps ahead.
+#[derive(Clone, Debug, PartialEq)]
+pub enum TeamMode {
+    /// The polygon formation, possibly shrunk.
+    Formation,
+    /// Followers in single file behind the leader (a gap below the minimal size).
+    Column,
+    /// The leader stopped before a gap nothing fits through; the reason.
+    Blocked(String),
+}
+
+/// One formation: leader, followers, the VRc and its size.
+#[derive(Clone, Debug)]
+pub struct Team {
+    pub name: String,
+    /// Robot indices.
+    pub leader: usize,
+    pub followers: Vec<usize>,
+    pub path: Path,
+    /// Arc length of the carrot and of the leader's projection on the path, m.
+    pub s_carrot: f64,
+    pub s_projection: f64,
+    /// Current and target formation size, m.
+    pub a: f64,
+    pub a_target: f64,
+    /// Smallest allowed `a` (scenario `a_min` and condition 1), m.
+    pub a_floor: f64,
+    /// Leader heading reference phi_L, rad.
+    pub phi: f64,
+    pub vrc: DVec2,
+    /// Slot positions, `slots[k-1]` for slot k (seen frame).
+    pub slots: Vec<DVec2>,
+    pub assignment: switching::Assignment,
+    /// 0 = polygon, 1 = column; blended at a limited rate.
+    pub column_blend: f64,
+    pub constrictions: Vec<Constriction>,
+    /// This step's measuring stations (point, direction) along the path ahead.
+    pub stations: Vec<(DVec2, DVec2)>,
+    pub mode: TeamMode,
+    /// Obstacles the leader currently senses (indices).
+    pub sensed: Vec<usize>,
+    /// Fraction of the cruise speed the leader drives at (lag slowdown).
+    pub speed_fraction: f64,
+    pub arrived_at: Option<f64>,
+    pub switch_count: usize,
+}
+
+/// A switch of slot assignment (telemetry event).
+#[derive(Clone, Debug, PartialEq)]
+pub struct SwitchEvent {
+    pub time: f64,
+    pub team: usize,
+    pub slots: Vec<usize>,
+}
+
+/// Why a run ended.
+#[derive(Clone, Debug, PartialEq)]
+pub enum StopReason {
+    GoalReached,
+    Duration,
+    Blocked(String),
+}
+
+impl StopReason {
+    pub fn code(&self) -> &'static str {
+        match self {
+            Self::GoalReached => "goal_reached",
+            Self::Duration => "duration",
+            Self::Blocked(_) => "blocked",
+        }
+    }
+}
+
+/// Running totals the summary is built from (true poses).
+#[derive(Clone, Debug)]
+pub struct Stats {
+    pub collisions_robot_robot: usize,
+    pub collisions_robot_obstacle: usize,
+    /// Smallest surface-to-surface distance between two robots seen so far, m.
+    pub min_separation: f64,
+    /// Smallest distance from a robot's body to an obstacle seen so far, m.
+    pub min_clearance: f64,
+    pub formed_at: Option<f64>,
+    pub formation_error_sq_sum: f64,
+    pub formation_error_samples: usize,
+    pub formation_error_max: f64,
+    pub a_min_reached: f64,
+    contacts_rr: Vec<(u32, u32)>,
+    contacts_ro: Vec<(u32, u32)>,
+}
+
+/// The whole simulation state.
+pub struct World {
+    pub scenario: Scenario,
+    pub robots: Vec<Robot>,
+    pub teams: Vec<Team>,
+    pub obstacles: ObstacleSet,
+    pub time: f64,
+    pub steps: u64,
+    pub stats: Stats,
+    pub switch_events: Vec<SwitchEvent>,
+    pub stop: Option<StopReason>,
+    nominal_geometry: Geometry,
+    plant_geometry: Geometry,
+    plant_mass: MassParams,
+    rng: StdRng,
+    noise: Option<Normal<f64>>,
+    grid: Grid,
+    seen: Vec<Pose>,
+    positions: Vec<DVec2>,
+    settle_since: Option<f64>,
+}
+
+impl World {
+    /// A world at t = 0 from a scenario; the scenario is validated first.
+    pub fn new(scenario: Scenario) -> Result<Self, ScenarioError> {
+        scenario.validate(if scenario.name.is_empty() { "scenario" } else { &scenario.name })?;
+        Ok(Self::new_unchecked(scenario))
+    }
+
+    fn new_unchecked(scenario: Scenario) -> Self {
+        let rp = &scenario.robot;
+        let nominal_geometry = Geometry {
+            wheel_radius: rp.wheel_radius,
+            separation: rp.wheel_separation,
+        };
+        let pl = &scenario.plant;
+        let plant_geometry = Geometry {
+            wheel_radius: rp.wheel_radius * pl.wheel_radius_scale,
+            separation: rp.wheel_separation * pl.wheel_separation_scale,
+        };
+        let nominal_mass = MassParams::nominal(rp);
+        let plant_mass = MassParams {
+            wheel_radius: plant_geometry.wheel_radius,
+            separation: plant_geometry.separation,
+            m_c: nominal_mass.m_c * pl.mass_scale,
+            m_w: nominal_mass.m_w * pl.mass_scale,
+            i_c: nominal_mass.i_c * pl.inertia_scale,
+            i_w: nominal_mass.i_w * pl.inertia_scale,
+            i_m: nominal_mass.i_m * pl.inertia_scale,
+            d_c: nominal_mass.d_c,
+        };
+        let f = &scenario.formation;
+        let mut robots = Vec::with_capacity(scenario.robot_count());
+        let mut teams = Vec::with_capacity(scenario.teams.len());
+        let new_robot = |team: usize, role: Role, p: [f64; 3]| {
+            let pose = Pose::new(p[0], p[1], p[2]);
+            Robot {
+                team,
+                role,
+                pose,
+                estimate: pose,
+                wheels: [0.0; 2],
+                v: 0.0,
+                omega: 0.0,
+                command: (0.0, 0.0),
+                wheel_command: [0.0; 2],
+                torque: [0.0; 2],
+                target: pose.pos(),
+                waypoint: pose.pos(),
+                force_attractive: DVec2::ZERO,
+                force_repulsive: DVec2::ZERO,
+                error: [0.0; 3],
+                slot: 0,
+                slot_error: 0.0,
+                slot_error_seen: 0.0,
+                kinematic: KinematicEstimates::nominal(nominal_geometry, scenario.control.estimate_bound),
+                torque_layer: TorqueLayer::new(&nominal_mass),
+                path_length: 0.0,
+                escaping: false,
+                trail: std::collections::VecDeque::from([pose.pos()]),
+                ref_velocity: DVec2::ZERO,
+                ref_heading: None,
+                ref_omega: 0.0,
+                prev_target: None,
+                stuck_time: 0.0,
+                escape_time: 0.0,
+                escape_sign: 1.0,
+            }
+        };
+        for (ti, t) in scenario.teams.iter().enumerate() {
+            let leader = robots.len();
+            robots.push(new_robot(ti, Role::Leader, t.leader));
+            let n = t.followers.len();
+            let followers: Vec<usize> = (0..n)
+                .map(|k| {
+                    let mut r = new_robot(ti, Role::Follower(k), t.followers[k]);
+                    r.slot = k + 1;
+                    robots.push(r);
+                    robots.len() - 1
+                })
+                .collect();
+            let phi = wrap(t.leader[2]);
+            let start = DVec2::new(t.leader[0], t.leader[1]);
+            teams.push(Team {
+                name: if t.name.is_empty() { format!("team {}", ti + 1) } else { t.name.clone() },
+                leader,
+                followers,
+                path: Path::new(start, &t.path),
+                s_carrot: 0.0,
+                s_projection: 0.0,
+                a: f.a,
+                a_target: f.a,
+                a_floor: f.a_min.max(formation::a_no_overlap(n, rp.radius, f.margin)),
+                phi,
+                vrc: formation::vrc(start, phi, f.a),
+                slots: (1..=n).map(|k| formation::slot(start, phi, f.a, k, n)).collect(),
+                assignment: switching::Assignment::identity(n, phi),
+                column_blend: 0.0,
+                constrictions: Vec::new(),
+                stations: Vec::new(),
+                mode: TeamMode::Formation,
+                sensed: Vec::new(),
+                speed_fraction: 1.0,
+                arrived_at: None,
+                switch_count: 0,
+            });
+        }
+        let noise = (scenario.noise.wheel_sigma > 0.0)
+            .then(|| Normal::new(scenario.noise.wheel_mean, scenario.noise.wheel_sigma).expect("sigma validated finite and > 0"));
+        let obstacles = ObstacleSet::new(&scenario.obstacles);
+        let n = robots.len();
+        let mut w = Self {
+            rng: StdRng::seed_from_u64(scenario.seed),
+            scenario,
+            robots,
+            teams,
+            obstacles,
+            time: 0.0,
+            steps: 0,
+            stats: Stats {
+                collisions_robot_robot: 0,
+                collisions_robot_obstacle: 0,
+                min_separation: f64::INFINITY,
+                min_clearance: f64::INFINITY,
+                formed_at: None,
+                formation_error_sq_sum: 0.0,
+                formation_error_samples: 0,
+                formation_error_max: 0.0,
+                a_min_reached: f64::INFINITY,
+                contacts_rr: Vec::new(),
+                contacts_ro: Vec::new(),
+            },
+            switch_events: Vec::new(),
+            stop: None,
+            nominal_geometry,
+            plant_geometry,
+            plant_mass,
+            noise,
+            grid: Grid::new(1.0),
+            seen: Vec::with_capacity(n),
+            positions: Vec::with_capacity(n),
+            settle_since: None,
+        };
+        w.stats.a_min_reached = w.teams.iter().map(|t| t.a).fold(f64::INFINITY, f64::min);
+        w.measure();
+        w
+    }
+
+    /// Applies new tunable values without a reset (gains, noise, rates, sizes): the live-tuning path.
+    /// Values that change the scene's structure (teams, robots, obstacles) are not taken; rebuild the
+    /// World for those. The new scenario is validated first.
+    pub fn retune(&mut self, scenario: &Scenario) -> Result<(), ScenarioError> {
+        scenario.validate("tuned scenario")?;
+        let mut s = scenario.clone();
+        s.teams = self.scenario.teams.clone();
+        s.obstacles = self.scenario.obstacles.clone();
+        let rp = &s.robot;
+        for t in &mut self.teams {
+            let n = t.followers.len();
+            t.a_floor = s.formation.a_min.max(formation::a_no_overlap(n, rp.radius, s.formation.margin));
+            t.a = t.a.clamp(t.a_floor.min(s.formation.a), s.formation.a.max(t.a_floor));
+        }
+        self.noise = (s.noise.wheel_sigma > 0.0).then(|| Normal::new(s.noise.wheel_mean, s.noise.wheel_sigma).expect("sigma validated"));
+        self.scenario = s;
+        Ok(())
+    }
+
+    pub fn dt(&self) -> f64 {
+        self.scenario.dt
+    }
+
+    /// Whether the run has ended (goal, duration or blocked).
+    pub fn finished(&self) -> bool {
+        self.stop.is_some()
+    }
+
+    /// The true geometry of the simulated robots (what the adaptive estimates should converge to).
+    pub fn plant_geometry(&self) -> Geometry {
+        self.plant_geometry
+    }
+
+    /// The true P of the torque layer (eq 31).
+    pub fn plant_p(&self) -> [f64; 3] {
+        self.plant_mass.p()
+    }
+
+    /// The pose controllers use for robot `i`.
+    pub fn seen_pose(&self, i: usize) -> Pose {
+        match self.scenario.noise.localization {
+            Localization::Odometry => self.robots[i].estimate,
+            Localization::GroundTruth => self.robots[i].pose,
+        }
+    }
+
+    /// Runs until the scenario's end (goal, blocked or duration).
+    pub fn run_to_end(&mut self) {
+        while !self.finished() {
+            self.step();
+        }
+    }
+
+    /// Advances the simulation by one step of `scenario.dt`. Does nothing once the run has ended.
+    pub fn step(&mut self) {
+        if self.stop.is_some() {
+            return;
+        }
+        let dt = self.scenario.dt;
+        self.seen.clear();
+        for i in 0..self.robots.len() {
+            let p = self.seen_pose(i);
+            self.seen.push(p);
+        }
+        for ti in 0..self.teams.len() {
+            self.update_team(ti, dt);
+        }
+        self.positions.clear();
+        self.positions.extend(self.seen.iter().map(Pose::pos));
+        let rp = &self.scenario.robot;
+        let d0 = self.scenario.potential.d0;
+        self.grid = Grid::new((2.0 * rp.radius + d0).max(0.05));
+        self.grid.rebuild(&self.positions);
+        for i in 0..self.robots.len() {
+            self.control_robot(i, dt);
+        }
+        for i in 0..self.robots.len() {
+            self.move_robot(i, dt);
+        }
+        self.time = (self.steps + 1) as f64 * dt;
+        self.steps += 1;
+        let every = (TRAIL_INTERVAL / dt).round().max(1.0) as u64;
+        if self.steps % every == 0 {
+            for r in &mut self.robots {
+                if r.trail.len() == TRAIL_LENGTH {
+                    r.trail.pop_front();
+                }
+                r.trail.push_back(r.pose.pos());
+            }
+        }
+        self.measure();
+        self.check_stop();
+    }
+
+    fn update_team(&mut self, ti: usize, dt: f64) {
+        let s = &self.scenario;
+        let f = &s.formation;
+        let rp = &s.robot;
+        let lead = self.teams[ti].leader;
+        let lp = self.seen[lead];
+        let team = &mut self.teams[ti];
+        let n = team.followers.len();
+        team.phi = lp.theta;
+        let heading = lp.heading();
+
+        // 1. Sizing (SPEC 4): stations along the path ahead of the leader's projection.
+        let extent = formation::lateral_extent(n);
+        team.s_projection = team.path.project(lp.pos(), team.s_projection, s.leader.lookahead * 2.0 + 1.0);
+        team.stations.clear();
+        let spacing = s.sensing.station_spacing;
+        let count = (s.sensing.safe_range / spacing).floor() as usize;
+        for k in 0..=count {
+            let at = team.s_projection + k as f64 * spacing;
+            if at > team.path.length() + 1e-9 {
+                break;
+            }
+            let dir = team.path.tangent_at(at).unwrap_or(heading);
+            team.stations.push((team.path.point_at(at), dir));
+        }
+        let input = sizing::SizingInput {
+            leader: lp.pos(),
+            stations: &team.stations,
+            a_nominal: f.a,
+            extent,
+            radius: rp.radius,
+            margin: f.margin,
+            detection_radius: s.sensing.detection_radius,
+            station_spacing: spacing,
+        };
+        sizing::sense(&self.obstacles, &input, &mut team.sensed, &mut team.constrictions);
+        let clear = rp.radius + f.margin;
+        let seen = &self.seen;
+        // Forget a constriction once the leader, every follower and every slot of the full-size formation
+        // are past it: growing the formation moves the slots back, and they must not grow into the gap.
+        let full_slots: Vec<DVec2> = (1..=n).map(|k| formation::slot(lp.pos(), team.phi, f.a, k, n)).collect();
+        team.constrictions.retain(|c| {
+            !(sizing::passed(c, seen[team.leader].pos(), clear)
+                && team.followers.iter().all(|&i| sizing::passed(c, seen[i].pos(), clear))
+                && full_slots.iter().all(|&q| sizing::passed(c, q, clear)))
+        });
+        let need = team.constrictions.iter().map(|c| c.a_req).fold(f.a, f64::min);
+        let narrowest = team.constrictions.iter().map(|c| c.width).fold(f64::INFINITY, f64::min);
+        let robot_width = 2.0 * (rp.radius + f.margin);
+        if !matches!(team.mode, TeamMode::Blocked(_)) {
+            if narrowest < robot_width || (need < team.a_floor && !f.column_fallback) {
+                let c = team
+                    .constrictions
+                    .iter()
+                    .min_by(|a, b| a.width.total_cmp(&b.width))
+                    .expect("a narrowest constriction exists when width is finite");
+                let why = if narrowest < robot_width {
+                    format!(
+                        "gap of {:.3} m at ({:.2}, {:.2}) is narrower than one robot with margins ({robot_width:.3} m)",
+                        c.width, c.point.x, c.point.y
+                    )
+                } else {
+                    format!(
+                        "gap of {:.3} m at ({:.2}, {:.2}) needs a = {:.3} m, below the minimal size {:.3} m, and formation.column_fallback is off",
+                        c.width, c.point.x, c.point.y, need, team.a_floor
+                    )
+                };
+                team.mode = TeamMode::Blocked(why);
+            } else if need < team.a_floor {
+                team.mode = TeamMode::Column;
+            } else {
+                team.mode = TeamMode::Formation;
+            }
+        }
+        team.a_target = need.max(team.a_floor).min(f.a);
+        let da = team.a_target - team.a;
+        team.a += da.clamp(-f.resize_rate * dt, f.restore_rate * dt);
+        let blend_target = if team.mode == TeamMode::Column { 1.0 } else { 0.0 };
+        team.column_blend += (blend_target - team.column_blend).clamp(-dt, dt);
+
+        // 2. VRc, slots, switching (SPEC 3, 9).
+        let col_spacing = formation::column_spacing(f, rp.radius);
+        team.vrc = formation::vrc(lp.pos(), team.phi, team.a);
+        for k in 1..=n {
+            let poly = formation::slot(lp.pos(), team.phi, team.a, k, n);
+            let col = formation::column_slot(lp.pos(), team.phi, col_spacing, k);
+            team.slots[k - 1] = poly.lerp(col, team.column_blend);
+        }
+        let followers: Vec<(DVec2, f64)> = team.followers.iter().map(|&i| (seen[i].pos(), seen[i].theta)).collect();
+        if team.column_blend == 0.0 && team.assignment.update(f, team.phi, self.time, &followers, &team.slots, team.phi) {
+            team.switch_count += 1;
+            self.switch_events.push(SwitchEvent {
+                time: self.time,
+                team: ti,
+                slots: team.assignment.slot_of.clone(),
+            });
+            for &i in &team.followers {
+                // A switch moves the target by a jump: that is no motion to feed forward.
+                self.robots[i].prev_target = None;
+            }
+        } else if team.column_blend > 0.0 {
+            team.assignment.phi_at_assign = team.phi;
+        }
+        for (fi, &ri) in team.followers.iter().enumerate() {
+            self.robots[ri].slot = team.assignment.slot_of[fi];
+        }
+
+        // 3. Leader carrot (SPEC 10).
+        let l = &s.leader;
+        let worst = team
+            .followers
+            .iter()
+            .map(|&i| seen[i].pos().distance(team.slots[self.robots[i].slot - 1]))
+            .fold(0.0, f64::max);
+        team.speed_fraction = if worst <= l.lag_slow {
+            1.0
+        } else {
+            let u = ((worst - l.lag_slow) / (l.lag_stop - l.lag_slow)).min(1.0);
+            1.0 - u * (1.0 - l.min_speed_fraction)
+        };
+        if matches!(team.mode, TeamMode::Blocked(_)) {
+            team.s_carrot = team.s_projection.min(team.s_carrot);
+        } else {
+            let speed = l.speed * team.speed_fraction;
+            team.s_carrot = (team.s_carrot + speed * dt).min(team.s_projection + l.lookahead).min(team.path.length());
+            team.s_carrot = team.s_carrot.max(team.s_projection.min(team.path.length()));
+        }
+        let carrot = team.path.point_at(team.s_carrot);
+        let at_end = team.s_carrot >= team.path.length() - 1e-9;
+        if team.arrived_at.is_none() && at_end && lp.pos().distance(team.path.end()) <= l.goal_tolerance {
+            team.arrived_at = Some(self.time);
+        }
+        let leader = &mut self.robots[lead];
+        leader.target = carrot;
+        let moving = !at_end && !matches!(team.mode, TeamMode::Blocked(_));
+        let tangent = team.path.tangent_at(team.s_carrot);
+        leader.ref_velocity = match (moving, tangent) {
+            (true, Some(tan)) => tan * l.speed * team.speed_fraction,
+            _ => DVec2::ZERO,
+        };
+        for (fi, &ri) in team.followers.iter().enumerate() {
+            let slot = team.assignment.slot_of[fi];
+            self.robots[ri].target = team.slots[slot - 1];
+        }
+    }
+
+    fn control_robot(&mut self, i: usize, dt: f64) {
+        let s = &self.scenario;
+        let pf = &s.potential;
+        let c = &s.control;
+        let rp = &s.robot;
+        let me = self.seen[i];
+        let p = me.pos();
+        let (team_idx, role) = (self.robots[i].team, self.robots[i].role);
+        let target = self.robots[i].target;
+        if role != Role::Leader {
+            self.robots[i].slot_error_seen = p.distance(target);
+        }
+
+        // Potential field (SPEC 5).
+        let f_att = potential::attractive(p, target, pf.k_a, pf.eps);
+        let mut f_rep = DVec2::ZERO;
+        let reach = 2.0 * rp.radius + pf.d0;
+        let positions = &self.positions;
+        let robots = &self.robots;
+        self.grid.for_each_near(p, reach, |j| {
+            if j == i {
+                return;
+            }
+            // A leader leaves room-keeping to its own followers; it still avoids other teams.
+            if role == Role::Leader && robots[j].team == team_idx {
+                return;
+            }
+            let rho = p.distance(positions[j]) - 2.0 * rp.radius;
+            if rho < pf.d0 {
+                f_rep += potential::repulsive(rho, potential::away_from(p, positions[j]), pf.k_r, pf.d0, pf.rho_min);
+            }
+        });
+        self.obstacles.for_each_within(p, pf.d0 + rp.radius, |_, cl| {
+            let rho = cl.signed_distance - rp.radius;
+            let mut away = potential::away_from(p, cl.point);
+            if cl.signed_distance < 0.0 {
+                away = -away;
+            }
+            f_rep += potential::repulsive(rho, away, pf.k_r, pf.d0, pf.rho_min);
+        });
+        let (fwd, back) = self.governor(i, me, f_rep);
+        // Local minima: far from the target yet not moving for `stuck_time` -> slide sideways along the
+        // repulsion's tangent (a fixed side per episode, alternating between episodes) for `stuck_time`.
+        let robot = &mut self.robots[i];
+        let far = p.distance(target) > pf.stuck_distance;
+        if far && robot.v.abs() < 0.05 * rp.max_v && robot.escape_time <= 0.0 {
+            robot.stuck_time += dt;
+        } else {
+            robot.stuck_time = (robot.stuck_time - dt).max(0.0);
+        }
+        if robot.stuck_time > pf.stuck_time {
+            robot.stuck_time = 0.0;
+            robot.escape_time = pf.stuck_time;
+            robot.escape_sign = -robot.escape_sign;
+        }
+        let mut force = f_att + f_rep;
+        robot.escaping = robot.escape_time > 0.0;
+        if robot.escaping {
+            robot.escape_time -= dt;
+            let base = f_rep.try_normalize().or_else(|| f_att.try_normalize()).unwrap_or(DVec2::X);
+            force += base.perp() * robot.escape_sign * f_att.length().max(pf.max_step * 0.5);
+        }
+        let waypoint = potential::safe_waypoint(p, force, pf.max_step);
+        robot.force_attractive = f_att;
+        robot.force_repulsive = f_rep;
+        robot.waypoint = waypoint;
+
+        // Reference motion of the waypoint (SPEC 6): the target's filtered velocity.
+        if role != Role::Leader {
+            let vt = match robot.prev_target {
+                Some(prev) => (target - prev) / dt,
+                None => robot.ref_velocity,
+            };
+            let k = if c.reference_filter > 0.0 { dt / (c.reference_filter + dt) } else { 1.0 };
+            robot.ref_velocity += (vt - robot.ref_velocity) * k;
+        }
+        robot.prev_target = Some(target);
+        let v_w = robot.ref_velocity.length().min(rp.max_v);
+        let hold_heading = match role {
+            Role::Leader => me.theta,
+            Role::Follower(_) => self.teams[team_idx].phi,
+        };
+        let motion_heading = if v_w > c.still_speed { robot.ref_velocity.y.atan2(robot.ref_velocity.x) } else { hold_heading };
+        let omega_w = match robot.ref_heading {
+            Some(prev) if v_w > c.still_speed => {
+                let raw = (wrap(motion_heading - prev) / dt).clamp(-rp.max_omega, rp.max_omega);
+                let k = if c.reference_filter > 0.0 { dt / (c.reference_filter + dt) } else { 1.0 };
+                robot.ref_omega + (raw - robot.ref_omega) * k
+            }
+            _ => 0.0,
+        };
+        robot.ref_omega = omega_w;
+        robot.ref_heading = Some(motion_heading);
+        let to_wp = waypoint - p;
+        let d = to_wp.length();
+        let bearing = to_wp.y.atan2(to_wp.x);
+        let theta_w = if v_w <= c.still_speed {
+            if d > 0.05 { bearing } else { hold_heading }
+        } else if d >= c.far_distance {
+            bearing
+        } else if d > c.far_distance * 0.5 {
+            let u = (d - c.far_distance * 0.5) / (c.far_distance * 0.5);
+            wrap(motion_heading + u * wrap(bearing - motion_heading))
+        } else {
+            motion_heading
+        };
+        let err = control::tracking_error(me, waypoint, theta_w);
+        let (v_raw, om_raw) = control::kanayama(err, v_w, omega_w, c.k1, c.k2, c.k3);
+        let (pv, pom) = robot.command;
+        // Speed governor: nothing ahead closer than d0 is approached faster than its clearance allows,
+        // so a robot whose heading cannot turn away in time slows instead of hitting (SPEC 5's waypoint
+        // alone cannot stop a nonholonomic robot).
+        let mut v_f = v_raw.clamp(-rp.max_v * back, rp.max_v * fwd);
+        let mut om_f = om_raw.clamp(-rp.max_omega, rp.max_omega);
+        if rp.max_accel > 0.0 {
+            v_f = v_f.clamp(pv - rp.max_accel * dt, pv + rp.max_accel * dt);
+        }
+        if rp.max_alpha > 0.0 {
+            om_f = om_f.clamp(pom - rp.max_alpha * dt, pom + rp.max_alpha * dt);
+        }
+        robot.error = err;
+        robot.command = (v_f, om_f);
+        if c.level != ControlLevel::Kinematic && d < c.adapt_radius && v_w > c.still_speed {
+            // Adapt only near a moving waypoint, where the tracking error reflects the model's error and
+            // not the approach to a distant slot (the law's Lyapunov argument is local).
+            robot.kinematic.adapt(err, v_f, om_f, c.gamma1, c.gamma2, c.k2, dt);
+        }
+        robot.wheel_command = robot.kinematic.wheel_commands(v_f, om_f);
+    }
+
+    /// Fractions of the speed limit robot `i` may drive at (forwards, backwards): for every obstacle or
+    /// robot closer than d0 whose direction makes an angle beta with the direction of travel, at most
+    /// `(rho - GOVERNOR_STOP) / ((d0 - GOVERNOR_STOP) cos beta)`; objects beside or behind it do not limit.
+    fn governor(&self, i: usize, me: Pose, f_rep: DVec2) -> (f64, f64) {
+        if f_rep == DVec2::ZERO {
+            return (1.0, 1.0);
+        }
+        let s = &self.scenario;
+        let d0 = s.potential.d0;
+        let radius = s.robot.radius;
+        let p = me.pos();
+        let h = me.heading();
+        let (mut fwd, mut back): (f64, f64) = (1.0, 1.0);
+        let mut limit = |rho: f64, toward: DVec2| {
+            let cos_b = h.dot(toward);
+            let cap = ((rho - GOVERNOR_STOP) / ((d0 - GOVERNOR_STOP) * cos_b.abs().max(1e-6))).clamp(0.0, 1.0);
+            if cos_b > 0.0 {
+                fwd = fwd.min(cap);
+            } else {
+                back = back.min(cap);
+            }
+        };
+        self.obstacles.for_each_within(p, d0 + radius, |_, cl| {
+            let toward = (cl.point - p).try_normalize().unwrap_or(h);
+            let toward = if cl.signed_distance < 0.0 { -toward } else { toward };
+            limit(cl.signed_distance - radius, toward);
+        });
+        let team = self.robots[i].team;
+        let leader = self.robots[i].role == Role::Leader;
+        self.grid.for_each_near(p, 2.0 * radius + d0, |j| {
+            if j == i || (leader && self.robots[j].team == team) {
+                return;
+            }
+            let q = self.positions[j];
+            limit(p.distance(q) - 2.0 * radius, (q - p).try_normalize().unwrap_or(h));
+        });
+        (fwd, back)
+    }
+
+    fn move_robot(&mut self, i: usize, dt: f64) {
+        let s = &self.scenario;
+        let c = &s.control;
+        let t = self.time;
+        let robot = &mut self.robots[i];
+        match c.level {
+            ControlLevel::Kinematic | ControlLevel::Adaptive => {
+                robot.wheels = robot.wheel_command;
+                robot.torque = [0.0; 2];
+            }
+            ControlLevel::Dynamic => {
+                let thetadot_est = self.nominal_geometry.body_speeds(robot.wheels).1;
+                let thetadot_true = self.plant_geometry.body_speeds(robot.wheels).1;
+                let (rest, damping) = robot.torque_layer.torque_terms(c, robot.wheel_command, robot.wheels, thetadot_est, dt);
+                let pl = &s.plant;
+                let wave = pl.disturbance_amplitude * (std::f64::consts::TAU * pl.disturbance_frequency * t).sin();
+                let tau_d = [pl.disturbance_torque + wave, pl.disturbance_torque - wave];
+                let new = dynamics::step_wheels(&self.plant_mass, robot.wheels, thetadot_true, damping, rest, tau_d, dt);
+                robot.torque = [rest[0] - damping[0] * new[0], rest[1] - damping[1] * new[1]];
+                robot.wheels = new;
+            }
+        }
+        let (du_r, du_l) = match &self.noise {
+            Some(n) => (n.sample(&mut self.rng), n.sample(&mut self.rng)),
+            None => (s.noise.wheel_mean, s.noise.wheel_mean),
+        };
+        let g = self.plant_geometry;
+        let (v, om) = robot::body_speeds(g.wheel_radius * robot.wheels[0] + du_r, g.wheel_radius * robot.wheels[1] + du_l, g.separation);
+        let (ve, ome) = self.nominal_geometry.body_speeds(robot.wheels);
+        let before = robot.pose.pos();
+        robot.pose = robot.pose.integrate(v, om, dt);
+        robot.estimate = robot.estimate.integrate(ve, ome, dt);
+        robot.v = v;
+        robot.omega = om;
+        robot.path_length += robot.pose.pos().distance(before);
+    }
+
+    /// Collisions, separations and formation error on the true poses.
+    fn measure(&mut self) {
+        let rp = &self.scenario.robot;
+        let radius = rp.radius;
+        self.positions.clear();
+        self.positions.extend(self.robots.iter().map(|r| r.pose.pos()));
+        let reach = 2.0 * radius + 1.0;
+        let mut grid = Grid::new(reach);
+        grid.rebuild(&self.positions);
+        let mut contacts = Vec::new();
+        let mut min_sep = f64::INFINITY;
+        for (i, p) in self.positions.iter().enumerate() {
+            grid.for_each_near(*p, reach, |j| {
+                if j <= i {
+                    return;
+                }
+                let sep = p.distance(self.positions[j]) - 2.0 * radius;
+                min_sep = min_sep.min(sep);
+                if sep < 0.0 {
+                    contacts.push((i as u32, j as u32));
+                }
+            });
+        }
+        contacts.sort_unstable();
+        let st = &mut self.stats;
+        st.min_separation = st.min_separation.min(min_sep);
+        st.collisions_robot_robot += contacts.iter().filter(|c| st.contacts_rr.binary_search(c).is_err()).count();
+        st.contacts_rr = contacts;
+        let mut ob_contacts = Vec::new();
+        for (i, p) in self.positions.iter().enumerate() {
+            if let Some((oi, d)) = self.obstacles.nearest(*p) {
+                let clearance = d - radius;
+                st.min_clearance = st.min_clearance.min(clearance);
+                if clearance < 0.0 {
+                    ob_contacts.push((i as u32, oi as u32));
+                }
+            }
+        }
+        ob_contacts.sort_unstable();
+        st.collisions_robot_obstacle += ob_contacts.iter().filter(|c| st.contacts_ro.binary_search(c).is_err()).count();
+        st.contacts_ro = ob_contacts;
+
+        // Formation error: each follower against its slot placed on the leader's true pose.
+        let spacing = formation::column_spacing(&self.scenario.formation, radius);
+        let mut all_formed = true;
+        let mut sq = 0.0;
+        let mut count = 0usize;
+        let mut worst: f64 = 0.0;
+        for team in &self.teams {
+            let lp = self.robots[team.leader].pose;
+            let n = team.followers.len();
+            st.a_min_reached = st.a_min_reached.min(team.a);
+            for &ri in &team.followers {
+                let k = self.robots[ri].slot;
+                let poly = formation::slot(lp.pos(), lp.theta, team.a, k, n);
+                let col = formation::column_slot(lp.pos(), lp.theta, spacing, k);
+                let e = self.robots[ri].pose.pos().distance(poly.lerp(col, team.column_blend));
+                self.robots[ri].slot_error = e;
+                all_formed &= e < self.scenario.formation.formed_tolerance;
+                sq += e * e;
+                count += 1;
+                worst = worst.max(e);
+            }
+        }
+        if st.formed_at.is_none() && all_formed {
+            st.formed_at = Some(self.time);
+        }
+        if st.formed_at.is_some() {
+            st.formation_error_sq_sum += sq;
+            st.formation_error_samples += count;
+            st.formation_error_max = st.formation_error_max.max(worst);
+        }
+    }
+
+    fn check_stop(&mut self) {
+        let tol = self.scenario.formation.formed_tolerance;
+        if let Some(ti) = self.teams.iter().position(|t| matches!(t.mode, TeamMode::Blocked(_))) {
+            let since = *self.settle_since.get_or_insert(self.time);
+            let team = &self.teams[ti];
+            let still = std::iter::once(team.leader).chain(team.followers.iter().copied()).all(|i| self.robots[i].v.abs() < 0.01);
+            if still || self.time - since >= 5.0 {
+                if let TeamMode::Blocked(why) = &team.mode {
+                    self.stop = Some(StopReason::Blocked(format!("{}: {why}", team.name)));
+                }
+            }
+        } else if self.teams.iter().all(|t| t.arrived_at.is_some()) {
+            let arrived = self.teams.iter().filter_map(|t| t.arrived_at).fold(0.0, f64::max);
+            // Settled: every formation back to its full size and every follower on its slot.
+            let settled = self.teams.iter().all(|t| t.a >= self.scenario.formation.a - 1e-9 && t.column_blend == 0.0)
+                && self.robots.iter().all(|r| r.role == Role::Leader || r.slot_error < tol);
+            if settled || self.time - arrived >= SETTLE_TIMEOUT {
+                self.stop = Some(StopReason::GoalReached);
+            }
+        }
+        if self.stop.is_none() && self.time >= self.scenario.duration - 1e-9 {
+            self.stop = Some(StopReason::Duration);
+        }
+    }
+
+    /// Sim time at which the last leader arrived at its path's end (the paper's "elapsed time").
+    pub fn elapsed(&self) -> Option<f64> {
+        if self.teams.iter().all(|t| t.arrived_at.is_some()) {
+            self.teams.iter().filter_map(|t| t.arrived_at).reduce(f64::max)
+        } else {
+            None
+        }
+    }
+}

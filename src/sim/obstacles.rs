@@ -1,0 +1,324 @@
+//! Static obstacles as parry2d shapes, and the geometric queries the sim asks of them (SPEC 4, 5).
+//!
+//! Polygons (convex or not) are kept as closed parry `Polyline` boundaries, which answer distance and
+//! ray queries for any simple polygon; inside/outside is an even-odd test on the vertices. Circles are
+//! parry `Ball`s. Queries take and return f64 (the sim's precision); parry works in f32, which is ample
+//! for clearances (metres, millimetre accuracy).
+
+use super::scenario::Obstacle;
+use parry2d::glamx::Vec2;
+use glam::DVec2;
+use parry2d::query::{PointQuery, Ray, RayCast};
+use parry2d::shape::{Ball, Polyline};
+
+/// One obstacle's parry shape plus what the sim needs to test containment and bound it cheaply.
+#[derive(Clone)]
+enum Shape {
+    Polygon { boundary: Polyline, points: Vec<DVec2> },
+    Circle { ball: Ball, center: DVec2 },
+}
+
+#[derive(Clone)]
+pub struct ObstacleShape {
+    shape: Shape,
+    /// Bounding box min / max, for broad-phase rejection.
+    pub min: DVec2,
+    pub max: DVec2,
+}
+
+/// The nearest boundary point of an obstacle and the signed distance to it (negative inside).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Closest {
+    pub point: DVec2,
+    pub signed_distance: f64,
+}
+
+fn to32(p: DVec2) -> Vec2 {
+    Vec2::new(p.x as f32, p.y as f32)
+}
+
+fn to64(p: Vec2) -> DVec2 {
+    DVec2::new(f64::from(p.x), f64::from(p.y))
+}
+
+impl ObstacleShape {
+    pub fn new(o: &Obstacle) -> Self {
+        match o {
+            Obstacle::Polygon { points } => {
+                let pts: Vec<DVec2> = points.iter().map(|p| DVec2::new(p[0], p[1])).collect();
+                let n = pts.len() as u32;
+                let indices = (0..n).map(|i| [i, (i + 1) % n]).collect();
+                let boundary = Polyline::new(pts.iter().map(|p| to32(*p)).collect(), Some(indices));
+                let min = pts.iter().copied().fold(DVec2::splat(f64::INFINITY), DVec2::min);
+                let max = pts.iter().copied().fold(DVec2::splat(f64::NEG_INFINITY), DVec2::max);
+                Self {
+                    shape: Shape::Polygon { boundary, points: pts },
+                    min,
+                    max,
+                }
+            }
+            Obstacle::Circle { center, radius } => {
+                let c = DVec2::new(center[0], center[1]);
+                Self {
+                    shape: Shape::Circle {
+                        ball: Ball::new(*radius as f32),
+                        center: c,
+                    },
+                    min: c - DVec2::splat(*radius),
+                    max: c + DVec2::splat(*radius),
+                }
+            }
+        }
+    }
+
+    /// Lower bound on the distance from `p` to this obstacle (0 inside the bounding box).
+    pub fn box_distance(&self, p: DVec2) -> f64 {
+        let d = (self.min - p).max(p - self.max).max(DVec2::ZERO);
+        d.length()
+    }
+
+    /// Whether `p` is inside (or on) the obstacle.
+    pub fn contains(&self, p: DVec2) -> bool {
+        match &self.shape {
+            Shape::Polygon { points, .. } => point_in_polygon(points, p),
+            Shape::Circle { ball, center } => p.distance(*center) <= f64::from(ball.radius),
+        }
+    }
+
+    /// Nearest boundary point and signed distance (negative inside).
+    pub fn closest(&self, p: DVec2) -> Closest {
+        match &self.shape {
+            Shape::Polygon { boundary, points } => {
+                let proj = boundary.project_local_point(to32(p), false);
+                let q = to64(proj.point);
+                let d = p.distance(q);
+                Closest {
+                    point: q,
+                    signed_distance: if point_in_polygon(points, p) { -d } else { d },
+                }
+            }
+            Shape::Circle { ball, center } => {
+                let r = f64::from(ball.radius);
+                let off = p - *center;
+                let len = off.length();
+                let dir = if len > 1e-12 { off / len } else { DVec2::X };
+                Closest {
+                    point: *center + dir * r,
+                    signed_distance: len - r,
+                }
+            }
+        }
+    }
+
+    /// Distance along the unit direction `dir` from `origin` to the boundary, if hit within `max`.
+    pub fn ray(&self, origin: DVec2, dir: DVec2, max: f64) -> Option<f64> {
+        match &self.shape {
+            Shape::Polygon { boundary, .. } => {
+                let ray = Ray::new(to32(origin), to32(dir));
+                boundary.cast_local_ray(&ray, max as f32, false).map(f64::from)
+            }
+            Shape::Circle { ball, center } => {
+                let ray = Ray::new(to32(origin - *center), to32(dir));
+                ball.cast_local_ray(&ray, max as f32, true).map(f64::from)
+            }
+        }
+    }
+
+    /// The polygon's vertices, or `None` for a circle.
+    pub fn polygon(&self) -> Option<&[DVec2]> {
+        match &self.shape {
+            Shape::Polygon { points, .. } => Some(points),
+            Shape::Circle { .. } => None,
+        }
+    }
+
+    /// (centre, radius) of a circle, or `None` for a polygon.
+    pub fn circle(&self) -> Option<(DVec2, f64)> {
+        match &self.shape {
+            Shape::Circle { ball, center } => Some((*center, f64::from(ball.radius))),
+            Shape::Polygon { .. } => None,
+        }
+    }
+}
+
+/// All obstacles of a map.
+#[derive(Clone, Default)]
+pub struct ObstacleSet {
+    pub shapes: Vec<ObstacleShape>,
+}
+
+impl ObstacleSet {
+    pub fn new(obstacles: &[Obstacle]) -> Self {
+        Self {
+            shapes: obstacles.iter().map(ObstacleShape::new).collect(),
+        }
+    }
+
+    /// The obstacle nearest to `p`: (index, signed distance to its boundary).
+    pub fn nearest(&self, p: DVec2) -> Option<(usize, f64)> {
+        let mut best: Option<(usize, f64)> = None;
+        for (i, s) in self.shapes.iter().enumerate() {
+            if let Some((_, d)) = best {
+                if s.box_distance(p) >= d {
+                    continue;
+                }
+            }
+            let d = s.closest(p).signed_distance;
+            if best.is_none_or(|(_, bd)| d < bd) {
+                best = Some((i, d));
+            }
+        }
+        best
+    }
+
+    /// Calls `f(index, closest)` for every obstacle whose boundary is within `range` of `p`.
+    pub fn for_each_within(&self, p: DVec2, range: f64, mut f: impl FnMut(usize, Closest)) {
+        for (i, s) in self.shapes.iter().enumerate() {
+            if s.box_distance(p) > range {
+                continue;
+            }
+            let c = s.closest(p);
+            if c.signed_distance <= range {
+                f(i, c);
+            }
+        }
+    }
+
+    /// Whether `p` is inside any obstacle.
+    pub fn contains(&self, p: DVec2) -> bool {
+        self.shapes.iter().any(|s| s.box_distance(p) == 0.0 && s.contains(p))
+    }
+}
+
+/// Even-odd point-in-polygon test (boundary counts as inside up to rounding).
+pub fn point_in_polygon(points: &[DVec2], p: DVec2) -> bool {
+    let mut inside = false;
+    let n = points.len();
+    let mut j = n - 1;
+    for i in 0..n {
+        let (a, b) = (points[i], points[j]);
+        if (a.y > p.y) != (b.y > p.y) {
+            let x = a.x + (p.y - a.y) * (b.x - a.x) / (b.y - a.y);
+            if p.x < x {
+                inside = !inside;
+            }
+        }
+        j = i;
+    }
+    inside
+}
+
+/// Signed area of a polygon (positive counter-clockwise), m^2.
+pub fn signed_area(points: &[DVec2]) -> f64 {
+    let n = points.len();
+    (0..n)
+        .map(|i| {
+            let (a, b) = (points[i], points[(i + 1) % n]);
+            a.x * b.y - b.x * a.y
+        })
+        .sum::<f64>()
+        * 0.5
+}
+
+/// Polygons up to this many vertices are checked for self-intersection (all pairs of edges); larger
+/// ones are accepted unchecked, since the check is quadratic.
+pub const SELF_INTERSECTION_CHECK_LIMIT: usize = 4000;
+
+/// What makes a polygon unusable as an obstacle, if anything: repeated vertices, zero area, or edges
+/// that cross (self-intersecting polygons have no well-defined inside).
+pub fn polygon_defect(points: &[[f64; 2]]) -> Option<String> {
+    let pts: Vec<DVec2> = points.iter().map(|p| DVec2::new(p[0], p[1])).collect();
+    let n = pts.len();
+    for i in 0..n {
+        if pts[i].distance(pts[(i + 1) % n]) < 1e-9 {
+            return Some(format!("vertices {i} and {} are the same point", (i + 1) % n));
+        }
+    }
+    if n <= SELF_INTERSECTION_CHECK_LIMIT {
+        for i in 0..n {
+            let (a, b) = (pts[i], pts[(i + 1) % n]);
+            for j in i + 1..n {
+                // Adjacent edges share a vertex; skip them.
+                if j == i + 1 || (i == 0 && j == n - 1) {
+                    continue;
+                }
+                let (c, d) = (pts[j], pts[(j + 1) % n]);
+                if segments_cross(a, b, c, d) {
+                    return Some(format!(
+                        "the polygon intersects itself (edge {i}-{} crosses edge {j}-{}); list the vertices in boundary order",
+                        (i + 1) % n,
+                        (j + 1) % n
+                    ));
+                }
+            }
+        }
+    }
+    if signed_area(&pts).abs() < 1e-9 {
+        return Some("the polygon has zero area (its vertices are collinear)".to_owned());
+    }
+    None
+}
+
+fn cross(o: DVec2, a: DVec2, b: DVec2) -> f64 {
+    (a - o).perp_dot(b - o)
+}
+
+fn segments_cross(a: DVec2, b: DVec2, c: DVec2, d: DVec2) -> bool {
+    let d1 = cross(c, d, a);
+    let d2 = cross(c, d, b);
+    let d3 = cross(a, b, c);
+    let d4 = cross(a, b, d);
+    ((d1 > 0.0 && d2 < 0.0) || (d1 < 0.0 && d2 > 0.0)) && ((d3 > 0.0 && d4 < 0.0) || (d3 < 0.0 && d4 > 0.0))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn square() -> Obstacle {
+        Obstacle::Polygon {
+            points: vec![[0.0, 0.0], [1.0, 0.0], [1.0, 1.0], [0.0, 1.0]],
+        }
+    }
+
+    #[test]
+    fn distance_to_square_outside_and_inside() {
+        let s = ObstacleShape::new(&square());
+        let c = s.closest(DVec2::new(2.0, 0.5));
+        assert!((c.signed_distance - 1.0).abs() < 1e-5);
+        assert!((c.point - DVec2::new(1.0, 0.5)).length() < 1e-5);
+        let c = s.closest(DVec2::new(0.5, 0.4));
+        assert!((c.signed_distance + 0.4).abs() < 1e-5, "{c:?}");
+    }
+
+    #[test]
+    fn non_convex_u_shape_concavity_is_outside() {
+        let u = Obstacle::Polygon {
+            points: vec![[0.0, 0.0], [3.0, 0.0], [3.0, 3.0], [2.0, 3.0], [2.0, 1.0], [1.0, 1.0], [1.0, 3.0], [0.0, 3.0]],
+        };
+        let s = ObstacleShape::new(&u);
+        assert!(!s.contains(DVec2::new(1.5, 2.0)));
+        assert!(s.contains(DVec2::new(0.5, 2.0)));
+        let c = s.closest(DVec2::new(1.5, 2.0));
+        assert!((c.signed_distance - 0.5).abs() < 1e-5, "{c:?}");
+    }
+
+    #[test]
+    fn rays_hit_polygons_and_circles() {
+        let s = ObstacleShape::new(&square());
+        let t = s.ray(DVec2::new(-1.0, 0.5), DVec2::X, 10.0).unwrap();
+        assert!((t - 1.0).abs() < 1e-5);
+        assert!(s.ray(DVec2::new(-1.0, 2.5), DVec2::X, 10.0).is_none());
+        let c = ObstacleShape::new(&Obstacle::Circle { center: [5.0, 0.0], radius: 1.0 });
+        let t = c.ray(DVec2::ZERO, DVec2::X, 10.0).unwrap();
+        assert!((t - 4.0).abs() < 1e-5);
+    }
+
+    #[test]
+    fn defects_are_named() {
+        assert!(polygon_defect(&[[0.0, 0.0], [1.0, 1.0], [1.0, 0.0], [0.0, 1.0]]).unwrap().contains("intersects itself"));
+        assert!(polygon_defect(&[[0.0, 0.0], [1.0, 0.0], [2.0, 0.0]]).unwrap().contains("zero area"));
+        assert!(polygon_defect(&[[0.0, 0.0], [0.0, 0.0], [2.0, 1.0]]).unwrap().contains("same point"));
+        assert!(polygon_defect(&[[0.0, 0.0], [1.0, 0.0], [1.0, 1.0]]).is_none());
+    }
+}

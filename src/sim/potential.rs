@@ -1,0 +1,61 @@
+//! Potential field (eq 14, 15, SPEC 5): attraction to the target, repulsion from everything closer than
+//! `d0`, and the safe waypoint they give.
+
+use glam::DVec2;
+
+/// Eq 14: `F_a = -K_a (p - t)` when `|p - t| > eps`, else 0.
+pub fn attractive(p: DVec2, target: DVec2, k_a: f64, eps: f64) -> DVec2 {
+    let d = p - target;
+    if d.length() > eps { -k_a * d } else { DVec2::ZERO }
+}
+
+/// Eq 15: `F_r = K_r (1/rho - 1/d0) (1/rho^2) n` for clearance `rho < d0` (surface to surface), else 0.
+/// `away` is the unit vector pointing away from the object; `rho` is floored at `rho_min` so nothing
+/// divides by zero, even when bodies overlap.
+pub fn repulsive(rho: f64, away: DVec2, k_r: f64, d0: f64, rho_min: f64) -> DVec2 {
+    if rho >= d0 {
+        return DVec2::ZERO;
+    }
+    let r = rho.max(rho_min);
+    k_r * (1.0 / r - 1.0 / d0) / (r * r) * away
+}
+
+/// The safe waypoint `w = p + clamp(F, max_step)`.
+pub fn safe_waypoint(p: DVec2, force: DVec2, max_step: f64) -> DVec2 {
+    p + force.clamp_length_max(max_step)
+}
+
+/// Unit vector from `from` to `p`; an arbitrary fixed direction when they coincide.
+pub fn away_from(p: DVec2, from: DVec2) -> DVec2 {
+    (p - from).try_normalize().unwrap_or(DVec2::X)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn repulsion_is_zero_outside_d0_and_grows_inside() {
+        let n = DVec2::X;
+        assert_eq!(repulsive(0.5, n, 0.01, 0.4, 0.01), DVec2::ZERO);
+        assert_eq!(repulsive(0.4, n, 0.01, 0.4, 0.01), DVec2::ZERO);
+        let mut last = 0.0;
+        for rho in [0.39, 0.3, 0.2, 0.1, 0.05, 0.02] {
+            let f = repulsive(rho, n, 0.01, 0.4, 0.01);
+            assert!(f.x > last && f.y == 0.0, "rho {rho}: {f:?} must exceed {last}");
+            last = f.x;
+        }
+        // Overlap (negative clearance) stays finite and pushes away.
+        let f = repulsive(-0.1, -n, 0.01, 0.4, 0.01);
+        assert!(f.x < 0.0 && f.x.is_finite());
+    }
+
+    #[test]
+    fn attraction_points_at_the_target_with_a_dead_zone() {
+        let f = attractive(DVec2::new(1.0, 1.0), DVec2::new(3.0, 1.0), 0.5, 0.01);
+        assert_eq!(f, DVec2::new(1.0, 0.0));
+        assert_eq!(attractive(DVec2::ZERO, DVec2::new(0.001, 0.0), 1.0, 0.01), DVec2::ZERO);
+        let w = safe_waypoint(DVec2::ZERO, DVec2::new(3.0, 4.0), 1.0);
+        assert!((w.length() - 1.0).abs() < 1e-12);
+    }
+}

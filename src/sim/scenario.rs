@@ -1,0 +1,1020 @@
+//! The scenario file: every tunable of a run, with units, defaults and valid ranges, and its validation.
+//!
+//! A scenario is TOML read with serde (`deny_unknown_fields`); every field not written takes the default
+//! documented on it and in `docs/scenarios.md`. [`Scenario::validate`] rejects out-of-range, non-finite,
+//! empty or degenerate values before a run starts, naming the field. `--set KEY=VALUE` overrides go through
+//! [`apply_overrides`], which edits the fully-defaulted TOML tree by dotted path and re-validates.
+
+use serde::{Deserialize, Serialize};
+use std::f64::consts::PI;
+use std::fmt;
+use glam::DVec2;
+use std::path::Path;
+
+/// Why a scenario was rejected: where it came from, which field, what is wrong.
+#[derive(Debug, thiserror::Error)]
+pub enum ScenarioError {
+    #[error("{source_name}: cannot read scenario: {message}")]
+    Io { source_name: String, message: String },
+    #[error("{source_name}: {message}")]
+    Parse { source_name: String, message: String },
+    #[error("{source_name}: field `{field}`: {message}")]
+    Invalid {
+        source_name: String,
+        field: String,
+        message: String,
+    },
+    #[error("--set {assignment}: {message}")]
+    Override { assignment: String, message: String },
+    #[error(
+        "unknown scenario `{0}`: not a built-in (see `vrcsim scenarios`) and no such file; give a built-in name or a path to a .toml file"
+    )]
+    Unknown(String),
+}
+
+/// Largest accepted scenario file, bytes.
+pub const MAX_FILE_BYTES: u64 = 16 * 1024 * 1024;
+/// Most robots one scenario may hold.
+pub const MAX_ROBOTS: usize = 10_000;
+/// Most polygon vertices one scenario may hold, over all obstacles.
+pub const MAX_VERTICES: usize = 100_000;
+
+/// A whole scenario (the TOML file's top level).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Scenario {
+    /// Short name shown in the UI and the summary.
+    #[serde(default)]
+    pub name: String,
+    /// One line saying what the scenario shows.
+    #[serde(default)]
+    pub description: String,
+    /// Integration step, s. Default 0.01, range (0, 0.1].
+    #[serde(default = "d_dt")]
+    pub dt: f64,
+    /// Longest simulated time, s; the run stops earlier when the goal is reached. Default 60, range (0, 1e6].
+    #[serde(default = "d_duration")]
+    pub duration: f64,
+    /// Seed of the run's one RNG (wheel-slip noise). Default 1.
+    #[serde(default = "d_seed")]
+    pub seed: u64,
+    /// Map rectangle for drawing and sanity checks; default: the bounding box of everything plus 1 m.
+    #[serde(default)]
+    pub map: Option<MapRect>,
+    #[serde(default)]
+    pub robot: RobotParams,
+    #[serde(default)]
+    pub plant: PlantParams,
+    #[serde(default)]
+    pub formation: FormationParams,
+    #[serde(default)]
+    pub sensing: SensingParams,
+    #[serde(default)]
+    pub potential: PotentialParams,
+    #[serde(default)]
+    pub control: ControlParams,
+    #[serde(default)]
+    pub noise: NoiseParams,
+    #[serde(default)]
+    pub leader: LeaderParams,
+    /// Formations on the map: each a leader with its path and its followers.
+    #[serde(default)]
+    pub teams: Vec<Team>,
+    #[serde(default)]
+    pub obstacles: Vec<Obstacle>,
+}
+
+fn d_dt() -> f64 {
+    0.01
+}
+fn d_duration() -> f64 {
+    60.0
+}
+fn d_seed() -> u64 {
+    1
+}
+
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct MapRect {
+    /// Lower-left corner [x, y], m.
+    pub min: [f64; 2],
+    /// Upper-right corner [x, y], m.
+    pub max: [f64; 2],
+}
+
+/// Nominal robot: what the controllers believe (SPEC 1). Kobuki-like defaults.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct RobotParams {
+    /// Body radius (collision footprint), m. Default 0.15, range [0.01, 5].
+    pub radius: f64,
+    /// Wheel radius r, m. Default 0.035, range [0.001, 1].
+    pub wheel_radius: f64,
+    /// Wheel separation L, m. Default 0.23, range [0.01, 5].
+    pub wheel_separation: f64,
+    /// Linear speed limit, m/s. Default 0.7 (Kobuki), range (0, 20].
+    pub max_v: f64,
+    /// Angular speed limit, rad/s. Default pi (180 deg/s, Kobuki), range (0, 50].
+    pub max_omega: f64,
+    /// Linear acceleration limit, m/s^2; 0 means none. Default 2, range [0, 100].
+    pub max_accel: f64,
+    /// Angular acceleration limit, rad/s^2; 0 means none. Default 10, range [0, 1000].
+    pub max_alpha: f64,
+    /// Body (chassis) mass m_c, kg. Default 2.2, range (0, 1000].
+    pub mass_body: f64,
+    /// Mass of one wheel with its motor m_w, kg. Default 0.1, range (0, 100].
+    pub mass_wheel: f64,
+    /// Body inertia about the centre of mass I_c, kg m^2. Default 0.02, range (0, 1000].
+    pub inertia_body: f64,
+    /// Wheel inertia about its axle I_w, kg m^2. Default 5e-5, range (0, 10].
+    pub inertia_wheel: f64,
+    /// Wheel inertia about a diameter I_m, kg m^2. Default 2.5e-5, range [0, 10].
+    pub inertia_wheel_diameter: f64,
+    /// Distance from the wheel axle's midpoint to the centre of mass d_c, m. Default 0.02, range [0, 5].
+    pub com_offset: f64,
+}
+
+impl Default for RobotParams {
+    fn default() -> Self {
+        Self {
+            radius: 0.15,
+            wheel_radius: 0.035,
+            wheel_separation: 0.23,
+            max_v: 0.7,
+            max_omega: PI,
+            max_accel: 2.0,
+            max_alpha: 10.0,
+            mass_body: 2.2,
+            mass_wheel: 0.1,
+            inertia_body: 0.02,
+            inertia_wheel: 5e-5,
+            inertia_wheel_diameter: 2.5e-5,
+            com_offset: 0.02,
+        }
+    }
+}
+
+/// How the simulated robot differs from the nominal one (what the adaptive laws must absorb), and the
+/// disturbance torque `tau_d` of eq 6.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct PlantParams {
+    /// True wheel radius / nominal. Default 1, range [0.5, 2].
+    pub wheel_radius_scale: f64,
+    /// True wheel separation / nominal. Default 1, range [0.5, 2].
+    pub wheel_separation_scale: f64,
+    /// True masses / nominal (m_c and m_w). Default 1, range [0.1, 10].
+    pub mass_scale: f64,
+    /// True inertias / nominal (I_c, I_w, I_m). Default 1, range [0.1, 10].
+    pub inertia_scale: f64,
+    /// Constant disturbance torque on each wheel, N m. Default 0, range [-10, 10].
+    pub disturbance_torque: f64,
+    /// Amplitude of a sinusoidal disturbance torque on each wheel (opposite phase left/right), N m.
+    /// Default 0, range [0, 10].
+    pub disturbance_amplitude: f64,
+    /// Frequency of that sinusoid, Hz. Default 0.5, range [0, 100].
+    pub disturbance_frequency: f64,
+}
+
+impl Default for PlantParams {
+    fn default() -> Self {
+        Self {
+            wheel_radius_scale: 1.0,
+            wheel_separation_scale: 1.0,
+            mass_scale: 1.0,
+            inertia_scale: 1.0,
+            disturbance_torque: 0.0,
+            disturbance_amplitude: 0.0,
+            disturbance_frequency: 0.5,
+        }
+    }
+}
+
+/// Slot-assignment policy when the leader turns (SPEC 9).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Switching {
+    /// Follower k always tracks slot k.
+    Off,
+    /// Mirror the assignment (slot k <-> N+1-k) each time the leader's heading has turned by
+    /// `switch_threshold` since the last assignment.
+    Paper,
+    /// Least total cost assignment (distance plus heading change), with hysteresis.
+    Optimal,
+}
+
+impl fmt::Display for Switching {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(match self {
+            Self::Off => "off",
+            Self::Paper => "paper",
+            Self::Optimal => "optimal",
+        })
+    }
+}
+
+/// VRc formation and its variable size (SPEC 3, 4, 9).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct FormationParams {
+    /// Nominal distance from the leader to the VRc (circumradius of the formation polygon), m.
+    /// Default 1.0 (the paper's), range (0, 20].
+    pub a: f64,
+    /// Smallest `a` the formation may shrink to, m; the robots-must-not-overlap bound is applied on top.
+    /// Default 0.2, range (0, a].
+    pub a_min: f64,
+    /// Rate at which `a` shrinks towards what a gap needs, m/s. Default 0.4, range (0, 10].
+    pub resize_rate: f64,
+    /// Rate at which `a` grows back once every robot has cleared the constriction, m/s (slower than
+    /// shrinking so followers never jump). Default 0.1, range (0, 10].
+    pub restore_rate: f64,
+    /// Clearance kept between a robot's body and an obstacle, and between robot bodies, when sizing, m.
+    /// Default 0.05, range [0, 2].
+    pub margin: f64,
+    /// Slot assignment policy: `off`, `paper` or `optimal`. Default `paper`.
+    pub switching: Switching,
+    /// Leader heading change that triggers a `paper` switch, rad. Default pi/2, range (0, 2 pi].
+    pub switch_threshold: f64,
+    /// `optimal`: a new assignment must beat the current one by this cost, m. Default 0.3, range [0, 100].
+    pub switch_hysteresis: f64,
+    /// `optimal`: weight of the heading change in the cost, m/rad. Default 0.2, range [0, 100].
+    pub switch_heading_weight: f64,
+    /// `optimal`: seconds between re-assignment checks. Default 0.25, range [0, 60].
+    pub switch_interval: f64,
+    /// Below the minimal size, fall back to a column (followers in single file behind the leader).
+    /// If false the leader stops before the gap. Default true.
+    pub column_fallback: bool,
+    /// Centre-to-centre spacing in the column, m; 0 means 2 radius + 2 margin + 0.1. Default 0, range [0, 20].
+    pub column_spacing: f64,
+    /// Slot error below which a follower counts as "in formation" (formed_at_s), m. Default 0.15, range (0, 10].
+    pub formed_tolerance: f64,
+}
+
+impl Default for FormationParams {
+    fn default() -> Self {
+        Self {
+            a: 1.0,
+            a_min: 0.2,
+            resize_rate: 0.4,
+            restore_rate: 0.1,
+            margin: 0.05,
+            switching: Switching::Paper,
+            switch_threshold: PI / 2.0,
+            switch_hysteresis: 0.3,
+            switch_heading_weight: 0.2,
+            switch_interval: 0.25,
+            column_fallback: true,
+            column_spacing: 0.0,
+            formed_tolerance: 0.15,
+        }
+    }
+}
+
+/// The leader's obstacle sensing (SPEC 4).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct SensingParams {
+    /// Obstacles whose boundary is within this distance of the leader are sensed, m.
+    /// Default 1.5 sin(pi/4) + 0.005 (the paper's), range (0, 100].
+    pub detection_radius: f64,
+    /// How far ahead of the leader, along its heading, the corridor width is measured, m (the paper's
+    /// "safe range"). Default 1.5 sin(pi/4), range [0, detection_radius].
+    pub safe_range: f64,
+    /// Spacing of the measuring stations along the heading, m. Default 0.1, range [0.01, 10].
+    pub station_spacing: f64,
+}
+
+impl Default for SensingParams {
+    fn default() -> Self {
+        let safe = 1.5 * (PI / 4.0).sin();
+        Self {
+            detection_radius: safe + 0.005,
+            safe_range: safe,
+            station_spacing: 0.1,
+        }
+    }
+}
+
+/// Potential field (SPEC 5, eq 14-15).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct PotentialParams {
+    /// Attractive gain K_a (dimensionless: 1 puts the waypoint on the target). Default 1, range [0, 100].
+    pub k_a: f64,
+    /// Repulsive gain K_r, m^3 (force K_r (1/rho - 1/d0)/rho^2 is a displacement in m). Default 0.002,
+    /// range [0, 10].
+    pub k_r: f64,
+    /// Influence distance d0 (surface to surface), m. Default 0.3, range (0, 10].
+    pub d0: f64,
+    /// Attraction dead zone eps, m. Default 0.005, range [0, 1].
+    pub eps: f64,
+    /// Longest step from a robot to its safe waypoint, m. Default 0.5, range (0, 10].
+    pub max_step: f64,
+    /// Clearance floor used in 1/rho so nothing divides by zero, m. Default 0.01, range (0, 1].
+    pub rho_min: f64,
+    /// A robot farther than this from its target, moving slower than 5% of its speed limit, for
+    /// `stuck_time` s, is in a local minimum and escapes sideways, m. Default 0.3, range (0, 100].
+    pub stuck_distance: f64,
+    /// See `stuck_distance`, s. Default 1.5, range (0, 100].
+    pub stuck_time: f64,
+}
+
+impl Default for PotentialParams {
+    fn default() -> Self {
+        Self {
+            k_a: 1.0,
+            k_r: 0.002,
+            d0: 0.3,
+            eps: 0.005,
+            max_step: 0.5,
+            rho_min: 0.01,
+            stuck_distance: 0.3,
+            stuck_time: 1.5,
+        }
+    }
+}
+
+/// Controller level (SPEC 8).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum ControlLevel {
+    /// Kanayama with the nominal inverse kinematics; wheel speeds achieved instantly (within limits).
+    Kinematic,
+    /// Kanayama + adaptive kinematic layer (eq 22, 25) on a velocity-level plant.
+    Adaptive,
+    /// Adaptive kinematic layer + adaptive torque layer (eq 27-33) on the dynamic model (eq 6).
+    Dynamic,
+}
+
+impl fmt::Display for ControlLevel {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(match self {
+            Self::Kinematic => "kinematic",
+            Self::Adaptive => "adaptive",
+            Self::Dynamic => "dynamic",
+        })
+    }
+}
+
+/// Tracking and adaptive controllers (SPEC 6-8).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct ControlParams {
+    /// `kinematic`, `adaptive` or `dynamic`. Default `dynamic`.
+    pub level: ControlLevel,
+    /// Kanayama K1 (along-track gain), 1/s. Default 2, range [0, 100].
+    pub k1: f64,
+    /// Kanayama K2 (lateral gain), 1/m^2. The lateral error settles like s^2 + K3 s + K2 v^2, so K2 suits
+    /// a speed: 40 is well damped around 0.3 m/s. Default 40, range [0, 1e4].
+    pub k2: f64,
+    /// Kanayama K3 (heading gain), 1/s. Default 4, range [0, 100].
+    pub k3: f64,
+    /// Adaptation gain gamma1 of a1 = 1/r (eq 25), 1/m^3. Default 20, range [0, 1e4].
+    pub gamma1: f64,
+    /// Adaptation gain gamma2 of a2 = L/(2r) (eq 25). Default 0.5, range [0, 1e4].
+    pub gamma2: f64,
+    /// The kinematic estimates adapt only while the robot is within this distance of its waypoint and the
+    /// waypoint is moving, m: there the tracking error reflects the model's error, not an approach to a
+    /// distant slot or a manoeuvre (eq 25's Lyapunov argument is local). Default 0.2, range (0, 100].
+    pub adapt_radius: f64,
+    /// Projection interval of the kinematic estimates, as a fraction of nominal: each stays in
+    /// [nominal (1 - f), nominal (1 + f)]. Default 0.5, range [0, 0.95].
+    pub estimate_bound: f64,
+    /// Torque layer velocity-error gain K_d, N m s/rad. Default 0.3, range [0, 100].
+    pub k_d: f64,
+    /// Adaptation gain Gamma (diagonal, same for the 3 parameters) of P (eq 33); P's entries are of order
+    /// 1e-3 kg m^2, so Gamma is small. Default 1e-6, range [0, 1].
+    pub gamma_p: f64,
+    /// Robust term gain gamma3 of c0 (eq 33). Default 0.01, range [0, 100].
+    pub gamma3: f64,
+    /// Robust term gain gamma4 of c1 (eq 33). Default 0.001, range [0, 100].
+    pub gamma4: f64,
+    /// Smooth sign width eps of tanh(E_c / eps), rad/s. Default 0.5, range (0, 100].
+    pub sign_eps: f64,
+    /// Leakage (sigma-modification) pulling torque-layer estimates back to nominal, 1/s. Default 0.05,
+    /// range [0, 100].
+    pub leakage: f64,
+    /// Below this waypoint speed the robot steers straight at its waypoint, m/s. Default 0.02, range [0, 10].
+    pub still_speed: f64,
+    /// Farther than this from its waypoint a robot heads at it instead of along the reference, m.
+    /// Default 0.5, range (0, 100].
+    pub far_distance: f64,
+    /// Time constant of the filter on the waypoint's velocity, s. Default 0.1, range [0, 10].
+    pub reference_filter: f64,
+}
+
+impl Default for ControlParams {
+    fn default() -> Self {
+        Self {
+            level: ControlLevel::Dynamic,
+            k1: 2.0,
+            k2: 40.0,
+            k3: 4.0,
+            gamma1: 20.0,
+            gamma2: 0.5,
+            adapt_radius: 0.2,
+            estimate_bound: 0.5,
+            k_d: 0.3,
+            gamma_p: 1e-6,
+            gamma3: 0.01,
+            gamma4: 0.001,
+            sign_eps: 0.5,
+            leakage: 0.05,
+            still_speed: 0.02,
+            far_distance: 0.5,
+            reference_filter: 0.1,
+        }
+    }
+}
+
+/// Which pose the controllers see (SPEC 2).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Localization {
+    /// Dead reckoning from the wheel encoders (the paper's robots).
+    Odometry,
+    /// The true pose.
+    GroundTruth,
+}
+
+impl fmt::Display for Localization {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(match self {
+            Self::Odometry => "odometry",
+            Self::GroundTruth => "ground_truth",
+        })
+    }
+}
+
+/// Wheel slip and localisation (SPEC 2, eq 2-3).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct NoiseParams {
+    /// `odometry` or `ground_truth`. Default `odometry`.
+    pub localization: Localization,
+    /// Mean of the per-step wheel ground-speed disturbance du, m/s. Default 0, range [-1, 1].
+    pub wheel_mean: f64,
+    /// Standard deviation of du, m/s. Default 0.002, range [0, 1].
+    pub wheel_sigma: f64,
+}
+
+impl Default for NoiseParams {
+    fn default() -> Self {
+        Self {
+            localization: Localization::Odometry,
+            wheel_mean: 0.0,
+            wheel_sigma: 0.002,
+        }
+    }
+}
+
+/// The leader's path following (SPEC 10).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct LeaderParams {
+    /// Cruise speed of the carrot point, m/s. Default 0.3, range (0, max_v].
+    pub speed: f64,
+    /// The carrot never runs more than this ahead of the leader's projection on the path, m.
+    /// Default 0.3, range (0, 100].
+    pub lookahead: f64,
+    /// Leader within this of the path's end counts as arrived, m. Default 0.1, range (0, 100].
+    pub goal_tolerance: f64,
+    /// Worst follower slot error at which the leader starts to slow, m. Default 0.5, range [0, 100].
+    pub lag_slow: f64,
+    /// Worst follower slot error at which the leader is down to `min_speed_fraction`, m. Default 2,
+    /// range (lag_slow, 100].
+    pub lag_stop: f64,
+    /// Fraction of `speed` the leader keeps however far followers lag. Default 0.2, range [0, 1].
+    pub min_speed_fraction: f64,
+}
+
+impl Default for LeaderParams {
+    fn default() -> Self {
+        Self {
+            speed: 0.3,
+            lookahead: 0.3,
+            goal_tolerance: 0.1,
+            lag_slow: 0.5,
+            lag_stop: 2.0,
+            min_speed_fraction: 0.2,
+        }
+    }
+}
+
+/// One formation: a leader following a path, and its followers.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Team {
+    /// Label for the UI; default "team k".
+    #[serde(default)]
+    pub name: String,
+    /// Leader start pose [x m, y m, heading rad].
+    pub leader: [f64; 3],
+    /// Follower start poses [x, y, heading]; follower k (1-based) is assigned slot k at the start. At least one.
+    pub followers: Vec<[f64; 3]>,
+    /// The leader's path [[x, y], ...], m; it starts from the leader's start. At least one point.
+    pub path: Vec<[f64; 2]>,
+}
+
+/// A static obstacle.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, tag = "shape", rename_all = "snake_case")]
+pub enum Obstacle {
+    /// A simple polygon (convex or not, either winding), at least 3 vertices [[x, y], ...], m.
+    Polygon { points: Vec<[f64; 2]> },
+    /// A disc.
+    Circle { center: [f64; 2], radius: f64 },
+}
+
+/// The built-in scenarios, embedded so they work from any directory: (name, TOML text).
+pub const BUILTINS: &[(&str, &str)] = &[
+    ("paper-fig7", include_str!("../../assets/scenarios/paper-fig7.toml")),
+    ("paper-fig11", include_str!("../../assets/scenarios/paper-fig11.toml")),
+    ("paper-experiment", include_str!("../../assets/scenarios/paper-experiment.toml")),
+    ("u-turn", include_str!("../../assets/scenarios/u-turn.toml")),
+    ("narrow-gap", include_str!("../../assets/scenarios/narrow-gap.toml")),
+    ("narrow-gap-stop", include_str!("../../assets/scenarios/narrow-gap-stop.toml")),
+    ("swarm-8", include_str!("../../assets/scenarios/swarm-8.toml")),
+    ("two-teams", include_str!("../../assets/scenarios/two-teams.toml")),
+];
+
+impl Scenario {
+    /// Parses TOML text; `source_name` names it in messages. Does not validate.
+    pub fn from_toml(text: &str, source_name: &str) -> Result<Self, ScenarioError> {
+        toml::from_str(text).map_err(|e| ScenarioError::Parse {
+            source_name: source_name.to_owned(),
+            message: e.to_string().trim_end().to_owned(),
+        })
+    }
+
+    /// A built-in by name, or a TOML file by path; parsed and validated.
+    pub fn load(name_or_path: &str) -> Result<Self, ScenarioError> {
+        let (text, source) = load_text(name_or_path)?;
+        let s = Self::from_toml(&text, &source)?;
+        s.validate(&source)?;
+        Ok(s)
+    }
+
+    /// The scenario as TOML, every field written (what "Save as TOML" and `--set` work on).
+    pub fn to_toml(&self) -> String {
+        toml::to_string(self).expect("a Scenario always serialises: plain data, string keys")
+    }
+
+    /// Number of robots over all teams.
+    pub fn robot_count(&self) -> usize {
+        self.teams.iter().map(|t| 1 + t.followers.len()).sum()
+    }
+
+    /// Checks every field against its documented range and the scene against degeneracies.
+    pub fn validate(&self, source_name: &str) -> Result<(), ScenarioError> {
+        let v = Validator {
+            source: source_name,
+        };
+        v.range("dt", self.dt, Open(0.0), Closed(0.1))?;
+        v.range("duration", self.duration, Open(0.0), Closed(1e6))?;
+        if let Some(m) = &self.map {
+            for (i, c) in m.min.iter().chain(m.max.iter()).enumerate() {
+                v.finite(if i < 2 { "map.min" } else { "map.max" }, *c)?;
+            }
+            if m.min[0] >= m.max[0] || m.min[1] >= m.max[1] {
+                return Err(v.err("map", "min must be below and left of max"));
+            }
+        }
+        let r = &self.robot;
+        v.range("robot.radius", r.radius, Closed(0.01), Closed(5.0))?;
+        v.range("robot.wheel_radius", r.wheel_radius, Closed(0.001), Closed(1.0))?;
+        v.range("robot.wheel_separation", r.wheel_separation, Closed(0.01), Closed(5.0))?;
+        v.range("robot.max_v", r.max_v, Open(0.0), Closed(20.0))?;
+        v.range("robot.max_omega", r.max_omega, Open(0.0), Closed(50.0))?;
+        v.range("robot.max_accel", r.max_accel, Closed(0.0), Closed(100.0))?;
+        v.range("robot.max_alpha", r.max_alpha, Closed(0.0), Closed(1000.0))?;
+        v.range("robot.mass_body", r.mass_body, Open(0.0), Closed(1000.0))?;
+        v.range("robot.mass_wheel", r.mass_wheel, Open(0.0), Closed(100.0))?;
+        v.range("robot.inertia_body", r.inertia_body, Open(0.0), Closed(1000.0))?;
+        v.range("robot.inertia_wheel", r.inertia_wheel, Open(0.0), Closed(10.0))?;
+        v.range("robot.inertia_wheel_diameter", r.inertia_wheel_diameter, Closed(0.0), Closed(10.0))?;
+        v.range("robot.com_offset", r.com_offset, Closed(0.0), Closed(5.0))?;
+        let p = &self.plant;
+        v.range("plant.wheel_radius_scale", p.wheel_radius_scale, Closed(0.5), Closed(2.0))?;
+        v.range("plant.wheel_separation_scale", p.wheel_separation_scale, Closed(0.5), Closed(2.0))?;
+        v.range("plant.mass_scale", p.mass_scale, Closed(0.1), Closed(10.0))?;
+        v.range("plant.inertia_scale", p.inertia_scale, Closed(0.1), Closed(10.0))?;
+        v.range("plant.disturbance_torque", p.disturbance_torque, Closed(-10.0), Closed(10.0))?;
+        v.range("plant.disturbance_amplitude", p.disturbance_amplitude, Closed(0.0), Closed(10.0))?;
+        v.range("plant.disturbance_frequency", p.disturbance_frequency, Closed(0.0), Closed(100.0))?;
+        let f = &self.formation;
+        v.range("formation.a", f.a, Open(0.0), Closed(20.0))?;
+        v.range("formation.a_min", f.a_min, Open(0.0), Closed(f.a))?;
+        v.range("formation.resize_rate", f.resize_rate, Open(0.0), Closed(10.0))?;
+        v.range("formation.restore_rate", f.restore_rate, Open(0.0), Closed(10.0))?;
+        v.range("formation.margin", f.margin, Closed(0.0), Closed(2.0))?;
+        v.range("formation.switch_threshold", f.switch_threshold, Open(0.0), Closed(2.0 * PI))?;
+        v.range("formation.switch_hysteresis", f.switch_hysteresis, Closed(0.0), Closed(100.0))?;
+        v.range("formation.switch_heading_weight", f.switch_heading_weight, Closed(0.0), Closed(100.0))?;
+        v.range("formation.switch_interval", f.switch_interval, Closed(0.0), Closed(60.0))?;
+        v.range("formation.column_spacing", f.column_spacing, Closed(0.0), Closed(20.0))?;
+        v.range("formation.formed_tolerance", f.formed_tolerance, Open(0.0), Closed(10.0))?;
+        let s = &self.sensing;
+        v.range("sensing.detection_radius", s.detection_radius, Open(0.0), Closed(100.0))?;
+        v.range("sensing.safe_range", s.safe_range, Closed(0.0), Closed(s.detection_radius))?;
+        v.range("sensing.station_spacing", s.station_spacing, Closed(0.01), Closed(10.0))?;
+        let pf = &self.potential;
+        v.range("potential.k_a", pf.k_a, Closed(0.0), Closed(100.0))?;
+        v.range("potential.k_r", pf.k_r, Closed(0.0), Closed(10.0))?;
+        v.range("potential.d0", pf.d0, Open(0.0), Closed(10.0))?;
+        v.range("potential.eps", pf.eps, Closed(0.0), Closed(1.0))?;
+        v.range("potential.max_step", pf.max_step, Open(0.0), Closed(10.0))?;
+        v.range("potential.rho_min", pf.rho_min, Open(0.0), Closed(1.0))?;
+        v.range("potential.stuck_distance", pf.stuck_distance, Open(0.0), Closed(100.0))?;
+        v.range("potential.stuck_time", pf.stuck_time, Open(0.0), Closed(100.0))?;
+        let c = &self.control;
+        v.range("control.k1", c.k1, Closed(0.0), Closed(100.0))?;
+        v.range("control.k2", c.k2, Closed(0.0), Closed(1e4))?;
+        v.range("control.k3", c.k3, Closed(0.0), Closed(100.0))?;
+        v.range("control.gamma1", c.gamma1, Closed(0.0), Closed(1e4))?;
+        v.range("control.gamma2", c.gamma2, Closed(0.0), Closed(1e4))?;
+        v.range("control.adapt_radius", c.adapt_radius, Open(0.0), Closed(100.0))?;
+        v.range("control.estimate_bound", c.estimate_bound, Closed(0.0), Closed(0.95))?;
+        v.range("control.k_d", c.k_d, Closed(0.0), Closed(100.0))?;
+        v.range("control.gamma_p", c.gamma_p, Closed(0.0), Closed(1.0))?;
+        v.range("control.gamma3", c.gamma3, Closed(0.0), Closed(100.0))?;
+        v.range("control.gamma4", c.gamma4, Closed(0.0), Closed(100.0))?;
+        v.range("control.sign_eps", c.sign_eps, Open(0.0), Closed(100.0))?;
+        v.range("control.leakage", c.leakage, Closed(0.0), Closed(100.0))?;
+        v.range("control.still_speed", c.still_speed, Closed(0.0), Closed(10.0))?;
+        v.range("control.far_distance", c.far_distance, Open(0.0), Closed(100.0))?;
+        v.range("control.reference_filter", c.reference_filter, Closed(0.0), Closed(10.0))?;
+        let n = &self.noise;
+        v.range("noise.wheel_mean", n.wheel_mean, Closed(-1.0), Closed(1.0))?;
+        v.range("noise.wheel_sigma", n.wheel_sigma, Closed(0.0), Closed(1.0))?;
+        let l = &self.leader;
+        v.range("leader.speed", l.speed, Open(0.0), Closed(r.max_v))?;
+        v.range("leader.lookahead", l.lookahead, Open(0.0), Closed(100.0))?;
+        v.range("leader.goal_tolerance", l.goal_tolerance, Open(0.0), Closed(100.0))?;
+        v.range("leader.lag_slow", l.lag_slow, Closed(0.0), Closed(100.0))?;
+        v.range("leader.lag_stop", l.lag_stop, Open(l.lag_slow), Closed(100.0))?;
+        v.range("leader.min_speed_fraction", l.min_speed_fraction, Closed(0.0), Closed(1.0))?;
+
+        if self.teams.is_empty() {
+            return Err(v.err("teams", "no team: add at least one [[teams]] with a leader, followers and a path"));
+        }
+        let n_robots = self.robot_count();
+        if n_robots > MAX_ROBOTS {
+            return Err(v.err("teams", &format!("{n_robots} robots; at most {MAX_ROBOTS} are supported")));
+        }
+        let mut starts: Vec<(String, [f64; 2])> = Vec::with_capacity(n_robots);
+        for (ti, t) in self.teams.iter().enumerate() {
+            let base = format!("teams[{ti}]");
+            v.pose(&format!("{base}.leader"), t.leader)?;
+            starts.push((format!("{base}.leader"), [t.leader[0], t.leader[1]]));
+            if t.followers.is_empty() {
+                return Err(v.err(&format!("{base}.followers"), "empty: a formation needs at least one follower"));
+            }
+            for (k, fp) in t.followers.iter().enumerate() {
+                let name = format!("{base}.followers[{k}]");
+                v.pose(&name, *fp)?;
+                starts.push((name, [fp[0], fp[1]]));
+            }
+            if t.path.is_empty() {
+                return Err(v.err(&format!("{base}.path"), "empty: give at least one point [x, y]"));
+            }
+            for (k, p) in t.path.iter().enumerate() {
+                let name = format!("{base}.path[{k}]");
+                v.finite(&name, p[0])?;
+                v.finite(&name, p[1])?;
+            }
+        }
+        let mut vertices = 0usize;
+        for (oi, o) in self.obstacles.iter().enumerate() {
+            let base = format!("obstacles[{oi}]");
+            match o {
+                Obstacle::Polygon { points } => {
+                    vertices += points.len();
+                    if points.len() < 3 {
+                        return Err(v.err(
+                            &format!("{base}.points"),
+                            &format!("a polygon needs at least 3 vertices, got {}", points.len()),
+                        ));
+                    }
+                    for p in points {
+                        v.finite(&format!("{base}.points"), p[0])?;
+                        v.finite(&format!("{base}.points"), p[1])?;
+                    }
+                    if let Some(msg) = super::obstacles::polygon_defect(points) {
+                        return Err(v.err(&format!("{base}.points"), &msg));
+                    }
+                }
+                Obstacle::Circle { center, radius } => {
+                    v.finite(&format!("{base}.center"), center[0])?;
+                    v.finite(&format!("{base}.center"), center[1])?;
+                    v.range(&format!("{base}.radius"), *radius, Open(0.0), Closed(1e4))?;
+                }
+            }
+        }
+        if vertices > MAX_VERTICES {
+            return Err(v.err(
+                "obstacles",
+                &format!("{vertices} polygon vertices in all; at most {MAX_VERTICES} are supported"),
+            ));
+        }
+        // Start poses: no robot inside or touching an obstacle, no two robots overlapping.
+        let shapes = super::obstacles::ObstacleSet::new(&self.obstacles);
+        for (name, p) in &starts {
+            let pt = DVec2::new(p[0], p[1]);
+            if let Some((idx, clearance)) = shapes.nearest(pt) {
+                if clearance < r.radius {
+                    return Err(v.err(
+                        name,
+                        &format!(
+                            "robot starts {} obstacles[{idx}] (centre {:.3} m from its boundary, body radius {} m); move it out",
+                            if clearance < 0.0 { "inside" } else { "touching" },
+                            clearance.abs(),
+                            r.radius
+                        ),
+                    ));
+                }
+            }
+        }
+        if starts.len() <= 2000 {
+            for i in 0..starts.len() {
+                for j in i + 1..starts.len() {
+                    let d = ((starts[i].1[0] - starts[j].1[0]).powi(2) + (starts[i].1[1] - starts[j].1[1]).powi(2)).sqrt();
+                    if d < 2.0 * r.radius {
+                        return Err(v.err(
+                            &starts[j].0,
+                            &format!(
+                                "robot overlaps {} at start ({d:.3} m apart, bodies need {:.3} m)",
+                                starts[i].0,
+                                2.0 * r.radius
+                            ),
+                        ));
+                    }
+                }
+            }
+        } else {
+            let mut grid = super::spatial::Grid::new(2.0 * r.radius);
+            let pts: Vec<DVec2> = starts.iter().map(|s| DVec2::new(s.1[0], s.1[1])).collect();
+            grid.rebuild(&pts);
+            for (i, p) in pts.iter().enumerate() {
+                let mut clash = None;
+                grid.for_each_near(*p, 2.0 * r.radius, |j| {
+                    if j != i && clash.is_none() && p.distance(pts[j]) < 2.0 * r.radius {
+                        clash = Some(j);
+                    }
+                });
+                if let Some(j) = clash {
+                    return Err(v.err(&starts[i.max(j)].0, &format!("robot overlaps {} at start", starts[i.min(j)].0)));
+                }
+            }
+        }
+        Ok(())
+    }
+}
+
+/// Reads a built-in's text or a file's (size-checked). Returns (text, name used in messages).
+pub fn load_text(name_or_path: &str) -> Result<(String, String), ScenarioError> {
+    if let Some((_, text)) = BUILTINS.iter().find(|(n, _)| *n == name_or_path) {
+        return Ok(((*text).to_owned(), format!("built-in scenario `{name_or_path}`")));
+    }
+    let path = Path::new(name_or_path);
+    let looks_like_path = name_or_path.contains('/') || name_or_path.contains('\\') || name_or_path.ends_with(".toml");
+    let meta = match std::fs::metadata(path) {
+        Ok(m) => m,
+        Err(e) if e.kind() == std::io::ErrorKind::NotFound && !looks_like_path => {
+            return Err(ScenarioError::Unknown(name_or_path.to_owned()));
+        }
+        Err(e) => {
+            return Err(ScenarioError::Io {
+                source_name: name_or_path.to_owned(),
+                message: e.to_string(),
+            });
+        }
+    };
+    if !meta.is_file() {
+        return Err(ScenarioError::Io {
+            source_name: name_or_path.to_owned(),
+            message: "not a regular file".to_owned(),
+        });
+    }
+    if meta.len() > MAX_FILE_BYTES {
+        return Err(ScenarioError::Io {
+            source_name: name_or_path.to_owned(),
+            message: format!("{} bytes; scenario files are limited to {MAX_FILE_BYTES} bytes", meta.len()),
+        });
+    }
+    let text = std::fs::read_to_string(path).map_err(|e| ScenarioError::Io {
+        source_name: name_or_path.to_owned(),
+        message: e.to_string(),
+    })?;
+    Ok((text, name_or_path.to_owned()))
+}
+
+/// Loads `name_or_path`, applies `--set` overrides (dotted TOML paths), then validates.
+pub fn load_with_overrides(name_or_path: &str, sets: &[String]) -> Result<Scenario, ScenarioError> {
+    let (text, source) = load_text(name_or_path)?;
+    let base = Scenario::from_toml(&text, &source)?;
+    let s = apply_overrides(&base, sets, &source)?;
+    s.validate(&source)?;
+    Ok(s)
+}
+
+/// Applies `KEY=VALUE` overrides to a scenario by dotted path into its fully-defaulted TOML tree
+/// (`formation.a=0.8`, `teams.0.path.1.0=3`). VALUE is read as a TOML value (number, bool, array,
+/// string), and a bare word that is not valid TOML is taken as a string (`formation.switching=off`).
+/// An integer is accepted where the field holds a float. The result is NOT validated.
+pub fn apply_overrides(base: &Scenario, sets: &[String], source_name: &str) -> Result<Scenario, ScenarioError> {
+    if sets.is_empty() {
+        return Ok(base.clone());
+    }
+    let mut root = toml::Value::try_from(base).expect("a Scenario always converts to a TOML value");
+    for assignment in sets {
+        let oerr = |message: String| ScenarioError::Override {
+            assignment: assignment.clone(),
+            message,
+        };
+        let (key, raw) = assignment
+            .split_once('=')
+            .ok_or_else(|| oerr("expected KEY=VALUE, e.g. formation.a=0.8".to_owned()))?;
+        let key = key.trim();
+        if key.is_empty() {
+            return Err(oerr("empty key; expected KEY=VALUE, e.g. formation.a=0.8".to_owned()));
+        }
+        let value = parse_value(raw.trim());
+        let mut node = &mut root;
+        let mut walked = String::new();
+        for part in key.split('.') {
+            let here = if walked.is_empty() { "the top level".to_owned() } else { format!("`{walked}`") };
+            node = match node {
+                toml::Value::Table(t) => {
+                    let known: Vec<String> = t.keys().cloned().collect();
+                    t.get_mut(part).ok_or_else(|| {
+                        oerr(format!("unknown field `{part}` in {here}; known fields: {}", known.join(", ")))
+                    })?
+                }
+                toml::Value::Array(a) => {
+                    let len = a.len();
+                    let idx: usize = part
+                        .parse()
+                        .map_err(|_| oerr(format!("{here} is a list: expected an index 0..{len}, got `{part}`")))?;
+                    a.get_mut(idx)
+                        .ok_or_else(|| oerr(format!("index {idx} out of range: {here} has {len} entries")))?
+                }
+                _ => return Err(oerr(format!("{here} is a value, not a table: `{part}` cannot be inside it"))),
+            };
+            if !walked.is_empty() {
+                walked.push('.');
+            }
+            walked.push_str(part);
+        }
+        let value = match (&*node, value) {
+            (toml::Value::Float(_), toml::Value::Integer(i)) => toml::Value::Float(i as f64),
+            (old, new) if std::mem::discriminant(old) != std::mem::discriminant(&new) => {
+                return Err(oerr(format!(
+                    "`{key}` holds {}, got {} `{}`",
+                    type_name(old),
+                    type_name(&new),
+                    raw.trim()
+                )));
+            }
+            (_, new) => new,
+        };
+        *node = value;
+    }
+    root.try_into().map_err(|e: toml::de::Error| ScenarioError::Parse {
+        source_name: format!("{source_name} with --set overrides"),
+        message: e.to_string().trim_end().to_owned(),
+    })
+}
+
+fn parse_value(raw: &str) -> toml::Value {
+    match toml::from_str::<toml::Table>(&format!("v = {raw}")) {
+        Ok(mut t) => t.remove("v").expect("the table was parsed from `v = ...`"),
+        Err(_) => toml::Value::String(raw.to_owned()),
+    }
+}
+
+fn type_name(v: &toml::Value) -> &'static str {
+    match v {
+        toml::Value::String(_) => "a string",
+        toml::Value::Integer(_) => "an integer",
+        toml::Value::Float(_) => "a number",
+        toml::Value::Boolean(_) => "a boolean",
+        toml::Value::Datetime(_) => "a date",
+        toml::Value::Array(_) => "a list",
+        toml::Value::Table(_) => "a table",
+    }
+}
+
+#[derive(Clone, Copy)]
+enum Bound {
+    Open(f64),
+    Closed(f64),
+}
+use Bound::{Closed, Open};
+
+struct Validator<'a> {
+    source: &'a str,
+}
+
+impl Validator<'_> {
+    fn err(&self, field: &str, message: &str) -> ScenarioError {
+        ScenarioError::Invalid {
+            source_name: self.source.to_owned(),
+            field: field.to_owned(),
+            message: message.to_owned(),
+        }
+    }
+
+    fn finite(&self, field: &str, x: f64) -> Result<(), ScenarioError> {
+        if x.is_finite() {
+            Ok(())
+        } else {
+            Err(self.err(field, &format!("{x} is not a finite number")))
+        }
+    }
+
+    fn range(&self, field: &str, x: f64, lo: Bound, hi: Bound) -> Result<(), ScenarioError> {
+        self.finite(field, x)?;
+        let ok_lo = match lo {
+            Open(l) => x > l,
+            Closed(l) => x >= l,
+        };
+        let ok_hi = match hi {
+            Open(h) => x < h,
+            Closed(h) => x <= h,
+        };
+        if ok_lo && ok_hi {
+            return Ok(());
+        }
+        let (lb, l) = match lo {
+            Open(l) => ('(', l),
+            Closed(l) => ('[', l),
+        };
+        let (hb, h) = match hi {
+            Open(h) => (')', h),
+            Closed(h) => (']', h),
+        };
+        Err(self.err(field, &format!("{x} is out of range; valid range is {lb}{l}, {h}{hb}")))
+    }
+
+    fn pose(&self, field: &str, p: [f64; 3]) -> Result<(), ScenarioError> {
+        for c in p {
+            self.finite(field, c)?;
+        }
+        Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn every_builtin_parses_and_validates() {
+        for (name, _) in BUILTINS {
+            Scenario::load(name).unwrap_or_else(|e| panic!("{name}: {e}"));
+        }
+    }
+
+    #[test]
+    fn defaults_round_trip_through_toml() {
+        let s = Scenario::load("paper-fig11").unwrap();
+        let again = Scenario::from_toml(&s.to_toml(), "round trip").unwrap();
+        assert_eq!(s, again);
+    }
+
+    #[test]
+    fn set_overrides_float_int_string_and_index() {
+        let base = Scenario::load("paper-fig11").unwrap();
+        let s = apply_overrides(
+            &base,
+            &[
+                "formation.a=0.8".into(),
+                "formation.switching=off".into(),
+                "dt=0".into(),
+                "teams.0.leader.0=-2".into(),
+            ],
+            "t",
+        )
+        .unwrap();
+        assert_eq!(s.formation.a, 0.8);
+        assert_eq!(s.formation.switching, Switching::Off);
+        assert_eq!(s.dt, 0.0);
+        assert_eq!(s.teams[0].leader[0], -2.0);
+        assert!(s.validate("t").is_err(), "dt = 0 must be rejected by validation");
+    }
+
+    #[test]
+    fn set_rejects_unknown_paths_and_wrong_types() {
+        let base = Scenario::load("paper-fig11").unwrap();
+        let e = apply_overrides(&base, &["formation.aa=1".into()], "t").unwrap_err().to_string();
+        assert!(e.contains("unknown field `aa`") && e.contains("switching"), "{e}");
+        let e = apply_overrides(&base, &["formation.a=big".into()], "t").unwrap_err().to_string();
+        assert!(e.contains("holds a number"), "{e}");
+        let e = apply_overrides(&base, &["formation.switching=sideways".into()], "t").unwrap_err().to_string();
+        assert!(e.contains("sideways"), "{e}");
+        let e = apply_overrides(&base, &["noequals".into()], "t").unwrap_err().to_string();
+        assert!(e.contains("KEY=VALUE"), "{e}");
+    }
+}

@@ -1,0 +1,161 @@
+//! What a run reports (SPEC 11): per-step CSV rows and the run summary (`vrcsim run --json`).
+//!
+//! The CSV is wide: one row per step, a fixed group of columns per robot (`r{i}_...`) and per team
+//! (`team{j}_...`). Numbers are written with Rust's shortest round-trip formatting, so the same run
+//! gives byte-identical files.
+
+use super::{Role, StopReason, World};
+use serde::Serialize;
+use std::fmt::Write;
+
+/// Per-robot CSV columns, in order (prefixed `r{i}_`).
+pub const ROBOT_COLUMNS: &[&str] = &[
+    "x", "y", "theta", "x_est", "y_est", "theta_est", "slot", "target_x", "target_y", "waypoint_x", "waypoint_y", "x_e", "y_e",
+    "theta_e", "v", "omega", "v_cmd", "omega_cmd", "w_r", "w_l", "tau_r", "tau_l", "a1_hat", "a2_hat", "slot_error",
+    "slot_error_seen",
+];
+/// Per-team CSV columns, in order (prefixed `team{j}_`).
+pub const TEAM_COLUMNS: &[&str] = &["a", "vrc_x", "vrc_y", "phi", "column", "assignment"];
+
+/// The header row (with its newline).
+pub fn csv_header(w: &World) -> String {
+    let mut s = String::from("t");
+    for i in 0..w.robots.len() {
+        for c in ROBOT_COLUMNS {
+            let _ = write!(s, ",r{i}_{c}");
+        }
+    }
+    for j in 0..w.teams.len() {
+        for c in TEAM_COLUMNS {
+            let _ = write!(s, ",team{j}_{c}");
+        }
+    }
+    s.push('\n');
+    s
+}
+
+/// Appends the current state as one CSV row (with its newline).
+pub fn csv_row(w: &World, out: &mut String) {
+    let _ = write!(out, "{}", w.time);
+    for r in &w.robots {
+        let vals = [
+            r.pose.x,
+            r.pose.y,
+            r.pose.theta,
+            r.estimate.x,
+            r.estimate.y,
+            r.estimate.theta,
+            r.slot as f64,
+            r.target.x,
+            r.target.y,
+            r.waypoint.x,
+            r.waypoint.y,
+            r.error[0],
+            r.error[1],
+            r.error[2],
+            r.v,
+            r.omega,
+            r.command.0,
+            r.command.1,
+            r.wheels[0],
+            r.wheels[1],
+            r.torque[0],
+            r.torque[1],
+            r.kinematic.a1,
+            r.kinematic.a2,
+            r.slot_error,
+            r.slot_error_seen,
+        ];
+        for v in vals {
+            let _ = write!(out, ",{v}");
+        }
+    }
+    for t in &w.teams {
+        let _ = write!(out, ",{},{},{},{},{},", t.a, t.vrc.x, t.vrc.y, t.phi, t.column_blend);
+        for (k, s) in t.assignment.slot_of.iter().enumerate() {
+            if k > 0 {
+                out.push(' ');
+            }
+            let _ = write!(out, "{s}");
+        }
+    }
+    out.push('\n');
+}
+
+/// The run summary printed by `vrcsim run --json`; each key is defined in `docs/scenarios.md`.
+#[derive(Clone, Debug, Serialize, PartialEq)]
+pub struct Summary {
+    pub scenario: String,
+    pub seed: u64,
+    pub robots: usize,
+    pub steps: u64,
+    pub dt_s: f64,
+    pub sim_time_s: f64,
+    pub stop_reason: String,
+    pub stop_detail: Option<String>,
+    pub reached_goal: bool,
+    pub elapsed_s: Option<f64>,
+    pub collisions_robot_robot: usize,
+    pub collisions_robot_obstacle: usize,
+    pub min_separation_m: Option<f64>,
+    pub min_clearance_m: Option<f64>,
+    pub formed_at_s: Option<f64>,
+    pub formation_error_rms_m: Option<f64>,
+    pub formation_error_max_m: Option<f64>,
+    pub a_nominal_m: f64,
+    pub a_min_reached_m: f64,
+    pub a_final_m: f64,
+    pub leader_follower_distance_final_m: Vec<f64>,
+    pub switch_events: usize,
+    pub follower_path_length_m: Vec<f64>,
+    pub wall_time_s: f64,
+    pub steps_per_second: f64,
+}
+
+fn finite(x: f64) -> Option<f64> {
+    x.is_finite().then_some(x)
+}
+
+impl Summary {
+    /// Summarises a world; `wall_time_s` is the time the caller measured for stepping it.
+    pub fn of(w: &World, wall_time_s: f64) -> Self {
+        let st = &w.stats;
+        let followers: Vec<&super::Robot> = w.robots.iter().filter(|r| r.role != Role::Leader).collect();
+        let (stop_reason, stop_detail) = match &w.stop {
+            Some(StopReason::Blocked(why)) => ("blocked".to_owned(), Some(why.clone())),
+            Some(r) => (r.code().to_owned(), None),
+            None => ("running".to_owned(), None),
+        };
+        let rms = (st.formation_error_samples > 0).then(|| (st.formation_error_sq_sum / st.formation_error_samples as f64).sqrt());
+        Self {
+            scenario: w.scenario.name.clone(),
+            seed: w.scenario.seed,
+            robots: w.robots.len(),
+            steps: w.steps,
+            dt_s: w.scenario.dt,
+            sim_time_s: w.time,
+            stop_reason,
+            stop_detail,
+            reached_goal: w.elapsed().is_some(),
+            elapsed_s: w.elapsed(),
+            collisions_robot_robot: st.collisions_robot_robot,
+            collisions_robot_obstacle: st.collisions_robot_obstacle,
+            min_separation_m: finite(st.min_separation),
+            min_clearance_m: finite(st.min_clearance),
+            formed_at_s: st.formed_at,
+            formation_error_rms_m: rms,
+            formation_error_max_m: st.formed_at.map(|_| st.formation_error_max),
+            a_nominal_m: w.scenario.formation.a,
+            a_min_reached_m: st.a_min_reached,
+            a_final_m: w.teams.iter().map(|t| t.a).fold(f64::INFINITY, f64::min),
+            leader_follower_distance_final_m: followers
+                .iter()
+                .map(|r| r.pose.pos().distance(w.robots[w.teams[r.team].leader].pose.pos()))
+                .collect(),
+            switch_events: w.switch_events.len(),
+            follower_path_length_m: followers.iter().map(|r| r.path_length).collect(),
+            wall_time_s,
+            steps_per_second: if wall_time_s > 0.0 { w.steps as f64 / wall_time_s } else { 0.0 },
+        }
+    }
+}

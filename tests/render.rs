@@ -1,0 +1,482 @@
+//! Renderer and offscreen tests on the real headless adapter (llvmpipe through GL or Vulkan, chosen
+//! with `WGPU_BACKEND`). They never skip: without an adapter they fail with the context's message.
+//! Both backends must match the same references.
+
+use image::RgbaImage;
+use vrcsim::offscreen::{FrameWriter, Offscreen, frame_file_name, padded_bytes_per_row};
+use vrcsim::render::{Camera, GpuContext};
+use vrcsim::scene::{
+    Align, Anchor, Arrow, Bounds, Disc, FilledPolygon, Grid, Label, LegendEntry, Marker,
+    MarkerKind, RobotGlyph, Scene, Vec2,
+};
+
+const BG: [u8; 4] = [245, 243, 238, 255];
+const OBSTACLE: [u8; 4] = [120, 120, 130, 255];
+
+fn context() -> GpuContext {
+    match GpuContext::new_headless() {
+        Ok(ctx) => {
+            let info = ctx.adapter_info();
+            eprintln!(
+                "adapter: {} ({:?}, {:?})",
+                info.name, info.backend, info.device_type
+            );
+            ctx
+        }
+        Err(e) => panic!("these tests need a GPU adapter and must not skip: {e}"),
+    }
+}
+
+fn offscreen() -> Offscreen {
+    Offscreen::with_context(context())
+}
+
+fn bounds(min: (f32, f32), max: (f32, f32)) -> Bounds {
+    Bounds {
+        min: Vec2::new(min.0, min.1),
+        max: Vec2::new(max.0, max.1),
+    }
+}
+
+fn px(img: &RgbaImage, p: Vec2) -> [u8; 4] {
+    img.get_pixel(p.x.floor() as u32, p.y.floor() as u32).0
+}
+
+#[test]
+fn empty_scene_is_uniform_background() {
+    let mut off = offscreen();
+    let scene = Scene::empty([12, 34, 56, 255], bounds((-1.0, -1.0), (1.0, 1.0)));
+    let img = off
+        .render(&scene, &Camera::fit(scene.bounds, (64, 48)))
+        .expect("render");
+    assert_eq!(img.dimensions(), (64, 48));
+    for (x, y, p) in img.enumerate_pixels() {
+        assert_eq!(p.0, [12, 34, 56, 255], "pixel ({x}, {y})");
+    }
+}
+
+#[test]
+fn robot_centre_has_its_body_colour() {
+    let mut off = offscreen();
+    let mut scene = Scene::empty(BG, bounds((-3.0, -2.0), (3.0, 2.0)));
+    let robots = [
+        (Vec2::new(-1.7, 0.6), 0.0, [200, 40, 40, 255]),
+        (Vec2::new(0.3, -0.9), 2.0, [40, 160, 60, 255]),
+        (Vec2::new(1.9, 1.1), -1.2, [30, 80, 220, 255]),
+    ];
+    for (center, heading, body) in robots {
+        scene.robots.push(RobotGlyph {
+            center,
+            heading,
+            radius_m: 0.35,
+            body,
+            detail: [20, 20, 20, 255],
+        });
+    }
+    let cam = Camera::fit(scene.bounds, (240, 160));
+    let img = off.render(&scene, &cam).expect("render");
+    for (center, _, body) in robots {
+        assert_eq!(
+            px(&img, cam.world_to_pixel(center)),
+            body,
+            "robot at {center}"
+        );
+    }
+    // And well outside every robot: background.
+    assert_eq!(px(&img, cam.world_to_pixel(Vec2::new(-2.8, -1.8))), BG);
+}
+
+#[test]
+fn concave_polygon_fills_inside_but_not_its_concavity() {
+    let mut off = offscreen();
+    let mut scene = Scene::empty(BG, bounds((-1.0, -1.0), (5.0, 5.0)));
+    // A U: two legs (x in [0,1] and [3,4]) joined by a base (y in [0,1]); the notch is x in (1,3), y > 1.
+    let u = [
+        (0.0, 0.0),
+        (4.0, 0.0),
+        (4.0, 4.0),
+        (3.0, 4.0),
+        (3.0, 1.0),
+        (1.0, 1.0),
+        (1.0, 4.0),
+        (0.0, 4.0),
+    ];
+    for clockwise in [false, true] {
+        let mut points: Vec<Vec2> = u.iter().map(|&(x, y)| Vec2::new(x, y)).collect();
+        if clockwise {
+            points.reverse();
+        }
+        scene.polygons = vec![FilledPolygon {
+            points,
+            fill: OBSTACLE,
+        }];
+        let cam = Camera::fit(scene.bounds, (120, 120));
+        let img = off.render(&scene, &cam).expect("render");
+        let at = |x, y| px(&img, cam.world_to_pixel(Vec2::new(x, y)));
+        for inside in [(0.5, 3.5), (3.5, 3.5), (2.0, 0.5), (0.5, 0.5)] {
+            assert_eq!(
+                at(inside.0, inside.1),
+                OBSTACLE,
+                "{inside:?} clockwise={clockwise}"
+            );
+        }
+        for outside in [(2.0, 2.0), (2.0, 3.5), (1.5, 1.5), (4.5, 2.0), (-0.5, -0.5)] {
+            assert_eq!(
+                at(outside.0, outside.1),
+                BG,
+                "{outside:?} clockwise={clockwise}"
+            );
+        }
+    }
+}
+
+/// Everything that moves with the world (no screen-anchored text, no grid numbers).
+fn world_scene() -> Scene {
+    let mut scene = Scene::empty(BG, bounds((-3.0, -2.0), (3.0, 2.0)));
+    scene.grid = Some(Grid {
+        spacing_m: 0.5,
+        line: [210, 210, 205, 255],
+        axis: [90, 90, 90, 255],
+        labels: false,
+    });
+    scene.polygons.push(FilledPolygon {
+        points: vec![
+            Vec2::new(-2.0, -1.5),
+            Vec2::new(-0.5, -1.5),
+            Vec2::new(-0.5, -0.25),
+            Vec2::new(-1.25, -0.75),
+            Vec2::new(-2.0, -0.25),
+        ],
+        fill: OBSTACLE,
+    });
+    let trail: Vec<Vec2> = (0..40)
+        .map(|i| {
+            // Dyadic coordinates (multiples of 1/64 m) keep the camera-shift test exact.
+            let t = i as f32 / 8.0;
+            Vec2::new(-2.5 + t, 1.0 + ((t * 2.0).sin() * 32.0).round() / 64.0)
+        })
+        .collect();
+    scene.push_polyline(&trail, false, 2.0, [30, 110, 200, 180]);
+    scene.discs.push(Disc {
+        center: Vec2::new(1.5, -1.0),
+        radius_m: 0.6,
+        fill: [240, 180, 60, 120],
+        outline: [180, 120, 20, 255],
+        outline_px: 2.0,
+    });
+    scene.robots.push(RobotGlyph {
+        center: Vec2::new(0.75, 0.5),
+        heading: 0.7,
+        radius_m: 0.3,
+        body: [220, 60, 60, 255],
+        detail: [30, 30, 30, 255],
+    });
+    scene.markers.push(Marker {
+        pos: Vec2::new(2.0, 1.25),
+        kind: MarkerKind::Cross,
+        size_px: 10.0,
+        color: [0, 0, 0, 255],
+    });
+    scene.arrows.push(Arrow {
+        from: Vec2::new(0.75, 0.5),
+        to: Vec2::new(1.75, 0.0),
+        width_px: 2.0,
+        color: [20, 140, 20, 255],
+    });
+    scene.labels.push(Label {
+        anchor: Anchor::World(Vec2::new(-1.25, -1.0)),
+        align: Align::Center,
+        text: "obstacle".to_owned(),
+        size_px: 12.0,
+        color: [0, 0, 0, 255],
+    });
+    scene
+}
+
+#[test]
+fn moving_the_camera_k_metres_moves_the_picture_k_times_ppm_pixels() {
+    let mut off = offscreen();
+    let scene = world_scene();
+    // Power-of-two zoom and dyadic offsets keep every coordinate exact in f32.
+    let ppm = 32.0;
+    let size = (192, 128);
+    let a = off
+        .render(&scene, &Camera::new(Vec2::ZERO, ppm, size))
+        .expect("render");
+    let (kx, ky) = (0.5f32, -0.25f32);
+    let b = off
+        .render(&scene, &Camera::new(Vec2::new(kx, ky), ppm, size))
+        .expect("render");
+    // Camera right by kx: picture left by kx*ppm; camera down by |ky|: picture up by |ky|*ppm,
+    // World point at pixel a in A is at pixel a - (kx, -ky) * ppm in B.
+    let (dx, dy) = ((kx * ppm) as i64, (-ky * ppm) as i64);
+    assert_eq!((dx, dy), (16, 8));
+    let mut compared = 0;
+    for y in 0..i64::from(size.1) {
+        for x in 0..i64::from(size.0) {
+            let (ax, ay) = (x + dx, y + dy);
+            if ax < 0 || ay < 0 || ax >= i64::from(size.0) || ay >= i64::from(size.1) {
+                continue;
+            }
+            assert_eq!(
+                b.get_pixel(x as u32, y as u32).0,
+                a.get_pixel(ax as u32, ay as u32).0,
+                "shifted pixel ({x}, {y})"
+            );
+            compared += 1;
+        }
+    }
+    assert!(compared > 15_000);
+    assert_ne!(a, b, "the shift must change the picture");
+}
+
+#[test]
+fn readback_of_a_width_not_aligned_to_256_bytes_is_exact() {
+    assert_eq!(padded_bytes_per_row(301), 1280);
+    let mut off = offscreen();
+    let (w, h) = (301u32, 37u32);
+    let mut scene = Scene::empty(BG, bounds((0.0, 0.0), (w as f32, h as f32)));
+    // One metre per pixel, camera on the view's centre: world (x, y) is pixel (x, h - y).
+    // A pixel-aligned block over columns 100..200 and rows 10..20, and the last column filled.
+    let block = |x0: f32, x1: f32, y0: f32, y1: f32| FilledPolygon {
+        points: vec![
+            Vec2::new(x0, h as f32 - y1),
+            Vec2::new(x1, h as f32 - y1),
+            Vec2::new(x1, h as f32 - y0),
+            Vec2::new(x0, h as f32 - y0),
+        ],
+        fill: OBSTACLE,
+    };
+    scene.polygons.push(block(100.0, 200.0, 10.0, 20.0));
+    scene.polygons.push(block(300.0, 301.0, 0.0, 37.0));
+    let cam = Camera::new(Vec2::new(w as f32 / 2.0, h as f32 / 2.0), 1.0, (w, h));
+    let img = off.render(&scene, &cam).expect("render");
+    assert_eq!(img.dimensions(), (w, h));
+    for y in 0..h {
+        for x in 0..w {
+            let expected = if (100..200).contains(&x) && (10..20).contains(&y) || x == 300 {
+                OBSTACLE
+            } else {
+                BG
+            };
+            assert_eq!(img.get_pixel(x, y).0, expected, "pixel ({x}, {y})");
+        }
+    }
+}
+
+/// Every primitive kind plus labels, legend and a labelled grid.
+fn everything_scene() -> Scene {
+    let mut scene = world_scene();
+    if let Some(grid) = &mut scene.grid {
+        grid.labels = true;
+    }
+    scene.polygons.push(FilledPolygon {
+        points: vec![
+            Vec2::new(1.0, 1.5),
+            Vec2::new(2.5, 1.5),
+            Vec2::new(2.5, 1.9),
+            Vec2::new(1.0, 1.9),
+        ],
+        fill: [100, 150, 200, 140],
+    });
+    scene.discs.push(Disc {
+        center: Vec2::new(-2.2, 1.5),
+        radius_m: 0.3,
+        fill: [0, 0, 0, 0],
+        outline: [200, 0, 120, 255],
+        outline_px: 1.5,
+    });
+    for (i, kind) in [
+        MarkerKind::Dot,
+        MarkerKind::Cross,
+        MarkerKind::Diamond,
+        MarkerKind::Square,
+    ]
+    .into_iter()
+    .enumerate()
+    {
+        scene.markers.push(Marker {
+            pos: Vec2::new(-0.25 + i as f32 * 0.4, -1.6),
+            kind,
+            size_px: 9.0,
+            color: [60, 60, 160, 255],
+        });
+    }
+    scene.robots.push(RobotGlyph {
+        center: Vec2::new(-0.25, 0.25),
+        heading: -2.3,
+        radius_m: 0.45,
+        body: [80, 170, 220, 255],
+        detail: [20, 40, 60, 255],
+    });
+    scene.labels.push(Label {
+        anchor: Anchor::Screen(Vec2::new(6.0, 6.0)),
+        align: Align::TopLeft,
+        text: "t = 12.3 s".to_owned(),
+        size_px: 13.0,
+        color: [10, 10, 10, 255],
+    });
+    scene.legend = vec![
+        LegendEntry {
+            color: [220, 60, 60, 255],
+            text: "robot 1".to_owned(),
+        },
+        LegendEntry {
+            color: [30, 110, 200, 255],
+            text: "trail".to_owned(),
+        },
+    ];
+    scene
+}
+
+#[test]
+fn every_primitive_matches_the_reference_snapshot() {
+    let mut off = offscreen();
+    let scene = everything_scene();
+    let img = off
+        .render(&scene, &Camera::fit(scene.bounds, (320, 240)))
+        .expect("render");
+    // Both llvmpipe backends give identical pixels here; the small tolerance is for real GPUs.
+    let options = egui_kittest::SnapshotOptions::new()
+        .threshold(0.2)
+        .max_failed_pixels(0)
+        .output_path(concat!(env!("CARGO_MANIFEST_DIR"), "/tests/snapshots"));
+    egui_kittest::image_snapshot_options(&img, "render_all_primitives", &options);
+}
+
+#[test]
+fn frame_writer_writes_numbered_frames_of_the_right_size() {
+    let dir = tempfile::tempdir().expect("temp dir");
+    let out = dir.path().join("frames");
+    let mut writer = FrameWriter::new(context(), &out, (96, 64)).expect("writer");
+    let mut scene = world_scene();
+    let n = 7;
+    for i in 0..n {
+        scene.robots[0].center.x = -2.0 + i as f32 * 0.5;
+        let index = writer.push_fit(&scene).expect("push");
+        assert_eq!(index, i);
+    }
+    assert_eq!(writer.finish().expect("finish"), n);
+    let mut names: Vec<String> = std::fs::read_dir(&out)
+        .expect("list")
+        .map(|e| e.expect("entry").file_name().to_string_lossy().into_owned())
+        .collect();
+    names.sort();
+    let expected: Vec<String> = (0..n).map(frame_file_name).collect();
+    assert_eq!(names, expected, "exactly the frames, no temp files");
+    assert_eq!(expected[0], "frame_00000.png");
+    // Frames are in order: frame i matches a one-off render of scene i.
+    let mut off = offscreen();
+    for (i, name) in expected.iter().enumerate() {
+        let img = image::open(out.join(name)).expect("decodes").to_rgba8();
+        assert_eq!(img.dimensions(), (96, 64));
+        scene.robots[0].center.x = -2.0 + i as f32 * 0.5;
+        let direct = off
+            .render(&scene, &Camera::fit(scene.bounds, (96, 64)))
+            .expect("render");
+        assert!(img == direct, "{name} is not frame {i}");
+    }
+}
+
+#[test]
+fn frame_writer_refuses_a_file_as_output_directory() {
+    let dir = tempfile::tempdir().expect("temp dir");
+    let file = dir.path().join("not_a_dir");
+    std::fs::write(&file, b"x").expect("write");
+    // `create` checks the path before opening a GPU context.
+    let err = FrameWriter::create(&file, (32, 32))
+        .err()
+        .expect("a file is not an output directory");
+    let msg = err.to_string();
+    assert!(msg.contains("not a directory"), "{msg}");
+    assert!(msg.contains("not_a_dir"), "{msg}");
+}
+
+#[test]
+fn frame_writer_creates_a_missing_directory() {
+    let dir = tempfile::tempdir().expect("temp dir");
+    let out = dir.path().join("a/b/c");
+    let mut writer = FrameWriter::new(context(), &out, (40, 30)).expect("writer");
+    writer
+        .push_fit(&Scene::empty(BG, bounds((0.0, 0.0), (1.0, 1.0))))
+        .expect("push");
+    assert_eq!(writer.finish().expect("finish"), 1);
+    assert!(out.join("frame_00000.png").is_file());
+}
+
+/// A window's surface is often `*Srgb`: the renderer then decodes colours so the stored bytes are
+/// still the scene's.
+#[test]
+fn srgb_targets_store_the_scene_bytes_too() {
+    use vrcsim::render::Renderer;
+    let ctx = context();
+    let format = wgpu::TextureFormat::Rgba8UnormSrgb;
+    let (w, h) = (64u32, 64u32);
+    let texture = ctx.device.create_texture(&wgpu::TextureDescriptor {
+        label: Some("srgb test target"),
+        size: wgpu::Extent3d {
+            width: w,
+            height: h,
+            depth_or_array_layers: 1,
+        },
+        mip_level_count: 1,
+        sample_count: 1,
+        dimension: wgpu::TextureDimension::D2,
+        format,
+        usage: wgpu::TextureUsages::RENDER_ATTACHMENT | wgpu::TextureUsages::COPY_SRC,
+        view_formats: &[],
+    });
+    let view = texture.create_view(&wgpu::TextureViewDescriptor::default());
+    let row = padded_bytes_per_row(w);
+    let buffer = ctx.device.create_buffer(&wgpu::BufferDescriptor {
+        label: Some("srgb test readback"),
+        size: u64::from(row * h),
+        usage: wgpu::BufferUsages::COPY_DST | wgpu::BufferUsages::MAP_READ,
+        mapped_at_creation: false,
+    });
+    let mut scene = Scene::empty([30, 60, 90, 255], bounds((-1.0, -1.0), (1.0, 1.0)));
+    scene.discs.push(Disc {
+        center: Vec2::ZERO,
+        radius_m: 0.5,
+        fill: [200, 100, 50, 255],
+        outline: [0, 0, 0, 0],
+        outline_px: 0.0,
+    });
+    let mut renderer = Renderer::new(&ctx.device, format);
+    let mut encoder = ctx.device.create_command_encoder(&Default::default());
+    renderer.draw(
+        &ctx.device,
+        &ctx.queue,
+        &mut encoder,
+        &scene,
+        &Camera::fit(scene.bounds, (w, h)),
+        &view,
+    );
+    encoder.copy_texture_to_buffer(
+        texture.as_image_copy(),
+        wgpu::TexelCopyBufferInfo {
+            buffer: &buffer,
+            layout: wgpu::TexelCopyBufferLayout {
+                offset: 0,
+                bytes_per_row: Some(row),
+                rows_per_image: Some(h),
+            },
+        },
+        texture.size(),
+    );
+    ctx.queue.submit([encoder.finish()]);
+    buffer
+        .slice(..)
+        .map_async(wgpu::MapMode::Read, |r| r.expect("map"));
+    ctx.device
+        .poll(wgpu::PollType::wait_indefinitely())
+        .expect("poll");
+    let data = buffer.slice(..).get_mapped_range().expect("mapped");
+    let at = |x: u32, y: u32| {
+        let i = (y * row + x * 4) as usize;
+        [data[i], data[i + 1], data[i + 2], data[i + 3]]
+    };
+    assert_eq!(at(2, 2), [30, 60, 90, 255], "background");
+    assert_eq!(at(32, 32), [200, 100, 50, 255], "disc");
+    ctx.check().expect("no GPU errors");
+}

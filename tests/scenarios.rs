@@ -1,0 +1,197 @@
+//! Every built-in scenario, run to its end: safety, goal, convergence after turns and gaps, and the
+//! paper's distances.
+
+use vrcsim::sim::scenario::{BUILTINS, Scenario, apply_overrides};
+use vrcsim::sim::{DVec2, Role, StopReason, World};
+
+/// One sample per step of what the checks need.
+struct Sample {
+    t: f64,
+    /// Worst follower slot error as the controllers see it (true error minus dead-reckoning drift).
+    worst_slot_error: f64,
+    a: f64,
+    column: f64,
+    s_projection: f64,
+    leader_follower: Vec<f64>,
+    angle_at_leader: Option<f64>,
+}
+
+fn run(name: &str, sets: &[&str]) -> (World, Vec<Sample>) {
+    let base = Scenario::load(name).unwrap_or_else(|e| panic!("{e}"));
+    let sets: Vec<String> = sets.iter().map(|s| (*s).to_owned()).collect();
+    let s = apply_overrides(&base, &sets, name).unwrap();
+    let mut w = World::new(s).unwrap();
+    let mut samples = Vec::new();
+    while !w.finished() {
+        w.step();
+        let team = &w.teams[0];
+        let lp = w.robots[team.leader].pose.pos();
+        let fps: Vec<DVec2> = team.followers.iter().map(|&i| w.robots[i].pose.pos()).collect();
+        samples.push(Sample {
+            t: w.time,
+            worst_slot_error: w.robots.iter().filter(|r| r.role != Role::Leader).map(|r| r.slot_error_seen).fold(0.0, f64::max),
+            a: team.a,
+            column: team.column_blend,
+            s_projection: team.s_projection,
+            leader_follower: fps.iter().map(|f| f.distance(lp)).collect(),
+            angle_at_leader: (fps.len() == 2).then(|| (fps[0] - lp).angle_to(fps[1] - lp).abs().to_degrees()),
+        });
+    }
+    (w, samples)
+}
+
+fn assert_safe(name: &str, w: &World) {
+    assert_eq!(w.stats.collisions_robot_robot, 0, "{name}: robot-robot collisions");
+    assert_eq!(w.stats.collisions_robot_obstacle, 0, "{name}: robot-obstacle collisions");
+    assert!(w.stats.min_separation > 0.0, "{name}: min separation {}", w.stats.min_separation);
+    assert!(w.robots.iter().all(|r| r.pose.x.is_finite() && r.pose.y.is_finite() && r.pose.theta.is_finite()));
+}
+
+/// Within `window` s after `t`, the worst follower slot error falls below the formed tolerance.
+fn reforms_after(name: &str, what: &str, samples: &[Sample], t: f64, window: f64, tol: f64) {
+    let ok = samples.iter().any(|s| s.t >= t && s.t <= t + window && s.worst_slot_error < tol);
+    let worst_after = samples.iter().filter(|s| s.t >= t && s.t <= t + window).map(|s| s.worst_slot_error).fold(f64::INFINITY, f64::min);
+    assert!(ok, "{name}: formation did not re-form within {window} s after {what} at t = {t:.2} s (best {worst_after:.3} m)");
+}
+
+/// Checks convergence after every corner of the leader's path and after every gap (when `a` is back
+/// to nominal after shrinking, or the column has re-formed).
+fn assert_converges(name: &str, w: &World, samples: &[Sample]) {
+    let tol = w.scenario.formation.formed_tolerance;
+    let path = &w.teams[0].path;
+    let mut s_acc = 0.0;
+    for k in 1..path.points.len().saturating_sub(1) {
+        s_acc += path.points[k].distance(path.points[k - 1]);
+        let t_corner = samples.iter().find(|s| s.s_projection >= s_acc).map(|s| s.t);
+        let t_corner = t_corner.unwrap_or_else(|| panic!("{name}: leader never passed corner {k}"));
+        reforms_after(name, &format!("corner {k}"), samples, t_corner, 25.0, tol);
+    }
+    let nominal = w.scenario.formation.a;
+    let mut shrunk = false;
+    for s in samples {
+        if s.a < nominal - 1e-6 || s.column > 0.0 {
+            shrunk = true;
+        } else if shrunk {
+            shrunk = false;
+            reforms_after(name, "restoring after a gap", samples, s.t, 20.0, tol);
+        }
+    }
+    assert!(!shrunk, "{name}: the formation never grew back after its last gap");
+}
+
+#[test]
+fn every_builtin_is_collision_free_and_reaches_its_goal() {
+    for (name, _) in BUILTINS {
+        let (w, samples) = run(name, &[]);
+        assert_safe(name, &w);
+        match *name {
+            "narrow-gap-stop" => {
+                let Some(StopReason::Blocked(why)) = &w.stop else { panic!("{name}: expected a blocked stop, got {:?}", w.stop) };
+                assert!(why.contains("gap of 0.600 m") && why.contains("column_fallback"), "{why}");
+                // The leader stopped before the gap (its front is short of the obstacles at x = 4).
+                let lead = &w.robots[w.teams[0].leader];
+                assert!(lead.pose.x + w.scenario.robot.radius < 4.0, "{name}: leader at {:?}", lead.pose);
+            }
+            _ => {
+                assert_eq!(w.stop, Some(StopReason::GoalReached), "{name}");
+                assert!(w.elapsed().is_some(), "{name}: leader never arrived");
+                assert_converges(name, &w, &samples);
+            }
+        }
+    }
+}
+
+#[test]
+fn narrow_gap_passes_in_a_column() {
+    let (w, samples) = run("narrow-gap", &[]);
+    assert!(samples.iter().any(|s| s.column >= 1.0), "the followers never formed a column");
+    // In the gap (x in [4, 6]) every follower is within the 0.6 m corridor.
+    for &i in &w.teams[0].followers {
+        assert!(w.robots[i].pose.x > 6.0, "follower {i} did not get through");
+    }
+    assert!(w.stats.min_clearance > 0.0);
+}
+
+#[test]
+fn paper_fig11_keeps_the_equilateral_triangle_at_a_1() {
+    let (w, samples) = run("paper-fig11", &[]);
+    let formed = w.stats.formed_at.expect("formed");
+    // Steady on the straight before the gap (2 s after forming, before shrinking starts) and at the end.
+    let steady: Vec<&Sample> = samples.iter().filter(|s| s.t > formed + 2.0 && s.a >= 1.0 - 1e-9 && s.t < 15.0).collect();
+    assert!(steady.len() > 100, "too few steady samples: {}", steady.len());
+    let last = samples.last().unwrap();
+    for s in steady.iter().copied().chain(std::iter::once(last)) {
+        for d in &s.leader_follower {
+            assert!((d - 3f64.sqrt()).abs() < 0.05, "t = {:.2}: leader-follower {d:.3} m, expected 1.73 +- 0.05", s.t);
+        }
+        let ang = s.angle_at_leader.unwrap();
+        assert!((ang - 60.0).abs() < 3.0, "t = {:.2}: angle at leader {ang:.1} deg", s.t);
+    }
+}
+
+#[test]
+fn paper_experiment_shrinks_to_0_55_and_restores() {
+    let (w, samples) = run("paper-experiment", &[]);
+    let shrunk: Vec<&Sample> = samples.iter().filter(|s| (s.a - 0.55).abs() < 0.005).collect();
+    assert!(shrunk.len() > 1000, "a stayed at 0.55 m for only {} steps", shrunk.len());
+    // Once the followers have settled into the shrunk formation (5 s into it), 0.95 m at 60 degrees.
+    let t0 = shrunk[0].t + 5.0;
+    let t1 = shrunk.last().unwrap().t;
+    let settled: Vec<&&Sample> = shrunk.iter().filter(|s| s.t > t0 && s.t <= t1).collect();
+    assert!(!settled.is_empty());
+    let mean: f64 = settled.iter().flat_map(|s| s.leader_follower.iter()).sum::<f64>() / (2 * settled.len()) as f64;
+    assert!((mean - 0.95).abs() < 0.05, "shrunk leader-follower distance {mean:.3} m, expected 0.95 +- 0.05");
+    assert!((w.stats.a_min_reached - 0.55).abs() < 0.005, "a_min {}", w.stats.a_min_reached);
+    assert!((w.teams[0].a - 1.0).abs() < 1e-9, "a came back to {}", w.teams[0].a);
+}
+
+#[test]
+fn same_seed_is_bit_identical_and_another_seed_differs() {
+    let trace = |seed: u64| {
+        let mut s = Scenario::load("paper-fig11").unwrap();
+        s.seed = seed;
+        s.duration = 10.0;
+        let mut w = World::new(s).unwrap();
+        let mut out = String::new();
+        while !w.finished() {
+            w.step();
+            vrcsim::sim::telemetry::csv_row(&w, &mut out);
+        }
+        out
+    };
+    let a = trace(3);
+    assert_eq!(a, trace(3));
+    assert_ne!(a, trace(4));
+}
+
+#[test]
+fn switching_modes_all_turn_safely_on_the_u_turn() {
+    for mode in ["off", "paper", "optimal"] {
+        let set = format!("formation.switching={mode}");
+        let (w, samples) = run("u-turn", &[&set]);
+        let name = format!("u-turn {mode}");
+        assert_safe(&name, &w);
+        assert_eq!(w.stop, Some(StopReason::GoalReached), "{name}");
+        assert_converges(&name, &w, &samples);
+        match mode {
+            "off" => assert_eq!(w.switch_events.len(), 0),
+            _ => assert!(!w.switch_events.is_empty(), "{name}: no switch on a 180-degree turn"),
+        }
+    }
+}
+
+#[test]
+fn adaptive_layer_learns_the_true_wheel_geometry() {
+    // Wheels 10% smaller than nominal, ground-truth pose: a1 = 1/r must rise towards 1/(0.9 r).
+    let (w, _) = run(
+        "u-turn",
+        &["plant.wheel_radius_scale=0.9", "noise.localization=ground_truth", "control.level=adaptive"],
+    );
+    let truth = 1.0 / w.plant_geometry().wheel_radius;
+    let nominal = 1.0 / w.scenario.robot.wheel_radius;
+    for r in &w.robots {
+        let k = &r.kinematic;
+        assert!(k.a1 >= k.a1_bounds.0 && k.a1 <= k.a1_bounds.1);
+        assert!((k.a1 - truth).abs() < (nominal - truth).abs() * 0.5, "a1 {} did not move halfway from {nominal} to {truth}", k.a1);
+    }
+}
