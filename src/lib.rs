@@ -4,6 +4,8 @@
 //! [`sim`] is the pure simulation core (no GPU, window or clock); it builds with
 //! `--no-default-features`.
 
+#[cfg(feature = "app")]
+pub mod app;
 #[cfg(feature = "gpu")]
 pub mod offscreen;
 #[cfg(feature = "gpu")]

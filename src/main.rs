@@ -12,12 +12,16 @@ use std::process::ExitCode;
 #[derive(Parser)]
 #[command(name = "vrcsim", version, about = "Multi-robot formation control sandbox (VRc formations, obstacle passing, adaptive control)")]
 struct Cli {
+    /// What to do; with none, the interactive window opens (`vrcsim app`).
     #[command(subcommand)]
-    command: Command,
+    command: Option<Command>,
 }
 
 #[derive(Subcommand)]
 enum Command {
+    /// Open the interactive sandbox window (the default with no subcommand).
+    #[cfg(feature = "app")]
+    App(cli::app::AppArgs),
     /// Run a scenario headless and report what happened.
     Run(cli::run::RunArgs),
     /// Render a run offscreen to PNG frames (no display needed).
@@ -31,10 +35,18 @@ fn main() -> ExitCode {
     env_logger::Builder::from_env(env_logger::Env::default().default_filter_or("warn")).init();
     let cli = Cli::parse();
     let result = match cli.command {
-        Command::Run(args) => cli::run::run(&args),
+        #[cfg(feature = "app")]
+        None => cli::app::run(&cli::app::AppArgs::defaults()),
+        #[cfg(not(feature = "app"))]
+        None => Err(cli::CliError::input(anyhow::anyhow!(
+            "no subcommand: this build has no window (feature `app`); try `vrcsim run --scenario paper-fig11` or `vrcsim --help`"
+        ))),
+        #[cfg(feature = "app")]
+        Some(Command::App(args)) => cli::app::run(&args),
+        Some(Command::Run(args)) => cli::run::run(&args),
         #[cfg(feature = "gpu")]
-        Command::Render(args) => cli::render::run(&args),
-        Command::Scenarios => cli::scenarios(),
+        Some(Command::Render(args)) => cli::render::run(&args),
+        Some(Command::Scenarios) => cli::scenarios(),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

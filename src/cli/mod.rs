@@ -1,5 +1,7 @@
 //! Subcommand implementations and the error-to-exit-code mapping.
 
+#[cfg(feature = "app")]
+pub mod app;
 #[cfg(feature = "gpu")]
 pub mod render;
 pub mod run;

@@ -1,0 +1,155 @@
+//! Screenshots of the window: read a presented-size texture back to an image, check it shows
+//! something, write it as PNG.
+//!
+//! The window's frame is read from the surface texture itself when the surface allows `COPY_SRC`;
+//! otherwise the same egui frame (the map is an egui image, so that is the whole window) is painted
+//! a second time into an offscreen texture of the surface's format and that is read. Either way the
+//! bytes are what the window showed; BGRA surfaces are swizzled to RGBA.
+
+use crate::offscreen::padded_bytes_per_row;
+use crate::render::{GpuContext, GpuError};
+use image::RgbaImage;
+use std::path::Path;
+
+/// A texture copy queued into a readback buffer, to be mapped once its submission is done.
+pub struct PendingCapture {
+    buffer: wgpu::Buffer,
+    size: (u32, u32),
+    bgra: bool,
+}
+
+/// Whether `format` can be captured (8-bit RGBA or BGRA, linear or sRGB).
+pub fn capturable(format: wgpu::TextureFormat) -> bool {
+    use wgpu::TextureFormat as F;
+    matches!(format, F::Rgba8Unorm | F::Rgba8UnormSrgb | F::Bgra8Unorm | F::Bgra8UnormSrgb)
+}
+
+/// Records a copy of `texture` (of `size`, a [`capturable`] format) into a new readback buffer.
+pub fn queue_copy(
+    device: &wgpu::Device,
+    encoder: &mut wgpu::CommandEncoder,
+    texture: &wgpu::Texture,
+    size: (u32, u32),
+) -> PendingCapture {
+    let buffer = device.create_buffer(&wgpu::BufferDescriptor {
+        label: Some("vrcsim screenshot readback"),
+        size: u64::from(padded_bytes_per_row(size.0)) * u64::from(size.1),
+        usage: wgpu::BufferUsages::COPY_DST | wgpu::BufferUsages::MAP_READ,
+        mapped_at_creation: false,
+    });
+    encoder.copy_texture_to_buffer(
+        wgpu::TexelCopyTextureInfo {
+            texture,
+            mip_level: 0,
+            origin: wgpu::Origin3d::ZERO,
+            aspect: wgpu::TextureAspect::All,
+        },
+        wgpu::TexelCopyBufferInfo {
+            buffer: &buffer,
+            layout: wgpu::TexelCopyBufferLayout {
+                offset: 0,
+                bytes_per_row: Some(padded_bytes_per_row(size.0)),
+                rows_per_image: Some(size.1),
+            },
+        },
+        wgpu::Extent3d {
+            width: size.0,
+            height: size.1,
+            depth_or_array_layers: 1,
+        },
+    );
+    let bgra = matches!(texture.format(), wgpu::TextureFormat::Bgra8Unorm | wgpu::TextureFormat::Bgra8UnormSrgb);
+    PendingCapture { buffer, size, bgra }
+}
+
+impl PendingCapture {
+    /// Waits for `submission` and returns the pixels, opaque RGBA, padding stripped.
+    pub fn finish(self, ctx: &GpuContext, submission: wgpu::SubmissionIndex) -> Result<RgbaImage, GpuError> {
+        let (tx, rx) = std::sync::mpsc::channel();
+        self.buffer.slice(..).map_async(wgpu::MapMode::Read, move |r| {
+            // The receiver waits below; if it is gone there is nobody to tell.
+            let _ = tx.send(r);
+        });
+        ctx.device
+            .poll(wgpu::PollType::Wait {
+                submission_index: Some(submission),
+                timeout: None,
+            })
+            .map_err(|e| GpuError::Readback(e.to_string()))?;
+        rx.recv()
+            .map_err(|_| GpuError::Readback("the buffer was never mapped".to_owned()))?
+            .map_err(|e| GpuError::Readback(e.to_string()))?;
+        let (w, h) = self.size;
+        let mut pixels = Vec::with_capacity(w as usize * h as usize * 4);
+        {
+            let data = self.buffer.slice(..).get_mapped_range().map_err(|e| GpuError::Readback(e.to_string()))?;
+            let row = w as usize * 4;
+            for chunk in data.chunks(padded_bytes_per_row(w) as usize).take(h as usize) {
+                pixels.extend_from_slice(&chunk[..row]);
+            }
+        }
+        self.buffer.unmap();
+        for px in pixels.chunks_exact_mut(4) {
+            if self.bgra {
+                px.swap(0, 2);
+            }
+            // A compositor ignores the alpha of an opaque window; so does the screenshot.
+            px[3] = 255;
+        }
+        ctx.check()?;
+        RgbaImage::from_raw(w, h, pixels).ok_or_else(|| GpuError::Readback("short read".to_owned()))
+    }
+}
+
+/// Fails if `img` is blank: fewer than 16 distinct colours, or fewer than 2 % of its pixels differ
+/// from the most common colour. A window with panels, text and a map passes easily; a cleared
+/// surface, a single-colour frame or a frame with only a stray pixel or two does not.
+pub fn check_not_blank(img: &RgbaImage) -> Result<(), String> {
+    let mut counts: std::collections::HashMap<[u8; 4], usize> = std::collections::HashMap::new();
+    for p in img.pixels() {
+        *counts.entry(p.0).or_default() += 1;
+    }
+    let total = (img.width() as usize * img.height() as usize).max(1);
+    let top = counts.values().copied().max().unwrap_or(0);
+    let other = (total - top) as f64 / total as f64;
+    if counts.len() < 16 || other < 0.02 {
+        return Err(format!(
+            "{} distinct colours, {:.2} % of pixels differ from the most common one (need 16 and 2 %)",
+            counts.len(),
+            other * 100.0
+        ));
+    }
+    Ok(())
+}
+
+/// Writes `img` as PNG through a temporary file and a rename.
+pub fn write_png(img: &RgbaImage, path: &Path) -> Result<(), String> {
+    use image::ImageEncoder;
+    use image::codecs::png::{CompressionType, FilterType, PngEncoder};
+    let mut bytes = Vec::new();
+    PngEncoder::new_with_quality(&mut bytes, CompressionType::Fast, FilterType::Up)
+        .write_image(img.as_raw(), img.width(), img.height(), image::ExtendedColorType::Rgba8)
+        .map_err(|e| e.to_string())?;
+    super::state::write_atomically(path, &bytes).map_err(|e| e.to_string())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn uniform_and_nearly_uniform_images_are_blank() {
+        let mut img = RgbaImage::from_pixel(100, 100, image::Rgba([30, 30, 30, 255]));
+        assert!(check_not_blank(&img).is_err());
+        for i in 0..20 {
+            img.put_pixel(i, 0, image::Rgba([i as u8 * 10, 0, 0, 255]));
+        }
+        assert!(check_not_blank(&img).is_err(), "20 stray pixels are still blank");
+        for (x, y, p) in img.enumerate_pixels_mut() {
+            if x > 50 {
+                *p = image::Rgba([(x * 3) as u8, (y * 2) as u8, 90, 255]);
+            }
+        }
+        assert!(check_not_blank(&img).is_ok());
+    }
+}

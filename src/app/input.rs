@@ -1,0 +1,90 @@
+//! The map area: shows the scene texture and turns the mouse into camera moves and scene edits.
+//!
+//! Right or middle drag pans, the wheel zooms about the cursor (the world point under it stays put),
+//! left drag moves an obstacle (polygon or disc) or a team's goal, the last point of its path. Moves
+//! edit the scenario and rebuild the World (a structural change); a move that would put a robot's
+//! start inside an obstacle is refused by validation and the status line says so.
+//!
+//! egui gives positions in points; the camera works in the map texture's physical pixels, so every
+//! position and delta is scaled by `pixels_per_point` and taken relative to the map's top-left.
+
+use super::state::{AppState, DragTarget};
+use crate::scene::Vec2;
+
+/// How far from a goal marker a press still grabs it, physical pixels.
+pub const GRAB_RADIUS_PX: f32 = 12.0;
+/// Zoom factor per point of wheel scroll (e^(0.0025 * 40) ≈ 1.1 per notch).
+const ZOOM_PER_POINT: f32 = 0.0025;
+
+/// Lays out the map in all the space left, draws `texture` there (or a placeholder headless), sizes
+/// the camera to it and handles the mouse.
+pub fn map_view(ui: &mut egui::Ui, state: &mut AppState, texture: Option<egui::TextureId>) {
+    let rect = ui.available_rect_before_wrap();
+    let response = ui.allocate_rect(rect, egui::Sense::click_and_drag());
+    let ppp = ui.ctx().pixels_per_point();
+    let size_px = ((rect.width() * ppp).round().max(1.0) as u32, (rect.height() * ppp).round().max(1.0) as u32);
+    state.prepare_camera(size_px);
+    match texture {
+        Some(id) => {
+            let uv = egui::Rect::from_min_max(egui::pos2(0.0, 0.0), egui::pos2(1.0, 1.0));
+            ui.painter().image(id, rect, uv, egui::Color32::WHITE);
+        }
+        None => {
+            ui.painter().rect_filled(rect, 0.0, egui::Color32::from_gray(240));
+        }
+    }
+    let to_px = |p: egui::Pos2| Vec2::new((p.x - rect.min.x) * ppp, (p.y - rect.min.y) * ppp);
+
+    if response.hovered() {
+        let (scroll, zoom, pointer) = ui.input(|i| (i.smooth_scroll_delta.y, i.zoom_delta(), i.pointer.hover_pos()));
+        if let Some(p) = pointer {
+            let factor = (scroll * ZOOM_PER_POINT).exp() * zoom;
+            if (factor - 1.0).abs() > 1e-6 {
+                state.camera.zoom_about(factor, to_px(p));
+            }
+        }
+    }
+    if response.dragged_by(egui::PointerButton::Secondary) || response.dragged_by(egui::PointerButton::Middle) {
+        let d = response.drag_delta() * ppp;
+        state.camera.pan_pixels(Vec2::new(d.x, d.y));
+    }
+    if response.drag_started_by(egui::PointerButton::Primary) {
+        let origin = ui.input(|i| i.pointer.press_origin());
+        state.drag = origin.and_then(|o| {
+            let grab_m = f64::from(GRAB_RADIUS_PX / state.camera.pixels_per_metre);
+            state.hit_test(state.pixel_to_world(to_px(o)), grab_m)
+        });
+    }
+    if response.dragged_by(egui::PointerButton::Primary) {
+        drag(state, response.drag_delta() * ppp, response.interact_pointer_pos().map(to_px));
+    }
+    if response.drag_stopped() {
+        state.drag = None;
+    }
+    if response.hovered() && state.drag.is_none() {
+        let pointer = ui.input(|i| i.pointer.hover_pos());
+        if let Some(p) = pointer {
+            let w = state.pixel_to_world(to_px(p));
+            response.on_hover_text_at_pointer(format!("({:.2}, {:.2}) m", w.x, w.y));
+        }
+    }
+}
+
+/// One frame of a left drag: `delta_px` is the pointer's move (physical pixels, y down), `at_px`
+/// where it is now.
+pub fn drag(state: &mut AppState, delta_px: egui::Vec2, at_px: Option<Vec2>) {
+    let ppm = f64::from(state.camera.pixels_per_metre);
+    match state.drag {
+        Some(DragTarget::Obstacle(i)) if delta_px != egui::Vec2::ZERO => {
+            let d = glam::DVec2::new(f64::from(delta_px.x) / ppm, -f64::from(delta_px.y) / ppm);
+            state.move_obstacle(i, d);
+        }
+        Some(DragTarget::Goal(i)) if delta_px != egui::Vec2::ZERO => {
+            if let Some(p) = at_px {
+                let w = state.pixel_to_world(p);
+                state.move_goal(i, w);
+            }
+        }
+        _ => {}
+    }
+}

@@ -1,0 +1,553 @@
+//! The interactive sandbox window: a winit 0.30 [`ApplicationHandler`] event loop, a wgpu surface,
+//! egui (egui-winit for input, egui-wgpu for painting) and the shared scene [`Renderer`].
+//!
+//! How a frame goes: the elapsed real time times the playback speed is owed to the World, which takes
+//! a whole number of `step()`s of its fixed `dt` (the remainder carries over, so the simulation is
+//! independent of the frame rate: [`AppState::advance`]). egui then lays out the panels
+//! ([`panels::frame`]); the map is an egui image of an offscreen `Rgba8Unorm` texture, sized to the
+//! map area in physical pixels. The scene is rendered into that texture by the same [`Renderer`] the
+//! offscreen path uses (so HUD and legend land in the map's corners, not under a panel), then egui
+//! paints the whole window into the surface texture in the same command buffer, and the frame is
+//! presented. Choosing a texture rather than drawing into the surface behind egui also makes the
+//! window's content one egui frame, which is what a screenshot reads back ([`capture`]).
+//!
+//! Surfaces: resizes reconfigure, a 0 x 0 (minimised) window is not configured and not drawn,
+//! `Outdated`/`Lost` surfaces are reconfigured and the frame skipped, `Timeout`/`Occluded` skip it.
+//! The instance is created with the event loop's display handle, which GL (EGL) needs for a window
+//! surface under X11 (PITFALLS.md).
+
+pub mod capture;
+pub mod input;
+pub mod panels;
+pub mod plots;
+pub mod state;
+
+pub use state::AppState;
+
+use crate::render::{GpuContext, GpuError, Renderer};
+use crate::sim::ScenarioError;
+use plots::PlotKind;
+use std::path::PathBuf;
+use std::sync::Arc;
+use std::time::Instant;
+use winit::application::ApplicationHandler;
+use winit::event::WindowEvent;
+use winit::event_loop::{ActiveEventLoop, EventLoop};
+use winit::window::{Window, WindowId};
+
+/// What `vrcsim app` was asked to do.
+#[derive(Clone, Debug)]
+pub struct AppOptions {
+    /// Built-in name or TOML path.
+    pub scenario: String,
+    /// Close after this many presented frames (automation).
+    pub exit_after_frames: Option<u64>,
+    /// Write the last presented frame here as PNG (with `exit_after_frames`), or the first one
+    /// otherwise.
+    pub screenshot: Option<PathBuf>,
+    /// Fail (exit 1) if the screenshot is blank ([`capture::check_not_blank`]).
+    pub check_not_blank: bool,
+    /// Initial inner window size, logical pixels.
+    pub size: (u32, u32),
+    /// Wait for vertical blank when presenting (off measures the real frame rate).
+    pub vsync: bool,
+}
+
+impl Default for AppOptions {
+    fn default() -> Self {
+        Self {
+            scenario: "paper-fig11".to_owned(),
+            exit_after_frames: None,
+            screenshot: None,
+            check_not_blank: false,
+            size: (1280, 720),
+            vsync: true,
+        }
+    }
+}
+
+/// Why the window could not run.
+#[derive(Debug, thiserror::Error)]
+pub enum AppError {
+    #[error(
+        "cannot open a window: {0}. Without a display use `vrcsim run --scenario S` (headless run) or \
+         `vrcsim render --scenario S --out DIR` (PNG frames), or run under a virtual display: \
+         xvfb-run -a -s \"-screen 0 1280x720x24\" vrcsim app"
+    )]
+    NoDisplay(String),
+    #[error(transparent)]
+    Scenario(#[from] ScenarioError),
+    #[error("no GPU adapter can draw to this window: {0}; try WGPU_BACKEND=gl or WGPU_BACKEND=vulkan")]
+    Adapter(String),
+    #[error(transparent)]
+    Context(#[from] crate::render::ContextError),
+    #[error(transparent)]
+    Gpu(#[from] GpuError),
+    #[error("screenshot {path}: {message}")]
+    Screenshot { path: PathBuf, message: String },
+    #[error("the screenshot {path} is blank: {message}")]
+    Blank { path: PathBuf, message: String },
+}
+
+/// What a run of the window did (printed on exit).
+#[derive(Clone, Debug, Default)]
+pub struct RunReport {
+    /// Frames presented.
+    pub frames: u64,
+    /// Wall time from the first to the last presented frame, s.
+    pub seconds: f64,
+    /// Final surface size, physical pixels.
+    pub size: (u32, u32),
+    pub adapter: String,
+    /// Simulated time reached, s.
+    pub sim_time: f64,
+}
+
+impl RunReport {
+    /// Frames per second over the run (the first frame's start-up excluded).
+    pub fn fps(&self) -> f64 {
+        if self.frames > 1 && self.seconds > 0.0 { (self.frames - 1) as f64 / self.seconds } else { 0.0 }
+    }
+}
+
+/// Opens the window and runs until it is closed or `exit_after_frames` frames were presented.
+pub fn run(opts: AppOptions) -> Result<RunReport, AppError> {
+    // Load first: a bad scenario is bad input whether or not there is a display.
+    let state = AppState::load(&opts.scenario)?;
+    if cfg!(all(unix, not(target_os = "macos")))
+        && std::env::var_os("DISPLAY").is_none()
+        && std::env::var_os("WAYLAND_DISPLAY").is_none()
+        && std::env::var_os("WAYLAND_SOCKET").is_none()
+    {
+        return Err(AppError::NoDisplay("neither DISPLAY nor WAYLAND_DISPLAY is set".to_owned()));
+    }
+    let event_loop = EventLoop::new().map_err(|e| AppError::NoDisplay(e.to_string()))?;
+    let mut app = App {
+        opts,
+        state,
+        plot_kind: PlotKind::Errors,
+        egui_ctx: egui::Context::default(),
+        gfx: None,
+        error: None,
+        report: RunReport::default(),
+        first_frame: None,
+        last_frame: None,
+    };
+    event_loop.run_app(&mut app).map_err(|e| AppError::NoDisplay(e.to_string()))?;
+    if let Some(e) = app.error {
+        return Err(e);
+    }
+    app.report.sim_time = app.state.world.time;
+    Ok(app.report)
+}
+
+/// Everything tied to the window and the device.
+struct Gfx {
+    window: Arc<Window>,
+    surface: wgpu::Surface<'static>,
+    config: wgpu::SurfaceConfiguration,
+    /// The surface texture can be copied from (screenshots read it directly).
+    surface_copy_src: bool,
+    ctx: GpuContext,
+    scene_renderer: Renderer,
+    egui_renderer: egui_wgpu::Renderer,
+    egui_state: egui_winit::State,
+    map: MapTarget,
+}
+
+/// The offscreen texture the scene is drawn into and egui shows as the map.
+struct MapTarget {
+    texture: wgpu::Texture,
+    view: wgpu::TextureView,
+    id: egui::TextureId,
+}
+
+fn map_texture(device: &wgpu::Device, size: (u32, u32)) -> (wgpu::Texture, wgpu::TextureView) {
+    let texture = device.create_texture(&wgpu::TextureDescriptor {
+        label: Some("vrcsim map"),
+        size: wgpu::Extent3d {
+            width: size.0.max(1),
+            height: size.1.max(1),
+            depth_or_array_layers: 1,
+        },
+        mip_level_count: 1,
+        sample_count: 1,
+        dimension: wgpu::TextureDimension::D2,
+        // egui-wgpu's native textures must be Rgba8Unorm; the renderer stores sRGB bytes in it.
+        format: crate::offscreen::FORMAT,
+        usage: wgpu::TextureUsages::RENDER_ATTACHMENT | wgpu::TextureUsages::TEXTURE_BINDING,
+        view_formats: &[],
+    });
+    let view = texture.create_view(&wgpu::TextureViewDescriptor::default());
+    (texture, view)
+}
+
+impl Gfx {
+    fn new(event_loop: &ActiveEventLoop, opts: &AppOptions, egui_ctx: &egui::Context) -> Result<Self, AppError> {
+        let attrs = Window::default_attributes()
+            .with_title("vrcsim")
+            .with_inner_size(winit::dpi::LogicalSize::new(opts.size.0, opts.size.1));
+        let window = Arc::new(event_loop.create_window(attrs).map_err(|e| AppError::NoDisplay(e.to_string()))?);
+        let desc = wgpu::InstanceDescriptor::new_without_display_handle_from_env()
+            .with_display_handle(Box::new(event_loop.owned_display_handle()));
+        let instance = wgpu::Instance::new(desc);
+        let surface = instance
+            .create_surface(Arc::clone(&window))
+            .map_err(|e| AppError::Adapter(format!("cannot create a surface: {e}")))?;
+        let adapter = pollster::block_on(instance.request_adapter(&wgpu::RequestAdapterOptions {
+            power_preference: wgpu::PowerPreference::HighPerformance,
+            force_fallback_adapter: false,
+            compatible_surface: Some(&surface),
+            apply_limit_buckets: false,
+        }))
+        .map_err(|e| AppError::Adapter(e.to_string()))?;
+        let ctx = GpuContext::from_adapter(instance, adapter)?;
+        let size = window.inner_size();
+        let caps = surface.get_capabilities(&ctx.adapter);
+        let format = caps
+            .formats
+            .iter()
+            .copied()
+            .filter(|f| capture::capturable(*f))
+            // egui blends in gamma space and prefers a non-sRGB target.
+            .min_by_key(|f| f.is_srgb())
+            .or_else(|| caps.formats.first().copied())
+            .ok_or_else(|| AppError::Adapter("the surface supports no format on this adapter".to_owned()))?;
+        let surface_copy_src = caps.usages.contains(wgpu::TextureUsages::COPY_SRC);
+        let mut usage = wgpu::TextureUsages::RENDER_ATTACHMENT;
+        if surface_copy_src {
+            usage |= wgpu::TextureUsages::COPY_SRC;
+        }
+        let config = wgpu::SurfaceConfiguration {
+            usage,
+            format,
+            width: size.width,
+            height: size.height,
+            present_mode: if opts.vsync { wgpu::PresentMode::AutoVsync } else { wgpu::PresentMode::AutoNoVsync },
+            desired_maximum_frame_latency: 2,
+            alpha_mode: caps.alpha_modes.first().copied().unwrap_or(wgpu::CompositeAlphaMode::Auto),
+            view_formats: vec![],
+            color_space: wgpu::SurfaceColorSpace::Auto,
+        };
+        if size.width > 0 && size.height > 0 {
+            surface.configure(&ctx.device, &config);
+        }
+        let info = ctx.adapter_info();
+        log::info!(
+            "window surface {}x{} {format:?} on {} ({:?}), copy_src {surface_copy_src}",
+            size.width,
+            size.height,
+            info.name,
+            info.backend
+        );
+        let scene_renderer = Renderer::new(&ctx.device, crate::offscreen::FORMAT);
+        let mut egui_renderer = egui_wgpu::Renderer::new(&ctx.device, format, egui_wgpu::RendererOptions::default());
+        let (texture, view) = map_texture(&ctx.device, (1, 1));
+        let id = egui_renderer.register_native_texture(&ctx.device, &view, wgpu::FilterMode::Nearest);
+        let max_side = ctx.device.limits().max_texture_dimension_2d as usize;
+        let egui_state = egui_winit::State::new(
+            egui_ctx.clone(),
+            egui::ViewportId::ROOT,
+            &window,
+            Some(window.scale_factor() as f32),
+            None,
+            Some(max_side),
+        );
+        Ok(Self {
+            window,
+            surface,
+            config,
+            surface_copy_src,
+            ctx,
+            scene_renderer,
+            egui_renderer,
+            egui_state,
+            map: MapTarget { texture, view, id },
+        })
+    }
+
+    fn resize(&mut self, size: winit::dpi::PhysicalSize<u32>) {
+        self.config.width = size.width;
+        self.config.height = size.height;
+        // A 0-sized configuration panics; a minimised window is simply not drawn.
+        if size.width > 0 && size.height > 0 {
+            self.surface.configure(&self.ctx.device, &self.config);
+        }
+    }
+
+    /// Makes the map texture `size` (physical pixels), re-pointing its egui id at the new one.
+    fn ensure_map(&mut self, size: (u32, u32)) {
+        let cur = self.map.texture.size();
+        if (cur.width, cur.height) == size {
+            return;
+        }
+        let limit = self.ctx.device.limits().max_texture_dimension_2d;
+        let size = (size.0.clamp(1, limit), size.1.clamp(1, limit));
+        let (texture, view) = map_texture(&self.ctx.device, size);
+        self.egui_renderer
+            .update_egui_texture_from_wgpu_texture(&self.ctx.device, &view, wgpu::FilterMode::Nearest, self.map.id);
+        self.map.texture = texture;
+        self.map.view = view;
+    }
+}
+
+struct App {
+    opts: AppOptions,
+    state: AppState,
+    plot_kind: PlotKind,
+    egui_ctx: egui::Context,
+    gfx: Option<Gfx>,
+    error: Option<AppError>,
+    report: RunReport,
+    first_frame: Option<Instant>,
+    last_frame: Option<Instant>,
+}
+
+impl App {
+    fn fail(&mut self, event_loop: &ActiveEventLoop, e: AppError) {
+        if self.error.is_none() {
+            self.error = Some(e);
+        }
+        event_loop.exit();
+    }
+
+    /// Is this presented frame (0-based) the one to capture for `--screenshot`?
+    fn capture_cli_frame(&self, index: u64) -> bool {
+        self.opts.screenshot.is_some() && index + 1 == self.opts.exit_after_frames.unwrap_or(1)
+    }
+
+    fn redraw(&mut self, event_loop: &ActiveEventLoop) -> Result<(), AppError> {
+        let now = Instant::now();
+        let real_dt = self.last_frame.map_or(0.0, |t| (now - t).as_secs_f64());
+        self.last_frame = Some(now);
+        let index = self.report.frames;
+        let cli_capture = self.capture_cli_frame(index);
+        let Some(gfx) = self.gfx.as_mut() else {
+            return Ok(());
+        };
+        if gfx.config.width == 0 || gfx.config.height == 0 {
+            return Ok(());
+        }
+        self.state.advance(real_dt);
+
+        let raw = gfx.egui_state.take_egui_input(&gfx.window);
+        let (state, kind, map_id) = (&mut self.state, &mut self.plot_kind, gfx.map.id);
+        let out = self.egui_ctx.run_ui(raw, |ui| panels::frame(ui, state, kind, Some(map_id)));
+        gfx.egui_state.handle_platform_output(&gfx.window, out.platform_output);
+        let ppp = out.pixels_per_point;
+        let jobs = self.egui_ctx.tessellate(out.shapes, ppp);
+        // Texture updates are applied whether or not this frame is presented: egui sends each once.
+        let mut textures = out.textures_delta;
+        for (id, deltas) in textures.set.drain() {
+            for delta in deltas {
+                gfx.egui_renderer.update_texture(&gfx.ctx.device, &gfx.ctx.queue, id, &delta);
+            }
+        }
+        let free: Vec<egui::TextureId> = textures.free.drain().collect();
+        let frame = acquire(gfx);
+        // Freed after this frame's submission (or now, if it is skipped).
+        let free_textures = |gfx: &mut Gfx| {
+            for id in &free {
+                gfx.egui_renderer.free_texture(id);
+            }
+        };
+        let Some(frame) = frame? else {
+            free_textures(gfx);
+            return Ok(());
+        };
+
+        let size = (frame.texture.width(), frame.texture.height());
+
+        gfx.ensure_map(self.state.camera.size_px);
+        let device = &gfx.ctx.device;
+        let queue = &gfx.ctx.queue;
+        let mut encoder = device.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("vrcsim window") });
+        let scene = crate::scene::build(&self.state.world, &self.state.view);
+        gfx.scene_renderer.draw(device, queue, &mut encoder, &scene, &self.state.camera, &gfx.map.view);
+
+        let screen = egui_wgpu::ScreenDescriptor {
+            size_in_pixels: [size.0, size.1],
+            pixels_per_point: ppp,
+        };
+        let extra = gfx.egui_renderer.update_buffers(device, queue, &mut encoder, &jobs, &screen);
+        let surface_view = frame.texture.create_view(&wgpu::TextureViewDescriptor::default());
+        paint_egui(&gfx.egui_renderer, &mut encoder, &surface_view, &jobs, &screen);
+
+        let want_capture = cli_capture || self.state.screenshot_requested;
+        let mut pending = None;
+        if want_capture {
+            if !capture::capturable(gfx.config.format) {
+                return Err(AppError::Screenshot {
+                    path: self.opts.screenshot.clone().unwrap_or_default(),
+                    message: format!("cannot read back a {:?} surface", gfx.config.format),
+                });
+            }
+            if gfx.surface_copy_src {
+                pending = Some(capture::queue_copy(device, &mut encoder, &frame.texture, size));
+            } else {
+                // Paint the same egui frame into a copyable texture of the surface's format.
+                let copy = device.create_texture(&wgpu::TextureDescriptor {
+                    label: Some("vrcsim screenshot"),
+                    size: frame.texture.size(),
+                    mip_level_count: 1,
+                    sample_count: 1,
+                    dimension: wgpu::TextureDimension::D2,
+                    format: gfx.config.format,
+                    usage: wgpu::TextureUsages::RENDER_ATTACHMENT | wgpu::TextureUsages::COPY_SRC,
+                    view_formats: &[],
+                });
+                let view = copy.create_view(&wgpu::TextureViewDescriptor::default());
+                paint_egui(&gfx.egui_renderer, &mut encoder, &view, &jobs, &screen);
+                pending = Some(capture::queue_copy(device, &mut encoder, &copy, size));
+            }
+        }
+        let submission = queue.submit(extra.into_iter().chain([encoder.finish()]));
+        gfx.window.pre_present_notify();
+        queue.present(frame);
+        free_textures(gfx);
+        gfx.ctx.check()?;
+
+        if let Some(p) = pending {
+            let img = p.finish(&gfx.ctx, submission)?;
+            if cli_capture {
+                let path = self.opts.screenshot.clone().unwrap_or_default();
+                capture::write_png(&img, &path).map_err(|message| AppError::Screenshot { path: path.clone(), message })?;
+                eprintln!("screenshot: {} ({}x{})", path.display(), img.width(), img.height());
+                if self.opts.check_not_blank {
+                    capture::check_not_blank(&img).map_err(|message| AppError::Blank { path, message })?;
+                }
+            }
+            if self.state.screenshot_requested {
+                self.state.screenshot_requested = false;
+                let secs = std::time::SystemTime::now()
+                    .duration_since(std::time::UNIX_EPOCH)
+                    .map_or(0, |d| d.as_secs());
+                let path = PathBuf::from(format!("vrcsim-screenshot-{secs}-{index}.png"));
+                match capture::write_png(&img, &path) {
+                    Ok(()) => self.state.info(format!("screenshot {}", path.display())),
+                    Err(e) => self.state.fail(format!("screenshot {}: {e}", path.display())),
+                }
+            }
+        }
+        self.report.frames += 1;
+        self.report.size = size;
+        let first = *self.first_frame.get_or_insert(now);
+        self.report.seconds = (Instant::now() - first).as_secs_f64();
+        if self.opts.exit_after_frames.is_some_and(|n| self.report.frames >= n) {
+            event_loop.exit();
+        }
+        Ok(())
+    }
+}
+
+/// The next surface texture, or `None` when this frame is to be skipped (timeout, occluded, or a
+/// surface that was outdated or lost and has just been reconfigured).
+fn acquire(gfx: &mut Gfx) -> Result<Option<wgpu::SurfaceTexture>, AppError> {
+    Ok(match gfx.surface.get_current_texture() {
+        wgpu::CurrentSurfaceTexture::Success(t) => Some(t),
+        wgpu::CurrentSurfaceTexture::Suboptimal(t) => {
+            // Draw this one, reconfigure for the next.
+            gfx.surface.configure(&gfx.ctx.device, &gfx.config);
+            Some(t)
+        }
+        wgpu::CurrentSurfaceTexture::Timeout | wgpu::CurrentSurfaceTexture::Occluded => None,
+        wgpu::CurrentSurfaceTexture::Outdated => {
+            let size = gfx.window.inner_size();
+            gfx.resize(size);
+            None
+        }
+        wgpu::CurrentSurfaceTexture::Lost => {
+            log::warn!("window surface lost; recreating it");
+            gfx.surface = gfx
+                .ctx
+                .instance
+                .create_surface(Arc::clone(&gfx.window))
+                .map_err(|e| AppError::Adapter(format!("cannot recreate the lost surface: {e}")))?;
+            let size = gfx.window.inner_size();
+            gfx.resize(size);
+            None
+        }
+        wgpu::CurrentSurfaceTexture::Validation => {
+            gfx.ctx.check()?;
+            None
+        }
+    })
+}
+
+/// egui's pass over `target`: clears to the panel colour and paints the whole frame.
+fn paint_egui(
+    renderer: &egui_wgpu::Renderer,
+    encoder: &mut wgpu::CommandEncoder,
+    target: &wgpu::TextureView,
+    jobs: &[egui::ClippedPrimitive],
+    screen: &egui_wgpu::ScreenDescriptor,
+) {
+    let mut pass = encoder
+        .begin_render_pass(&wgpu::RenderPassDescriptor {
+            label: Some("vrcsim egui"),
+            color_attachments: &[Some(wgpu::RenderPassColorAttachment {
+                view: target,
+                depth_slice: None,
+                resolve_target: None,
+                ops: wgpu::Operations {
+                    load: wgpu::LoadOp::Clear(wgpu::Color {
+                        r: 0.1,
+                        g: 0.1,
+                        b: 0.1,
+                        a: 1.0,
+                    }),
+                    store: wgpu::StoreOp::Store,
+                },
+            })],
+            depth_stencil_attachment: None,
+            timestamp_writes: None,
+            occlusion_query_set: None,
+            multiview_mask: None,
+        })
+        .forget_lifetime();
+    renderer.render(&mut pass, jobs, screen);
+}
+
+impl ApplicationHandler for App {
+    fn resumed(&mut self, event_loop: &ActiveEventLoop) {
+        if self.gfx.is_some() {
+            return;
+        }
+        match Gfx::new(event_loop, &self.opts, &self.egui_ctx) {
+            Ok(g) => {
+                self.report.adapter = g.ctx.adapter_info().name;
+                g.window.request_redraw();
+                self.gfx = Some(g);
+            }
+            Err(e) => self.fail(event_loop, e),
+        }
+    }
+
+    fn window_event(&mut self, event_loop: &ActiveEventLoop, _id: WindowId, event: WindowEvent) {
+        let Some(gfx) = self.gfx.as_mut() else {
+            return;
+        };
+        let response = gfx.egui_state.on_window_event(&gfx.window, &event);
+        match event {
+            WindowEvent::CloseRequested => event_loop.exit(),
+            WindowEvent::Resized(size) => gfx.resize(size),
+            WindowEvent::RedrawRequested => {
+                if let Err(e) = self.redraw(event_loop) {
+                    self.fail(event_loop, e);
+                }
+            }
+            _ => {
+                if response.repaint {
+                    gfx.window.request_redraw();
+                }
+            }
+        }
+    }
+
+    fn about_to_wait(&mut self, _event_loop: &ActiveEventLoop) {
+        // The simulation runs continuously: draw again as soon as the last frame is out.
+        if let Some(g) = &self.gfx {
+            g.window.request_redraw();
+        }
+    }
+}

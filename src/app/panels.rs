@@ -1,0 +1,359 @@
+//! The sandbox's panels: plain functions of `&mut Ui` and [`AppState`], no GPU resources, so tests
+//! drive them headless with egui_kittest exactly as the window does.
+//!
+//! Sliders carry their unit and keep to the field's valid range (`Scenario::validate`,
+//! docs/scenarios.md); a tunable applies at once through `World::retune`, a structural edit
+//! (scenario, seed, followers) rebuilds the World. [`frame`] lays out the whole window: controls on
+//! the left, view and metrics on the right, plots at the bottom, the map in the middle.
+
+use super::input;
+use super::plots::{self, PlotKind};
+use super::state::{AppState, SPEED_RANGE};
+use crate::sim::scenario::BUILTINS;
+use crate::sim::{ControlLevel, Localization, Switching};
+use egui::{CollapsingHeader, ScrollArea, Slider, SliderClamping, Ui};
+use std::ops::RangeInclusive;
+
+/// Width of the left and right panels, points.
+pub const SIDE_PANEL_WIDTH: f32 = 300.0;
+
+/// The whole window: side panels, plots and the map (`map` is the scene texture; `None` headless).
+/// Also handles the keyboard shortcuts and files dropped on the window.
+pub fn frame(ui: &mut Ui, state: &mut AppState, plot_kind: &mut PlotKind, map: Option<egui::TextureId>) {
+    shortcuts(ui, state);
+    dropped_files(ui, state);
+    egui::Panel::left("controls").default_size(SIDE_PANEL_WIDTH).show(ui, |ui| controls(ui, state));
+    egui::Panel::right("view_metrics").default_size(230.0).show(ui, |ui| {
+        ScrollArea::vertical().show(ui, |ui| {
+            section(ui, "Metrics", |ui| metrics(ui, state));
+            section(ui, "View", |ui| view(ui, state));
+        });
+    });
+    egui::Panel::bottom("plots").resizable(true).default_size(230.0).show(ui, |ui| plots_panel(ui, state, plot_kind));
+    egui::CentralPanel::no_frame().show(ui, |ui| input::map_view(ui, state, map));
+}
+
+/// Space: play/pause; R: reset; S: single step; F: fit the view; F12 or P: screenshot. Ignored while
+/// a text field has the keyboard.
+pub fn shortcuts(ui: &Ui, state: &mut AppState) {
+    if ui.ctx().egui_wants_keyboard_input() {
+        return;
+    }
+    let (space, r, s, f, shot) = ui.input(|i| {
+        (
+            i.key_pressed(egui::Key::Space),
+            i.key_pressed(egui::Key::R),
+            i.key_pressed(egui::Key::S),
+            i.key_pressed(egui::Key::F),
+            i.key_pressed(egui::Key::F12) || i.key_pressed(egui::Key::P),
+        )
+    });
+    if space {
+        state.toggle_play();
+    }
+    if r {
+        state.reset();
+    }
+    if s {
+        state.step_once();
+    }
+    if f {
+        state.fit_pending = true;
+    }
+    if shot {
+        state.screenshot_requested = true;
+    }
+}
+
+/// A `.toml` file dropped on the window opens as the scenario.
+pub fn dropped_files(ui: &Ui, state: &mut AppState) {
+    let dropped = ui.input(|i| i.raw.dropped_files.first().map(|f| f.path().to_owned()));
+    if let Some(path) = dropped {
+        let p = path.to_string_lossy().into_owned();
+        state.open_path.clone_from(&p);
+        state.open(&p);
+    }
+}
+
+/// The left panel: scenario, playback and every tunable.
+pub fn controls(ui: &mut Ui, state: &mut AppState) {
+    ScrollArea::vertical().show(ui, |ui| {
+        ui.set_min_width(SIDE_PANEL_WIDTH - 20.0);
+        section(ui, "Scenario", |ui| scenario(ui, state));
+        section(ui, "Playback", |ui| playback(ui, state));
+        section(ui, "Formation", |ui| formation(ui, state));
+        section(ui, "Controller", |ui| controller(ui, state));
+        section(ui, "Potential field", |ui| potential(ui, state));
+        section(ui, "Noise and localisation", |ui| noise(ui, state));
+    });
+}
+
+fn section(ui: &mut Ui, title: &str, body: impl FnOnce(&mut Ui)) {
+    CollapsingHeader::new(title).default_open(true).show(ui, body);
+}
+
+/// A slider over a field's valid range with its unit; true when the user changed it.
+fn slider(ui: &mut Ui, value: &mut f64, range: RangeInclusive<f64>, label: &str, unit: &str) -> bool {
+    ui.add(Slider::new(value, range).text(label).suffix(unit).clamping(SliderClamping::Always)).changed()
+}
+
+/// [`slider`] on a logarithmic scale, for ranges spanning decades (gains up to 1e4).
+fn log_slider(ui: &mut Ui, value: &mut f64, range: RangeInclusive<f64>, label: &str, unit: &str) -> bool {
+    let smallest = (*range.end() * 1e-6).max(1e-9);
+    ui.add(
+        Slider::new(value, range)
+            .text(label)
+            .suffix(unit)
+            .logarithmic(true)
+            .smallest_positive(smallest)
+            .clamping(SliderClamping::Always),
+    )
+    .changed()
+}
+
+/// Scenario: pick a built-in, open a file, seed, reset, save.
+pub fn scenario(ui: &mut Ui, state: &mut AppState) {
+    let mut pick = None;
+    egui::ComboBox::from_label("Built-in")
+        .selected_text(state.source.clone())
+        .show_ui(ui, |ui| {
+            for (name, _) in BUILTINS {
+                if ui.selectable_label(state.source == *name, *name).clicked() {
+                    pick = Some((*name).to_owned());
+                }
+            }
+        });
+    if let Some(name) = pick {
+        state.open(&name);
+    }
+    ui.horizontal(|ui| {
+        ui.add(egui::TextEdit::singleline(&mut state.open_path).hint_text("path/to/scenario.toml").desired_width(190.0));
+        if ui.button("Open").clicked() {
+            let p = state.open_path.clone();
+            state.open(&p);
+        }
+    });
+    ui.label(egui::RichText::new("or drop a .toml file on the window").small().weak());
+    ui.horizontal(|ui| {
+        let label = ui.label("Seed");
+        let mut seed = state.scenario.seed;
+        if ui.add(egui::DragValue::new(&mut seed)).labelled_by(label.id).changed() {
+            state.set_seed(seed);
+        }
+        if ui.button("Reset").clicked() {
+            state.reset();
+        }
+        if ui.button("Fit view").clicked() {
+            state.fit_pending = true;
+        }
+    });
+    ui.horizontal(|ui| {
+        ui.add(egui::TextEdit::singleline(&mut state.save_path).hint_text("file to save").desired_width(170.0));
+        if ui.button("Save as TOML").clicked() {
+            let path = std::path::PathBuf::from(&state.save_path);
+            match state.save_toml(&path) {
+                Ok(()) => state.info(format!("saved {}", path.display())),
+                Err(e) => state.fail(format!("{}: cannot save: {e}", path.display())),
+            }
+        }
+    });
+    if let Some(st) = &state.status {
+        let color = if st.error { ui.visuals().error_fg_color } else { ui.visuals().weak_text_color() };
+        ui.label(egui::RichText::new(&st.text).color(color));
+    }
+}
+
+/// Playback: play/pause, step, reset, speed, sim time.
+pub fn playback(ui: &mut Ui, state: &mut AppState) {
+    ui.horizontal(|ui| {
+        if ui.button(if state.playing { "Pause" } else { "Play" }).clicked() {
+            state.toggle_play();
+        }
+        if ui.button("Step").clicked() {
+            state.step_once();
+        }
+        if ui.button("Restart").clicked() {
+            state.reset();
+        }
+    });
+    ui.add(
+        Slider::new(&mut state.speed, SPEED_RANGE.0..=SPEED_RANGE.1)
+            .text("speed")
+            .prefix("×")
+            .logarithmic(true)
+            .clamping(SliderClamping::Always),
+    );
+    let w = &state.world;
+    ui.label(format!("t = {:.2} s of {:.0} s, step {} (dt {} s)", w.time, w.scenario.duration, w.steps, w.dt()));
+    if let Some(stop) = &w.stop {
+        ui.label(format!("run ended: {}", stop.code()));
+    }
+    ui.label(egui::RichText::new("Space play/pause · S step · R reset · F fit · F12 screenshot").small().weak());
+}
+
+/// Formation: size, resizing rates, switching, followers.
+pub fn formation(ui: &mut Ui, state: &mut AppState) {
+    let f = &mut state.scenario.formation;
+    let mut tuned = false;
+    if slider(ui, &mut f.a, 0.05..=20.0, "a (nominal size)", " m") {
+        f.a_min = f.a_min.min(f.a);
+        tuned = true;
+    }
+    let a = f.a;
+    tuned |= slider(ui, &mut f.a_min, 0.01..=a, "a_min", " m");
+    tuned |= slider(ui, &mut f.resize_rate, 0.01..=10.0, "resize rate", " m/s");
+    tuned |= slider(ui, &mut f.restore_rate, 0.01..=10.0, "restore rate", " m/s");
+    egui::ComboBox::from_label("switching")
+        .selected_text(f.switching.to_string())
+        .show_ui(ui, |ui| {
+            for s in [Switching::Off, Switching::Paper, Switching::Optimal] {
+                tuned |= ui.selectable_value(&mut f.switching, s, s.to_string()).changed();
+            }
+        });
+    let mut deg = f.switch_threshold.to_degrees();
+    if slider(ui, &mut deg, 1.0..=360.0, "switch threshold", "°") {
+        f.switch_threshold = deg.to_radians();
+        tuned = true;
+    }
+    if tuned {
+        state.retune();
+    }
+    let mut n = state.followers();
+    let label = ui.label("followers (resets)");
+    if ui
+        .add(Slider::new(&mut n, 1..=super::state::MAX_FOLLOWERS).clamping(SliderClamping::Always))
+        .labelled_by(label.id)
+        .changed()
+    {
+        state.set_followers(n);
+    }
+}
+
+/// Controller: level and gains.
+pub fn controller(ui: &mut Ui, state: &mut AppState) {
+    let c = &mut state.scenario.control;
+    let mut tuned = false;
+    egui::ComboBox::from_label("level")
+        .selected_text(c.level.to_string())
+        .show_ui(ui, |ui| {
+            for l in [ControlLevel::Kinematic, ControlLevel::Adaptive, ControlLevel::Dynamic] {
+                tuned |= ui.selectable_value(&mut c.level, l, l.to_string()).changed();
+            }
+        });
+    tuned |= slider(ui, &mut c.k1, 0.0..=100.0, "K1", " 1/s");
+    tuned |= log_slider(ui, &mut c.k2, 0.0..=1e4, "K2", " 1/m²");
+    tuned |= slider(ui, &mut c.k3, 0.0..=100.0, "K3", " 1/s");
+    tuned |= log_slider(ui, &mut c.gamma1, 0.0..=1e4, "γ1", " 1/m³");
+    tuned |= log_slider(ui, &mut c.gamma2, 0.0..=1e4, "γ2", "");
+    tuned |= slider(ui, &mut c.k_d, 0.0..=100.0, "K_d", " N m s/rad");
+    tuned |= log_slider(ui, &mut c.gamma_p, 0.0..=1.0, "Γ (torque layer)", "");
+    tuned |= log_slider(ui, &mut c.gamma3, 0.0..=100.0, "γ3", "");
+    tuned |= log_slider(ui, &mut c.gamma4, 0.0..=100.0, "γ4", "");
+    if tuned {
+        state.retune();
+    }
+}
+
+/// Potential field gains.
+pub fn potential(ui: &mut Ui, state: &mut AppState) {
+    let p = &mut state.scenario.potential;
+    let mut tuned = false;
+    tuned |= slider(ui, &mut p.k_a, 0.0..=100.0, "K_a", "");
+    tuned |= log_slider(ui, &mut p.k_r, 0.0..=10.0, "K_r", " m³");
+    tuned |= slider(ui, &mut p.d0, 0.01..=10.0, "d0", " m");
+    if tuned {
+        state.retune();
+    }
+}
+
+/// Wheel-slip noise and which pose the controllers see.
+pub fn noise(ui: &mut Ui, state: &mut AppState) {
+    let n = &mut state.scenario.noise;
+    let mut tuned = false;
+    tuned |= slider(ui, &mut n.wheel_mean, -1.0..=1.0, "wheel noise mean", " m/s");
+    tuned |= log_slider(ui, &mut n.wheel_sigma, 0.0..=1.0, "wheel noise σ", " m/s");
+    ui.horizontal(|ui| {
+        tuned |= ui.radio_value(&mut n.localization, Localization::Odometry, "odometry").changed();
+        tuned |= ui.radio_value(&mut n.localization, Localization::GroundTruth, "ground truth").changed();
+    });
+    if tuned {
+        state.retune();
+    }
+}
+
+/// One checkbox per scene layer.
+pub fn view(ui: &mut Ui, state: &mut AppState) {
+    let v = &mut state.view;
+    let layers: [(&mut bool, &str); 17] = [
+        (&mut v.grid, "grid"),
+        (&mut v.obstacles, "obstacles"),
+        (&mut v.robots, "robots"),
+        (&mut v.ghosts, "odometry ghosts"),
+        (&mut v.vrc, "VRc"),
+        (&mut v.formation_polygon, "formation polygon"),
+        (&mut v.a_circle, "a circle"),
+        (&mut v.slots, "slots"),
+        (&mut v.waypoints, "waypoints"),
+        (&mut v.path, "path"),
+        (&mut v.trails, "trails"),
+        (&mut v.detection_radius, "detection radius"),
+        (&mut v.d0_rings, "d0 rings"),
+        (&mut v.forces, "forces"),
+        (&mut v.robot_labels, "robot labels"),
+        (&mut v.hud, "HUD"),
+        (&mut v.legend, "legend"),
+    ];
+    egui::Grid::new("view_layers").num_columns(2).show(ui, |ui| {
+        for (k, (flag, name)) in layers.into_iter().enumerate() {
+            ui.checkbox(flag, name);
+            if k % 2 == 1 {
+                ui.end_row();
+            }
+        }
+    });
+}
+
+/// Safety and formation metrics of the run so far.
+pub fn metrics(ui: &mut Ui, state: &AppState) {
+    let w = &state.world;
+    let st = &w.stats;
+    let metres = |x: f64| if x.is_finite() { format!("{x:.3} m") } else { "–".to_owned() };
+    egui::Grid::new("metrics").num_columns(2).striped(true).show(ui, |ui| {
+        let mut row = |k: &str, v: String| {
+            ui.label(k);
+            ui.label(v);
+            ui.end_row();
+        };
+        row("min separation", metres(st.min_separation));
+        row("min clearance", metres(st.min_clearance));
+        row("collisions robot-robot", st.collisions_robot_robot.to_string());
+        row("collisions robot-obstacle", st.collisions_robot_obstacle.to_string());
+        let rms = if st.formation_error_samples > 0 {
+            (st.formation_error_sq_sum / st.formation_error_samples as f64).sqrt()
+        } else {
+            f64::NAN
+        };
+        row("formation error rms", metres(rms));
+        row("formation error max", metres(st.formation_error_max));
+        row("formed at", st.formed_at.map_or("–".to_owned(), |t| format!("{t:.2} s")));
+        let a: Vec<String> = w.teams.iter().map(|t| format!("{:.3}", t.a)).collect();
+        row("a now", format!("{} m", a.join(", ")));
+        row("a smallest", metres(st.a_min_reached));
+        row("switch events", w.switch_events.len().to_string());
+    });
+    if !w.switch_events.is_empty() {
+        let recent: Vec<String> = w.switch_events.iter().rev().take(5).map(|e| format!("{:.2} s", e.time)).collect();
+        ui.label(format!("latest switches: {}", recent.join(", ")));
+    }
+}
+
+/// The plots panel: a choice of plot and the plot itself.
+pub fn plots_panel(ui: &mut Ui, state: &AppState, kind: &mut PlotKind) {
+    ui.horizontal(|ui| {
+        for k in PlotKind::ALL {
+            ui.selectable_value(kind, k, k.label());
+        }
+    });
+    let h = (ui.available_height() - 4.0).max(60.0);
+    plots::plot(ui, &state.history, *kind, h);
+}

@@ -1,0 +1,230 @@
+//! Time plots of a run (egui_plot), drawn from a bounded ring buffer the window samples after each
+//! frame's steps: tracking errors, leader-follower distances, the formation size a(t), speeds, and
+//! the adaptive kinematic estimates against their true values. The x axis is sim time and follows
+//! the newest sample, so the plots scroll as the run goes on.
+
+use crate::scene::{Rgba, robot_color, robot_name};
+use crate::sim::{Role, World};
+use egui_plot::{Legend, Line, Plot};
+use std::collections::VecDeque;
+
+/// Samples kept (one per frame that stepped): at 60 frames/s about 50 s of history.
+pub const HISTORY_CAPACITY: usize = 3000;
+
+/// One robot at one instant.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct RobotSample {
+    /// Tracking error in the robot frame [x_E m, y_E m, theta_E rad].
+    pub error: [f64; 3],
+    /// Linear speed v, m/s, and angular speed omega, rad/s.
+    pub v: f64,
+    pub omega: f64,
+    /// Adaptive kinematic estimates a1 = 1/r (1/m) and a2 = L/(2r).
+    pub a1: f64,
+    pub a2: f64,
+    /// Distance to its team's leader, m (0 for a leader).
+    pub leader_distance: f64,
+}
+
+/// One instant of the run.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Sample {
+    pub time: f64,
+    pub robots: Vec<RobotSample>,
+    /// Formation size a per team, m.
+    pub a: Vec<f64>,
+}
+
+/// A ring buffer of samples plus what the plots need to label them.
+#[derive(Clone, Debug)]
+pub struct History {
+    pub samples: VecDeque<Sample>,
+    pub capacity: usize,
+    /// Robot names and colours, fixed for a World.
+    pub names: Vec<String>,
+    pub colors: Vec<Rgba>,
+    pub followers: Vec<usize>,
+    /// True a1 = 1/r and a2 = L/(2r) of the simulated plant.
+    pub a1_true: f64,
+    pub a2_true: f64,
+}
+
+/// Which plot the Plots panel shows.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum PlotKind {
+    Errors,
+    Distances,
+    Size,
+    Speeds,
+    Estimates,
+}
+
+impl PlotKind {
+    pub const ALL: [Self; 5] = [Self::Errors, Self::Distances, Self::Size, Self::Speeds, Self::Estimates];
+
+    pub fn label(self) -> &'static str {
+        match self {
+            Self::Errors => "Tracking errors",
+            Self::Distances => "Leader distances",
+            Self::Size => "a(t)",
+            Self::Speeds => "v, ω",
+            Self::Estimates => "Adaptive a1, a2",
+        }
+    }
+}
+
+impl History {
+    /// An empty history for `world`'s robots, with its first sample.
+    pub fn new(world: &World) -> Self {
+        let g = world.plant_geometry();
+        let mut h = Self {
+            samples: VecDeque::with_capacity(HISTORY_CAPACITY),
+            capacity: HISTORY_CAPACITY,
+            names: (0..world.robots.len()).map(|i| robot_name(world, i)).collect(),
+            colors: world.robots.iter().map(|r| robot_color(r.role)).collect(),
+            followers: world
+                .robots
+                .iter()
+                .enumerate()
+                .filter(|(_, r)| matches!(r.role, Role::Follower(_)))
+                .map(|(i, _)| i)
+                .collect(),
+            a1_true: 1.0 / g.wheel_radius,
+            a2_true: g.separation / (2.0 * g.wheel_radius),
+        };
+        h.sample(world);
+        h
+    }
+
+    /// Appends the world's current state, dropping the oldest sample when full. A sample at the same
+    /// time as the newest is skipped (nothing moved).
+    pub fn sample(&mut self, world: &World) {
+        if self.samples.back().is_some_and(|s| s.time >= world.time) {
+            return;
+        }
+        let robots = world
+            .robots
+            .iter()
+            .map(|r| RobotSample {
+                error: r.error,
+                v: r.v,
+                omega: r.omega,
+                a1: r.kinematic.a1,
+                a2: r.kinematic.a2,
+                leader_distance: world.robots[world.teams[r.team].leader].pose.pos().distance(r.pose.pos()),
+            })
+            .collect();
+        if self.samples.len() >= self.capacity {
+            self.samples.pop_front();
+        }
+        self.samples.push_back(Sample {
+            time: world.time,
+            robots,
+            a: world.teams.iter().map(|t| t.a).collect(),
+        });
+    }
+
+    fn series(&self, f: impl Fn(&Sample) -> f64) -> Vec<[f64; 2]> {
+        self.samples.iter().map(|s| [s.time, f(s)]).collect()
+    }
+}
+
+fn color(c: Rgba) -> egui::Color32 {
+    egui::Color32::from_rgb(c[0], c[1], c[2])
+}
+
+/// A plot of `kind` filling the width of `ui`, `height` points tall.
+pub fn plot(ui: &mut egui::Ui, history: &History, kind: PlotKind, height: f32) {
+    let (y_label, id) = match kind {
+        PlotKind::Errors => ("error (m, rad)", "plot_errors"),
+        PlotKind::Distances => ("distance (m)", "plot_distances"),
+        PlotKind::Size => ("a (m)", "plot_a"),
+        PlotKind::Speeds => ("v (m/s), ω (rad/s)", "plot_speeds"),
+        PlotKind::Estimates => ("a1 (1/m), a2", "plot_estimates"),
+    };
+    let newest = history.samples.back().map_or(0.0, |s| s.time);
+    let plot = Plot::new(id)
+        .height(height)
+        .legend(Legend::default())
+        .x_axis_label("sim time (s)")
+        .y_axis_label(y_label)
+        .allow_drag(false)
+        .allow_zoom(false)
+        .allow_scroll(false)
+        .include_x(newest)
+        .auto_bounds(egui::Vec2b::TRUE);
+    plot.show(ui, |p| {
+        let robots = 0..history.names.len();
+        match kind {
+            PlotKind::Errors => {
+                for i in robots {
+                    for (c, comp) in ["x_E", "y_E", "θ_E"].iter().enumerate() {
+                        let line = Line::new(format!("{} {comp}", history.names[i]), history.series(|s| s.robots[i].error[c]));
+                        let col = color(history.colors[i]).gamma_multiply(1.0 - 0.3 * c as f32);
+                        p.line(line.color(col));
+                    }
+                }
+            }
+            PlotKind::Distances => {
+                for &i in &history.followers {
+                    let line = Line::new(format!("{}–leader", history.names[i]), history.series(|s| s.robots[i].leader_distance));
+                    p.line(line.color(color(history.colors[i])));
+                }
+            }
+            PlotKind::Size => {
+                let teams = history.samples.back().map_or(0, |s| s.a.len());
+                for t in 0..teams {
+                    p.line(Line::new(format!("a team {}", t + 1), history.series(|s| s.a[t])));
+                }
+            }
+            PlotKind::Speeds => {
+                for i in robots {
+                    let col = color(history.colors[i]);
+                    p.line(Line::new(format!("{} v", history.names[i]), history.series(|s| s.robots[i].v)).color(col));
+                    p.line(
+                        Line::new(format!("{} ω", history.names[i]), history.series(|s| s.robots[i].omega))
+                            .color(col.gamma_multiply(0.6)),
+                    );
+                }
+            }
+            PlotKind::Estimates => {
+                for i in robots {
+                    let col = color(history.colors[i]);
+                    p.line(Line::new(format!("{} a1", history.names[i]), history.series(|s| s.robots[i].a1)).color(col));
+                    p.line(
+                        Line::new(format!("{} a2", history.names[i]), history.series(|s| s.robots[i].a2))
+                            .color(col.gamma_multiply(0.6)),
+                    );
+                }
+                let (t0, t1) = (history.samples.front().map_or(0.0, |s| s.time), newest);
+                p.line(Line::new("a1 true (1/r)", vec![[t0, history.a1_true], [t1, history.a1_true]]).color(egui::Color32::BLACK));
+                p.line(
+                    Line::new("a2 true (L/2r)", vec![[t0, history.a2_true], [t1, history.a2_true]])
+                        .color(egui::Color32::DARK_GRAY),
+                );
+            }
+        }
+    });
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn ring_buffer_is_bounded_and_ordered() {
+        let mut w = World::new(crate::sim::Scenario::load("paper-fig11").unwrap()).unwrap();
+        let mut h = History::new(&w);
+        h.capacity = 10;
+        for _ in 0..25 {
+            w.step();
+            h.sample(&w);
+        }
+        assert_eq!(h.samples.len(), 10);
+        assert!(h.samples.iter().zip(h.samples.iter().skip(1)).all(|(a, b)| a.time < b.time));
+        assert!((h.samples.back().unwrap().time - w.time).abs() < 1e-12);
+        // Same time again: skipped.
+        h.sample(&w);
+        assert_eq!(h.samples.len(), 10);
+    }
+}

@@ -1,0 +1,392 @@
+//! The sandbox's state: the tuned scenario, the World it runs, playback, view and camera. Plain data
+//! with no GPU handles, so the panels (plain functions of `&mut Ui` and this struct) run headless in
+//! tests exactly as in the window.
+//!
+//! Two kinds of edit: a *tunable* (gain, rate, noise, size) goes to the running World at once through
+//! [`World::retune`]; a *structural* one (scenario, seed, followers, obstacles, goal) rebuilds the World
+//! from `scenario`, i.e. resets the run. `scenario` is always what "Save as TOML" writes, and a World
+//! built from the saved file reproduces a reset run step for step.
+
+use super::plots::History;
+use crate::render::Camera;
+use crate::scene::{ViewOptions, Vec2};
+use crate::sim::scenario::{Obstacle, Scenario, ScenarioError};
+use crate::sim::{World, formation};
+use std::path::Path;
+
+/// Slowest and fastest playback, multiples of real time.
+pub const SPEED_RANGE: (f64, f64) = (0.25, 16.0);
+/// Longest real time one frame may account for, s: after a stall (window dragged, breakpoint) the
+/// simulation does not race to catch up.
+pub const MAX_FRAME_DT: f64 = 0.25;
+/// Most `World::step` calls in one frame, whatever the speed, so a frame always ends.
+pub const MAX_STEPS_PER_FRAME: usize = 4000;
+/// Most followers per team the Formation panel offers.
+pub const MAX_FOLLOWERS: usize = 12;
+
+/// A status line for the user: what just happened, or what went wrong.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct Status {
+    pub text: String,
+    pub error: bool,
+}
+
+/// What a left-drag on the map holds.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum DragTarget {
+    /// `scenario.obstacles[i]`.
+    Obstacle(usize),
+    /// The last path point of `scenario.teams[i]`.
+    Goal(usize),
+}
+
+/// Everything the panels edit and the window shows.
+pub struct AppState {
+    /// Where the scenario came from (built-in name or path), shown in the Scenario panel.
+    pub source: String,
+    /// The tuned scenario: what runs after a reset and what "Save as TOML" writes.
+    pub scenario: Scenario,
+    pub world: World,
+    pub view: ViewOptions,
+    pub playing: bool,
+    /// Playback speed, multiple of real time, in [`SPEED_RANGE`].
+    pub speed: f64,
+    /// Simulated time owed to the World, s (always below one step after [`AppState::advance`]).
+    accumulator: f64,
+    /// Map camera; its size is the map area in physical pixels.
+    pub camera: Camera,
+    /// Fit the camera to the world at the next frame (new scenario, or the user asked).
+    pub fit_pending: bool,
+    pub history: History,
+    pub status: Option<Status>,
+    /// Text of the "Open" path field.
+    pub open_path: String,
+    /// Text of the "Save as TOML" path field.
+    pub save_path: String,
+    /// Set by the panels (key F12 or the button); the window writes a PNG of its next frame.
+    pub screenshot_requested: bool,
+    pub drag: Option<DragTarget>,
+}
+
+impl AppState {
+    /// A paused-or-playing sandbox on `scenario` (validated by `World::new`).
+    pub fn new(scenario: Scenario, source: &str) -> Result<Self, ScenarioError> {
+        let world = World::new(scenario.clone())?;
+        let history = History::new(&world);
+        let camera = Camera::fit(crate::scene::world_bounds(&world), (800, 600));
+        Ok(Self {
+            source: source.to_owned(),
+            save_path: default_save_path(&scenario, source),
+            scenario,
+            world,
+            view: ViewOptions::default(),
+            playing: true,
+            speed: 1.0,
+            accumulator: 0.0,
+            camera,
+            fit_pending: true,
+            history,
+            status: None,
+            open_path: String::new(),
+            screenshot_requested: false,
+            drag: None,
+        })
+    }
+
+    /// Loads a built-in name or a TOML path as a new run.
+    pub fn load(name_or_path: &str) -> Result<Self, ScenarioError> {
+        let mut s = Scenario::load(name_or_path)?;
+        if s.name.is_empty() {
+            s.name = name_or_path.to_owned();
+        }
+        Self::new(s, name_or_path)
+    }
+
+    /// Replaces the scenario with `name_or_path` (keeps view options and speed); reports errors in
+    /// the status line and keeps the current run.
+    pub fn open(&mut self, name_or_path: &str) {
+        match Self::load(name_or_path) {
+            Ok(next) => {
+                let (view, speed, playing) = (self.view, self.speed, self.playing);
+                *self = next;
+                self.view = view;
+                self.speed = speed;
+                self.playing = playing;
+                self.info(format!("opened {name_or_path}"));
+            }
+            Err(e) => self.fail(e.to_string()),
+        }
+    }
+
+    /// Advances the World by the real time `real_dt` (s) times the speed: a whole number of steps of
+    /// `world.dt()`, the remainder kept for the next frame. Returns the number of steps taken.
+    pub fn advance(&mut self, real_dt: f64) -> usize {
+        if !self.playing || self.world.finished() || !(real_dt.is_finite() && real_dt > 0.0) {
+            self.accumulator = 0.0;
+            return 0;
+        }
+        let dt = self.world.dt();
+        self.accumulator += real_dt.min(MAX_FRAME_DT) * self.speed.clamp(SPEED_RANGE.0, SPEED_RANGE.1);
+        // A hair of tolerance so 0.01 s of frame time at x1 is one step, not zero.
+        let owed = ((self.accumulator + 1e-9) / dt).floor();
+        let steps = (owed.max(0.0) as usize).min(MAX_STEPS_PER_FRAME);
+        for _ in 0..steps {
+            self.world.step();
+            if self.world.finished() {
+                break;
+            }
+        }
+        self.accumulator = (self.accumulator - steps as f64 * dt).max(0.0);
+        if steps == MAX_STEPS_PER_FRAME {
+            self.accumulator = 0.0;
+        }
+        if steps > 0 {
+            self.history.sample(&self.world);
+        }
+        steps
+    }
+
+    /// One step of `world.dt()`, paused or not.
+    pub fn step_once(&mut self) {
+        self.world.step();
+        self.history.sample(&self.world);
+    }
+
+    pub fn toggle_play(&mut self) {
+        self.playing = !self.playing;
+    }
+
+    /// Restarts the run from `scenario` at t = 0.
+    pub fn reset(&mut self) {
+        match World::new(self.scenario.clone()) {
+            Ok(w) => {
+                self.history = History::new(&w);
+                self.world = w;
+                self.accumulator = 0.0;
+            }
+            Err(e) => self.fail(e.to_string()),
+        }
+    }
+
+    /// Applies the tunables in `scenario` to the running World without a reset. An invalid
+    /// combination is refused: the status line says why and `scenario` goes back to what runs.
+    pub fn retune(&mut self) {
+        match self.world.retune(&self.scenario) {
+            Ok(()) => {}
+            Err(e) => {
+                self.fail(e.to_string());
+                self.scenario = self.world.scenario.clone();
+            }
+        }
+    }
+
+    /// Rebuilds the World after a structural edit of `scenario`. If the edit is invalid (a robot
+    /// inside an obstacle, say) it is undone to `previous` and the status line says why.
+    pub fn rebuild(&mut self, previous: Scenario) {
+        match World::new(self.scenario.clone()) {
+            Ok(w) => {
+                self.history = History::new(&w);
+                self.world = w;
+                self.accumulator = 0.0;
+            }
+            Err(e) => {
+                self.fail(e.to_string());
+                self.scenario = previous;
+            }
+        }
+    }
+
+    /// Followers in the first team.
+    pub fn followers(&self) -> usize {
+        self.scenario.teams.first().map_or(0, |t| t.followers.len())
+    }
+
+    /// Gives every team `n` followers, started on the slots of an `n`-follower formation around
+    /// their leader's start, and rebuilds the World.
+    pub fn set_followers(&mut self, n: usize) {
+        let n = n.clamp(1, MAX_FOLLOWERS);
+        let previous = self.scenario.clone();
+        let a = self.scenario.formation.a;
+        for t in &mut self.scenario.teams {
+            let p = glam::DVec2::new(t.leader[0], t.leader[1]);
+            let phi = t.leader[2];
+            t.followers = (1..=n)
+                .map(|k| {
+                    let s = formation::slot(p, phi, a, k, n);
+                    [s.x, s.y, phi]
+                })
+                .collect();
+        }
+        self.rebuild(previous);
+    }
+
+    /// Sets the RNG seed and restarts.
+    pub fn set_seed(&mut self, seed: u64) {
+        let previous = self.scenario.clone();
+        self.scenario.seed = seed;
+        self.rebuild(previous);
+    }
+
+    /// Writes the tuned scenario as TOML, atomically: a temporary file beside `path`, then a rename,
+    /// so a crash never leaves half a file and a reader never sees one.
+    pub fn save_toml(&self, path: &Path) -> std::io::Result<()> {
+        write_atomically(path, self.scenario.to_toml().as_bytes())
+    }
+
+    /// Moves `scenario.obstacles[i]` by `delta` (m) and rebuilds; refused if a robot would start
+    /// inside it.
+    pub fn move_obstacle(&mut self, i: usize, delta: glam::DVec2) {
+        let previous = self.scenario.clone();
+        match self.scenario.obstacles.get_mut(i) {
+            Some(Obstacle::Polygon { points }) => {
+                for p in points {
+                    p[0] += delta.x;
+                    p[1] += delta.y;
+                }
+            }
+            Some(Obstacle::Circle { center, .. }) => {
+                center[0] += delta.x;
+                center[1] += delta.y;
+            }
+            None => return,
+        }
+        self.rebuild(previous);
+    }
+
+    /// Puts team `i`'s goal (last path point) at `p` (m) and rebuilds.
+    pub fn move_goal(&mut self, i: usize, p: glam::DVec2) {
+        let previous = self.scenario.clone();
+        let Some(last) = self.scenario.teams.get_mut(i).and_then(|t| t.path.last_mut()) else {
+            return;
+        };
+        *last = [p.x, p.y];
+        self.rebuild(previous);
+    }
+
+    /// What a left-press at world point `p` grabs: a goal within `grab_m`, else the obstacle under it.
+    pub fn hit_test(&self, p: glam::DVec2, grab_m: f64) -> Option<DragTarget> {
+        let goal = self.scenario.teams.iter().enumerate().find_map(|(i, t)| {
+            let g = t.path.last()?;
+            (glam::DVec2::new(g[0], g[1]).distance(p) <= grab_m).then_some(DragTarget::Goal(i))
+        });
+        goal.or_else(|| {
+            self.world
+                .obstacles
+                .shapes
+                .iter()
+                .position(|o| o.contains(p) || o.closest(p).signed_distance.abs() <= grab_m)
+                .map(DragTarget::Obstacle)
+        })
+    }
+
+    /// Fits the camera to the world in a map of `size_px` if a fit is pending; otherwise resizes it.
+    pub fn prepare_camera(&mut self, size_px: (u32, u32)) {
+        if self.fit_pending {
+            self.camera = Camera::fit(crate::scene::world_bounds(&self.world), size_px);
+            self.fit_pending = false;
+        } else {
+            self.camera.resize(size_px);
+        }
+    }
+
+    /// World point under a map pixel.
+    pub fn pixel_to_world(&self, px: Vec2) -> glam::DVec2 {
+        let w = self.camera.pixel_to_world(px);
+        glam::DVec2::new(f64::from(w.x), f64::from(w.y))
+    }
+
+    pub fn info(&mut self, text: String) {
+        self.status = Some(Status { text, error: false });
+    }
+
+    pub fn fail(&mut self, text: String) {
+        log::warn!("{text}");
+        self.status = Some(Status { text, error: true });
+    }
+}
+
+/// `<name>-tuned.toml` in the current directory.
+fn default_save_path(s: &Scenario, source: &str) -> String {
+    let stem = if s.name.is_empty() {
+        Path::new(source).file_stem().and_then(|x| x.to_str()).unwrap_or("scenario").to_owned()
+    } else {
+        s.name.replace(['/', '\\', ' '], "_")
+    };
+    format!("{stem}-tuned.toml")
+}
+
+/// Writes `bytes` to `path` through a temporary file in the same folder and a rename.
+pub fn write_atomically(path: &Path, bytes: &[u8]) -> std::io::Result<()> {
+    use std::io::Write;
+    let dir = match path.parent() {
+        Some(d) if !d.as_os_str().is_empty() => d.to_owned(),
+        _ => std::path::PathBuf::from("."),
+    };
+    let name = path
+        .file_name()
+        .ok_or_else(|| std::io::Error::new(std::io::ErrorKind::InvalidInput, "the path names no file"))?;
+    let tmp = dir.join(format!(".{}.{}.tmp", name.to_string_lossy(), std::process::id()));
+    let result = (|| {
+        let mut f = std::fs::File::create(&tmp)?;
+        f.write_all(bytes)?;
+        f.sync_all()?;
+        std::fs::rename(&tmp, path)
+    })();
+    if result.is_err() {
+        // Best effort: the temporary file is ours and worthless after a failure.
+        let _ = std::fs::remove_file(&tmp);
+    }
+    result
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn state() -> AppState {
+        AppState::load("paper-fig11").expect("built-in")
+    }
+
+    #[test]
+    fn advance_takes_whole_steps_and_keeps_the_remainder() {
+        let mut s = state();
+        let dt = s.world.dt();
+        assert_eq!(s.advance(2.5 * dt), 2);
+        assert_eq!(s.advance(0.5 * dt), 1, "the half step left over plus this half make one");
+        s.speed = 4.0;
+        assert_eq!(s.advance(dt), 4);
+        assert_eq!(s.world.steps, 7);
+    }
+
+    #[test]
+    fn paused_does_not_step_and_a_stall_is_capped() {
+        let mut s = state();
+        s.playing = false;
+        assert_eq!(s.advance(0.1), 0);
+        s.playing = true;
+        let dt = s.world.dt();
+        assert_eq!(s.advance(10.0), (MAX_FRAME_DT / dt).round() as usize);
+    }
+
+    #[test]
+    fn invalid_structural_edit_is_undone() {
+        let mut s = state();
+        let before = s.scenario.clone();
+        // A huge disc over everything: every robot would start inside it.
+        s.scenario.obstacles.push(Obstacle::Circle {
+            center: [0.0, 0.0],
+            radius: 1000.0,
+        });
+        s.rebuild(before.clone());
+        assert_eq!(s.scenario, before);
+        assert!(s.status.as_ref().is_some_and(|m| m.error));
+    }
+
+    #[test]
+    fn set_followers_rebuilds_with_n() {
+        let mut s = state();
+        s.set_followers(5);
+        assert_eq!(s.followers(), 5);
+        assert_eq!(s.world.robots.len(), s.scenario.robot_count());
+    }
+}
