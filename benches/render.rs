@@ -10,8 +10,8 @@ use std::time::{Duration, Instant};
 use vrcsim::offscreen::{FrameWriter, Offscreen};
 use vrcsim::render::{Camera, GpuContext};
 use vrcsim::scene::{
-    Align, Anchor, Arrow, Bounds, Disc, FilledPolygon, Grid, Label, LegendEntry, Marker,
-    MarkerKind, RobotGlyph, Scene, Vec2,
+    Align, Anchor, Arrow, Bounds, Disc, FilledPolygon, Grid, Label, LegendEntry, Marker, MarkerKind, RobotGlyph, Scene,
+    Vec2,
 };
 
 const SIZE: (u32, u32) = (800, 600);
@@ -124,9 +124,7 @@ fn write_frames(ctx: &GpuContext, frames: usize) -> Duration {
     let camera = Camera::fit(scenes[0].bounds, SIZE);
     let start = Instant::now();
     for i in 0..frames {
-        writer
-            .push(&scenes[i % scenes.len()], &camera)
-            .expect("push");
+        writer.push(&scenes[i % scenes.len()], &camera).expect("push");
     }
     writer.finish().expect("finish");
     start.elapsed()

@@ -10,7 +10,11 @@ use clap::{Parser, Subcommand};
 use std::process::ExitCode;
 
 #[derive(Parser)]
-#[command(name = "vrcsim", version, about = "Multi-robot formation control sandbox (VRc formations, obstacle passing, adaptive control)")]
+#[command(
+    name = "vrcsim",
+    version,
+    about = "Multi-robot formation control sandbox (VRc formations, obstacle passing, adaptive control)"
+)]
 struct Cli {
     /// What to do; with none, the interactive window opens (`vrcsim app`).
     #[command(subcommand)]

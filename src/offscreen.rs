@@ -137,27 +137,11 @@ impl Slot {
     }
 
     /// Renders `scene`, queues the copy into the readback buffer and asks for it to be mapped.
-    fn start(
-        &mut self,
-        ctx: &GpuContext,
-        renderer: &mut Renderer,
-        scene: &Scene,
-        camera: &Camera,
-        index: usize,
-    ) {
-        let mut encoder = ctx
-            .device
-            .create_command_encoder(&wgpu::CommandEncoderDescriptor {
-                label: Some("vrcsim offscreen frame"),
-            });
-        renderer.draw(
-            &ctx.device,
-            &ctx.queue,
-            &mut encoder,
-            scene,
-            camera,
-            &self.view,
-        );
+    fn start(&mut self, ctx: &GpuContext, renderer: &mut Renderer, scene: &Scene, camera: &Camera, index: usize) {
+        let mut encoder = ctx.device.create_command_encoder(&wgpu::CommandEncoderDescriptor {
+            label: Some("vrcsim offscreen frame"),
+        });
+        renderer.draw(&ctx.device, &ctx.queue, &mut encoder, scene, camera, &self.view);
         encoder.copy_texture_to_buffer(
             wgpu::TexelCopyTextureInfo {
                 texture: &self.texture,
@@ -181,12 +165,10 @@ impl Slot {
         );
         let submission = ctx.queue.submit([encoder.finish()]);
         let (tx, rx) = mpsc::channel();
-        self.buffer
-            .slice(..)
-            .map_async(wgpu::MapMode::Read, move |r| {
-                // The receiver only goes away with the writer; nothing to report to then.
-                let _ = tx.send(r);
-            });
+        self.buffer.slice(..).map_async(wgpu::MapMode::Read, move |r| {
+            // The receiver only goes away with the writer; nothing to report to then.
+            let _ = tx.send(r);
+        });
         self.pending = Some(Pending {
             index,
             submission,
@@ -195,11 +177,7 @@ impl Slot {
     }
 
     /// Waits for the frame in flight, if any, and copies its rows (padding stripped) into `out`.
-    fn finish_into(
-        &mut self,
-        ctx: &GpuContext,
-        out: &mut Vec<u8>,
-    ) -> Result<Option<usize>, OffscreenError> {
+    fn finish_into(&mut self, ctx: &GpuContext, out: &mut Vec<u8>) -> Result<Option<usize>, OffscreenError> {
         let Some(pending) = self.pending.take() else {
             return Ok(None);
         };
@@ -270,17 +248,14 @@ impl Offscreen {
         check_size(&self.ctx, camera.size_px)?;
         let slot = match &mut self.slot {
             Some(slot) if slot.size == camera.size_px => slot,
-            _ => self
-                .slot
-                .insert(Slot::new(&self.ctx.device, camera.size_px)),
+            _ => self.slot.insert(Slot::new(&self.ctx.device, camera.size_px)),
         };
         slot.start(&self.ctx, &mut self.renderer, scene, camera, 0);
         let mut pixels = Vec::new();
         slot.finish_into(&self.ctx, &mut pixels)?;
         let (w, h) = camera.size_px;
-        RgbaImage::from_raw(w, h, pixels).ok_or_else(|| {
-            GpuError::Readback("read back fewer bytes than the frame has".to_owned()).into()
-        })
+        RgbaImage::from_raw(w, h, pixels)
+            .ok_or_else(|| GpuError::Readback("read back fewer bytes than the frame has".to_owned()).into())
     }
 }
 
@@ -337,11 +312,7 @@ impl FrameWriter {
     }
 
     /// A writer on an existing context; checks `dir` before building anything on the GPU.
-    pub fn new(
-        ctx: GpuContext,
-        dir: impl Into<PathBuf>,
-        size_px: (u32, u32),
-    ) -> Result<Self, OffscreenError> {
+    pub fn new(ctx: GpuContext, dir: impl Into<PathBuf>, size_px: (u32, u32)) -> Result<Self, OffscreenError> {
         let dir = dir.into();
         prepare_output_dir(&dir)?;
         check_size(&ctx, size_px)?;
@@ -435,10 +406,7 @@ impl FrameWriter {
     }
 
     fn take_failure(&self) -> Result<(), OffscreenError> {
-        let mut slot = self
-            .failure
-            .lock()
-            .unwrap_or_else(std::sync::PoisonError::into_inner);
+        let mut slot = self.failure.lock().unwrap_or_else(std::sync::PoisonError::into_inner);
         slot.take().map_or(Ok(()), Err)
     }
 
@@ -489,9 +457,7 @@ fn encoder_loop(
             return; // the writer is finished
         };
         if let Err(e) = write_png(dir, &job) {
-            let mut slot = failure
-                .lock()
-                .unwrap_or_else(std::sync::PoisonError::into_inner);
+            let mut slot = failure.lock().unwrap_or_else(std::sync::PoisonError::into_inner);
             if slot.is_none() {
                 *slot = Some(e);
             }
@@ -512,12 +478,7 @@ fn write_png(dir: &Path, job: &Job) -> Result<(), OffscreenError> {
         })?;
         let mut out = std::io::BufWriter::with_capacity(1 << 18, file);
         PngEncoder::new_with_quality(&mut out, CompressionType::Fast, FilterType::Up)
-            .write_image(
-                &job.pixels,
-                job.size.0,
-                job.size.1,
-                image::ExtendedColorType::Rgba8,
-            )
+            .write_image(&job.pixels, job.size.0, job.size.1, image::ExtendedColorType::Rgba8)
             .map_err(|source| OffscreenError::Encode {
                 path: path.clone(),
                 source,

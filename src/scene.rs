@@ -361,7 +361,11 @@ pub fn robot_name(world: &World, i: usize) -> String {
         Role::Leader => "L".to_owned(),
         Role::Follower(k) => format!("F{}", k + 1),
     };
-    if world.teams.len() > 1 { format!("{base}.{}", r.team + 1) } else { base }
+    if world.teams.len() > 1 {
+        format!("{base}.{}", r.team + 1)
+    } else {
+        base
+    }
 }
 
 /// What the camera fits by default: the scenario's map, or everything in it plus 1 m.
@@ -380,7 +384,12 @@ pub fn world_bounds(world: &World) -> Bounds {
         pts.push(v2(o.min));
         pts.push(v2(o.max));
     }
-    Bounds::around(pts).unwrap_or(Bounds { min: Vec2::ZERO, max: Vec2::ONE }).expanded(1.0)
+    Bounds::around(pts)
+        .unwrap_or(Bounds {
+            min: Vec2::ZERO,
+            max: Vec2::ONE,
+        })
+        .expanded(1.0)
 }
 
 /// Turns the world's current state into draw data.
@@ -519,7 +528,8 @@ pub fn build(world: &World, view: &ViewOptions) -> Scene {
     }
     if view.ghosts {
         for r in &world.robots {
-            let moved = r.estimate.pos().distance(r.pose.pos()) > 0.01 || (r.estimate.theta - r.pose.theta).abs() > 0.02;
+            let moved =
+                r.estimate.pos().distance(r.pose.pos()) > 0.01 || (r.estimate.theta - r.pose.theta).abs() > 0.02;
             if moved {
                 scene.robots.push(RobotGlyph {
                     center: v2(r.estimate.pos()),
@@ -556,7 +566,10 @@ pub fn build(world: &World, view: &ViewOptions) -> Scene {
         // Forces are displacements (m); drawn to scale from the robot.
         for r in &world.robots {
             let p = r.pose.pos();
-            for (f, c) in [(r.force_attractive, palette::ATTRACTIVE), (r.force_repulsive, palette::REPULSIVE)] {
+            for (f, c) in [
+                (r.force_attractive, palette::ATTRACTIVE),
+                (r.force_repulsive, palette::REPULSIVE),
+            ] {
                 let f = f.clamp_length_max(s.potential.max_step * 2.0);
                 if f.length() > 0.02 {
                     scene.arrows.push(Arrow {

@@ -4,7 +4,10 @@ use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
 
 fn vrcsim(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_vrcsim")).args(args).output().expect("the binary runs")
+    Command::new(env!("CARGO_BIN_EXE_vrcsim"))
+        .args(args)
+        .output()
+        .expect("the binary runs")
 }
 
 fn tmp(name: &str) -> PathBuf {
@@ -37,8 +40,18 @@ fn scenarios_lists_every_builtin() {
     let out = vrcsim(&["scenarios"]);
     assert!(out.status.success());
     let text = String::from_utf8(out.stdout).unwrap();
-    for name in ["paper-fig7", "paper-fig11", "paper-experiment", "u-turn", "narrow-gap", "swarm-8"] {
-        assert!(text.lines().any(|l| l.starts_with(name)), "{name} missing from:\n{text}");
+    for name in [
+        "paper-fig7",
+        "paper-fig11",
+        "paper-experiment",
+        "u-turn",
+        "narrow-gap",
+        "swarm-8",
+    ] {
+        assert!(
+            text.lines().any(|l| l.starts_with(name)),
+            "{name} missing from:\n{text}"
+        );
     }
 }
 
@@ -51,10 +64,30 @@ fn json_is_one_object_with_every_key() {
     let v: serde_json::Value = serde_json::from_str(&text).unwrap();
     let obj = v.as_object().unwrap();
     for key in [
-        "scenario", "seed", "robots", "steps", "dt_s", "sim_time_s", "stop_reason", "reached_goal", "elapsed_s",
-        "collisions_robot_robot", "collisions_robot_obstacle", "min_separation_m", "min_clearance_m", "formed_at_s",
-        "formation_error_rms_m", "formation_error_max_m", "a_nominal_m", "a_min_reached_m", "a_final_m",
-        "leader_follower_distance_final_m", "switch_events", "follower_path_length_m", "wall_time_s", "steps_per_second",
+        "scenario",
+        "seed",
+        "robots",
+        "steps",
+        "dt_s",
+        "sim_time_s",
+        "stop_reason",
+        "reached_goal",
+        "elapsed_s",
+        "collisions_robot_robot",
+        "collisions_robot_obstacle",
+        "min_separation_m",
+        "min_clearance_m",
+        "formed_at_s",
+        "formation_error_rms_m",
+        "formation_error_max_m",
+        "a_nominal_m",
+        "a_min_reached_m",
+        "a_final_m",
+        "leader_follower_distance_final_m",
+        "switch_events",
+        "follower_path_length_m",
+        "wall_time_s",
+        "steps_per_second",
     ] {
         assert!(obj.contains_key(key), "missing key {key}");
     }
@@ -70,7 +103,18 @@ fn csv_is_deterministic_per_seed_and_has_a_header() {
     let dir = tmp("csv");
     let run = |seed: &str, file: &str| {
         let path = dir.join(file);
-        let out = vrcsim(&["run", "--scenario", "u-turn", "--duration", "4", "--seed", seed, "--csv", path.to_str().unwrap(), "--json"]);
+        let out = vrcsim(&[
+            "run",
+            "--scenario",
+            "u-turn",
+            "--duration",
+            "4",
+            "--seed",
+            seed,
+            "--csv",
+            path.to_str().unwrap(),
+            "--json",
+        ]);
         assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
         let mut summary: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
         let obj = summary.as_object_mut().unwrap();
@@ -87,7 +131,9 @@ fn csv_is_deterministic_per_seed_and_has_a_header() {
     let header = a.lines().next().unwrap();
     assert!(header.starts_with("t,r0_x,r0_y,r0_theta,r0_x_est"), "{header}");
     assert_eq!(a.lines().count(), 402, "header + t = 0 + 400 steps");
-    let no_tmp = std::fs::read_dir(&dir).unwrap().all(|e| !e.unwrap().file_name().to_string_lossy().ends_with(".tmp"));
+    let no_tmp = std::fs::read_dir(&dir)
+        .unwrap()
+        .all(|e| !e.unwrap().file_name().to_string_lossy().ends_with(".tmp"));
     assert!(no_tmp, "temporary files left behind");
 }
 
@@ -97,28 +143,88 @@ fn malformed_inputs_exit_2_with_a_clear_message() {
     let dir = tmp("bad");
     let good = write(&dir, "good.toml", GOOD);
     let cases: Vec<(&str, Vec<String>, &str)> = vec![
-        ("syntax error", vec![write(&dir, "syntax.toml", "name = \"x\n[[teams]")], "syntax.toml"),
-        ("unknown key", vec![write(&dir, "unknown.toml", &GOOD.replace("duration = 5", "duraton = 5"))], "unknown field `duraton`"),
-        ("wrong type", vec![write(&dir, "type.toml", &GOOD.replace("duration = 5", "duration = \"long\""))], "duration"),
-        ("negative a", vec![good.clone(), "--set".into(), "formation.a=-1".into()], "formation.a"),
-        ("NaN", vec![write(&dir, "nan.toml", &GOOD.replace("duration = 5", "duration = 5\n[formation]\na = nan"))], "not a finite number"),
+        (
+            "syntax error",
+            vec![write(&dir, "syntax.toml", "name = \"x\n[[teams]")],
+            "syntax.toml",
+        ),
+        (
+            "unknown key",
+            vec![write(
+                &dir,
+                "unknown.toml",
+                &GOOD.replace("duration = 5", "duraton = 5"),
+            )],
+            "unknown field `duraton`",
+        ),
+        (
+            "wrong type",
+            vec![write(
+                &dir,
+                "type.toml",
+                &GOOD.replace("duration = 5", "duration = \"long\""),
+            )],
+            "duration",
+        ),
+        (
+            "negative a",
+            vec![good.clone(), "--set".into(), "formation.a=-1".into()],
+            "formation.a",
+        ),
+        (
+            "NaN",
+            vec![write(
+                &dir,
+                "nan.toml",
+                &GOOD.replace("duration = 5", "duration = 5\n[formation]\na = nan"),
+            )],
+            "not a finite number",
+        ),
         (
             "empty polygon",
-            vec![write(&dir, "empty.toml", &GOOD.replace("points = [[1.0, 2.0], [2.0, 2.0], [2.0, 3.0]]", "points = []"))],
+            vec![write(
+                &dir,
+                "empty.toml",
+                &GOOD.replace("points = [[1.0, 2.0], [2.0, 2.0], [2.0, 3.0]]", "points = []"),
+            )],
             "at least 3 vertices",
         ),
-        ("missing file", vec![dir.join("nope.toml").to_string_lossy().into_owned()], "nope.toml"),
-        ("unknown built-in", vec!["paper-fig99".into()], "unknown scenario `paper-fig99`"),
-        ("bad --set path", vec![good.clone(), "--set".into(), "formation.size=1".into()], "unknown field `size`"),
-        ("bad --set value", vec![good.clone(), "--set".into(), "formation.switching=sideways".into()], "sideways"),
+        (
+            "missing file",
+            vec![dir.join("nope.toml").to_string_lossy().into_owned()],
+            "nope.toml",
+        ),
+        (
+            "unknown built-in",
+            vec!["paper-fig99".into()],
+            "unknown scenario `paper-fig99`",
+        ),
+        (
+            "bad --set path",
+            vec![good.clone(), "--set".into(), "formation.size=1".into()],
+            "unknown field `size`",
+        ),
+        (
+            "bad --set value",
+            vec![good.clone(), "--set".into(), "formation.switching=sideways".into()],
+            "sideways",
+        ),
         (
             "robot inside obstacle",
-            vec![write(&dir, "inside.toml", &GOOD.replace("leader = [0.0, 0.0, 0.0]", "leader = [1.8, 2.2, 0.0]"))],
+            vec![write(
+                &dir,
+                "inside.toml",
+                &GOOD.replace("leader = [0.0, 0.0, 0.0]", "leader = [1.8, 2.2, 0.0]"),
+            )],
             "inside obstacles[0]",
         ),
         (
             "robots overlapping",
-            vec![write(&dir, "overlap.toml", &GOOD.replace("[-1.5, -0.9, 0.0]]", "[-1.5, 0.95, 0.0]]"))],
+            vec![write(
+                &dir,
+                "overlap.toml",
+                &GOOD.replace("[-1.5, -0.9, 0.0]]", "[-1.5, 0.95, 0.0]]"),
+            )],
             "overlaps",
         ),
         (
@@ -126,11 +232,18 @@ fn malformed_inputs_exit_2_with_a_clear_message() {
             vec![write(
                 &dir,
                 "bowtie.toml",
-                &GOOD.replace("points = [[1.0, 2.0], [2.0, 2.0], [2.0, 3.0]]", "points = [[1.0, 2.0], [2.0, 3.0], [2.0, 2.0], [1.0, 3.0]]"),
+                &GOOD.replace(
+                    "points = [[1.0, 2.0], [2.0, 2.0], [2.0, 3.0]]",
+                    "points = [[1.0, 2.0], [2.0, 3.0], [2.0, 2.0], [1.0, 3.0]]",
+                ),
             )],
             "intersects itself",
         ),
-        ("dt out of range", vec![good.clone(), "--set".into(), "dt=0.5".into()], "valid range is (0, 0.1]"),
+        (
+            "dt out of range",
+            vec![good.clone(), "--set".into(), "dt=0.5".into()],
+            "valid range is (0, 0.1]",
+        ),
     ];
     for (what, args, needle) in cases {
         let mut full = vec!["run".to_owned(), "--scenario".to_owned()];
@@ -139,7 +252,10 @@ fn malformed_inputs_exit_2_with_a_clear_message() {
         let out = vrcsim(&refs);
         let err = String::from_utf8_lossy(&out.stderr);
         assert_eq!(out.status.code(), Some(2), "{what}: expected exit 2, stderr: {err}");
-        assert!(err.contains(needle), "{what}: message must mention `{needle}`, got: {err}");
+        assert!(
+            err.contains(needle),
+            "{what}: message must mention `{needle}`, got: {err}"
+        );
         assert!(!err.contains("panicked"), "{what}: panicked: {err}");
         assert!(out.stdout.is_empty(), "{what}: nothing on stdout");
     }

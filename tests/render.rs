@@ -6,8 +6,8 @@ use image::RgbaImage;
 use vrcsim::offscreen::{FrameWriter, Offscreen, frame_file_name, padded_bytes_per_row};
 use vrcsim::render::{Camera, GpuContext};
 use vrcsim::scene::{
-    Align, Anchor, Arrow, Bounds, Disc, FilledPolygon, Grid, Label, LegendEntry, Marker,
-    MarkerKind, RobotGlyph, Scene, Vec2,
+    Align, Anchor, Arrow, Bounds, Disc, FilledPolygon, Grid, Label, LegendEntry, Marker, MarkerKind, RobotGlyph, Scene,
+    Vec2,
 };
 
 const BG: [u8; 4] = [245, 243, 238, 255];
@@ -17,10 +17,7 @@ fn context() -> GpuContext {
     match GpuContext::new_headless() {
         Ok(ctx) => {
             let info = ctx.adapter_info();
-            eprintln!(
-                "adapter: {} ({:?}, {:?})",
-                info.name, info.backend, info.device_type
-            );
+            eprintln!("adapter: {} ({:?}, {:?})", info.name, info.backend, info.device_type);
             ctx
         }
         Err(e) => panic!("these tests need a GPU adapter and must not skip: {e}"),
@@ -76,11 +73,7 @@ fn robot_centre_has_its_body_colour() {
     let cam = Camera::fit(scene.bounds, (240, 160));
     let img = off.render(&scene, &cam).expect("render");
     for (center, _, body) in robots {
-        assert_eq!(
-            px(&img, cam.world_to_pixel(center)),
-            body,
-            "robot at {center}"
-        );
+        assert_eq!(px(&img, cam.world_to_pixel(center)), body, "robot at {center}");
     }
     // And well outside every robot: background.
     assert_eq!(px(&img, cam.world_to_pixel(Vec2::new(-2.8, -1.8))), BG);
@@ -106,26 +99,15 @@ fn concave_polygon_fills_inside_but_not_its_concavity() {
         if clockwise {
             points.reverse();
         }
-        scene.polygons = vec![FilledPolygon {
-            points,
-            fill: OBSTACLE,
-        }];
+        scene.polygons = vec![FilledPolygon { points, fill: OBSTACLE }];
         let cam = Camera::fit(scene.bounds, (120, 120));
         let img = off.render(&scene, &cam).expect("render");
         let at = |x, y| px(&img, cam.world_to_pixel(Vec2::new(x, y)));
         for inside in [(0.5, 3.5), (3.5, 3.5), (2.0, 0.5), (0.5, 0.5)] {
-            assert_eq!(
-                at(inside.0, inside.1),
-                OBSTACLE,
-                "{inside:?} clockwise={clockwise}"
-            );
+            assert_eq!(at(inside.0, inside.1), OBSTACLE, "{inside:?} clockwise={clockwise}");
         }
         for outside in [(2.0, 2.0), (2.0, 3.5), (1.5, 1.5), (4.5, 2.0), (-0.5, -0.5)] {
-            assert_eq!(
-                at(outside.0, outside.1),
-                BG,
-                "{outside:?} clockwise={clockwise}"
-            );
+            assert_eq!(at(outside.0, outside.1), BG, "{outside:?} clockwise={clockwise}");
         }
     }
 }
@@ -200,9 +182,7 @@ fn moving_the_camera_k_metres_moves_the_picture_k_times_ppm_pixels() {
     // Power-of-two zoom and dyadic offsets keep every coordinate exact in f32.
     let ppm = 32.0;
     let size = (192, 128);
-    let a = off
-        .render(&scene, &Camera::new(Vec2::ZERO, ppm, size))
-        .expect("render");
+    let a = off.render(&scene, &Camera::new(Vec2::ZERO, ppm, size)).expect("render");
     let (kx, ky) = (0.5f32, -0.25f32);
     let b = off
         .render(&scene, &Camera::new(Vec2::new(kx, ky), ppm, size))
@@ -465,12 +445,8 @@ fn srgb_targets_store_the_scene_bytes_too() {
         texture.size(),
     );
     ctx.queue.submit([encoder.finish()]);
-    buffer
-        .slice(..)
-        .map_async(wgpu::MapMode::Read, |r| r.expect("map"));
-    ctx.device
-        .poll(wgpu::PollType::wait_indefinitely())
-        .expect("poll");
+    buffer.slice(..).map_async(wgpu::MapMode::Read, |r| r.expect("map"));
+    ctx.device.poll(wgpu::PollType::wait_indefinitely()).expect("poll");
     let data = buffer.slice(..).get_mapped_range().expect("mapped");
     let at = |x: u32, y: u32| {
         let i = (y * row + x * 4) as usize;

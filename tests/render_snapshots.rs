@@ -70,6 +70,10 @@ fn robots_are_drawn_where_the_simulation_puts_them() {
         ));
         let pb = img.get_pixel(back.x as u32, back.y as u32).0;
         let want = robot_color(r.role);
-        assert!(px == want || pb == want, "robot at {:?}: pixels {px:?} / {pb:?}, want {want:?}", r.pose);
+        assert!(
+            px == want || pb == want,
+            "robot at {:?}: pixels {px:?} / {pb:?}, want {want:?}",
+            r.pose
+        );
     }
 }

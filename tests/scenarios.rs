@@ -29,7 +29,12 @@ fn run(name: &str, sets: &[&str]) -> (World, Vec<Sample>) {
         let fps: Vec<DVec2> = team.followers.iter().map(|&i| w.robots[i].pose.pos()).collect();
         samples.push(Sample {
             t: w.time,
-            worst_slot_error: w.robots.iter().filter(|r| r.role != Role::Leader).map(|r| r.slot_error_seen).fold(0.0, f64::max),
+            worst_slot_error: w
+                .robots
+                .iter()
+                .filter(|r| r.role != Role::Leader)
+                .map(|r| r.slot_error_seen)
+                .fold(0.0, f64::max),
             a: team.a,
             column: team.column_blend,
             s_projection: team.s_projection,
@@ -42,16 +47,36 @@ fn run(name: &str, sets: &[&str]) -> (World, Vec<Sample>) {
 
 fn assert_safe(name: &str, w: &World) {
     assert_eq!(w.stats.collisions_robot_robot, 0, "{name}: robot-robot collisions");
-    assert_eq!(w.stats.collisions_robot_obstacle, 0, "{name}: robot-obstacle collisions");
-    assert!(w.stats.min_separation > 0.0, "{name}: min separation {}", w.stats.min_separation);
-    assert!(w.robots.iter().all(|r| r.pose.x.is_finite() && r.pose.y.is_finite() && r.pose.theta.is_finite()));
+    assert_eq!(
+        w.stats.collisions_robot_obstacle, 0,
+        "{name}: robot-obstacle collisions"
+    );
+    assert!(
+        w.stats.min_separation > 0.0,
+        "{name}: min separation {}",
+        w.stats.min_separation
+    );
+    assert!(
+        w.robots
+            .iter()
+            .all(|r| r.pose.x.is_finite() && r.pose.y.is_finite() && r.pose.theta.is_finite())
+    );
 }
 
 /// Within `window` s after `t`, the worst follower slot error falls below the formed tolerance.
 fn reforms_after(name: &str, what: &str, samples: &[Sample], t: f64, window: f64, tol: f64) {
-    let ok = samples.iter().any(|s| s.t >= t && s.t <= t + window && s.worst_slot_error < tol);
-    let worst_after = samples.iter().filter(|s| s.t >= t && s.t <= t + window).map(|s| s.worst_slot_error).fold(f64::INFINITY, f64::min);
-    assert!(ok, "{name}: formation did not re-form within {window} s after {what} at t = {t:.2} s (best {worst_after:.3} m)");
+    let ok = samples
+        .iter()
+        .any(|s| s.t >= t && s.t <= t + window && s.worst_slot_error < tol);
+    let worst_after = samples
+        .iter()
+        .filter(|s| s.t >= t && s.t <= t + window)
+        .map(|s| s.worst_slot_error)
+        .fold(f64::INFINITY, f64::min);
+    assert!(
+        ok,
+        "{name}: formation did not re-form within {window} s after {what} at t = {t:.2} s (best {worst_after:.3} m)"
+    );
 }
 
 /// Checks convergence after every corner of the leader's path and after every gap (when `a` is back
@@ -86,11 +111,20 @@ fn every_builtin_is_collision_free_and_reaches_its_goal() {
         assert_safe(name, &w);
         match *name {
             "narrow-gap-stop" => {
-                let Some(StopReason::Blocked(why)) = &w.stop else { panic!("{name}: expected a blocked stop, got {:?}", w.stop) };
-                assert!(why.contains("gap of 0.600 m") && why.contains("column_fallback"), "{why}");
+                let Some(StopReason::Blocked(why)) = &w.stop else {
+                    panic!("{name}: expected a blocked stop, got {:?}", w.stop)
+                };
+                assert!(
+                    why.contains("gap of 0.600 m") && why.contains("column_fallback"),
+                    "{why}"
+                );
                 // The leader stopped before the gap (its front is short of the obstacles at x = 4).
                 let lead = &w.robots[w.teams[0].leader];
-                assert!(lead.pose.x + w.scenario.robot.radius < 4.0, "{name}: leader at {:?}", lead.pose);
+                assert!(
+                    lead.pose.x + w.scenario.robot.radius < 4.0,
+                    "{name}: leader at {:?}",
+                    lead.pose
+                );
             }
             _ => {
                 assert_eq!(w.stop, Some(StopReason::GoalReached), "{name}");
@@ -104,7 +138,10 @@ fn every_builtin_is_collision_free_and_reaches_its_goal() {
 #[test]
 fn narrow_gap_passes_in_a_column() {
     let (w, samples) = run("narrow-gap", &[]);
-    assert!(samples.iter().any(|s| s.column >= 1.0), "the followers never formed a column");
+    assert!(
+        samples.iter().any(|s| s.column >= 1.0),
+        "the followers never formed a column"
+    );
     // In the gap (x in [4, 6]) every follower is within the 0.6 m corridor.
     for &i in &w.teams[0].followers {
         assert!(w.robots[i].pose.x > 6.0, "follower {i} did not get through");
@@ -116,13 +153,18 @@ fn narrow_gap_passes_in_a_column() {
 fn paper_fig11_keeps_the_equilateral_triangle_at_a_1() {
     let (w, samples) = run("paper-fig11", &[]);
     let formed = w.stats.formed_at.expect("formed");
-    // Steady on the straight before the gap (2 s after forming, before shrinking starts) and at the end.
-    let steady: Vec<&Sample> = samples.iter().filter(|s| s.t > formed + 2.0 && s.a >= 1.0 - 1e-9 && s.t < 15.0).collect();
+    // Steady on the straight before the gap (1.5 s after forming, until shrinking starts) and at the end.
+    let shrink = samples.iter().find(|s| s.t > formed && s.a < 1.0 - 1e-9).expect("the gap shrinks the formation").t;
+    let steady: Vec<&Sample> = samples.iter().filter(|s| s.t > formed + 1.5 && s.t < shrink).collect();
     assert!(steady.len() > 100, "too few steady samples: {}", steady.len());
     let last = samples.last().unwrap();
     for s in steady.iter().copied().chain(std::iter::once(last)) {
         for d in &s.leader_follower {
-            assert!((d - 3f64.sqrt()).abs() < 0.05, "t = {:.2}: leader-follower {d:.3} m, expected 1.73 +- 0.05", s.t);
+            assert!(
+                (d - 3f64.sqrt()).abs() < 0.05,
+                "t = {:.2}: leader-follower {d:.3} m, expected 1.73 +- 0.05",
+                s.t
+            );
         }
         let ang = s.angle_at_leader.unwrap();
         assert!((ang - 60.0).abs() < 3.0, "t = {:.2}: angle at leader {ang:.1} deg", s.t);
@@ -133,15 +175,26 @@ fn paper_fig11_keeps_the_equilateral_triangle_at_a_1() {
 fn paper_experiment_shrinks_to_0_55_and_restores() {
     let (w, samples) = run("paper-experiment", &[]);
     let shrunk: Vec<&Sample> = samples.iter().filter(|s| (s.a - 0.55).abs() < 0.005).collect();
-    assert!(shrunk.len() > 1000, "a stayed at 0.55 m for only {} steps", shrunk.len());
+    assert!(
+        shrunk.len() > 1000,
+        "a stayed at 0.55 m for only {} steps",
+        shrunk.len()
+    );
     // Once the followers have settled into the shrunk formation (5 s into it), 0.95 m at 60 degrees.
     let t0 = shrunk[0].t + 5.0;
     let t1 = shrunk.last().unwrap().t;
     let settled: Vec<&&Sample> = shrunk.iter().filter(|s| s.t > t0 && s.t <= t1).collect();
     assert!(!settled.is_empty());
     let mean: f64 = settled.iter().flat_map(|s| s.leader_follower.iter()).sum::<f64>() / (2 * settled.len()) as f64;
-    assert!((mean - 0.95).abs() < 0.05, "shrunk leader-follower distance {mean:.3} m, expected 0.95 +- 0.05");
-    assert!((w.stats.a_min_reached - 0.55).abs() < 0.005, "a_min {}", w.stats.a_min_reached);
+    assert!(
+        (mean - 0.95).abs() < 0.05,
+        "shrunk leader-follower distance {mean:.3} m, expected 0.95 +- 0.05"
+    );
+    assert!(
+        (w.stats.a_min_reached - 0.55).abs() < 0.005,
+        "a_min {}",
+        w.stats.a_min_reached
+    );
     assert!((w.teams[0].a - 1.0).abs() < 1e-9, "a came back to {}", w.teams[0].a);
 }
 
@@ -185,13 +238,21 @@ fn adaptive_layer_learns_the_true_wheel_geometry() {
     // Wheels 10% smaller than nominal, ground-truth pose: a1 = 1/r must rise towards 1/(0.9 r).
     let (w, _) = run(
         "u-turn",
-        &["plant.wheel_radius_scale=0.9", "noise.localization=ground_truth", "control.level=adaptive"],
+        &[
+            "plant.wheel_radius_scale=0.9",
+            "noise.localization=ground_truth",
+            "control.level=adaptive",
+        ],
     );
     let truth = 1.0 / w.plant_geometry().wheel_radius;
     let nominal = 1.0 / w.scenario.robot.wheel_radius;
     for r in &w.robots {
         let k = &r.kinematic;
         assert!(k.a1 >= k.a1_bounds.0 && k.a1 <= k.a1_bounds.1);
-        assert!((k.a1 - truth).abs() < (nominal - truth).abs() * 0.5, "a1 {} did not move halfway from {nominal} to {truth}", k.a1);
+        assert!(
+            (k.a1 - truth).abs() < (nominal - truth).abs() * 0.5,
+            "a1 {} did not move halfway from {nominal} to {truth}",
+            k.a1
+        );
     }
 }

@@ -20,22 +20,14 @@ fn every_wgsl_shader_parses_and_validates() {
         let module = match naga::front::wgsl::parse_str(&source) {
             Ok(m) => m,
             Err(e) => {
-                failures.push(format!(
-                    "{name}: parse error:\n{}",
-                    e.emit_to_string(&source)
-                ));
+                failures.push(format!("{name}: parse error:\n{}", e.emit_to_string(&source)));
                 continue;
             }
         };
-        let mut validator = naga::valid::Validator::new(
-            naga::valid::ValidationFlags::all(),
-            naga::valid::Capabilities::empty(),
-        );
+        let mut validator =
+            naga::valid::Validator::new(naga::valid::ValidationFlags::all(), naga::valid::Capabilities::empty());
         if let Err(e) = validator.validate(&module) {
-            failures.push(format!(
-                "{name}: validation error:\n{}",
-                e.emit_to_string(&source)
-            ));
+            failures.push(format!("{name}: validation error:\n{}", e.emit_to_string(&source)));
             continue;
         }
         for entry in ["vs_main", "fs_main"] {

@@ -21,7 +21,10 @@ pub struct PendingCapture {
 /// Whether `format` can be captured (8-bit RGBA or BGRA, linear or sRGB).
 pub fn capturable(format: wgpu::TextureFormat) -> bool {
     use wgpu::TextureFormat as F;
-    matches!(format, F::Rgba8Unorm | F::Rgba8UnormSrgb | F::Bgra8Unorm | F::Bgra8UnormSrgb)
+    matches!(
+        format,
+        F::Rgba8Unorm | F::Rgba8UnormSrgb | F::Bgra8Unorm | F::Bgra8UnormSrgb
+    )
 }
 
 /// Records a copy of `texture` (of `size`, a [`capturable`] format) into a new readback buffer.
@@ -58,7 +61,10 @@ pub fn queue_copy(
             depth_or_array_layers: 1,
         },
     );
-    let bgra = matches!(texture.format(), wgpu::TextureFormat::Bgra8Unorm | wgpu::TextureFormat::Bgra8UnormSrgb);
+    let bgra = matches!(
+        texture.format(),
+        wgpu::TextureFormat::Bgra8Unorm | wgpu::TextureFormat::Bgra8UnormSrgb
+    );
     PendingCapture { buffer, size, bgra }
 }
 
@@ -82,7 +88,11 @@ impl PendingCapture {
         let (w, h) = self.size;
         let mut pixels = Vec::with_capacity(w as usize * h as usize * 4);
         {
-            let data = self.buffer.slice(..).get_mapped_range().map_err(|e| GpuError::Readback(e.to_string()))?;
+            let data = self
+                .buffer
+                .slice(..)
+                .get_mapped_range()
+                .map_err(|e| GpuError::Readback(e.to_string()))?;
             let row = w as usize * 4;
             for chunk in data.chunks(padded_bytes_per_row(w) as usize).take(h as usize) {
                 pixels.extend_from_slice(&chunk[..row]);

@@ -22,7 +22,10 @@ pub fn map_view(ui: &mut egui::Ui, state: &mut AppState, texture: Option<egui::T
     let rect = ui.available_rect_before_wrap();
     let response = ui.allocate_rect(rect, egui::Sense::click_and_drag());
     let ppp = ui.ctx().pixels_per_point();
-    let size_px = ((rect.width() * ppp).round().max(1.0) as u32, (rect.height() * ppp).round().max(1.0) as u32);
+    let size_px = (
+        (rect.width() * ppp).round().max(1.0) as u32,
+        (rect.height() * ppp).round().max(1.0) as u32,
+    );
     state.prepare_camera(size_px);
     match texture {
         Some(id) => {
@@ -56,7 +59,11 @@ pub fn map_view(ui: &mut egui::Ui, state: &mut AppState, texture: Option<egui::T
         });
     }
     if response.dragged_by(egui::PointerButton::Primary) {
-        drag(state, response.drag_delta() * ppp, response.interact_pointer_pos().map(to_px));
+        drag(
+            state,
+            response.drag_delta() * ppp,
+            response.interact_pointer_pos().map(to_px),
+        );
     }
     if response.drag_stopped() {
         state.drag = None;

@@ -106,7 +106,11 @@ pub struct RunReport {
 impl RunReport {
     /// Frames per second over the run (the first frame's start-up excluded).
     pub fn fps(&self) -> f64 {
-        if self.frames > 1 && self.seconds > 0.0 { (self.frames - 1) as f64 / self.seconds } else { 0.0 }
+        if self.frames > 1 && self.seconds > 0.0 {
+            (self.frames - 1) as f64 / self.seconds
+        } else {
+            0.0
+        }
     }
 }
 
@@ -119,7 +123,9 @@ pub fn run(opts: AppOptions) -> Result<RunReport, AppError> {
         && std::env::var_os("WAYLAND_DISPLAY").is_none()
         && std::env::var_os("WAYLAND_SOCKET").is_none()
     {
-        return Err(AppError::NoDisplay("neither DISPLAY nor WAYLAND_DISPLAY is set".to_owned()));
+        return Err(AppError::NoDisplay(
+            "neither DISPLAY nor WAYLAND_DISPLAY is set".to_owned(),
+        ));
     }
     let event_loop = EventLoop::new().map_err(|e| AppError::NoDisplay(e.to_string()))?;
     let mut app = App {
@@ -133,7 +139,9 @@ pub fn run(opts: AppOptions) -> Result<RunReport, AppError> {
         first_frame: None,
         last_frame: None,
     };
-    event_loop.run_app(&mut app).map_err(|e| AppError::NoDisplay(e.to_string()))?;
+    event_loop
+        .run_app(&mut app)
+        .map_err(|e| AppError::NoDisplay(e.to_string()))?;
     if let Some(e) = app.error {
         return Err(e);
     }
@@ -187,7 +195,11 @@ impl Gfx {
         let attrs = Window::default_attributes()
             .with_title("vrcsim")
             .with_inner_size(winit::dpi::LogicalSize::new(opts.size.0, opts.size.1));
-        let window = Arc::new(event_loop.create_window(attrs).map_err(|e| AppError::NoDisplay(e.to_string()))?);
+        let window = Arc::new(
+            event_loop
+                .create_window(attrs)
+                .map_err(|e| AppError::NoDisplay(e.to_string()))?,
+        );
         let desc = wgpu::InstanceDescriptor::new_without_display_handle_from_env()
             .with_display_handle(Box::new(event_loop.owned_display_handle()));
         let instance = wgpu::Instance::new(desc);
@@ -223,9 +235,17 @@ impl Gfx {
             format,
             width: size.width,
             height: size.height,
-            present_mode: if opts.vsync { wgpu::PresentMode::AutoVsync } else { wgpu::PresentMode::AutoNoVsync },
+            present_mode: if opts.vsync {
+                wgpu::PresentMode::AutoVsync
+            } else {
+                wgpu::PresentMode::AutoNoVsync
+            },
             desired_maximum_frame_latency: 2,
-            alpha_mode: caps.alpha_modes.first().copied().unwrap_or(wgpu::CompositeAlphaMode::Auto),
+            alpha_mode: caps
+                .alpha_modes
+                .first()
+                .copied()
+                .unwrap_or(wgpu::CompositeAlphaMode::Auto),
             view_formats: vec![],
             color_space: wgpu::SurfaceColorSpace::Auto,
         };
@@ -284,8 +304,12 @@ impl Gfx {
         let limit = self.ctx.device.limits().max_texture_dimension_2d;
         let size = (size.0.clamp(1, limit), size.1.clamp(1, limit));
         let (texture, view) = map_texture(&self.ctx.device, size);
-        self.egui_renderer
-            .update_egui_texture_from_wgpu_texture(&self.ctx.device, &view, wgpu::FilterMode::Nearest, self.map.id);
+        self.egui_renderer.update_egui_texture_from_wgpu_texture(
+            &self.ctx.device,
+            &view,
+            wgpu::FilterMode::Nearest,
+            self.map.id,
+        );
         self.map.texture = texture;
         self.map.view = view;
     }
@@ -328,19 +352,26 @@ impl App {
         if gfx.config.width == 0 || gfx.config.height == 0 {
             return Ok(());
         }
+        let t0 = Instant::now();
         self.state.advance(real_dt);
+        let t_sim = t0.elapsed();
 
         let raw = gfx.egui_state.take_egui_input(&gfx.window);
         let (state, kind, map_id) = (&mut self.state, &mut self.plot_kind, gfx.map.id);
-        let out = self.egui_ctx.run_ui(raw, |ui| panels::frame(ui, state, kind, Some(map_id)));
+        let out = self
+            .egui_ctx
+            .run_ui(raw, |ui| panels::frame(ui, state, kind, Some(map_id)));
         gfx.egui_state.handle_platform_output(&gfx.window, out.platform_output);
         let ppp = out.pixels_per_point;
+        let t_ui = t0.elapsed();
         let jobs = self.egui_ctx.tessellate(out.shapes, ppp);
+        let t_tess = t0.elapsed();
         // Texture updates are applied whether or not this frame is presented: egui sends each once.
         let mut textures = out.textures_delta;
         for (id, deltas) in textures.set.drain() {
             for delta in deltas {
-                gfx.egui_renderer.update_texture(&gfx.ctx.device, &gfx.ctx.queue, id, &delta);
+                gfx.egui_renderer
+                    .update_texture(&gfx.ctx.device, &gfx.ctx.queue, id, &delta);
             }
         }
         let free: Vec<egui::TextureId> = textures.free.drain().collect();
@@ -361,17 +392,22 @@ impl App {
         gfx.ensure_map(self.state.camera.size_px);
         let device = &gfx.ctx.device;
         let queue = &gfx.ctx.queue;
-        let mut encoder = device.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("vrcsim window") });
+        let mut encoder = device.create_command_encoder(&wgpu::CommandEncoderDescriptor {
+            label: Some("vrcsim window"),
+        });
         let scene = crate::scene::build(&self.state.world, &self.state.view);
-        gfx.scene_renderer.draw(device, queue, &mut encoder, &scene, &self.state.camera, &gfx.map.view);
+        gfx.scene_renderer
+            .draw(device, queue, &mut encoder, &scene, &self.state.camera, &gfx.map.view);
 
         let screen = egui_wgpu::ScreenDescriptor {
             size_in_pixels: [size.0, size.1],
             pixels_per_point: ppp,
         };
-        let extra = gfx.egui_renderer.update_buffers(device, queue, &mut encoder, &jobs, &screen);
+        let extra = gfx
+            .egui_renderer
+            .update_buffers(device, queue, &mut encoder, &jobs, &screen);
         let surface_view = frame.texture.create_view(&wgpu::TextureViewDescriptor::default());
-        paint_egui(&gfx.egui_renderer, &mut encoder, &surface_view, &jobs, &screen);
+        if std::env::var_os("NOEGUI").is_none() { paint_egui(&gfx.egui_renderer, &mut encoder, &surface_view, &jobs, &screen); } else { paint_egui(&gfx.egui_renderer, &mut encoder, &surface_view, &[], &screen); }
 
         let want_capture = cli_capture || self.state.screenshot_requested;
         let mut pending = None;
@@ -402,6 +438,7 @@ impl App {
             }
         }
         let submission = queue.submit(extra.into_iter().chain([encoder.finish()]));
+        let t_sub = t0.elapsed();
         gfx.window.pre_present_notify();
         queue.present(frame);
         free_textures(gfx);
@@ -411,7 +448,10 @@ impl App {
             let img = p.finish(&gfx.ctx, submission)?;
             if cli_capture {
                 let path = self.opts.screenshot.clone().unwrap_or_default();
-                capture::write_png(&img, &path).map_err(|message| AppError::Screenshot { path: path.clone(), message })?;
+                capture::write_png(&img, &path).map_err(|message| AppError::Screenshot {
+                    path: path.clone(),
+                    message,
+                })?;
                 eprintln!("screenshot: {} ({}x{})", path.display(), img.width(), img.height());
                 if self.opts.check_not_blank {
                     capture::check_not_blank(&img).map_err(|message| AppError::Blank { path, message })?;
@@ -430,6 +470,10 @@ impl App {
             }
         }
         self.report.frames += 1;
+        log::debug!(
+            "frame {index}: sim {t_sim:?} ui {t_ui:?} tess {t_tess:?} submit {t_sub:?} all {:?}",
+            t0.elapsed()
+        );
         self.report.size = size;
         let first = *self.first_frame.get_or_insert(now);
         self.report.seconds = (Instant::now() - first).as_secs_f64();

@@ -22,14 +22,19 @@ pub const SIDE_PANEL_WIDTH: f32 = 300.0;
 pub fn frame(ui: &mut Ui, state: &mut AppState, plot_kind: &mut PlotKind, map: Option<egui::TextureId>) {
     shortcuts(ui, state);
     dropped_files(ui, state);
-    egui::Panel::left("controls").default_size(SIDE_PANEL_WIDTH).show(ui, |ui| controls(ui, state));
+    egui::Panel::left("controls")
+        .default_size(SIDE_PANEL_WIDTH)
+        .show(ui, |ui| controls(ui, state));
     egui::Panel::right("view_metrics").default_size(230.0).show(ui, |ui| {
         ScrollArea::vertical().show(ui, |ui| {
             section(ui, "Metrics", |ui| metrics(ui, state));
             section(ui, "View", |ui| view(ui, state));
         });
     });
-    egui::Panel::bottom("plots").resizable(true).default_size(230.0).show(ui, |ui| plots_panel(ui, state, plot_kind));
+    egui::Panel::bottom("plots")
+        .resizable(true)
+        .default_size(230.0)
+        .show(ui, |ui| plots_panel(ui, state, plot_kind));
     egui::CentralPanel::no_frame().show(ui, |ui| input::map_view(ui, state, map));
 }
 
@@ -94,7 +99,13 @@ fn section(ui: &mut Ui, title: &str, body: impl FnOnce(&mut Ui)) {
 
 /// A slider over a field's valid range with its unit; true when the user changed it.
 fn slider(ui: &mut Ui, value: &mut f64, range: RangeInclusive<f64>, label: &str, unit: &str) -> bool {
-    ui.add(Slider::new(value, range).text(label).suffix(unit).clamping(SliderClamping::Always)).changed()
+    ui.add(
+        Slider::new(value, range)
+            .text(label)
+            .suffix(unit)
+            .clamping(SliderClamping::Always),
+    )
+    .changed()
 }
 
 /// [`slider`] on a logarithmic scale, for ranges spanning decades (gains up to 1e4).
@@ -127,7 +138,11 @@ pub fn scenario(ui: &mut Ui, state: &mut AppState) {
         state.open(&name);
     }
     ui.horizontal(|ui| {
-        ui.add(egui::TextEdit::singleline(&mut state.open_path).hint_text("path/to/scenario.toml").desired_width(190.0));
+        ui.add(
+            egui::TextEdit::singleline(&mut state.open_path)
+                .hint_text("path/to/scenario.toml")
+                .desired_width(190.0),
+        );
         if ui.button("Open").clicked() {
             let p = state.open_path.clone();
             state.open(&p);
@@ -148,7 +163,11 @@ pub fn scenario(ui: &mut Ui, state: &mut AppState) {
         }
     });
     ui.horizontal(|ui| {
-        ui.add(egui::TextEdit::singleline(&mut state.save_path).hint_text("file to save").desired_width(170.0));
+        ui.add(
+            egui::TextEdit::singleline(&mut state.save_path)
+                .hint_text("file to save")
+                .desired_width(170.0),
+        );
         if ui.button("Save as TOML").clicked() {
             let path = std::path::PathBuf::from(&state.save_path);
             match state.save_toml(&path) {
@@ -158,7 +177,11 @@ pub fn scenario(ui: &mut Ui, state: &mut AppState) {
         }
     });
     if let Some(st) = &state.status {
-        let color = if st.error { ui.visuals().error_fg_color } else { ui.visuals().weak_text_color() };
+        let color = if st.error {
+            ui.visuals().error_fg_color
+        } else {
+            ui.visuals().weak_text_color()
+        };
         ui.label(egui::RichText::new(&st.text).color(color));
     }
 }
@@ -184,11 +207,21 @@ pub fn playback(ui: &mut Ui, state: &mut AppState) {
             .clamping(SliderClamping::Always),
     );
     let w = &state.world;
-    ui.label(format!("t = {:.2} s of {:.0} s, step {} (dt {} s)", w.time, w.scenario.duration, w.steps, w.dt()));
+    ui.label(format!(
+        "t = {:.2} s of {:.0} s, step {} (dt {} s)",
+        w.time,
+        w.scenario.duration,
+        w.steps,
+        w.dt()
+    ));
     if let Some(stop) = &w.stop {
         ui.label(format!("run ended: {}", stop.code()));
     }
-    ui.label(egui::RichText::new("Space play/pause · S step · R reset · F fit · F12 screenshot").small().weak());
+    ui.label(
+        egui::RichText::new("Space play/pause · S step · R reset · F fit · F12 screenshot")
+            .small()
+            .weak(),
+    );
 }
 
 /// Formation: size, resizing rates, switching, followers.
@@ -273,8 +306,12 @@ pub fn noise(ui: &mut Ui, state: &mut AppState) {
     tuned |= slider(ui, &mut n.wheel_mean, -1.0..=1.0, "wheel noise mean", " m/s");
     tuned |= log_slider(ui, &mut n.wheel_sigma, 0.0..=1.0, "wheel noise σ", " m/s");
     ui.horizontal(|ui| {
-        tuned |= ui.radio_value(&mut n.localization, Localization::Odometry, "odometry").changed();
-        tuned |= ui.radio_value(&mut n.localization, Localization::GroundTruth, "ground truth").changed();
+        tuned |= ui
+            .radio_value(&mut n.localization, Localization::Odometry, "odometry")
+            .changed();
+        tuned |= ui
+            .radio_value(&mut n.localization, Localization::GroundTruth, "ground truth")
+            .changed();
     });
     if tuned {
         state.retune();
@@ -317,7 +354,13 @@ pub fn view(ui: &mut Ui, state: &mut AppState) {
 pub fn metrics(ui: &mut Ui, state: &AppState) {
     let w = &state.world;
     let st = &w.stats;
-    let metres = |x: f64| if x.is_finite() { format!("{x:.3} m") } else { "–".to_owned() };
+    let metres = |x: f64| {
+        if x.is_finite() {
+            format!("{x:.3} m")
+        } else {
+            "–".to_owned()
+        }
+    };
     egui::Grid::new("metrics").num_columns(2).striped(true).show(ui, |ui| {
         let mut row = |k: &str, v: String| {
             ui.label(k);
@@ -335,14 +378,23 @@ pub fn metrics(ui: &mut Ui, state: &AppState) {
         };
         row("formation error rms", metres(rms));
         row("formation error max", metres(st.formation_error_max));
-        row("formed at", st.formed_at.map_or("–".to_owned(), |t| format!("{t:.2} s")));
+        row(
+            "formed at",
+            st.formed_at.map_or("–".to_owned(), |t| format!("{t:.2} s")),
+        );
         let a: Vec<String> = w.teams.iter().map(|t| format!("{:.3}", t.a)).collect();
         row("a now", format!("{} m", a.join(", ")));
         row("a smallest", metres(st.a_min_reached));
         row("switch events", w.switch_events.len().to_string());
     });
     if !w.switch_events.is_empty() {
-        let recent: Vec<String> = w.switch_events.iter().rev().take(5).map(|e| format!("{:.2} s", e.time)).collect();
+        let recent: Vec<String> = w
+            .switch_events
+            .iter()
+            .rev()
+            .take(5)
+            .map(|e| format!("{:.2} s", e.time))
+            .collect();
         ui.label(format!("latest switches: {}", recent.join(", ")));
     }
 }
@@ -355,5 +407,6 @@ pub fn plots_panel(ui: &mut Ui, state: &AppState, kind: &mut PlotKind) {
         }
     });
     let h = (ui.available_height() - 4.0).max(60.0);
+    if std::env::var_os("NOPLOT").is_some() { return; }
     plots::plot(ui, &state.history, *kind, h);
 }

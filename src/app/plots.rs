@@ -111,7 +111,10 @@ impl History {
                 omega: r.omega,
                 a1: r.kinematic.a1,
                 a2: r.kinematic.a2,
-                leader_distance: world.robots[world.teams[r.team].leader].pose.pos().distance(r.pose.pos()),
+                leader_distance: world.robots[world.teams[r.team].leader]
+                    .pose
+                    .pos()
+                    .distance(r.pose.pos()),
             })
             .collect();
         if self.samples.len() >= self.capacity {
@@ -159,7 +162,10 @@ pub fn plot(ui: &mut egui::Ui, history: &History, kind: PlotKind, height: f32) {
             PlotKind::Errors => {
                 for i in robots {
                     for (c, comp) in ["x_E", "y_E", "θ_E"].iter().enumerate() {
-                        let line = Line::new(format!("{} {comp}", history.names[i]), history.series(|s| s.robots[i].error[c]));
+                        let line = Line::new(
+                            format!("{} {comp}", history.names[i]),
+                            history.series(|s| s.robots[i].error[c]),
+                        );
                         let col = color(history.colors[i]).gamma_multiply(1.0 - 0.3 * c as f32);
                         p.line(line.color(col));
                     }
@@ -167,7 +173,10 @@ pub fn plot(ui: &mut egui::Ui, history: &History, kind: PlotKind, height: f32) {
             }
             PlotKind::Distances => {
                 for &i in &history.followers {
-                    let line = Line::new(format!("{}–leader", history.names[i]), history.series(|s| s.robots[i].leader_distance));
+                    let line = Line::new(
+                        format!("{}–leader", history.names[i]),
+                        history.series(|s| s.robots[i].leader_distance),
+                    );
                     p.line(line.color(color(history.colors[i])));
                 }
             }
@@ -190,14 +199,19 @@ pub fn plot(ui: &mut egui::Ui, history: &History, kind: PlotKind, height: f32) {
             PlotKind::Estimates => {
                 for i in robots {
                     let col = color(history.colors[i]);
-                    p.line(Line::new(format!("{} a1", history.names[i]), history.series(|s| s.robots[i].a1)).color(col));
+                    p.line(
+                        Line::new(format!("{} a1", history.names[i]), history.series(|s| s.robots[i].a1)).color(col),
+                    );
                     p.line(
                         Line::new(format!("{} a2", history.names[i]), history.series(|s| s.robots[i].a2))
                             .color(col.gamma_multiply(0.6)),
                     );
                 }
                 let (t0, t1) = (history.samples.front().map_or(0.0, |s| s.time), newest);
-                p.line(Line::new("a1 true (1/r)", vec![[t0, history.a1_true], [t1, history.a1_true]]).color(egui::Color32::BLACK));
+                p.line(
+                    Line::new("a1 true (1/r)", vec![[t0, history.a1_true], [t1, history.a1_true]])
+                        .color(egui::Color32::BLACK),
+                );
                 p.line(
                     Line::new("a2 true (L/2r)", vec![[t0, history.a2_true], [t1, history.a2_true]])
                         .color(egui::Color32::DARK_GRAY),
@@ -221,7 +235,12 @@ mod tests {
             h.sample(&w);
         }
         assert_eq!(h.samples.len(), 10);
-        assert!(h.samples.iter().zip(h.samples.iter().skip(1)).all(|(a, b)| a.time < b.time));
+        assert!(
+            h.samples
+                .iter()
+                .zip(h.samples.iter().skip(1))
+                .all(|(a, b)| a.time < b.time)
+        );
         assert!((h.samples.back().unwrap().time - w.time).abs() < 1e-12);
         // Same time again: skipped.
         h.sample(&w);

@@ -9,7 +9,7 @@
 
 use super::plots::History;
 use crate::render::Camera;
-use crate::scene::{ViewOptions, Vec2};
+use crate::scene::{Vec2, ViewOptions};
 use crate::sim::scenario::{Obstacle, Scenario, ScenarioError};
 use crate::sim::{World, formation};
 use std::path::Path;
@@ -308,7 +308,11 @@ impl AppState {
 /// `<name>-tuned.toml` in the current directory.
 fn default_save_path(s: &Scenario, source: &str) -> String {
     let stem = if s.name.is_empty() {
-        Path::new(source).file_stem().and_then(|x| x.to_str()).unwrap_or("scenario").to_owned()
+        Path::new(source)
+            .file_stem()
+            .and_then(|x| x.to_str())
+            .unwrap_or("scenario")
+            .to_owned()
     } else {
         s.name.replace(['/', '\\', ' '], "_")
     };
@@ -352,7 +356,11 @@ mod tests {
         let mut s = state();
         let dt = s.world.dt();
         assert_eq!(s.advance(2.5 * dt), 2);
-        assert_eq!(s.advance(0.5 * dt), 1, "the half step left over plus this half make one");
+        assert_eq!(
+            s.advance(0.5 * dt),
+            1,
+            "the half step left over plus this half make one"
+        );
         s.speed = 4.0;
         assert_eq!(s.advance(dt), 4);
         assert_eq!(s.world.steps, 7);

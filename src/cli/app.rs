@@ -85,7 +85,10 @@ fn check_writable(path: &std::path::Path) -> CliResult {
         )));
     }
     if path.is_dir() {
-        return Err(CliError::input(anyhow::anyhow!("--screenshot {}: is a folder; give a file name", path.display())));
+        return Err(CliError::input(anyhow::anyhow!(
+            "--screenshot {}: is a folder; give a file name",
+            path.display()
+        )));
     }
     Ok(())
 }

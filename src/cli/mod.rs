@@ -16,11 +16,17 @@ pub struct CliError {
 
 impl CliError {
     pub fn input(e: impl Into<anyhow::Error>) -> Self {
-        Self { code: 2, error: e.into() }
+        Self {
+            code: 2,
+            error: e.into(),
+        }
     }
 
     pub fn failure(e: impl Into<anyhow::Error>) -> Self {
-        Self { code: 1, error: e.into() }
+        Self {
+            code: 1,
+            error: e.into(),
+        }
     }
 }
 
@@ -37,7 +43,11 @@ pub fn scenarios() -> CliResult {
     let mut text = String::new();
     for (name, _) in BUILTINS {
         let s = Scenario::load(name)?;
-        text.push_str(&format!("{name:<18} {:>3} robots  {}\n", s.robot_count(), s.description));
+        text.push_str(&format!(
+            "{name:<18} {:>3} robots  {}\n",
+            s.robot_count(),
+            s.description
+        ));
     }
     print_stdout(&text)
 }
@@ -52,7 +62,12 @@ pub fn print_stdout(text: &str) -> CliResult {
 }
 
 /// Loads a scenario with `--set` overrides plus the `--seed` / `--duration` shortcuts, validated.
-pub fn load_scenario(name: &str, sets: &[String], seed: Option<u64>, duration: Option<f64>) -> Result<Scenario, CliError> {
+pub fn load_scenario(
+    name: &str,
+    sets: &[String],
+    seed: Option<u64>,
+    duration: Option<f64>,
+) -> Result<Scenario, CliError> {
     let mut all: Vec<String> = sets.to_vec();
     if let Some(s) = seed {
         all.push(format!("seed={s}"));

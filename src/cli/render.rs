@@ -41,10 +41,19 @@ pub struct RenderArgs {
 
 /// Parses `WxH` (each 1..=8192).
 pub fn parse_size(s: &str) -> Result<(u32, u32), String> {
-    let (w, h) = s.split_once(['x', 'X']).ok_or_else(|| format!("`{s}`: expected WxH, e.g. 800x600"))?;
+    let (w, h) = s
+        .split_once(['x', 'X'])
+        .ok_or_else(|| format!("`{s}`: expected WxH, e.g. 800x600"))?;
     let parse = |v: &str| -> Result<u32, String> {
-        let n: u32 = v.trim().parse().map_err(|_| format!("`{s}`: `{v}` is not a whole number of pixels"))?;
-        if (1..=8192).contains(&n) { Ok(n) } else { Err(format!("`{s}`: sizes must be 1 to 8192 pixels")) }
+        let n: u32 = v
+            .trim()
+            .parse()
+            .map_err(|_| format!("`{s}`: `{v}` is not a whole number of pixels"))?;
+        if (1..=8192).contains(&n) {
+            Ok(n)
+        } else {
+            Err(format!("`{s}`: sizes must be 1 to 8192 pixels"))
+        }
     };
     Ok((parse(w)?, parse(h)?))
 }
@@ -64,8 +73,14 @@ pub fn run(args: &RenderArgs) -> CliResult {
     // The output folder is checked before the GPU is touched or a step is taken.
     vrcsim::offscreen::prepare_output_dir(&args.out).map_err(offscreen_error)?;
     let mut writer = FrameWriter::create(&args.out, args.size).map_err(offscreen_error)?;
-    let every = args.every.unwrap_or_else(|| (1.0 / (30.0 * world.dt())).round().max(1.0) as u64);
-    let view = if args.all_layers { ViewOptions::all() } else { ViewOptions::default() };
+    let every = args
+        .every
+        .unwrap_or_else(|| (1.0 / (30.0 * world.dt())).round().max(1.0) as u64);
+    let view = if args.all_layers {
+        ViewOptions::all()
+    } else {
+        ViewOptions::default()
+    };
     let camera = Camera::fit(scene::world_bounds(&world), args.size);
     let total_steps = (world.scenario.duration / world.dt()).ceil() as u64;
     let expected = args.frames.unwrap_or((total_steps / every + 1) as usize);
@@ -78,7 +93,9 @@ pub fn run(args: &RenderArgs) -> CliResult {
     bar.set_message(format!("rendering {}", world.scenario.name));
     let start = std::time::Instant::now();
     loop {
-        writer.push(&scene::build(&world, &view), &camera).map_err(offscreen_error)?;
+        writer
+            .push(&scene::build(&world, &view), &camera)
+            .map_err(offscreen_error)?;
         bar.inc(1);
         if args.frames.is_some_and(|n| writer.frames() >= n) || world.finished() {
             break;

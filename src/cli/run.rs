@@ -51,7 +51,11 @@ impl AtomicFile {
         if !parent.is_dir() {
             anyhow::bail!("folder {} does not exist; create it first", parent.display());
         }
-        let name = dest.file_name().context("output path has no file name")?.to_string_lossy().into_owned();
+        let name = dest
+            .file_name()
+            .context("output path has no file name")?
+            .to_string_lossy()
+            .into_owned();
         let tmp = parent.join(format!(".{name}.{}.tmp", std::process::id()));
         let file = std::fs::File::create(&tmp).with_context(|| format!("cannot write in {}", parent.display()))?;
         Ok(Self {
@@ -71,9 +75,14 @@ impl AtomicFile {
 
     pub fn commit(mut self) -> anyhow::Result<()> {
         let file = self.file.take().expect("file is present until commit");
-        let file = file.into_inner().map_err(|e| e.into_error()).with_context(|| format!("writing {}", self.tmp.display()))?;
-        file.sync_all().with_context(|| format!("writing {}", self.tmp.display()))?;
-        std::fs::rename(&self.tmp, &self.dest).with_context(|| format!("moving the output into {}", self.dest.display()))?;
+        let file = file
+            .into_inner()
+            .map_err(|e| e.into_error())
+            .with_context(|| format!("writing {}", self.tmp.display()))?;
+        file.sync_all()
+            .with_context(|| format!("writing {}", self.tmp.display()))?;
+        std::fs::rename(&self.tmp, &self.dest)
+            .with_context(|| format!("moving the output into {}", self.dest.display()))?;
         Ok(())
     }
 }
@@ -132,7 +141,10 @@ fn human(s: &Summary) -> String {
         out.push_str(&l);
         out.push('\n');
     };
-    line(format!("scenario        {} (seed {}, {} robots)", s.scenario, s.seed, s.robots));
+    line(format!(
+        "scenario        {} (seed {}, {} robots)",
+        s.scenario, s.seed, s.robots
+    ));
     line(format!(
         "stopped         {}{} at t = {:.2} s after {} steps of {} s",
         s.stop_reason,
@@ -141,19 +153,43 @@ fn human(s: &Summary) -> String {
         s.steps,
         s.dt_s
     ));
-    line(format!("goal            {}  elapsed {}", if s.reached_goal { "reached" } else { "not reached" }, opt(s.elapsed_s, "s")));
-    line(format!("collisions      robot-robot {}, robot-obstacle {}", s.collisions_robot_robot, s.collisions_robot_obstacle));
-    line(format!("min separation  {}   min clearance {}", opt(s.min_separation_m, "m"), opt(s.min_clearance_m, "m")));
+    line(format!(
+        "goal            {}  elapsed {}",
+        if s.reached_goal { "reached" } else { "not reached" },
+        opt(s.elapsed_s, "s")
+    ));
+    line(format!(
+        "collisions      robot-robot {}, robot-obstacle {}",
+        s.collisions_robot_robot, s.collisions_robot_obstacle
+    ));
+    line(format!(
+        "min separation  {}   min clearance {}",
+        opt(s.min_separation_m, "m"),
+        opt(s.min_clearance_m, "m")
+    ));
     line(format!(
         "formation       formed at {}, error rms {}, max {}",
         opt(s.formed_at_s, "s"),
         opt(s.formation_error_rms_m, "m"),
         opt(s.formation_error_max_m, "m")
     ));
-    line(format!("size a          nominal {:.3} m, min reached {:.3} m, final {:.3} m", s.a_nominal_m, s.a_min_reached_m, s.a_final_m));
+    line(format!(
+        "size a          nominal {:.3} m, min reached {:.3} m, final {:.3} m",
+        s.a_nominal_m, s.a_min_reached_m, s.a_final_m
+    ));
     let fmt = |v: &[f64]| v.iter().map(|x| format!("{x:.3}")).collect::<Vec<_>>().join(", ");
-    line(format!("leader-follower [{}] m at the end", fmt(&s.leader_follower_distance_final_m)));
-    line(format!("follower paths  [{}] m   switch events {}", fmt(&s.follower_path_length_m), s.switch_events));
-    line(format!("speed           {:.0} steps/s ({:.3} s wall)", s.steps_per_second, s.wall_time_s));
+    line(format!(
+        "leader-follower [{}] m at the end",
+        fmt(&s.leader_follower_distance_final_m)
+    ));
+    line(format!(
+        "follower paths  [{}] m   switch events {}",
+        fmt(&s.follower_path_length_m),
+        s.switch_events
+    ));
+    line(format!(
+        "speed           {:.0} steps/s ({:.3} s wall)",
+        s.steps_per_second, s.wall_time_s
+    ));
     out
 }

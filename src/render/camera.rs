@@ -36,19 +36,11 @@ impl Camera {
     /// pixels, y up). Degenerate bounds (a point, a line) are treated as at least 1 m wide.
     pub fn fit(bounds: Bounds, size_px: (u32, u32)) -> Self {
         let extent = bounds.size().max(Vec2::splat(1e-3));
-        let extent = if extent.is_finite() {
-            extent
-        } else {
-            Vec2::ONE
-        };
+        let extent = if extent.is_finite() { extent } else { Vec2::ONE };
         let (w, h) = (size_px.0.max(1) as f32, size_px.1.max(1) as f32);
         let ppm = (w / extent.x).min(h / extent.y);
         let center = bounds.center();
-        let center = if center.is_finite() {
-            center
-        } else {
-            Vec2::ZERO
-        };
+        let center = if center.is_finite() { center } else { Vec2::ZERO };
         Self::new(center, ppm, size_px)
     }
 
@@ -136,14 +128,8 @@ mod tests {
         let cam = Camera::fit(b, (400, 400));
         assert_eq!(cam.pixels_per_metre, 50.0);
         assert_eq!(cam.center, Vec2::new(2.0, 1.0));
-        assert_eq!(
-            cam.world_to_pixel(Vec2::new(-2.0, 1.0)),
-            Vec2::new(0.0, 200.0)
-        );
-        assert_eq!(
-            cam.world_to_pixel(Vec2::new(2.0, 3.0)),
-            Vec2::new(200.0, 100.0)
-        );
+        assert_eq!(cam.world_to_pixel(Vec2::new(-2.0, 1.0)), Vec2::new(0.0, 200.0));
+        assert_eq!(cam.world_to_pixel(Vec2::new(2.0, 3.0)), Vec2::new(200.0, 100.0));
     }
 
     #[test]

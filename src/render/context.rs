@@ -35,9 +35,7 @@ pub enum GpuError {
     Validation(String),
     #[error("the GPU ran out of memory: {0}; try a smaller --size")]
     OutOfMemory(String),
-    #[error(
-        "the GPU device was lost ({0}); rerun, or try another backend with WGPU_BACKEND=gl|vulkan"
-    )]
+    #[error("the GPU device was lost ({0}); rerun, or try another backend with WGPU_BACKEND=gl|vulkan")]
     DeviceLost(String),
     #[error("reading back the rendered frame failed: {0}")]
     Readback(String),
@@ -94,10 +92,7 @@ impl GpuContext {
     }
 
     /// A context on a given adapter of `instance`.
-    pub fn from_adapter(
-        instance: wgpu::Instance,
-        adapter: wgpu::Adapter,
-    ) -> Result<Self, ContextError> {
+    pub fn from_adapter(instance: wgpu::Instance, adapter: wgpu::Adapter) -> Result<Self, ContextError> {
         let info = adapter.get_info();
         log::info!(
             "GPU adapter: {} ({:?}, {:?} backend, driver {} {})",
@@ -132,10 +127,7 @@ impl GpuContext {
         device.set_device_lost_callback(move |reason, message| {
             // Dropping the device on purpose is not a failure.
             if reason != wgpu::DeviceLostReason::Destroyed {
-                record(
-                    &sink,
-                    GpuError::DeviceLost(format!("{reason:?}: {message}")),
-                );
+                record(&sink, GpuError::DeviceLost(format!("{reason:?}: {message}")));
             }
         });
         Ok(Self {
@@ -162,9 +154,7 @@ impl GpuContext {
 }
 
 fn record(sink: &Mutex<Option<GpuError>>, err: GpuError) {
-    let mut slot = sink
-        .lock()
-        .unwrap_or_else(std::sync::PoisonError::into_inner);
+    let mut slot = sink.lock().unwrap_or_else(std::sync::PoisonError::into_inner);
     if slot.is_none() {
         *slot = Some(err);
     }
@@ -179,8 +169,8 @@ mod tests {
         // Metal does not exist on Linux, so this instance has no adapter at all.
         #[cfg(not(target_vendor = "apple"))]
         {
-            let err = GpuContext::new_headless_on(wgpu::Backends::METAL)
-                .expect_err("no Metal adapter on this platform");
+            let err =
+                GpuContext::new_headless_on(wgpu::Backends::METAL).expect_err("no Metal adapter on this platform");
             let msg = err.to_string();
             assert!(msg.contains("no GPU adapter found"), "{msg}");
             assert!(msg.contains("mesa-vulkan-drivers"), "{msg}");

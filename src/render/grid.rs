@@ -44,13 +44,7 @@ impl GridRenderer {
         ))
     }
 
-    pub fn prepare(
-        &mut self,
-        device: &wgpu::Device,
-        queue: &wgpu::Queue,
-        grid: Option<&Grid>,
-        camera: &Camera,
-    ) {
+    pub fn prepare(&mut self, device: &wgpu::Device, queue: &wgpu::Queue, grid: Option<&Grid>, camera: &Camera) {
         let staging = &mut self.0.instances.staging;
         staging.clear();
         if let Some(grid) = grid {
@@ -73,23 +67,16 @@ pub(super) fn grid_lines(grid: &Grid, camera: &Camera, out: &mut Vec<GridLineIns
     let view = camera
         .visible_bounds()
         .expanded(2.0 * AXIS_HALF_WIDTH_PX / camera.pixels_per_metre);
-    let ranges = [
-        (1u32, view.min.x, view.max.x),
-        (0u32, view.min.y, view.max.y),
-    ];
+    let ranges = [(1u32, view.min.x, view.max.x), (0u32, view.min.y, view.max.y)];
     for (vertical, lo, hi) in ranges {
         let first = (lo / step).ceil() as i64;
         let last = ((hi / step).floor() as i64).min(first + MAX_LINES);
-        out.extend(
-            (first..=last)
-                .filter(|&i| i != 0)
-                .map(|i| GridLineInstance {
-                    value_m: i as f32 * step,
-                    vertical,
-                    half_width_px: LINE_HALF_WIDTH_PX,
-                    color: grid.line,
-                }),
-        );
+        out.extend((first..=last).filter(|&i| i != 0).map(|i| GridLineInstance {
+            value_m: i as f32 * step,
+            vertical,
+            half_width_px: LINE_HALF_WIDTH_PX,
+            color: grid.line,
+        }));
     }
     for (vertical, lo, hi) in ranges {
         if lo <= 0.0 && 0.0 <= hi {
@@ -148,11 +135,7 @@ pub(super) fn number_labels(grid: &Grid, camera: &Camera, out: &mut Vec<Label>) 
     let margin = 3.0;
     let mut push = |value: f32, anchor: Vec2, align: Align| {
         // Avoid "-0".
-        let value = if value.abs() < step * 1e-3 {
-            0.0
-        } else {
-            value
-        };
+        let value = if value.abs() < step * 1e-3 { 0.0 } else { value };
         out.push(Label {
             anchor: Anchor::Screen(anchor),
             align,
@@ -206,20 +189,11 @@ mod tests {
         let cam = Camera::new(Vec2::new(0.5, 0.5), 20.0, (200, 120));
         let mut lines = Vec::new();
         grid_lines(&grid, &cam, &mut lines);
-        let vertical = lines
-            .iter()
-            .filter(|l| l.vertical == 1 && l.value_m != 0.0)
-            .count();
-        let horizontal = lines
-            .iter()
-            .filter(|l| l.vertical == 0 && l.value_m != 0.0)
-            .count();
+        let vertical = lines.iter().filter(|l| l.vertical == 1 && l.value_m != 0.0).count();
+        let horizontal = lines.iter().filter(|l| l.vertical == 0 && l.value_m != 0.0).count();
         assert_eq!((vertical, horizontal), (9, 5));
         let axes = &lines[lines.len() - 2..];
-        assert!(
-            axes.iter()
-                .all(|l| l.value_m == 0.0 && l.color == grid.axis)
-        );
+        assert!(axes.iter().all(|l| l.value_m == 0.0 && l.color == grid.axis));
     }
 
     #[test]

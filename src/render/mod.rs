@@ -70,46 +70,40 @@ struct VertexInput<'a> {
 impl PipelineShared<'_> {
     /// The pipeline shape every primitive uses: `vs_main`/`fs_main`, one vertex buffer, no depth,
     /// premultiplied-alpha blending, no culling (quads and polygons come in either winding).
-    fn pipeline(
-        &self,
-        label: &str,
-        module: &wgpu::ShaderModule,
-        input: &VertexInput<'_>,
-    ) -> wgpu::RenderPipeline {
-        self.device
-            .create_render_pipeline(&wgpu::RenderPipelineDescriptor {
-                label: Some(label),
-                layout: Some(self.layout),
-                vertex: wgpu::VertexState {
-                    module,
-                    entry_point: Some("vs_main"),
-                    compilation_options: wgpu::PipelineCompilationOptions::default(),
-                    buffers: &[Some(wgpu::VertexBufferLayout {
-                        array_stride: input.stride,
-                        step_mode: input.step_mode,
-                        attributes: input.attributes,
-                    })],
-                },
-                primitive: wgpu::PrimitiveState {
-                    topology: input.topology,
-                    cull_mode: None,
-                    ..wgpu::PrimitiveState::default()
-                },
-                depth_stencil: None,
-                multisample: wgpu::MultisampleState::default(),
-                fragment: Some(wgpu::FragmentState {
-                    module,
-                    entry_point: Some("fs_main"),
-                    compilation_options: wgpu::PipelineCompilationOptions::default(),
-                    targets: &[Some(wgpu::ColorTargetState {
-                        format: self.format,
-                        blend: Some(wgpu::BlendState::PREMULTIPLIED_ALPHA_BLENDING),
-                        write_mask: wgpu::ColorWrites::ALL,
-                    })],
-                }),
-                multiview_mask: None,
-                cache: None,
-            })
+    fn pipeline(&self, label: &str, module: &wgpu::ShaderModule, input: &VertexInput<'_>) -> wgpu::RenderPipeline {
+        self.device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
+            label: Some(label),
+            layout: Some(self.layout),
+            vertex: wgpu::VertexState {
+                module,
+                entry_point: Some("vs_main"),
+                compilation_options: wgpu::PipelineCompilationOptions::default(),
+                buffers: &[Some(wgpu::VertexBufferLayout {
+                    array_stride: input.stride,
+                    step_mode: input.step_mode,
+                    attributes: input.attributes,
+                })],
+            },
+            primitive: wgpu::PrimitiveState {
+                topology: input.topology,
+                cull_mode: None,
+                ..wgpu::PrimitiveState::default()
+            },
+            depth_stencil: None,
+            multisample: wgpu::MultisampleState::default(),
+            fragment: Some(wgpu::FragmentState {
+                module,
+                entry_point: Some("fs_main"),
+                compilation_options: wgpu::PipelineCompilationOptions::default(),
+                targets: &[Some(wgpu::ColorTargetState {
+                    format: self.format,
+                    blend: Some(wgpu::BlendState::PREMULTIPLIED_ALPHA_BLENDING),
+                    write_mask: wgpu::ColorWrites::ALL,
+                })],
+            }),
+            multiview_mask: None,
+            cache: None,
+        })
     }
 }
 
@@ -199,8 +193,7 @@ impl Renderer {
         };
         queue.write_buffer(&self.globals, 0, bytemuck::bytes_of(&globals));
 
-        self.grid
-            .prepare(device, queue, scene.grid.as_ref(), camera);
+        self.grid.prepare(device, queue, scene.grid.as_ref(), camera);
         self.polygon.prepare(device, queue, &scene.polygons);
         self.line.prepare(device, queue, &scene.lines);
         self.disc.prepare(device, queue, &scene.discs);

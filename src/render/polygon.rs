@@ -51,12 +51,7 @@ impl PolygonRenderer {
         }
     }
 
-    pub fn prepare(
-        &mut self,
-        device: &wgpu::Device,
-        queue: &wgpu::Queue,
-        polygons: &[FilledPolygon],
-    ) {
+    pub fn prepare(&mut self, device: &wgpu::Device, queue: &wgpu::Queue, polygons: &[FilledPolygon]) {
         self.vertices.staging.clear();
         self.indices.staging.clear();
         for polygon in polygons {
@@ -90,9 +85,7 @@ impl PolygonRenderer {
 /// Twice the signed area (positive for counter-clockwise, y up).
 fn signed_area2(points: &[Vec2]) -> f32 {
     let n = points.len();
-    (0..n)
-        .map(|i| points[i].perp_dot(points[(i + 1) % n]))
-        .sum()
+    (0..n).map(|i| points[i].perp_dot(points[(i + 1) % n])).sum()
 }
 
 /// `out` = the polygon without non-finite or repeated points, counter-clockwise; empty when
@@ -159,9 +152,7 @@ pub(super) fn triangulate(points: &[Vec2], out: &mut Vec<[u32; 3]>) {
 
 /// Inside or on the boundary of the counter-clockwise triangle `abc`.
 fn in_triangle(p: Vec2, a: Vec2, b: Vec2, c: Vec2) -> bool {
-    (b - a).perp_dot(p - a) >= 0.0
-        && (c - b).perp_dot(p - b) >= 0.0
-        && (a - c).perp_dot(p - c) >= 0.0
+    (b - a).perp_dot(p - a) >= 0.0 && (c - b).perp_dot(p - b) >= 0.0 && (a - c).perp_dot(p - c) >= 0.0
 }
 
 /// Appends the inner ring (coverage 1), the outer ring (coverage 0), the fill triangles over the

@@ -33,11 +33,7 @@ impl TextRenderer {
     pub fn new(device: &wgpu::Device, format: wgpu::TextureFormat) -> Self {
         Self {
             ctx: egui::Context::default(),
-            renderer: egui_wgpu::Renderer::new(
-                device,
-                format,
-                egui_wgpu::RendererOptions::PREDICTABLE,
-            ),
+            renderer: egui_wgpu::Renderer::new(device, format, egui_wgpu::RendererOptions::PREDICTABLE),
             grid_labels: Vec::new(),
             primitives: Vec::new(),
             screen: egui_wgpu::ScreenDescriptor {
@@ -93,9 +89,9 @@ impl TextRenderer {
             pixels_per_point: output.pixels_per_point,
         };
         // Paint callbacks are never used, so there are no extra command buffers to submit.
-        let _no_callbacks =
-            self.renderer
-                .update_buffers(device, queue, encoder, &self.primitives, &self.screen);
+        let _no_callbacks = self
+            .renderer
+            .update_buffers(device, queue, encoder, &self.primitives, &self.screen);
     }
 
     pub fn paint(&self, pass: &mut wgpu::RenderPass<'static>) {
@@ -149,9 +145,8 @@ fn paint_legend(painter: &egui::Painter, legend: &[LegendEntry], background: Rgb
     if legend.is_empty() {
         return;
     }
-    let luminance = 0.299 * f32::from(background[0])
-        + 0.587 * f32::from(background[1])
-        + 0.114 * f32::from(background[2]);
+    let luminance =
+        0.299 * f32::from(background[0]) + 0.587 * f32::from(background[1]) + 0.114 * f32::from(background[2]);
     let text_color = if luminance > 128.0 {
         Color32::from_rgb(30, 30, 30)
     } else {
@@ -159,13 +154,7 @@ fn paint_legend(painter: &egui::Painter, legend: &[LegendEntry], background: Rgb
     };
     let galleys: Vec<_> = legend
         .iter()
-        .map(|e| {
-            painter.layout_no_wrap(
-                e.text.clone(),
-                FontId::proportional(LEGEND_TEXT),
-                text_color,
-            )
-        })
+        .map(|e| painter.layout_no_wrap(e.text.clone(), FontId::proportional(LEGEND_TEXT), text_color))
         .collect();
     let text_width = galleys.iter().map(|g| g.size().x).fold(0.0, f32::max);
     let box_size = EVec2::new(
@@ -185,10 +174,7 @@ fn paint_legend(painter: &egui::Painter, legend: &[LegendEntry], background: Rgb
     for (row, (entry, galley)) in legend.iter().zip(galleys).enumerate() {
         let top = min.y + LEGEND_PADDING + LEGEND_ROW * row as f32;
         let swatch = Rect::from_min_size(
-            Pos2::new(
-                min.x + LEGEND_PADDING,
-                top + (LEGEND_ROW - LEGEND_SWATCH) * 0.5,
-            ),
+            Pos2::new(min.x + LEGEND_PADDING, top + (LEGEND_ROW - LEGEND_SWATCH) * 0.5),
             EVec2::splat(LEGEND_SWATCH),
         );
         painter.rect_filled(swatch, 2.0, color32(entry.color));

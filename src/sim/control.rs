@@ -58,7 +58,8 @@ impl KinematicEstimates {
     }
 
     /// Eq 25 with projection: one Euler step of the adaptation laws.
-    pub fn adapt(&mut self, err: [f64; 3], v_f: f64, omega_f: f64, gamma1: f64, gamma2: f64, k2: f64, dt: f64) {
+    pub fn adapt(&mut self, err: [f64; 3], v_f: f64, omega_f: f64, c: &ControlParams, dt: f64) {
+        let (gamma1, gamma2, k2) = (c.gamma1, c.gamma2, c.k2);
         let [xe, _, te] = err;
         self.a1 = (self.a1 + dt * gamma1 * xe * v_f).clamp(self.a1_bounds.0, self.a1_bounds.1);
         if k2 > 0.0 {
@@ -118,7 +119,10 @@ impl TorqueLayer {
         self.prev_command = Some(command);
         let e = [wheels[0] - command[0], wheels[1] - command[1]];
         // Y_c (eq 31).
-        let y = [[dv[0], dv[1], thetadot * command[1]], [dv[1], dv[0], -thetadot * command[0]]];
+        let y = [
+            [dv[0], dv[1], thetadot * command[1]],
+            [dv[1], dv[0], -thetadot * command[0]],
+        ];
         let yp = [
             y[0][0] * self.p_hat[0] + y[0][1] * self.p_hat[1] + y[0][2] * self.p_hat[2],
             y[1][0] * self.p_hat[0] + y[1][1] * self.p_hat[1] + y[1][2] * self.p_hat[2],
@@ -139,7 +143,8 @@ impl TorqueLayer {
             let yte = y[0][k] * e[0] + y[1][k] * e[1];
             let nominal = self.p_nominal[k];
             let bound = P_BOUND * nominal.abs() + 1e-9;
-            *p_hat = (*p_hat + dt * (-c.gamma_p * yte - c.leakage * (*p_hat - nominal))).clamp(nominal - bound, nominal + bound);
+            *p_hat = (*p_hat + dt * (-c.gamma_p * yte - c.leakage * (*p_hat - nominal)))
+                .clamp(nominal - bound, nominal + bound);
         }
         self.c0 = (self.c0 + dt * (c.gamma3 * e_norm - c.leakage * self.c0)).clamp(0.0, C0_MAX);
         self.c1 = (self.c1 + dt * (c.gamma4 * speed * e_norm - c.leakage * self.c1)).clamp(0.0, C1_MAX);
@@ -160,7 +165,11 @@ mod tests {
     #[test]
     fn error_transform_rotates_into_the_robot_frame() {
         // Robot at (1, 1) facing +y; waypoint 2 m ahead and 1 m to its left (i.e. at (0, 3)).
-        let e = tracking_error(Pose::new(1.0, 1.0, std::f64::consts::FRAC_PI_2), DVec2::new(0.0, 3.0), 0.0);
+        let e = tracking_error(
+            Pose::new(1.0, 1.0, std::f64::consts::FRAC_PI_2),
+            DVec2::new(0.0, 3.0),
+            0.0,
+        );
         assert!((e[0] - 2.0).abs() < 1e-12 && (e[1] - 1.0).abs() < 1e-12);
         assert!((e[2] + std::f64::consts::FRAC_PI_2).abs() < 1e-12);
     }
@@ -174,15 +183,27 @@ mod tests {
 
     #[test]
     fn adaptive_estimates_stay_in_their_bounds() {
-        let g = Geometry { wheel_radius: 0.035, separation: 0.23 };
+        let g = Geometry {
+            wheel_radius: 0.035,
+            separation: 0.23,
+        };
         let mut k = KinematicEstimates::nominal(g, 0.5);
         for i in 0..10_000 {
             let s = if i % 2000 < 1000 { 1.0 } else { -1.0 };
-            k.adapt([5.0 * s, 0.0, 1.2 * s], 3.0, 2.0 * s, 1e3, 1e3, 6.0, 0.01);
+            let c = ControlParams {
+                gamma1: 1e3,
+                gamma2: 1e3,
+                k2: 6.0,
+                ..ControlParams::default()
+            };
+            k.adapt([5.0 * s, 0.0, 1.2 * s], 3.0, 2.0 * s, &c, 0.01);
             assert!(k.a1 >= k.a1_bounds.0 && k.a1 <= k.a1_bounds.1);
             assert!(k.a2 >= k.a2_bounds.0 && k.a2 <= k.a2_bounds.1);
         }
-        assert!(k.a1 == k.a1_bounds.0 || k.a1 == k.a1_bounds.1, "large gains saturate at a bound");
+        assert!(
+            k.a1 == k.a1_bounds.0 || k.a1 == k.a1_bounds.1,
+            "large gains saturate at a bound"
+        );
     }
 
     #[test]
@@ -207,7 +228,10 @@ mod tests {
             let t = i as f64 * dt;
             // A smooth, changing wheel speed command.
             let cmd = [8.0 + 4.0 * (0.5 * t).sin(), 8.0 - 4.0 * (0.5 * t).sin()];
-            let g = Geometry { wheel_radius: plant.wheel_radius, separation: plant.separation };
+            let g = Geometry {
+                wheel_radius: plant.wheel_radius,
+                separation: plant.separation,
+            };
             let thetadot = g.body_speeds(w).1;
             let (rest, damping) = layer.torque_terms(&c, cmd, w, thetadot, dt);
             w = step_wheels(&plant, w, thetadot, damping, rest, [0.02, 0.02], dt);

@@ -93,7 +93,10 @@ mod tests {
     fn inertia_matrix_is_positive_definite_for_defaults() {
         let p = MassParams::nominal(&RobotParams::default());
         let (m11, m12) = p.inertia_matrix();
-        assert!(m11 > 0.0 && m11 > m12.abs(), "M = [[{m11}, {m12}], ...] must be positive definite");
+        assert!(
+            m11 > 0.0 && m11 > m12.abs(),
+            "M = [[{m11}, {m12}], ...] must be positive definite"
+        );
     }
 
     #[test]

@@ -28,7 +28,10 @@ impl Path {
             s += w[0].distance(w[1]);
             cumulative.push(s);
         }
-        Self { points: pts, cumulative }
+        Self {
+            points: pts,
+            cumulative,
+        }
     }
 
     pub fn length(&self) -> f64 {

@@ -34,9 +34,9 @@ pub mod telemetry;
 
 use control::{KinematicEstimates, TorqueLayer};
 use dynamics::MassParams;
+pub use glam::DVec2;
 use leader::Path;
 use obstacles::ObstacleSet;
-pub use glam::DVec2;
 use rand::SeedableRng;
 use rand::rngs::StdRng;
 use rand_distr::{Distribution, Normal};
@@ -231,7 +231,11 @@ pub struct World {
 impl World {
     /// A world at t = 0 from a scenario; the scenario is validated first.
     pub fn new(scenario: Scenario) -> Result<Self, ScenarioError> {
-        scenario.validate(if scenario.name.is_empty() { "scenario" } else { &scenario.name })?;
+        scenario.validate(if scenario.name.is_empty() {
+            "scenario"
+        } else {
+            &scenario.name
+        })?;
         Ok(Self::new_unchecked(scenario))
     }
 
@@ -310,7 +314,11 @@ impl World {
             let phi = wrap(t.leader[2]);
             let start = DVec2::new(t.leader[0], t.leader[1]);
             teams.push(Team {
-                name: if t.name.is_empty() { format!("team {}", ti + 1) } else { t.name.clone() },
+                name: if t.name.is_empty() {
+                    format!("team {}", ti + 1)
+                } else {
+                    t.name.clone()
+                },
                 leader,
                 followers,
                 path: Path::new(start, &t.path),
@@ -333,8 +341,9 @@ impl World {
                 switch_count: 0,
             });
         }
-        let noise = (scenario.noise.wheel_sigma > 0.0)
-            .then(|| Normal::new(scenario.noise.wheel_mean, scenario.noise.wheel_sigma).expect("sigma validated finite and > 0"));
+        let noise = (scenario.noise.wheel_sigma > 0.0).then(|| {
+            Normal::new(scenario.noise.wheel_mean, scenario.noise.wheel_sigma).expect("sigma validated finite and > 0")
+        });
         let obstacles = ObstacleSet::new(&scenario.obstacles);
         let n = robots.len();
         let mut w = Self {
@@ -385,10 +394,14 @@ impl World {
         let rp = &s.robot;
         for t in &mut self.teams {
             let n = t.followers.len();
-            t.a_floor = s.formation.a_min.max(formation::a_no_overlap(n, rp.radius, s.formation.margin));
+            t.a_floor = s
+                .formation
+                .a_min
+                .max(formation::a_no_overlap(n, rp.radius, s.formation.margin));
             t.a = t.a.clamp(t.a_floor.min(s.formation.a), s.formation.a.max(t.a_floor));
         }
-        self.noise = (s.noise.wheel_sigma > 0.0).then(|| Normal::new(s.noise.wheel_mean, s.noise.wheel_sigma).expect("sigma validated"));
+        self.noise = (s.noise.wheel_sigma > 0.0)
+            .then(|| Normal::new(s.noise.wheel_mean, s.noise.wheel_sigma).expect("sigma validated"));
         self.scenario = s;
         Ok(())
     }
@@ -456,7 +469,7 @@ impl World {
         self.time = (self.steps + 1) as f64 * dt;
         self.steps += 1;
         let every = (TRAIL_INTERVAL / dt).round().max(1.0) as u64;
-        if self.steps % every == 0 {
+        if self.steps.is_multiple_of(every) {
             for r in &mut self.robots {
                 if r.trail.len() == TRAIL_LENGTH {
                     r.trail.pop_front();
@@ -481,7 +494,9 @@ impl World {
 
         // 1. Sizing (SPEC 4): stations along the path ahead of the leader's projection.
         let extent = formation::lateral_extent(n);
-        team.s_projection = team.path.project(lp.pos(), team.s_projection, s.leader.lookahead * 2.0 + 1.0);
+        team.s_projection = team
+            .path
+            .project(lp.pos(), team.s_projection, s.leader.lookahead * 2.0 + 1.0);
         team.stations.clear();
         let spacing = s.sensing.station_spacing;
         let count = (s.sensing.safe_range / spacing).floor() as usize;
@@ -508,7 +523,9 @@ impl World {
         let seen = &self.seen;
         // Forget a constriction once the leader, every follower and every slot of the full-size formation
         // are past it: growing the formation moves the slots back, and they must not grow into the gap.
-        let full_slots: Vec<DVec2> = (1..=n).map(|k| formation::slot(lp.pos(), team.phi, f.a, k, n)).collect();
+        let full_slots: Vec<DVec2> = (1..=n)
+            .map(|k| formation::slot(lp.pos(), team.phi, f.a, k, n))
+            .collect();
         team.constrictions.retain(|c| {
             !(sizing::passed(c, seen[team.leader].pos(), clear)
                 && team.followers.iter().all(|&i| sizing::passed(c, seen[i].pos(), clear))
@@ -557,7 +574,11 @@ impl World {
             team.slots[k - 1] = poly.lerp(col, team.column_blend);
         }
         let followers: Vec<(DVec2, f64)> = team.followers.iter().map(|&i| (seen[i].pos(), seen[i].theta)).collect();
-        if team.column_blend == 0.0 && team.assignment.update(f, team.phi, self.time, &followers, &team.slots, team.phi) {
+        if team.column_blend == 0.0
+            && team
+                .assignment
+                .update(f, team.phi, self.time, &followers, &team.slots, team.phi)
+        {
             team.switch_count += 1;
             self.switch_events.push(SwitchEvent {
                 time: self.time,
@@ -592,7 +613,9 @@ impl World {
             team.s_carrot = team.s_projection.min(team.s_carrot);
         } else {
             let speed = l.speed * team.speed_fraction;
-            team.s_carrot = (team.s_carrot + speed * dt).min(team.s_projection + l.lookahead).min(team.path.length());
+            team.s_carrot = (team.s_carrot + speed * dt)
+                .min(team.s_projection + l.lookahead)
+                .min(team.path.length());
             team.s_carrot = team.s_carrot.max(team.s_projection.min(team.path.length()));
         }
         let carrot = team.path.point_at(team.s_carrot);
@@ -673,7 +696,10 @@ impl World {
         robot.escaping = robot.escape_time > 0.0;
         if robot.escaping {
             robot.escape_time -= dt;
-            let base = f_rep.try_normalize().or_else(|| f_att.try_normalize()).unwrap_or(DVec2::X);
+            let base = f_rep
+                .try_normalize()
+                .or_else(|| f_att.try_normalize())
+                .unwrap_or(DVec2::X);
             force += base.perp() * robot.escape_sign * f_att.length().max(pf.max_step * 0.5);
         }
         let waypoint = potential::safe_waypoint(p, force, pf.max_step);
@@ -687,7 +713,11 @@ impl World {
                 Some(prev) => (target - prev) / dt,
                 None => robot.ref_velocity,
             };
-            let k = if c.reference_filter > 0.0 { dt / (c.reference_filter + dt) } else { 1.0 };
+            let k = if c.reference_filter > 0.0 {
+                dt / (c.reference_filter + dt)
+            } else {
+                1.0
+            };
             robot.ref_velocity += (vt - robot.ref_velocity) * k;
         }
         robot.prev_target = Some(target);
@@ -696,11 +726,19 @@ impl World {
             Role::Leader => me.theta,
             Role::Follower(_) => self.teams[team_idx].phi,
         };
-        let motion_heading = if v_w > c.still_speed { robot.ref_velocity.y.atan2(robot.ref_velocity.x) } else { hold_heading };
+        let motion_heading = if v_w > c.still_speed {
+            robot.ref_velocity.y.atan2(robot.ref_velocity.x)
+        } else {
+            hold_heading
+        };
         let omega_w = match robot.ref_heading {
             Some(prev) if v_w > c.still_speed => {
                 let raw = (wrap(motion_heading - prev) / dt).clamp(-rp.max_omega, rp.max_omega);
-                let k = if c.reference_filter > 0.0 { dt / (c.reference_filter + dt) } else { 1.0 };
+                let k = if c.reference_filter > 0.0 {
+                    dt / (c.reference_filter + dt)
+                } else {
+                    1.0
+                };
                 robot.ref_omega + (raw - robot.ref_omega) * k
             }
             _ => 0.0,
@@ -739,7 +777,7 @@ impl World {
         if c.level != ControlLevel::Kinematic && d < c.adapt_radius && v_w > c.still_speed {
             // Adapt only near a moving waypoint, where the tracking error reflects the model's error and
             // not the approach to a distant slot (the law's Lyapunov argument is local).
-            robot.kinematic.adapt(err, v_f, om_f, c.gamma1, c.gamma2, c.k2, dt);
+            robot.kinematic.adapt(err, v_f, om_f, c, dt);
         }
         robot.wheel_command = robot.kinematic.wheel_commands(v_f, om_f);
     }
@@ -796,11 +834,15 @@ impl World {
             ControlLevel::Dynamic => {
                 let thetadot_est = self.nominal_geometry.body_speeds(robot.wheels).1;
                 let thetadot_true = self.plant_geometry.body_speeds(robot.wheels).1;
-                let (rest, damping) = robot.torque_layer.torque_terms(c, robot.wheel_command, robot.wheels, thetadot_est, dt);
+                let (rest, damping) =
+                    robot
+                        .torque_layer
+                        .torque_terms(c, robot.wheel_command, robot.wheels, thetadot_est, dt);
                 let pl = &s.plant;
                 let wave = pl.disturbance_amplitude * (std::f64::consts::TAU * pl.disturbance_frequency * t).sin();
                 let tau_d = [pl.disturbance_torque + wave, pl.disturbance_torque - wave];
-                let new = dynamics::step_wheels(&self.plant_mass, robot.wheels, thetadot_true, damping, rest, tau_d, dt);
+                let new =
+                    dynamics::step_wheels(&self.plant_mass, robot.wheels, thetadot_true, damping, rest, tau_d, dt);
                 robot.torque = [rest[0] - damping[0] * new[0], rest[1] - damping[1] * new[1]];
                 robot.wheels = new;
             }
@@ -810,7 +852,11 @@ impl World {
             None => (s.noise.wheel_mean, s.noise.wheel_mean),
         };
         let g = self.plant_geometry;
-        let (v, om) = robot::body_speeds(g.wheel_radius * robot.wheels[0] + du_r, g.wheel_radius * robot.wheels[1] + du_l, g.separation);
+        let (v, om) = robot::body_speeds(
+            g.wheel_radius * robot.wheels[0] + du_r,
+            g.wheel_radius * robot.wheels[1] + du_l,
+            g.separation,
+        );
         let (ve, ome) = self.nominal_geometry.body_speeds(robot.wheels);
         let before = robot.pose.pos();
         robot.pose = robot.pose.integrate(v, om, dt);
@@ -846,7 +892,10 @@ impl World {
         contacts.sort_unstable();
         let st = &mut self.stats;
         st.min_separation = st.min_separation.min(min_sep);
-        st.collisions_robot_robot += contacts.iter().filter(|c| st.contacts_rr.binary_search(c).is_err()).count();
+        st.collisions_robot_robot += contacts
+            .iter()
+            .filter(|c| st.contacts_rr.binary_search(c).is_err())
+            .count();
         st.contacts_rr = contacts;
         let mut ob_contacts = Vec::new();
         for (i, p) in self.positions.iter().enumerate() {
@@ -859,7 +908,10 @@ impl World {
             }
         }
         ob_contacts.sort_unstable();
-        st.collisions_robot_obstacle += ob_contacts.iter().filter(|c| st.contacts_ro.binary_search(c).is_err()).count();
+        st.collisions_robot_obstacle += ob_contacts
+            .iter()
+            .filter(|c| st.contacts_ro.binary_search(c).is_err())
+            .count();
         st.contacts_ro = ob_contacts;
 
         // Formation error: each follower against its slot placed on the leader's true pose.
@@ -899,16 +951,21 @@ impl World {
         if let Some(ti) = self.teams.iter().position(|t| matches!(t.mode, TeamMode::Blocked(_))) {
             let since = *self.settle_since.get_or_insert(self.time);
             let team = &self.teams[ti];
-            let still = std::iter::once(team.leader).chain(team.followers.iter().copied()).all(|i| self.robots[i].v.abs() < 0.01);
-            if still || self.time - since >= 5.0 {
-                if let TeamMode::Blocked(why) = &team.mode {
-                    self.stop = Some(StopReason::Blocked(format!("{}: {why}", team.name)));
-                }
+            let still = std::iter::once(team.leader)
+                .chain(team.followers.iter().copied())
+                .all(|i| self.robots[i].v.abs() < 0.01);
+            if (still || self.time - since >= 5.0)
+                && let TeamMode::Blocked(why) = &team.mode
+            {
+                self.stop = Some(StopReason::Blocked(format!("{}: {why}", team.name)));
             }
         } else if self.teams.iter().all(|t| t.arrived_at.is_some()) {
             let arrived = self.teams.iter().filter_map(|t| t.arrived_at).fold(0.0, f64::max);
             // Settled: every formation back to its full size and every follower on its slot.
-            let settled = self.teams.iter().all(|t| t.a >= self.scenario.formation.a - 1e-9 && t.column_blend == 0.0)
+            let settled = self
+                .teams
+                .iter()
+                .all(|t| t.a >= self.scenario.formation.a - 1e-9 && t.column_blend == 0.0)
                 && self.robots.iter().all(|r| r.role == Role::Leader || r.slot_error < tol);
             if settled || self.time - arrived >= SETTLE_TIMEOUT {
                 self.stop = Some(StopReason::GoalReached);

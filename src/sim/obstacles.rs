@@ -6,8 +6,8 @@
 //! for clearances (metres, millimetre accuracy).
 
 use super::scenario::Obstacle;
-use parry2d::glamx::Vec2;
 use glam::DVec2;
+use parry2d::glamx::Vec2;
 use parry2d::query::{PointQuery, Ray, RayCast};
 use parry2d::shape::{Ball, Polyline};
 
@@ -158,10 +158,10 @@ impl ObstacleSet {
     pub fn nearest(&self, p: DVec2) -> Option<(usize, f64)> {
         let mut best: Option<(usize, f64)> = None;
         for (i, s) in self.shapes.iter().enumerate() {
-            if let Some((_, d)) = best {
-                if s.box_distance(p) >= d {
-                    continue;
-                }
+            if let Some((_, d)) = best
+                && s.box_distance(p) >= d
+            {
+                continue;
             }
             let d = s.closest(p).signed_distance;
             if best.is_none_or(|(_, bd)| d < bd) {
@@ -294,7 +294,16 @@ mod tests {
     #[test]
     fn non_convex_u_shape_concavity_is_outside() {
         let u = Obstacle::Polygon {
-            points: vec![[0.0, 0.0], [3.0, 0.0], [3.0, 3.0], [2.0, 3.0], [2.0, 1.0], [1.0, 1.0], [1.0, 3.0], [0.0, 3.0]],
+            points: vec![
+                [0.0, 0.0],
+                [3.0, 0.0],
+                [3.0, 3.0],
+                [2.0, 3.0],
+                [2.0, 1.0],
+                [1.0, 1.0],
+                [1.0, 3.0],
+                [0.0, 3.0],
+            ],
         };
         let s = ObstacleShape::new(&u);
         assert!(!s.contains(DVec2::new(1.5, 2.0)));
@@ -309,16 +318,31 @@ mod tests {
         let t = s.ray(DVec2::new(-1.0, 0.5), DVec2::X, 10.0).unwrap();
         assert!((t - 1.0).abs() < 1e-5);
         assert!(s.ray(DVec2::new(-1.0, 2.5), DVec2::X, 10.0).is_none());
-        let c = ObstacleShape::new(&Obstacle::Circle { center: [5.0, 0.0], radius: 1.0 });
+        let c = ObstacleShape::new(&Obstacle::Circle {
+            center: [5.0, 0.0],
+            radius: 1.0,
+        });
         let t = c.ray(DVec2::ZERO, DVec2::X, 10.0).unwrap();
         assert!((t - 4.0).abs() < 1e-5);
     }
 
     #[test]
     fn defects_are_named() {
-        assert!(polygon_defect(&[[0.0, 0.0], [1.0, 1.0], [1.0, 0.0], [0.0, 1.0]]).unwrap().contains("intersects itself"));
-        assert!(polygon_defect(&[[0.0, 0.0], [1.0, 0.0], [2.0, 0.0]]).unwrap().contains("zero area"));
-        assert!(polygon_defect(&[[0.0, 0.0], [0.0, 0.0], [2.0, 1.0]]).unwrap().contains("same point"));
+        assert!(
+            polygon_defect(&[[0.0, 0.0], [1.0, 1.0], [1.0, 0.0], [0.0, 1.0]])
+                .unwrap()
+                .contains("intersects itself")
+        );
+        assert!(
+            polygon_defect(&[[0.0, 0.0], [1.0, 0.0], [2.0, 0.0]])
+                .unwrap()
+                .contains("zero area")
+        );
+        assert!(
+            polygon_defect(&[[0.0, 0.0], [0.0, 0.0], [2.0, 1.0]])
+                .unwrap()
+                .contains("same point")
+        );
         assert!(polygon_defect(&[[0.0, 0.0], [1.0, 0.0], [1.0, 1.0]]).is_none());
     }
 }

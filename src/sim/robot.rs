@@ -19,7 +19,11 @@ pub struct Pose {
 
 impl Pose {
     pub fn new(x: f64, y: f64, theta: f64) -> Self {
-        Self { x, y, theta: wrap(theta) }
+        Self {
+            x,
+            y,
+            theta: wrap(theta),
+        }
     }
 
     pub fn pos(&self) -> DVec2 {
@@ -53,7 +57,10 @@ pub fn wrap(a: f64) -> f64 {
 
 /// Eq 1: body speeds (v, omega) from wheel ground speeds (right, left) and wheel separation L.
 pub fn body_speeds(ground_right: f64, ground_left: f64, separation: f64) -> (f64, f64) {
-    ((ground_right + ground_left) / 2.0, (ground_right - ground_left) / separation)
+    (
+        (ground_right + ground_left) / 2.0,
+        (ground_right - ground_left) / separation,
+    )
 }
 
 /// Wheel geometry: radius r and separation L, m.
@@ -66,7 +73,11 @@ pub struct Geometry {
 impl Geometry {
     /// Eq 1 with wheel angular speeds [w_r, w_l] (rad/s): v = r (w_r + w_l)/2, omega = r (w_r - w_l)/L.
     pub fn body_speeds(&self, wheels: [f64; 2]) -> (f64, f64) {
-        body_speeds(self.wheel_radius * wheels[0], self.wheel_radius * wheels[1], self.separation)
+        body_speeds(
+            self.wheel_radius * wheels[0],
+            self.wheel_radius * wheels[1],
+            self.separation,
+        )
     }
 
     /// The inverse of eq 1: wheel angular speeds [w_r, w_l] for body speeds (v, omega).
@@ -95,7 +106,10 @@ mod tests {
         let th0: f64 = 0.3;
         let ex = 1.0 + r * ((th0 + omega * t).sin() - th0.sin());
         let ey = -2.0 - r * ((th0 + omega * t).cos() - th0.cos());
-        assert!((p.x - ex).abs() < 1e-6 && (p.y - ey).abs() < 1e-6, "{p:?} vs ({ex}, {ey})");
+        assert!(
+            (p.x - ex).abs() < 1e-6 && (p.y - ey).abs() < 1e-6,
+            "{p:?} vs ({ex}, {ey})"
+        );
         assert!((p.theta - wrap(th0 + omega * t)).abs() < 1e-12);
         // Zero omega is a straight line.
         let q = Pose::new(0.0, 0.0, PI / 2.0).integrate(2.0, 0.0, 0.5);
@@ -104,7 +118,10 @@ mod tests {
 
     #[test]
     fn wheel_speed_conversions_invert() {
-        let g = Geometry { wheel_radius: 0.035, separation: 0.23 };
+        let g = Geometry {
+            wheel_radius: 0.035,
+            separation: 0.23,
+        };
         let w = g.wheel_speeds(0.4, -1.2);
         let (v, om) = g.body_speeds(w);
         assert!((v - 0.4).abs() < 1e-12 && (om + 1.2).abs() < 1e-12);

@@ -5,10 +5,10 @@
 //! empty or degenerate values before a run starts, naming the field. `--set KEY=VALUE` overrides go through
 //! [`apply_overrides`], which edits the fully-defaulted TOML tree by dotted path and re-validates.
 
+use glam::DVec2;
 use serde::{Deserialize, Serialize};
 use std::f64::consts::PI;
 use std::fmt;
-use glam::DVec2;
 use std::path::Path;
 
 /// Why a scenario was rejected: where it came from, which field, what is wrong.
@@ -531,10 +531,16 @@ pub enum Obstacle {
 pub const BUILTINS: &[(&str, &str)] = &[
     ("paper-fig7", include_str!("../../assets/scenarios/paper-fig7.toml")),
     ("paper-fig11", include_str!("../../assets/scenarios/paper-fig11.toml")),
-    ("paper-experiment", include_str!("../../assets/scenarios/paper-experiment.toml")),
+    (
+        "paper-experiment",
+        include_str!("../../assets/scenarios/paper-experiment.toml"),
+    ),
     ("u-turn", include_str!("../../assets/scenarios/u-turn.toml")),
     ("narrow-gap", include_str!("../../assets/scenarios/narrow-gap.toml")),
-    ("narrow-gap-stop", include_str!("../../assets/scenarios/narrow-gap-stop.toml")),
+    (
+        "narrow-gap-stop",
+        include_str!("../../assets/scenarios/narrow-gap-stop.toml"),
+    ),
     ("swarm-8", include_str!("../../assets/scenarios/swarm-8.toml")),
     ("two-teams", include_str!("../../assets/scenarios/two-teams.toml")),
 ];
@@ -568,9 +574,7 @@ impl Scenario {
 
     /// Checks every field against its documented range and the scene against degeneracies.
     pub fn validate(&self, source_name: &str) -> Result<(), ScenarioError> {
-        let v = Validator {
-            source: source_name,
-        };
+        let v = Validator { source: source_name };
         v.range("dt", self.dt, Open(0.0), Closed(0.1))?;
         v.range("duration", self.duration, Open(0.0), Closed(1e6))?;
         if let Some(m) = &self.map {
@@ -593,31 +597,91 @@ impl Scenario {
         v.range("robot.mass_wheel", r.mass_wheel, Open(0.0), Closed(100.0))?;
         v.range("robot.inertia_body", r.inertia_body, Open(0.0), Closed(1000.0))?;
         v.range("robot.inertia_wheel", r.inertia_wheel, Open(0.0), Closed(10.0))?;
-        v.range("robot.inertia_wheel_diameter", r.inertia_wheel_diameter, Closed(0.0), Closed(10.0))?;
+        v.range(
+            "robot.inertia_wheel_diameter",
+            r.inertia_wheel_diameter,
+            Closed(0.0),
+            Closed(10.0),
+        )?;
         v.range("robot.com_offset", r.com_offset, Closed(0.0), Closed(5.0))?;
         let p = &self.plant;
-        v.range("plant.wheel_radius_scale", p.wheel_radius_scale, Closed(0.5), Closed(2.0))?;
-        v.range("plant.wheel_separation_scale", p.wheel_separation_scale, Closed(0.5), Closed(2.0))?;
+        v.range(
+            "plant.wheel_radius_scale",
+            p.wheel_radius_scale,
+            Closed(0.5),
+            Closed(2.0),
+        )?;
+        v.range(
+            "plant.wheel_separation_scale",
+            p.wheel_separation_scale,
+            Closed(0.5),
+            Closed(2.0),
+        )?;
         v.range("plant.mass_scale", p.mass_scale, Closed(0.1), Closed(10.0))?;
         v.range("plant.inertia_scale", p.inertia_scale, Closed(0.1), Closed(10.0))?;
-        v.range("plant.disturbance_torque", p.disturbance_torque, Closed(-10.0), Closed(10.0))?;
-        v.range("plant.disturbance_amplitude", p.disturbance_amplitude, Closed(0.0), Closed(10.0))?;
-        v.range("plant.disturbance_frequency", p.disturbance_frequency, Closed(0.0), Closed(100.0))?;
+        v.range(
+            "plant.disturbance_torque",
+            p.disturbance_torque,
+            Closed(-10.0),
+            Closed(10.0),
+        )?;
+        v.range(
+            "plant.disturbance_amplitude",
+            p.disturbance_amplitude,
+            Closed(0.0),
+            Closed(10.0),
+        )?;
+        v.range(
+            "plant.disturbance_frequency",
+            p.disturbance_frequency,
+            Closed(0.0),
+            Closed(100.0),
+        )?;
         let f = &self.formation;
         v.range("formation.a", f.a, Open(0.0), Closed(20.0))?;
         v.range("formation.a_min", f.a_min, Open(0.0), Closed(f.a))?;
         v.range("formation.resize_rate", f.resize_rate, Open(0.0), Closed(10.0))?;
         v.range("formation.restore_rate", f.restore_rate, Open(0.0), Closed(10.0))?;
         v.range("formation.margin", f.margin, Closed(0.0), Closed(2.0))?;
-        v.range("formation.switch_threshold", f.switch_threshold, Open(0.0), Closed(2.0 * PI))?;
-        v.range("formation.switch_hysteresis", f.switch_hysteresis, Closed(0.0), Closed(100.0))?;
-        v.range("formation.switch_heading_weight", f.switch_heading_weight, Closed(0.0), Closed(100.0))?;
-        v.range("formation.switch_interval", f.switch_interval, Closed(0.0), Closed(60.0))?;
+        v.range(
+            "formation.switch_threshold",
+            f.switch_threshold,
+            Open(0.0),
+            Closed(2.0 * PI),
+        )?;
+        v.range(
+            "formation.switch_hysteresis",
+            f.switch_hysteresis,
+            Closed(0.0),
+            Closed(100.0),
+        )?;
+        v.range(
+            "formation.switch_heading_weight",
+            f.switch_heading_weight,
+            Closed(0.0),
+            Closed(100.0),
+        )?;
+        v.range(
+            "formation.switch_interval",
+            f.switch_interval,
+            Closed(0.0),
+            Closed(60.0),
+        )?;
         v.range("formation.column_spacing", f.column_spacing, Closed(0.0), Closed(20.0))?;
-        v.range("formation.formed_tolerance", f.formed_tolerance, Open(0.0), Closed(10.0))?;
+        v.range(
+            "formation.formed_tolerance",
+            f.formed_tolerance,
+            Open(0.0),
+            Closed(10.0),
+        )?;
         let s = &self.sensing;
         v.range("sensing.detection_radius", s.detection_radius, Open(0.0), Closed(100.0))?;
-        v.range("sensing.safe_range", s.safe_range, Closed(0.0), Closed(s.detection_radius))?;
+        v.range(
+            "sensing.safe_range",
+            s.safe_range,
+            Closed(0.0),
+            Closed(s.detection_radius),
+        )?;
         v.range("sensing.station_spacing", s.station_spacing, Closed(0.01), Closed(10.0))?;
         let pf = &self.potential;
         v.range("potential.k_a", pf.k_a, Closed(0.0), Closed(100.0))?;
@@ -644,7 +708,12 @@ impl Scenario {
         v.range("control.leakage", c.leakage, Closed(0.0), Closed(100.0))?;
         v.range("control.still_speed", c.still_speed, Closed(0.0), Closed(10.0))?;
         v.range("control.far_distance", c.far_distance, Open(0.0), Closed(100.0))?;
-        v.range("control.reference_filter", c.reference_filter, Closed(0.0), Closed(10.0))?;
+        v.range(
+            "control.reference_filter",
+            c.reference_filter,
+            Closed(0.0),
+            Closed(10.0),
+        )?;
         let n = &self.noise;
         v.range("noise.wheel_mean", n.wheel_mean, Closed(-1.0), Closed(1.0))?;
         v.range("noise.wheel_sigma", n.wheel_sigma, Closed(0.0), Closed(1.0))?;
@@ -654,14 +723,25 @@ impl Scenario {
         v.range("leader.goal_tolerance", l.goal_tolerance, Open(0.0), Closed(100.0))?;
         v.range("leader.lag_slow", l.lag_slow, Closed(0.0), Closed(100.0))?;
         v.range("leader.lag_stop", l.lag_stop, Open(l.lag_slow), Closed(100.0))?;
-        v.range("leader.min_speed_fraction", l.min_speed_fraction, Closed(0.0), Closed(1.0))?;
+        v.range(
+            "leader.min_speed_fraction",
+            l.min_speed_fraction,
+            Closed(0.0),
+            Closed(1.0),
+        )?;
 
         if self.teams.is_empty() {
-            return Err(v.err("teams", "no team: add at least one [[teams]] with a leader, followers and a path"));
+            return Err(v.err(
+                "teams",
+                "no team: add at least one [[teams]] with a leader, followers and a path",
+            ));
         }
         let n_robots = self.robot_count();
         if n_robots > MAX_ROBOTS {
-            return Err(v.err("teams", &format!("{n_robots} robots; at most {MAX_ROBOTS} are supported")));
+            return Err(v.err(
+                "teams",
+                &format!("{n_robots} robots; at most {MAX_ROBOTS} are supported"),
+            ));
         }
         let mut starts: Vec<(String, [f64; 2])> = Vec::with_capacity(n_robots);
         for (ti, t) in self.teams.iter().enumerate() {
@@ -669,7 +749,10 @@ impl Scenario {
             v.pose(&format!("{base}.leader"), t.leader)?;
             starts.push((format!("{base}.leader"), [t.leader[0], t.leader[1]]));
             if t.followers.is_empty() {
-                return Err(v.err(&format!("{base}.followers"), "empty: a formation needs at least one follower"));
+                return Err(v.err(
+                    &format!("{base}.followers"),
+                    "empty: a formation needs at least one follower",
+                ));
             }
             for (k, fp) in t.followers.iter().enumerate() {
                 let name = format!("{base}.followers[{k}]");
@@ -722,24 +805,25 @@ impl Scenario {
         let shapes = super::obstacles::ObstacleSet::new(&self.obstacles);
         for (name, p) in &starts {
             let pt = DVec2::new(p[0], p[1]);
-            if let Some((idx, clearance)) = shapes.nearest(pt) {
-                if clearance < r.radius {
-                    return Err(v.err(
-                        name,
-                        &format!(
-                            "robot starts {} obstacles[{idx}] (centre {:.3} m from its boundary, body radius {} m); move it out",
-                            if clearance < 0.0 { "inside" } else { "touching" },
-                            clearance.abs(),
-                            r.radius
-                        ),
-                    ));
-                }
+            if let Some((idx, clearance)) = shapes.nearest(pt)
+                && clearance < r.radius
+            {
+                return Err(v.err(
+                    name,
+                    &format!(
+                        "robot starts {} obstacles[{idx}] (centre {:.3} m from its boundary, body radius {} m); move it out",
+                        if clearance < 0.0 { "inside" } else { "touching" },
+                        clearance.abs(),
+                        r.radius
+                    ),
+                ));
             }
         }
         if starts.len() <= 2000 {
             for i in 0..starts.len() {
                 for j in i + 1..starts.len() {
-                    let d = ((starts[i].1[0] - starts[j].1[0]).powi(2) + (starts[i].1[1] - starts[j].1[1]).powi(2)).sqrt();
+                    let d =
+                        ((starts[i].1[0] - starts[j].1[0]).powi(2) + (starts[i].1[1] - starts[j].1[1]).powi(2)).sqrt();
                     if d < 2.0 * r.radius {
                         return Err(v.err(
                             &starts[j].0,
@@ -764,7 +848,10 @@ impl Scenario {
                     }
                 });
                 if let Some(j) = clash {
-                    return Err(v.err(&starts[i.max(j)].0, &format!("robot overlaps {} at start", starts[i.min(j)].0)));
+                    return Err(v.err(
+                        &starts[i.max(j)].0,
+                        &format!("robot overlaps {} at start", starts[i.min(j)].0),
+                    ));
                 }
             }
         }
@@ -800,7 +887,10 @@ pub fn load_text(name_or_path: &str) -> Result<(String, String), ScenarioError> 
     if meta.len() > MAX_FILE_BYTES {
         return Err(ScenarioError::Io {
             source_name: name_or_path.to_owned(),
-            message: format!("{} bytes; scenario files are limited to {MAX_FILE_BYTES} bytes", meta.len()),
+            message: format!(
+                "{} bytes; scenario files are limited to {MAX_FILE_BYTES} bytes",
+                meta.len()
+            ),
         });
     }
     let text = std::fs::read_to_string(path).map_err(|e| ScenarioError::Io {
@@ -844,12 +934,19 @@ pub fn apply_overrides(base: &Scenario, sets: &[String], source_name: &str) -> R
         let mut node = &mut root;
         let mut walked = String::new();
         for part in key.split('.') {
-            let here = if walked.is_empty() { "the top level".to_owned() } else { format!("`{walked}`") };
+            let here = if walked.is_empty() {
+                "the top level".to_owned()
+            } else {
+                format!("`{walked}`")
+            };
             node = match node {
                 toml::Value::Table(t) => {
                     let known: Vec<String> = t.keys().cloned().collect();
                     t.get_mut(part).ok_or_else(|| {
-                        oerr(format!("unknown field `{part}` in {here}; known fields: {}", known.join(", ")))
+                        oerr(format!(
+                            "unknown field `{part}` in {here}; known fields: {}",
+                            known.join(", ")
+                        ))
                     })?
                 }
                 toml::Value::Array(a) => {
@@ -860,7 +957,11 @@ pub fn apply_overrides(base: &Scenario, sets: &[String], source_name: &str) -> R
                     a.get_mut(idx)
                         .ok_or_else(|| oerr(format!("index {idx} out of range: {here} has {len} entries")))?
                 }
-                _ => return Err(oerr(format!("{here} is a value, not a table: `{part}` cannot be inside it"))),
+                _ => {
+                    return Err(oerr(format!(
+                        "{here} is a value, not a table: `{part}` cannot be inside it"
+                    )));
+                }
             };
             if !walked.is_empty() {
                 walked.push('.');
@@ -1008,13 +1109,21 @@ mod tests {
     #[test]
     fn set_rejects_unknown_paths_and_wrong_types() {
         let base = Scenario::load("paper-fig11").unwrap();
-        let e = apply_overrides(&base, &["formation.aa=1".into()], "t").unwrap_err().to_string();
+        let e = apply_overrides(&base, &["formation.aa=1".into()], "t")
+            .unwrap_err()
+            .to_string();
         assert!(e.contains("unknown field `aa`") && e.contains("switching"), "{e}");
-        let e = apply_overrides(&base, &["formation.a=big".into()], "t").unwrap_err().to_string();
+        let e = apply_overrides(&base, &["formation.a=big".into()], "t")
+            .unwrap_err()
+            .to_string();
         assert!(e.contains("holds a number"), "{e}");
-        let e = apply_overrides(&base, &["formation.switching=sideways".into()], "t").unwrap_err().to_string();
+        let e = apply_overrides(&base, &["formation.switching=sideways".into()], "t")
+            .unwrap_err()
+            .to_string();
         assert!(e.contains("sideways"), "{e}");
-        let e = apply_overrides(&base, &["noequals".into()], "t").unwrap_err().to_string();
+        let e = apply_overrides(&base, &["noequals".into()], "t")
+            .unwrap_err()
+            .to_string();
         assert!(e.contains("KEY=VALUE"), "{e}");
     }
 }

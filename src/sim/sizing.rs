@@ -72,7 +72,13 @@ pub fn sense(obstacles: &ObstacleSet, inp: &SizingInput, sensed: &mut Vec<usize>
             continue;
         }
         let need = inp.radius + inp.margin;
-        let side = |free: f64, e: f64| if free.is_finite() && e > 1e-9 { (free - need) / e } else { f64::INFINITY };
+        let side = |free: f64, e: f64| {
+            if free.is_finite() && e > 1e-9 {
+                (free - need) / e
+            } else {
+                f64::INFINITY
+            }
+        };
         let a_req = side(l, inp.extent.0).min(side(r, inp.extent.1));
         if a_req >= inp.a_nominal {
             continue;
@@ -118,7 +124,9 @@ mod tests {
     }
 
     fn stations(leader: DVec2) -> Vec<(DVec2, DVec2)> {
-        (0..=10).map(|k| (leader + DVec2::X * (k as f64 * 0.1), DVec2::X)).collect()
+        (0..=10)
+            .map(|k| (leader + DVec2::X * (k as f64 * 0.1), DVec2::X))
+            .collect()
     }
 
     fn input(leader: DVec2, stations: &[(DVec2, DVec2)]) -> SizingInput<'_> {
@@ -140,14 +148,24 @@ mod tests {
         let obstacles = gap(1.4026);
         let mut out = Vec::new();
         let st = stations(DVec2::new(-1.5, 0.0));
-        sense(&obstacles, &input(DVec2::new(-1.5, 0.0), &st), &mut Vec::new(), &mut out);
+        sense(
+            &obstacles,
+            &input(DVec2::new(-1.5, 0.0), &st),
+            &mut Vec::new(),
+            &mut out,
+        );
         let a = out.iter().map(|c| c.a_req).fold(f64::INFINITY, f64::min);
         assert!((a - 0.55).abs() < 1e-4, "a_req {a}");
         assert!(out.iter().all(|c| (c.width - 1.4026).abs() < 1e-4));
         // Nothing sensed from far away.
         let mut far = Vec::new();
         let st = stations(DVec2::new(-5.0, 0.0));
-        sense(&obstacles, &input(DVec2::new(-5.0, 0.0), &st), &mut Vec::new(), &mut far);
+        sense(
+            &obstacles,
+            &input(DVec2::new(-5.0, 0.0), &st),
+            &mut Vec::new(),
+            &mut far,
+        );
         assert!(far.is_empty());
     }
 

@@ -69,7 +69,9 @@ mod tests {
 
     #[test]
     fn finds_all_points_within_radius() {
-        let pts: Vec<DVec2> = (0..200).map(|i| DVec2::new((i % 20) as f64 * 0.37 - 3.0, (i / 20) as f64 * 0.41 - 2.0)).collect();
+        let pts: Vec<DVec2> = (0..200)
+            .map(|i| DVec2::new((i % 20) as f64 * 0.37 - 3.0, (i / 20) as f64 * 0.41 - 2.0))
+            .collect();
         let mut g = Grid::new(0.5);
         g.rebuild(&pts);
         let q = DVec2::new(0.1, 0.2);

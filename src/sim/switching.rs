@@ -75,7 +75,10 @@ impl Assignment {
                     pos.distance(slots[s]) + p.switch_heading_weight * wrap(slot_heading - th).abs()
                 };
                 let current: f64 = (0..n).map(|f| cost(f, self.slot_of[f] - 1)).sum();
-                let matrix: Vec<f64> = (0..n).flat_map(|f| (0..n).map(move |s| (f, s))).map(|(f, s)| cost(f, s)).collect();
+                let matrix: Vec<f64> = (0..n)
+                    .flat_map(|f| (0..n).map(move |s| (f, s)))
+                    .map(|(f, s)| cost(f, s))
+                    .collect();
                 let best = hungarian(&matrix, n);
                 let best_total: f64 = best.iter().enumerate().map(|(f, &s)| cost(f, s)).sum();
                 if best_total < current - p.switch_hysteresis {
@@ -178,7 +181,10 @@ mod tests {
         assert!(!a.update(&p, PI / 2.0 - 1.0, 0.0, &dummy, &slots, 0.0));
         assert!(a.update(&p, 0.0, 0.1, &dummy, &slots, 0.0), "a 90 degree turn switches");
         assert_eq!(a.slot_of, vec![2, 1]);
-        assert!(!a.update(&p, 0.1, 0.2, &dummy, &slots, 0.0), "re-armed from the new heading");
+        assert!(
+            !a.update(&p, 0.1, 0.2, &dummy, &slots, 0.0),
+            "re-armed from the new heading"
+        );
     }
 
     #[test]

@@ -10,8 +10,31 @@ use std::fmt::Write;
 
 /// Per-robot CSV columns, in order (prefixed `r{i}_`).
 pub const ROBOT_COLUMNS: &[&str] = &[
-    "x", "y", "theta", "x_est", "y_est", "theta_est", "slot", "target_x", "target_y", "waypoint_x", "waypoint_y", "x_e", "y_e",
-    "theta_e", "v", "omega", "v_cmd", "omega_cmd", "w_r", "w_l", "tau_r", "tau_l", "a1_hat", "a2_hat", "slot_error",
+    "x",
+    "y",
+    "theta",
+    "x_est",
+    "y_est",
+    "theta_est",
+    "slot",
+    "target_x",
+    "target_y",
+    "waypoint_x",
+    "waypoint_y",
+    "x_e",
+    "y_e",
+    "theta_e",
+    "v",
+    "omega",
+    "v_cmd",
+    "omega_cmd",
+    "w_r",
+    "w_l",
+    "tau_r",
+    "tau_l",
+    "a1_hat",
+    "a2_hat",
+    "slot_error",
     "slot_error_seen",
 ];
 /// Per-team CSV columns, in order (prefixed `team{j}_`).
@@ -126,7 +149,8 @@ impl Summary {
             Some(r) => (r.code().to_owned(), None),
             None => ("running".to_owned(), None),
         };
-        let rms = (st.formation_error_samples > 0).then(|| (st.formation_error_sq_sum / st.formation_error_samples as f64).sqrt());
+        let rms = (st.formation_error_samples > 0)
+            .then(|| (st.formation_error_sq_sum / st.formation_error_samples as f64).sqrt());
         Self {
             scenario: w.scenario.name.clone(),
             seed: w.scenario.seed,
@@ -155,7 +179,11 @@ impl Summary {
             switch_events: w.switch_events.len(),
             follower_path_length_m: followers.iter().map(|r| r.path_length).collect(),
             wall_time_s,
-            steps_per_second: if wall_time_s > 0.0 { w.steps as f64 / wall_time_s } else { 0.0 },
+            steps_per_second: if wall_time_s > 0.0 {
+                w.steps as f64 / wall_time_s
+            } else {
+                0.0
+            },
         }
     }
 }
