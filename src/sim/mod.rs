@@ -223,6 +223,10 @@ pub struct World {
     rng: StdRng,
     noise: Option<Normal<f64>>,
     grid: Grid,
+    measure_grid: Grid,
+    contacts_scratch: Vec<(u32, u32)>,
+    contacts_ro_scratch: Vec<(u32, u32)>,
+    followers_scratch: Vec<(DVec2, f64)>,
     seen: Vec<Pose>,
     positions: Vec<DVec2>,
     settle_since: Option<f64>,
@@ -374,6 +378,10 @@ impl World {
             plant_mass,
             noise,
             grid: Grid::new(1.0),
+            measure_grid: Grid::new(1.0),
+            contacts_scratch: Vec::new(),
+            contacts_ro_scratch: Vec::new(),
+            followers_scratch: Vec::new(),
             seen: Vec::with_capacity(n),
             positions: Vec::with_capacity(n),
             settle_since: None,
@@ -458,7 +466,7 @@ impl World {
         self.positions.extend(self.seen.iter().map(Pose::pos));
         let rp = &self.scenario.robot;
         let d0 = self.scenario.potential.d0;
-        self.grid = Grid::new((2.0 * rp.radius + d0).max(0.05));
+        self.grid.set_cell_size((2.0 * rp.radius + d0).max(0.05));
         self.grid.rebuild(&self.positions);
         for i in 0..self.robots.len() {
             self.control_robot(i, dt);
@@ -523,13 +531,11 @@ impl World {
         let seen = &self.seen;
         // Forget a constriction once the leader, every follower and every slot of the full-size formation
         // are past it: growing the formation moves the slots back, and they must not grow into the gap.
-        let full_slots: Vec<DVec2> = (1..=n)
-            .map(|k| formation::slot(lp.pos(), team.phi, f.a, k, n))
-            .collect();
+        let (phi, a_full, lpos) = (team.phi, f.a, lp.pos());
         team.constrictions.retain(|c| {
             !(sizing::passed(c, seen[team.leader].pos(), clear)
                 && team.followers.iter().all(|&i| sizing::passed(c, seen[i].pos(), clear))
-                && full_slots.iter().all(|&q| sizing::passed(c, q, clear)))
+                && (1..=n).all(|k| sizing::passed(c, formation::slot(lpos, phi, a_full, k, n), clear)))
         });
         let need = team.constrictions.iter().map(|c| c.a_req).fold(f.a, f64::min);
         let narrowest = team.constrictions.iter().map(|c| c.width).fold(f64::INFINITY, f64::min);
@@ -573,11 +579,13 @@ impl World {
             let col = formation::column_slot(lp.pos(), team.phi, col_spacing, k);
             team.slots[k - 1] = poly.lerp(col, team.column_blend);
         }
-        let followers: Vec<(DVec2, f64)> = team.followers.iter().map(|&i| (seen[i].pos(), seen[i].theta)).collect();
+        let followers = &mut self.followers_scratch;
+        followers.clear();
+        followers.extend(team.followers.iter().map(|&i| (seen[i].pos(), seen[i].theta)));
         if team.column_blend == 0.0
             && team
                 .assignment
-                .update(f, team.phi, self.time, &followers, &team.slots, team.phi)
+                .update(f, team.phi, self.time, followers, &team.slots, team.phi)
         {
             team.switch_count += 1;
             self.switch_events.push(SwitchEvent {
@@ -873,9 +881,11 @@ impl World {
         self.positions.clear();
         self.positions.extend(self.robots.iter().map(|r| r.pose.pos()));
         let reach = 2.0 * radius + 1.0;
-        let mut grid = Grid::new(reach);
+        let mut grid = std::mem::take(&mut self.measure_grid);
+        grid.set_cell_size(reach);
         grid.rebuild(&self.positions);
-        let mut contacts = Vec::new();
+        let mut contacts = std::mem::take(&mut self.contacts_scratch);
+        contacts.clear();
         let mut min_sep = f64::INFINITY;
         for (i, p) in self.positions.iter().enumerate() {
             grid.for_each_near(*p, reach, |j| {
@@ -896,8 +906,9 @@ impl World {
             .iter()
             .filter(|c| st.contacts_rr.binary_search(c).is_err())
             .count();
-        st.contacts_rr = contacts;
-        let mut ob_contacts = Vec::new();
+        self.contacts_scratch = std::mem::replace(&mut st.contacts_rr, contacts);
+        let mut ob_contacts = std::mem::take(&mut self.contacts_ro_scratch);
+        ob_contacts.clear();
         for (i, p) in self.positions.iter().enumerate() {
             if let Some((oi, d)) = self.obstacles.nearest(*p) {
                 let clearance = d - radius;
@@ -912,7 +923,8 @@ impl World {
             .iter()
             .filter(|c| st.contacts_ro.binary_search(c).is_err())
             .count();
-        st.contacts_ro = ob_contacts;
+        self.contacts_ro_scratch = std::mem::replace(&mut st.contacts_ro, ob_contacts);
+        self.measure_grid = grid;
 
         // Formation error: each follower against its slot placed on the leader's true pose.
         let spacing = formation::column_spacing(&self.scenario.formation, radius);

@@ -25,6 +25,11 @@ impl Grid {
         }
     }
 
+    /// Changes the cell size (takes effect at the next `rebuild`).
+    pub fn set_cell_size(&mut self, cell: f64) {
+        self.cell = cell.max(1e-3);
+    }
+
     pub fn cell_size(&self) -> f64 {
         self.cell
     }
