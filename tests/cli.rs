@@ -282,3 +282,65 @@ fn bad_usage_exits_2() {
     let out = vrcsim(&["run", "--scenario", "u-turn", "--duration", "abc"]);
     assert_eq!(out.status.code(), Some(2));
 }
+
+#[cfg(feature = "gpu")]
+#[test]
+fn render_writes_numbered_frames_and_refuses_a_file_as_output() {
+    let dir = tmp("render");
+    let out = dir.join("frames");
+    let o = out.to_str().unwrap();
+    let res = vrcsim(&[
+        "render",
+        "--scenario",
+        "u-turn",
+        "--out",
+        o,
+        "--size",
+        "64x48",
+        "--frames",
+        "3",
+        "--every",
+        "10",
+    ]);
+    assert!(res.status.success(), "{}", String::from_utf8_lossy(&res.stderr));
+    let mut names: Vec<String> = std::fs::read_dir(&out)
+        .unwrap()
+        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+        .collect();
+    names.sort();
+    assert_eq!(names, ["frame_00000.png", "frame_00001.png", "frame_00002.png"]);
+    let file = write(&dir, "not-a-dir", "x");
+    let res = vrcsim(&["render", "--scenario", "u-turn", "--out", &file, "--frames", "1"]);
+    assert_eq!(res.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&res.stderr).contains("not a directory"));
+    let res = vrcsim(&["render", "--scenario", "u-turn", "--out", o, "--size", "big"]);
+    assert_eq!(res.status.code(), Some(2));
+}
+
+#[cfg(feature = "gpu")]
+#[test]
+fn render_without_an_adapter_exits_1_and_says_what_to_install() {
+    let dir = tmp("noadapter");
+    let out = dir.join("frames");
+    let res = Command::new(env!("CARGO_BIN_EXE_vrcsim"))
+        .args([
+            "render",
+            "--scenario",
+            "u-turn",
+            "--frames",
+            "1",
+            "--out",
+            out.to_str().unwrap(),
+        ])
+        .env("WGPU_BACKEND", "metal")
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&res.stderr);
+    assert_eq!(res.status.code(), Some(1), "{err}");
+    assert!(
+        err.contains("no GPU adapter") && err.contains("mesa-vulkan-drivers"),
+        "{err}"
+    );
+    assert!(!err.contains("panicked"));
+    assert!(!out.exists(), "no output folder is left behind");
+}

@@ -154,7 +154,11 @@ fn paper_fig11_keeps_the_equilateral_triangle_at_a_1() {
     let (w, samples) = run("paper-fig11", &[]);
     let formed = w.stats.formed_at.expect("formed");
     // Steady on the straight before the gap (1.5 s after forming, until shrinking starts) and at the end.
-    let shrink = samples.iter().find(|s| s.t > formed && s.a < 1.0 - 1e-9).expect("the gap shrinks the formation").t;
+    let shrink = samples
+        .iter()
+        .find(|s| s.t > formed && s.a < 1.0 - 1e-9)
+        .expect("the gap shrinks the formation")
+        .t;
     let steady: Vec<&Sample> = samples.iter().filter(|s| s.t > formed + 1.5 && s.t < shrink).collect();
     assert!(steady.len() > 100, "too few steady samples: {}", steady.len());
     let last = samples.last().unwrap();

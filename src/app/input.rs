@@ -68,11 +68,18 @@ pub fn map_view(ui: &mut egui::Ui, state: &mut AppState, texture: Option<egui::T
     if response.drag_stopped() {
         state.drag = None;
     }
-    if response.hovered() && state.drag.is_none() {
+    // The world point under the pointer, in the map's bottom-left corner.
+    if response.hovered() {
         let pointer = ui.input(|i| i.pointer.hover_pos());
         if let Some(p) = pointer {
             let w = state.pixel_to_world(to_px(p));
-            response.on_hover_text_at_pointer(format!("({:.2}, {:.2}) m", w.x, w.y));
+            ui.painter().text(
+                rect.left_bottom() + egui::vec2(6.0, -4.0),
+                egui::Align2::LEFT_BOTTOM,
+                format!("x {:.2} m, y {:.2} m", w.x, w.y),
+                egui::FontId::monospace(12.0),
+                egui::Color32::from_gray(60),
+            );
         }
     }
 }

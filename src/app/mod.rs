@@ -407,7 +407,7 @@ impl App {
             .egui_renderer
             .update_buffers(device, queue, &mut encoder, &jobs, &screen);
         let surface_view = frame.texture.create_view(&wgpu::TextureViewDescriptor::default());
-        if std::env::var_os("NOEGUI").is_none() { paint_egui(&gfx.egui_renderer, &mut encoder, &surface_view, &jobs, &screen); } else { paint_egui(&gfx.egui_renderer, &mut encoder, &surface_view, &[], &screen); }
+        paint_egui(&gfx.egui_renderer, &mut encoder, &surface_view, &jobs, &screen);
 
         let want_capture = cli_capture || self.state.screenshot_requested;
         let mut pending = None;

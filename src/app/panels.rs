@@ -34,6 +34,7 @@ pub fn frame(ui: &mut Ui, state: &mut AppState, plot_kind: &mut PlotKind, map: O
     egui::Panel::bottom("plots")
         .resizable(true)
         .default_size(230.0)
+        .min_size(160.0)
         .show(ui, |ui| plots_panel(ui, state, plot_kind));
     egui::CentralPanel::no_frame().show(ui, |ui| input::map_view(ui, state, map));
 }
@@ -407,6 +408,5 @@ pub fn plots_panel(ui: &mut Ui, state: &AppState, kind: &mut PlotKind) {
         }
     });
     let h = (ui.available_height() - 4.0).max(60.0);
-    if std::env::var_os("NOPLOT").is_some() { return; }
     plots::plot(ui, &state.history, *kind, h);
 }

@@ -69,9 +69,19 @@ fn offscreen_error(e: OffscreenError) -> CliError {
 
 pub fn run(args: &RenderArgs) -> CliResult {
     let scenario = load_scenario(&args.scenario, &args.sets, args.seed, args.duration)?;
-    let mut world = World::new(scenario)?;
-    // The output folder is checked before the GPU is touched or a step is taken.
+    let world = World::new(scenario)?;
+    // The output folder is checked before the GPU is touched or a step is taken; one this run created
+    // is removed again if the run fails before writing a frame (no GPU adapter, say).
+    let created = !args.out.exists();
     vrcsim::offscreen::prepare_output_dir(&args.out).map_err(offscreen_error)?;
+    let result = render_frames(args, world);
+    if result.is_err() && created {
+        let _ = std::fs::remove_dir(&args.out);
+    }
+    result
+}
+
+fn render_frames(args: &RenderArgs, mut world: World) -> CliResult {
     let mut writer = FrameWriter::create(&args.out, args.size).map_err(offscreen_error)?;
     let every = args
         .every

@@ -1,0 +1,222 @@
+//! The sandbox's panels driven headless with egui_kittest: sliders reach the running World, buttons
+//! do what they say, "Save as TOML" reproduces the run, and the panels match a reference image.
+//!
+//! The harness renders through wgpu on the headless adapter (llvmpipe here). These tests never skip:
+//! without an adapter the harness panics with wgpu's message.
+
+#![cfg(feature = "app")]
+
+use egui::accesskit::Role;
+use egui_kittest::Harness;
+use egui_kittest::kittest::Queryable as _;
+use vrcsim::app::plots::PlotKind;
+use vrcsim::app::state::DragTarget;
+use vrcsim::app::{AppState, input, panels};
+use vrcsim::sim::{Scenario, World};
+
+fn state() -> AppState {
+    let mut s = AppState::load("paper-fig11").expect("a built-in loads");
+    // Tests step explicitly; nothing advances on its own.
+    s.playing = false;
+    s
+}
+
+/// The left panel plus the keyboard shortcuts, tall enough that every widget is on screen.
+fn controls_harness(s: AppState) -> Harness<'static, AppState> {
+    Harness::builder().with_size((340.0, 2000.0)).build_ui_state(
+        |ui, s: &mut AppState| {
+            panels::shortcuts(ui, s);
+            panels::controls(ui, s);
+        },
+        s,
+    )
+}
+
+fn positions(w: &World) -> Vec<[f64; 3]> {
+    w.robots.iter().map(|r| [r.pose.x, r.pose.y, r.pose.theta]).collect()
+}
+
+#[test]
+fn dragging_the_d0_slider_retunes_the_running_world() {
+    let mut h = controls_harness(state());
+    for _ in 0..10 {
+        h.state_mut().step_once();
+    }
+    let before = h.state().world.scenario.potential.d0;
+    let rect = h.get_by_role_and_label(Role::Slider, "d0").rect();
+    h.drag_at(rect.left_center());
+    h.run_steps(2);
+    h.hover_at(rect.center());
+    h.run_steps(2);
+    h.drop_at(rect.center());
+    h.run();
+    let s = h.state();
+    let d0 = s.world.scenario.potential.d0;
+    assert!(
+        d0 > before + 0.5,
+        "d0 {before} -> {d0}: the slider drag should have raised it"
+    );
+    assert!(d0 <= 10.0, "d0 stays in its valid range (0, 10], got {d0}");
+    assert_eq!(s.scenario.potential.d0, d0, "the tuned scenario and the World agree");
+    assert_eq!(s.world.steps, 10, "a gain change does not reset the run");
+}
+
+#[test]
+fn setting_k1_and_a_reach_the_world_without_reset() {
+    let mut h = controls_harness(state());
+    h.state_mut().step_once();
+    h.get_by_role_and_label(Role::Slider, "K1").set_value_accesskit(7.5);
+    h.run();
+    h.get_by_role_and_label(Role::Slider, "a (nominal size)")
+        .set_value_accesskit(0.8);
+    h.run();
+    let s = h.state();
+    assert_eq!(s.world.scenario.control.k1, 7.5);
+    assert_eq!(s.world.scenario.formation.a, 0.8);
+    assert_eq!(s.world.steps, 1);
+}
+
+#[test]
+fn out_of_range_values_are_clamped_to_the_valid_range() {
+    let mut h = controls_harness(state());
+    h.get_by_role_and_label(Role::Slider, "K1").set_value_accesskit(1e6);
+    h.run();
+    assert_eq!(
+        h.state().world.scenario.control.k1,
+        100.0,
+        "K1's valid range is [0, 100]"
+    );
+}
+
+#[test]
+fn pause_step_and_reset_buttons_do_what_they_say() {
+    let mut s = state();
+    s.playing = true;
+    let mut h = controls_harness(s);
+    h.get_by_label("Pause").click();
+    h.run();
+    assert!(!h.state().playing);
+    h.get_by_label("Step").click();
+    h.run();
+    assert_eq!(h.state().world.steps, 1);
+    h.get_by_label("Step").click();
+    h.run();
+    assert_eq!(h.state().world.steps, 2);
+    h.get_by_label("Restart").click();
+    h.run();
+    assert_eq!(h.state().world.steps, 0);
+    assert_eq!(h.state().world.time, 0.0);
+    h.get_by_label("Play").click();
+    h.run();
+    assert!(h.state().playing);
+}
+
+#[test]
+fn space_toggles_play_and_r_resets() {
+    let mut h = controls_harness(state());
+    h.key_press(egui::Key::Space);
+    h.run();
+    assert!(h.state().playing);
+    h.state_mut().step_once();
+    h.key_press(egui::Key::R);
+    h.run();
+    assert_eq!(h.state().world.steps, 0);
+}
+
+#[test]
+fn followers_slider_rebuilds_the_world() {
+    let mut h = controls_harness(state());
+    h.get_by_role_and_label(Role::Slider, "followers (resets)")
+        .set_value_accesskit(4.0);
+    h.run();
+    let s = h.state();
+    assert_eq!(s.followers(), 4);
+    assert_eq!(s.world.robots.len(), 5);
+}
+
+#[test]
+fn save_as_toml_round_trip_reproduces_the_run_exactly() {
+    let dir = tempfile::tempdir().expect("temp dir");
+    let path = dir.path().join("tuned.toml");
+    let mut s = state();
+    s.save_path = path.to_string_lossy().into_owned();
+    let mut h = controls_harness(s);
+    h.get_by_role_and_label(Role::Slider, "K1").set_value_accesskit(3.25);
+    h.run();
+    h.get_by_role_and_label(Role::Slider, "d0").set_value_accesskit(0.45);
+    h.run();
+    h.get_by_role_and_label(Role::Slider, "wheel noise σ")
+        .set_value_accesskit(0.01);
+    h.run();
+    h.state_mut().set_seed(42);
+    h.get_by_label("Save as TOML").click();
+    h.run();
+    let s = h.state_mut();
+    assert!(s.status.as_ref().is_some_and(|m| !m.error), "{:?}", s.status);
+    assert!(path.is_file());
+    let leftovers: Vec<_> = std::fs::read_dir(dir.path())
+        .unwrap()
+        .map(|e| e.unwrap().file_name())
+        .collect();
+    assert_eq!(leftovers.len(), 1, "the temporary file was renamed away: {leftovers:?}");
+
+    let loaded = Scenario::load(path.to_str().unwrap()).expect("the saved file loads");
+    assert_eq!(loaded.control.k1, 3.25);
+    assert_eq!(loaded.potential.d0, 0.45);
+    assert_eq!(loaded.seed, 42);
+    let mut replay = World::new(loaded).unwrap();
+    s.reset();
+    for _ in 0..400 {
+        s.world.step();
+        replay.step();
+    }
+    assert_eq!(positions(&s.world), positions(&replay), "same poses after 400 steps");
+    assert_eq!(s.world.time, replay.time);
+}
+
+#[test]
+fn dragging_an_obstacle_moves_it_in_the_scenario() {
+    let mut s = state();
+    let ppm = f64::from(s.camera.pixels_per_metre);
+    let before = s.scenario.obstacles[0].clone();
+    s.drag = Some(DragTarget::Obstacle(0));
+    // 20 px right and 10 px up on screen (y down).
+    input::drag(&mut s, egui::vec2(20.0, -10.0), None);
+    let (
+        vrcsim::sim::scenario::Obstacle::Polygon { points: a },
+        vrcsim::sim::scenario::Obstacle::Polygon { points: b },
+    ) = (&before, &s.scenario.obstacles[0])
+    else {
+        panic!("paper-fig11's first obstacle is a polygon");
+    };
+    assert!((b[0][0] - a[0][0] - 20.0 / ppm).abs() < 1e-9);
+    assert!((b[0][1] - a[0][1] - 10.0 / ppm).abs() < 1e-9);
+    assert_eq!(
+        s.world.scenario.obstacles[0], s.scenario.obstacles[0],
+        "the World was rebuilt with it"
+    );
+}
+
+#[test]
+fn whole_window_lays_out_and_sizes_the_map_camera() {
+    let mut kind = PlotKind::Errors;
+    let mut h = Harness::builder().with_size((1280.0, 720.0)).build_ui_state(
+        move |ui, s: &mut AppState| panels::frame(ui, s, &mut kind, None),
+        state(),
+    );
+    h.run();
+    let (w, hgt) = h.state().camera.size_px;
+    assert!(w > 400 && w < 1280 && hgt > 300 && hgt < 720, "map {w}x{hgt}");
+    h.get_by_label("Leader distances").click();
+    h.run();
+}
+
+#[test]
+fn panels_match_the_reference_image() {
+    let mut h = Harness::builder()
+        .with_size((340.0, 512.0))
+        .wgpu()
+        .build_ui_state(|ui, s: &mut AppState| panels::controls(ui, s), state());
+    h.run();
+    h.snapshot("ui_panels");
+}
