@@ -61,6 +61,27 @@ pub fn print_stdout(text: &str) -> CliResult {
     }
 }
 
+/// The scenario options `run` and `render` share.
+#[derive(clap::Args, Debug)]
+pub struct ScenarioArgs {
+    /// A built-in scenario name (see `vrcsim scenarios`) or a path to a TOML file.
+    #[arg(long, short)]
+    pub scenario: String,
+    /// Override a scenario field by its dotted TOML path, e.g. `formation.a=0.8`. Repeatable.
+    #[arg(long = "set", value_name = "KEY=VALUE")]
+    pub sets: Vec<String>,
+    /// Seed of the run's RNG (overrides the scenario's `seed`).
+    #[arg(long)]
+    pub seed: Option<u64>,
+}
+
+impl ScenarioArgs {
+    /// The scenario with the overrides and `duration` (if given) applied, validated.
+    pub fn load(&self, duration: Option<f64>) -> Result<Scenario, CliError> {
+        load_scenario(&self.scenario, &self.sets, self.seed, duration)
+    }
+}
+
 /// Loads a scenario with `--set` overrides plus the `--seed` / `--duration` shortcuts, validated.
 pub fn load_scenario(
     name: &str,

@@ -1,6 +1,6 @@
 //! `vrcsim render`: offscreen PNG frames of a run, no display needed.
 
-use super::{CliError, CliResult, load_scenario};
+use super::{CliError, CliResult};
 use clap::Args;
 use std::path::PathBuf;
 use vrcsim::offscreen::{FrameWriter, OffscreenError};
@@ -10,15 +10,8 @@ use vrcsim::sim::World;
 
 #[derive(Args, Debug)]
 pub struct RenderArgs {
-    /// A built-in scenario name (see `vrcsim scenarios`) or a path to a TOML file.
-    #[arg(long, short)]
-    pub scenario: String,
-    /// Override a scenario field by its dotted TOML path, e.g. `formation.a=0.8`. Repeatable.
-    #[arg(long = "set", value_name = "KEY=VALUE")]
-    pub sets: Vec<String>,
-    /// Seed of the run's RNG (overrides the scenario's `seed`).
-    #[arg(long)]
-    pub seed: Option<u64>,
+    #[command(flatten)]
+    pub scenario: super::ScenarioArgs,
     /// Output folder for frame_00000.png, ... (created if missing).
     #[arg(long, value_name = "DIR")]
     pub out: PathBuf,
@@ -68,7 +61,7 @@ fn offscreen_error(e: OffscreenError) -> CliError {
 }
 
 pub fn run(args: &RenderArgs) -> CliResult {
-    let scenario = load_scenario(&args.scenario, &args.sets, args.seed, args.duration)?;
+    let scenario = args.scenario.load(args.duration)?;
     let world = World::new(scenario)?;
     // The output folder is checked before the GPU is touched or a step is taken; one this run created
     // is removed again if the run fails before writing a frame (no GPU adapter, say).

@@ -1,6 +1,6 @@
 //! `vrcsim run`: a headless run, with optional per-step CSV and a JSON summary.
 
-use super::{CliError, CliResult, load_scenario};
+use super::{CliError, CliResult};
 use anyhow::Context;
 use clap::Args;
 use std::io::Write;
@@ -11,15 +11,8 @@ use vrcsim::sim::telemetry::{Summary, csv_header, csv_row};
 
 #[derive(Args, Debug)]
 pub struct RunArgs {
-    /// A built-in scenario name (see `vrcsim scenarios`) or a path to a TOML file.
-    #[arg(long, short)]
-    pub scenario: String,
-    /// Override a scenario field by its dotted TOML path, e.g. `formation.a=0.8`. Repeatable.
-    #[arg(long = "set", value_name = "KEY=VALUE")]
-    pub sets: Vec<String>,
-    /// Seed of the run's RNG (overrides the scenario's `seed`).
-    #[arg(long)]
-    pub seed: Option<u64>,
+    #[command(flatten)]
+    pub scenario: super::ScenarioArgs,
     /// Longest simulated time, s (overrides the scenario's `duration`).
     #[arg(long, value_name = "SECS")]
     pub duration: Option<f64>,
@@ -96,7 +89,7 @@ impl Drop for AtomicFile {
 }
 
 pub fn run(args: &RunArgs) -> CliResult {
-    let scenario = load_scenario(&args.scenario, &args.sets, args.seed, args.duration)?;
+    let scenario = args.scenario.load(args.duration)?;
     let mut csv = match &args.csv {
         Some(path) => Some(AtomicFile::create(path).map_err(|e| CliError::input(e.context("--csv")))?),
         None => None,
