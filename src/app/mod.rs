@@ -441,6 +441,7 @@ impl App {
         let t_sub = t0.elapsed();
         gfx.window.pre_present_notify();
         queue.present(frame);
+        let t_present = t0.elapsed();
         free_textures(gfx);
         gfx.ctx.check()?;
 
@@ -471,7 +472,7 @@ impl App {
         }
         self.report.frames += 1;
         log::debug!(
-            "frame {index}: sim {t_sim:?} ui {t_ui:?} tess {t_tess:?} submit {t_sub:?} all {:?}",
+            "frame {index}: sim {t_sim:?} ui {t_ui:?} tess {t_tess:?} submit {t_sub:?} present {t_present:?} all {:?}",
             t0.elapsed()
         );
         self.report.size = size;
@@ -491,6 +492,7 @@ fn acquire(gfx: &mut Gfx) -> Result<Option<wgpu::SurfaceTexture>, AppError> {
         wgpu::CurrentSurfaceTexture::Success(t) => Some(t),
         wgpu::CurrentSurfaceTexture::Suboptimal(t) => {
             // Draw this one, reconfigure for the next.
+            log::debug!("suboptimal surface: reconfiguring");
             gfx.surface.configure(&gfx.ctx.device, &gfx.config);
             Some(t)
         }
