@@ -159,7 +159,6 @@ pub struct Team {
     /// Fraction of the cruise speed the leader drives at (lag slowdown).
     pub speed_fraction: f64,
     pub arrived_at: Option<f64>,
-    pub switch_count: usize,
 }
 
 /// A switch of slot assignment (telemetry event).
@@ -176,6 +175,12 @@ pub enum StopReason {
     GoalReached,
     Duration,
     Blocked(String),
+}
+
+impl TeamMode {
+    pub fn is_blocked(&self) -> bool {
+        matches!(self, Self::Blocked(_))
+    }
 }
 
 impl StopReason {
@@ -342,7 +347,6 @@ impl World {
                 sensed: Vec::new(),
                 speed_fraction: 1.0,
                 arrived_at: None,
-                switch_count: 0,
             });
         }
         let noise = (scenario.noise.wheel_sigma > 0.0).then(|| {
@@ -540,7 +544,7 @@ impl World {
         let need = team.constrictions.iter().map(|c| c.a_req).fold(f.a, f64::min);
         let narrowest = team.constrictions.iter().map(|c| c.width).fold(f64::INFINITY, f64::min);
         let robot_width = 2.0 * (rp.radius + f.margin);
-        if !matches!(team.mode, TeamMode::Blocked(_)) {
+        if !team.mode.is_blocked() {
             if narrowest < robot_width || (need < team.a_floor && !f.column_fallback) {
                 let c = team
                     .constrictions
@@ -587,7 +591,6 @@ impl World {
                 .assignment
                 .update(f, team.phi, self.time, followers, &team.slots, team.phi)
         {
-            team.switch_count += 1;
             self.switch_events.push(SwitchEvent {
                 time: self.time,
                 team: ti,
@@ -617,7 +620,7 @@ impl World {
             let u = ((worst - l.lag_slow) / (l.lag_stop - l.lag_slow)).min(1.0);
             1.0 - u * (1.0 - l.min_speed_fraction)
         };
-        if matches!(team.mode, TeamMode::Blocked(_)) {
+        if team.mode.is_blocked() {
             team.s_carrot = team.s_projection.min(team.s_carrot);
         } else {
             let speed = l.speed * team.speed_fraction;
@@ -633,7 +636,7 @@ impl World {
         }
         let leader = &mut self.robots[lead];
         leader.target = carrot;
-        let moving = !at_end && !matches!(team.mode, TeamMode::Blocked(_));
+        let moving = !at_end && !team.mode.is_blocked();
         let tangent = team.path.tangent_at(team.s_carrot);
         leader.ref_velocity = match (moving, tangent) {
             (true, Some(tan)) => tan * l.speed * team.speed_fraction,
@@ -960,7 +963,7 @@ impl World {
 
     fn check_stop(&mut self) {
         let tol = self.scenario.formation.formed_tolerance;
-        if let Some(ti) = self.teams.iter().position(|t| matches!(t.mode, TeamMode::Blocked(_))) {
+        if let Some(ti) = self.teams.iter().position(|t| t.mode.is_blocked()) {
             let since = *self.settle_since.get_or_insert(self.time);
             let team = &self.teams[ti];
             let still = std::iter::once(team.leader)
