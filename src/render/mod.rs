@@ -202,25 +202,7 @@ impl Renderer {
         self.arrow.prepare(device, queue, &scene.arrows);
         self.text.prepare(device, queue, encoder, scene, camera);
 
-        let mut pass = encoder
-            .begin_render_pass(&wgpu::RenderPassDescriptor {
-                label: Some("vrcsim scene"),
-                color_attachments: &[Some(wgpu::RenderPassColorAttachment {
-                    view: target,
-                    depth_slice: None,
-                    resolve_target: None,
-                    ops: wgpu::Operations {
-                        load: wgpu::LoadOp::Clear(clear_color(scene.background, srgb)),
-                        store: wgpu::StoreOp::Store,
-                    },
-                })],
-                depth_stencil_attachment: None,
-                timestamp_writes: None,
-                occlusion_query_set: None,
-                multiview_mask: None,
-            })
-            // egui-wgpu wants a `RenderPass<'static>`; the pass keeps what it uses alive.
-            .forget_lifetime();
+        let mut pass = begin_clear_pass(encoder, target, clear_color(scene.background, srgb), "vrcsim scene");
         pass.set_bind_group(0, &self.globals_bind_group, &[]);
         self.grid.paint(&mut pass);
         self.polygon.paint(&mut pass);
@@ -253,6 +235,34 @@ impl Renderer {
 
 /// The background as a clear value: the sRGB bytes themselves for a `Unorm` target (stored exactly),
 /// decoded to linear for an `*Srgb` target (re-encoded to the same bytes on store).
+/// A render pass over `target` that first clears it to `clear`, with the `'static` lifetime egui-wgpu
+/// wants (the pass keeps what it uses alive). Shared by the scene and the window's egui pass.
+pub fn begin_clear_pass(
+    encoder: &mut wgpu::CommandEncoder,
+    target: &wgpu::TextureView,
+    clear: wgpu::Color,
+    label: &str,
+) -> wgpu::RenderPass<'static> {
+    encoder
+        .begin_render_pass(&wgpu::RenderPassDescriptor {
+            label: Some(label),
+            color_attachments: &[Some(wgpu::RenderPassColorAttachment {
+                view: target,
+                depth_slice: None,
+                resolve_target: None,
+                ops: wgpu::Operations {
+                    load: wgpu::LoadOp::Clear(clear),
+                    store: wgpu::StoreOp::Store,
+                },
+            })],
+            depth_stencil_attachment: None,
+            timestamp_writes: None,
+            occlusion_query_set: None,
+            multiview_mask: None,
+        })
+        .forget_lifetime()
+}
+
 fn clear_color(c: crate::scene::Rgba, srgb_target: bool) -> wgpu::Color {
     let ch = |b: u8| {
         let v = f64::from(b) / 255.0;
