@@ -20,8 +20,13 @@ use glam::DVec2;
 /// Eq 19's error in the robot frame: `x_E = cos(theta) dx + sin(theta) dy`,
 /// `y_E = -sin(theta) dx + cos(theta) dy`, `theta_E = wrap(theta_w - theta)`.
 pub fn tracking_error(robot: Pose, waypoint: DVec2, theta_w: f64) -> [f64; 3] {
+    tracking_error_along(robot, robot.heading(), waypoint, theta_w)
+}
+
+/// [`tracking_error`] with the robot's unit heading `(cos theta, sin theta)` already at hand.
+pub fn tracking_error_along(robot: Pose, heading: DVec2, waypoint: DVec2, theta_w: f64) -> [f64; 3] {
     let (dx, dy) = (waypoint.x - robot.x, waypoint.y - robot.y);
-    let (s, c) = robot.theta.sin_cos();
+    let (c, s) = (heading.x, heading.y);
     [c * dx + s * dy, -s * dx + c * dy, wrap(theta_w - robot.theta)]
 }
 

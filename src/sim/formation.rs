@@ -4,9 +4,39 @@
 use glam::DVec2;
 use std::f64::consts::TAU;
 
-/// Eq 9: the VRc, `a` behind the leader at `p_l` with heading reference `phi`.
-pub fn vrc(p_l: DVec2, phi: f64, a: f64) -> DVec2 {
-    p_l - a * DVec2::new(phi.cos(), phi.sin())
+/// The formation's geometry at one leader pose (eq 9-11), with the heading's cosine and sine computed
+/// once for all of its slots.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Frame {
+    leader: DVec2,
+    /// (cos phi, sin phi).
+    dir: DVec2,
+}
+
+impl Frame {
+    /// The frame of a leader at `p_l` with heading reference `phi`.
+    pub fn new(p_l: DVec2, phi: f64) -> Self {
+        Self {
+            leader: p_l,
+            dir: DVec2::from_angle(phi),
+        }
+    }
+
+    /// Eq 9: the VRc, `a` behind the leader.
+    pub fn vrc(&self, a: f64) -> DVec2 {
+        self.leader - a * self.dir
+    }
+
+    /// Eq 10-11: the slot whose unit offset around the VRc, in the leader's frame, is `offset` (one of
+    /// [`slot_offsets`]): `VRc + a (cos(phi + angle), sin(phi + angle))`.
+    pub fn slot(&self, a: f64, offset: DVec2) -> DVec2 {
+        self.vrc(a) + a * self.dir.rotate(offset)
+    }
+
+    /// Column slot `k` (1-based): single file behind the leader, `spacing` apart.
+    pub fn column_slot(&self, spacing: f64, k: usize) -> DVec2 {
+        self.leader - spacing * k as f64 * self.dir
+    }
 }
 
 /// Angle of slot `k` (1-based) around the VRc, relative to the leader's direction: 2 pi k / (N+1).
@@ -14,17 +44,26 @@ pub fn slot_angle(k: usize, n: usize) -> f64 {
     TAU * k as f64 / (n + 1) as f64
 }
 
+/// The unit offsets (cos, sin of [`slot_angle`]) of slots 1..=n, in order.
+pub fn slot_offsets(n: usize) -> Vec<DVec2> {
+    (1..=n).map(|k| DVec2::from_angle(slot_angle(k, n))).collect()
+}
+
+/// Eq 9: the VRc, `a` behind the leader at `p_l` with heading reference `phi`.
+pub fn vrc(p_l: DVec2, phi: f64, a: f64) -> DVec2 {
+    Frame::new(p_l, phi).vrc(a)
+}
+
 /// Eq 10-11 generalised: slot `k` (1-based) of `n` followers,
 /// `VRc + a (cos(phi + 2 pi k/(N+1)), sin(...))`. For N = 2, slot 1 is the left one (+120 deg) and slot 2
 /// the right one (-120 deg).
 pub fn slot(p_l: DVec2, phi: f64, a: f64, k: usize, n: usize) -> DVec2 {
-    let ang = phi + slot_angle(k, n);
-    vrc(p_l, phi, a) + a * DVec2::new(ang.cos(), ang.sin())
+    Frame::new(p_l, phi).slot(a, DVec2::from_angle(slot_angle(k, n)))
 }
 
 /// Column slot `k` (1-based): single file behind the leader, `spacing` apart.
 pub fn column_slot(p_l: DVec2, phi: f64, spacing: f64, k: usize) -> DVec2 {
-    p_l - spacing * k as f64 * DVec2::new(phi.cos(), phi.sin())
+    Frame::new(p_l, phi).column_slot(spacing, k)
 }
 
 /// Centre-to-centre spacing of the column: `formation.column_spacing`, or by default

@@ -36,7 +36,7 @@ use control::{KinematicEstimates, TorqueLayer};
 use dynamics::MassParams;
 pub use glam::DVec2;
 use leader::Path;
-use obstacles::ObstacleSet;
+use obstacles::{DistanceProbe, ObstacleSet};
 use rand::SeedableRng;
 use rand::rngs::StdRng;
 use rand_distr::{Distribution, Normal};
@@ -113,6 +113,9 @@ pub struct Robot {
     stuck_time: f64,
     escape_time: f64,
     escape_sign: f64,
+    /// Nearest-obstacle distance bounds at the seen pose (potential field) and the true pose (measure).
+    probe_seen: DistanceProbe,
+    probe_true: DistanceProbe,
 }
 
 /// What a team is doing about the gaps ahead.
@@ -147,12 +150,16 @@ pub struct Team {
     pub vrc: DVec2,
     /// Slot positions, `slots[k-1]` for slot k (seen frame).
     pub slots: Vec<DVec2>,
+    /// `formation::slot_offsets(followers)`.
+    slot_offsets: Vec<DVec2>,
     pub assignment: switching::Assignment,
     /// 0 = polygon, 1 = column; blended at a limited rate.
     pub column_blend: f64,
     pub constrictions: Vec<Constriction>,
     /// This step's measuring stations (point, direction) along the path ahead.
     pub stations: Vec<(DVec2, DVec2)>,
+    /// Station `k` (arc length `k * station_spacing`) as measured against the map, filled on first use.
+    station_views: Vec<sizing::StationView>,
     pub mode: TeamMode,
     /// Obstacles the leader currently senses (indices).
     pub sensed: Vec<usize>,
@@ -232,6 +239,10 @@ pub struct World {
     contacts_scratch: Vec<(u32, u32)>,
     contacts_ro_scratch: Vec<(u32, u32)>,
     followers_scratch: Vec<(DVec2, f64)>,
+    /// Objects within d0 of the robot being controlled: (clearance, unit direction towards it).
+    near_scratch: Vec<(f64, DVec2)>,
+    /// The full-size formation's slots (constriction bookkeeping).
+    slots_scratch: Vec<DVec2>,
     seen: Vec<Pose>,
     positions: Vec<DVec2>,
     settle_since: Option<f64>,
@@ -306,6 +317,8 @@ impl World {
                 stuck_time: 0.0,
                 escape_time: 0.0,
                 escape_sign: 1.0,
+                probe_seen: DistanceProbe::default(),
+                probe_true: DistanceProbe::default(),
             }
         };
         for (ti, t) in scenario.teams.iter().enumerate() {
@@ -339,10 +352,12 @@ impl World {
                 phi,
                 vrc: formation::vrc(start, phi, f.a),
                 slots: (1..=n).map(|k| formation::slot(start, phi, f.a, k, n)).collect(),
+                slot_offsets: formation::slot_offsets(n),
                 assignment: switching::Assignment::identity(n, phi),
                 column_blend: 0.0,
                 constrictions: Vec::new(),
                 stations: Vec::new(),
+                station_views: Vec::new(),
                 mode: TeamMode::Formation,
                 sensed: Vec::new(),
                 speed_fraction: 1.0,
@@ -386,6 +401,8 @@ impl World {
             contacts_scratch: Vec::new(),
             contacts_ro_scratch: Vec::new(),
             followers_scratch: Vec::new(),
+            near_scratch: Vec::new(),
+            slots_scratch: Vec::new(),
             seen: Vec::with_capacity(n),
             positions: Vec::with_capacity(n),
             settle_since: None,
@@ -411,6 +428,8 @@ impl World {
                 .a_min
                 .max(formation::a_no_overlap(n, rp.radius, s.formation.margin));
             t.a = t.a.clamp(t.a_floor.min(s.formation.a), s.formation.a.max(t.a_floor));
+            // Station views depend on the nominal size, margin, radius and spacing.
+            t.station_views.clear();
         }
         self.noise = (s.noise.wheel_sigma > 0.0)
             .then(|| Normal::new(s.noise.wheel_mean, s.noise.wheel_sigma).expect("sigma validated"));
@@ -509,20 +528,9 @@ impl World {
         team.s_projection = team
             .path
             .project(lp.pos(), team.s_projection, s.leader.lookahead * 2.0 + 1.0);
-        team.stations.clear();
         let spacing = s.sensing.station_spacing;
-        let count = (s.sensing.safe_range / spacing).floor() as usize;
-        for k in 0..=count {
-            let at = team.s_projection + k as f64 * spacing;
-            if at > team.path.length() + 1e-9 {
-                break;
-            }
-            let dir = team.path.tangent_at(at).unwrap_or(heading);
-            team.stations.push((team.path.point_at(at), dir));
-        }
         let input = sizing::SizingInput {
             leader: lp.pos(),
-            stations: &team.stations,
             a_nominal: f.a,
             extent,
             radius: rp.radius,
@@ -530,17 +538,41 @@ impl World {
             detection_radius: s.sensing.detection_radius,
             station_spacing: spacing,
         };
-        sizing::sense(&self.obstacles, &input, &mut team.sensed, &mut team.constrictions);
+        let first = (team.s_projection / spacing).floor() as usize;
+        let last =
+            ((team.s_projection + s.sensing.safe_range).min(team.path.length() + 1e-9) / spacing).floor() as usize;
+        let last = last.max(first);
+        while team.station_views.len() <= last {
+            let at = team.station_views.len() as f64 * spacing;
+            let dir = team.path.tangent_at(at).unwrap_or(heading);
+            let view = sizing::StationView::measure(&self.obstacles, team.path.point_at(at), dir, input.caps());
+            team.station_views.push(view);
+        }
+        let views = &team.station_views[first..=last];
+        team.stations.clear();
+        team.stations.extend(views.iter().map(|v| (v.point, v.dir)));
+        sizing::sense(
+            &self.obstacles,
+            &input,
+            views,
+            &mut team.sensed,
+            &mut team.constrictions,
+        );
         let clear = rp.radius + f.margin;
         let seen = &self.seen;
         // Forget a constriction once the leader, every follower and every slot of the full-size formation
         // are past it: growing the formation moves the slots back, and they must not grow into the gap.
-        let (phi, a_full, lpos) = (team.phi, f.a, lp.pos());
-        team.constrictions.retain(|c| {
-            !(sizing::passed(c, seen[team.leader].pos(), clear)
-                && team.followers.iter().all(|&i| sizing::passed(c, seen[i].pos(), clear))
-                && (1..=n).all(|k| sizing::passed(c, formation::slot(lpos, phi, a_full, k, n), clear)))
-        });
+        if !team.constrictions.is_empty() {
+            let full = &mut self.slots_scratch;
+            full.clear();
+            let frame = formation::Frame::new(lp.pos(), team.phi);
+            full.extend(team.slot_offsets.iter().map(|&u| frame.slot(f.a, u)));
+            team.constrictions.retain(|c| {
+                !(sizing::passed(c, seen[team.leader].pos(), clear)
+                    && team.followers.iter().all(|&i| sizing::passed(c, seen[i].pos(), clear))
+                    && full.iter().all(|&q| sizing::passed(c, q, clear)))
+            });
+        }
         let need = team.constrictions.iter().map(|c| c.a_req).fold(f.a, f64::min);
         let narrowest = team.constrictions.iter().map(|c| c.width).fold(f64::INFINITY, f64::min);
         let robot_width = 2.0 * (rp.radius + f.margin);
@@ -577,11 +609,11 @@ impl World {
 
         // 2. VRc, slots, switching (SPEC 3, 9).
         let col_spacing = formation::column_spacing(f, rp.radius);
-        team.vrc = formation::vrc(lp.pos(), team.phi, team.a);
-        for k in 1..=n {
-            let poly = formation::slot(lp.pos(), team.phi, team.a, k, n);
-            let col = formation::column_slot(lp.pos(), team.phi, col_spacing, k);
-            team.slots[k - 1] = poly.lerp(col, team.column_blend);
+        let frame = formation::Frame::new(lp.pos(), team.phi);
+        team.vrc = frame.vrc(team.a);
+        for (k, slot) in (1..=n).zip(&mut team.slots) {
+            let poly = frame.slot(team.a, team.slot_offsets[k - 1]);
+            *slot = poly.lerp(frame.column_slot(col_spacing, k), team.column_blend);
         }
         let followers = &mut self.followers_scratch;
         followers.clear();
@@ -655,6 +687,7 @@ impl World {
         let rp = &s.robot;
         let me = self.seen[i];
         let p = me.pos();
+        let h = me.heading();
         let (team_idx, role) = (self.robots[i].team, self.robots[i].role);
         let target = self.robots[i].target;
         if role != Role::Leader {
@@ -667,6 +700,8 @@ impl World {
         let reach = 2.0 * rp.radius + pf.d0;
         let positions = &self.positions;
         let robots = &self.robots;
+        let near = &mut self.near_scratch;
+        near.clear();
         self.grid.for_each_near(p, reach, |j| {
             if j == i {
                 return;
@@ -677,18 +712,25 @@ impl World {
             }
             let rho = p.distance(positions[j]) - 2.0 * rp.radius;
             if rho < pf.d0 {
-                f_rep += potential::repulsive(rho, potential::away_from(p, positions[j]), pf.k_r, pf.d0, pf.rho_min);
+                let away = potential::away_from(p, positions[j]);
+                f_rep += potential::repulsive(rho, away, pf.k_r, pf.d0, pf.rho_min);
+                near.push((rho, (positions[j] - p).try_normalize().unwrap_or(h)));
             }
         });
-        self.obstacles.for_each_within(p, pf.d0 + rp.radius, |_, cl| {
-            let rho = cl.signed_distance - rp.radius;
-            let mut away = potential::away_from(p, cl.point);
-            if cl.signed_distance < 0.0 {
-                away = -away;
-            }
-            f_rep += potential::repulsive(rho, away, pf.k_r, pf.d0, pf.rho_min);
-        });
-        let (fwd, back) = self.governor(i, me, f_rep);
+        let range = pf.d0 + rp.radius;
+        if self.obstacles.any_within(&mut self.robots[i].probe_seen, p, range) {
+            self.obstacles.for_each_within(p, range, |_, cl| {
+                let rho = cl.signed_distance - rp.radius;
+                let mut away = potential::away_from(p, cl.point);
+                if cl.signed_distance < 0.0 {
+                    away = -away;
+                }
+                f_rep += potential::repulsive(rho, away, pf.k_r, pf.d0, pf.rho_min);
+                let toward = (cl.point - p).try_normalize().unwrap_or(h);
+                near.push((rho, if cl.signed_distance < 0.0 { -toward } else { toward }));
+            });
+        }
+        let (fwd, back) = governor(&self.scenario, h, f_rep, near);
         // Local minima: far from the target yet not moving for `stuck_time` -> slide sideways along the
         // repulsion's tangent (a fixed side per episode, alternating between episodes) for `stuck_time`.
         let robot = &mut self.robots[i];
@@ -769,7 +811,7 @@ impl World {
         } else {
             motion_heading
         };
-        let err = control::tracking_error(me, waypoint, theta_w);
+        let err = control::tracking_error_along(me, h, waypoint, theta_w);
         let (v_raw, om_raw) = control::kanayama(err, v_w, omega_w, c.k1, c.k2, c.k3);
         let (pv, pom) = robot.command;
         // Speed governor: nothing ahead closer than d0 is approached faster than its clearance allows,
@@ -791,45 +833,6 @@ impl World {
             robot.kinematic.adapt(err, v_f, om_f, c, dt);
         }
         robot.wheel_command = robot.kinematic.wheel_commands(v_f, om_f);
-    }
-
-    /// Fractions of the speed limit robot `i` may drive at (forwards, backwards): for every obstacle or
-    /// robot closer than d0 whose direction makes an angle beta with the direction of travel, at most
-    /// `(rho - GOVERNOR_STOP) / ((d0 - GOVERNOR_STOP) cos beta)`; objects beside or behind it do not limit.
-    fn governor(&self, i: usize, me: Pose, f_rep: DVec2) -> (f64, f64) {
-        if f_rep == DVec2::ZERO {
-            return (1.0, 1.0);
-        }
-        let s = &self.scenario;
-        let d0 = s.potential.d0;
-        let radius = s.robot.radius;
-        let p = me.pos();
-        let h = me.heading();
-        let (mut fwd, mut back): (f64, f64) = (1.0, 1.0);
-        let mut limit = |rho: f64, toward: DVec2| {
-            let cos_b = h.dot(toward);
-            let cap = ((rho - GOVERNOR_STOP) / ((d0 - GOVERNOR_STOP) * cos_b.abs().max(1e-6))).clamp(0.0, 1.0);
-            if cos_b > 0.0 {
-                fwd = fwd.min(cap);
-            } else {
-                back = back.min(cap);
-            }
-        };
-        self.obstacles.for_each_within(p, d0 + radius, |_, cl| {
-            let toward = (cl.point - p).try_normalize().unwrap_or(h);
-            let toward = if cl.signed_distance < 0.0 { -toward } else { toward };
-            limit(cl.signed_distance - radius, toward);
-        });
-        let team = self.robots[i].team;
-        let leader = self.robots[i].role == Role::Leader;
-        self.grid.for_each_near(p, 2.0 * radius + d0, |j| {
-            if j == i || (leader && self.robots[j].team == team) {
-                return;
-            }
-            let q = self.positions[j];
-            limit(p.distance(q) - 2.0 * radius, (q - p).try_normalize().unwrap_or(h));
-        });
-        (fwd, back)
     }
 
     fn move_robot(&mut self, i: usize, dt: f64) {
@@ -912,8 +915,16 @@ impl World {
         self.contacts_scratch = std::mem::replace(&mut st.contacts_rr, contacts);
         let mut ob_contacts = std::mem::take(&mut self.contacts_ro_scratch);
         ob_contacts.clear();
+        // Only a robot that may be closer than the closest approach so far (or touching) needs the query.
+        let need = radius + st.min_clearance.max(0.0);
         for (i, p) in self.positions.iter().enumerate() {
-            if let Some((oi, d)) = self.obstacles.nearest(*p) {
+            let probe = &mut self.robots[i].probe_true;
+            if probe.bound(*p) >= need {
+                continue;
+            }
+            let nearest = self.obstacles.nearest(*p);
+            probe.set(*p, nearest.map_or(f64::INFINITY, |(_, d)| d));
+            if let Some((oi, d)) = nearest {
                 let clearance = d - radius;
                 st.min_clearance = st.min_clearance.min(clearance);
                 if clearance < 0.0 {
@@ -937,12 +948,12 @@ impl World {
         let mut worst: f64 = 0.0;
         for team in &self.teams {
             let lp = self.robots[team.leader].pose;
-            let n = team.followers.len();
+            let frame = formation::Frame::new(lp.pos(), lp.theta);
             st.a_min_reached = st.a_min_reached.min(team.a);
             for &ri in &team.followers {
                 let k = self.robots[ri].slot;
-                let poly = formation::slot(lp.pos(), lp.theta, team.a, k, n);
-                let col = formation::column_slot(lp.pos(), lp.theta, spacing, k);
+                let poly = frame.slot(team.a, team.slot_offsets[k - 1]);
+                let col = frame.column_slot(spacing, k);
                 let e = self.robots[ri].pose.pos().distance(poly.lerp(col, team.column_blend));
                 self.robots[ri].slot_error = e;
                 all_formed &= e < self.scenario.formation.formed_tolerance;
@@ -999,4 +1010,26 @@ impl World {
             None
         }
     }
+}
+
+/// Fractions of the speed limit a robot heading along `h` may drive at (forwards, backwards): for every obstacle or
+/// robot closer than d0 (`near`: clearance rho and unit direction towards it, as the potential field
+/// found them) whose direction makes an angle beta with the direction of travel, at most
+/// `(rho - GOVERNOR_STOP) / ((d0 - GOVERNOR_STOP) cos beta)`; objects beside or behind it do not limit.
+fn governor(s: &Scenario, h: DVec2, f_rep: DVec2, near: &[(f64, DVec2)]) -> (f64, f64) {
+    if f_rep == DVec2::ZERO {
+        return (1.0, 1.0);
+    }
+    let d0 = s.potential.d0;
+    let (mut fwd, mut back): (f64, f64) = (1.0, 1.0);
+    for &(rho, toward) in near {
+        let cos_b = h.dot(toward);
+        let cap = ((rho - GOVERNOR_STOP) / ((d0 - GOVERNOR_STOP) * cos_b.abs().max(1e-6))).clamp(0.0, 1.0);
+        if cos_b > 0.0 {
+            fwd = fwd.min(cap);
+        } else {
+            back = back.min(cap);
+        }
+    }
+    (fwd, back)
 }

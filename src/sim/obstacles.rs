@@ -141,6 +141,37 @@ impl ObstacleShape {
     }
 }
 
+/// An exact distance to the nearest obstacle remembered where it was measured. The signed distance to a
+/// union of obstacles changes by at most the distance moved (it is 1-Lipschitz), so the probe gives a
+/// lower bound nearby for free and a query is needed only where that bound is too low to decide.
+#[derive(Clone, Copy, Debug)]
+pub struct DistanceProbe {
+    at: DVec2,
+    distance: f64,
+}
+
+impl Default for DistanceProbe {
+    /// A probe that bounds nothing (the first query measures).
+    fn default() -> Self {
+        Self {
+            at: DVec2::ZERO,
+            distance: f64::NEG_INFINITY,
+        }
+    }
+}
+
+impl DistanceProbe {
+    /// A lower bound on the signed distance from `p` to the nearest obstacle.
+    pub fn bound(&self, p: DVec2) -> f64 {
+        self.distance - p.distance(self.at)
+    }
+
+    /// Remembers `distance` (the exact nearest signed distance, infinite with no obstacles) at `p`.
+    pub fn set(&mut self, p: DVec2, distance: f64) {
+        *self = Self { at: p, distance };
+    }
+}
+
 /// All obstacles of a map.
 #[derive(Clone, Default)]
 pub struct ObstacleSet {
@@ -169,6 +200,17 @@ impl ObstacleSet {
             }
         }
         best
+    }
+
+    /// Whether any obstacle's boundary is within `range` of `p` (or `p` is inside one), answered from
+    /// `probe` when its bound decides it and measured (moving the probe to `p`) otherwise.
+    pub fn any_within(&self, probe: &mut DistanceProbe, p: DVec2, range: f64) -> bool {
+        if probe.bound(p) > range {
+            return false;
+        }
+        let d = self.nearest(p).map_or(f64::INFINITY, |(_, d)| d);
+        probe.set(p, d);
+        d <= range
     }
 
     /// Calls `f(index, closest)` for every obstacle whose boundary is within `range` of `p`.

@@ -1,8 +1,10 @@
 //! Variable formation size (SPEC 4, Figure 4, conditions 1-5): what `a` a gap allows.
 //!
-//! The leader senses obstacles whose boundary is within its detection radius `d_r`. At stations every
-//! `station_spacing` along its path, from its projection on the path out to `safe_range` ahead (the
-//! path, not the heading: the leader is about to turn where the path turns), it casts rays to the left
+//! The leader senses obstacles whose boundary is within its detection radius `d_r`. At stations at the
+//! multiples of `station_spacing` of arc length along its path, from the last one at or behind its
+//! projection on the path out to `safe_range` ahead (the path, not the heading: the leader is about to
+//! turn where the path turns; fixed stations on a static map are measured once, see [`StationView`],
+//! and only the sensed obstacles' hits are used), it casts rays to the left
 //! and right of the path's direction (parry ray casts) and measures the lateral free distances `l`
 //! and `r`. With the formation
 //! reaching `a e_l` to the left and `a e_r` to the right of the leader's line (`e = sqrt(3)/2` each for
@@ -32,10 +34,8 @@ pub struct Constriction {
 
 /// What the sizing needs to know of the formation.
 #[derive(Clone, Copy, Debug)]
-pub struct SizingInput<'a> {
+pub struct SizingInput {
     pub leader: DVec2,
-    /// Measuring stations ahead: (point, unit direction of travel there).
-    pub stations: &'a [(DVec2, DVec2)],
     pub a_nominal: f64,
     /// Lateral extents per metre of `a` (left, right), from `formation::lateral_extent`.
     pub extent: (f64, f64),
@@ -46,46 +46,99 @@ pub struct SizingInput<'a> {
     pub station_spacing: f64,
 }
 
-/// Measures the corridor ahead and appends new constrictions to `out` (merging with nearby ones).
-pub fn sense(obstacles: &ObstacleSet, inp: &SizingInput, sensed: &mut Vec<usize>, out: &mut Vec<Constriction>) {
+impl SizingInput {
+    /// How far each side's ray needs to look (left, right), m: beyond this a side does not constrain.
+    pub fn caps(&self) -> (f64, f64) {
+        let need = self.radius + self.margin;
+        (
+            self.a_nominal * self.extent.0 + need,
+            self.a_nominal * self.extent.1 + need,
+        )
+    }
+}
+
+/// One obstacle as seen from a station: whether it holds the station, and its distance along each ray.
+#[derive(Clone, Copy, Debug, PartialEq)]
+struct StationHit {
+    obstacle: u32,
+    inside: bool,
+    /// Distance to the boundary along the left / right ray (infinite when not hit within the cap), m.
+    left: f64,
+    right: f64,
+}
+
+/// What one measuring station sees of *every* obstacle. The map is static, so a station on the path is
+/// measured once and its view reused at every step (`sense` keeps only the obstacles the leader senses).
+#[derive(Clone, Debug, PartialEq)]
+pub struct StationView {
+    pub point: DVec2,
+    /// Unit direction of travel at the station.
+    pub dir: DVec2,
+    hits: Vec<StationHit>,
+}
+
+impl StationView {
+    /// Casts the station's rays (`caps` from [`SizingInput::caps`]) against every obstacle.
+    pub fn measure(obstacles: &ObstacleSet, point: DVec2, dir: DVec2, caps: (f64, f64)) -> Self {
+        let left_dir = dir.perp();
+        let hits = obstacles
+            .shapes
+            .iter()
+            .enumerate()
+            .filter_map(|(i, shape)| {
+                let hit = StationHit {
+                    obstacle: i as u32,
+                    inside: shape.contains(point),
+                    left: shape.ray(point, left_dir, caps.0).unwrap_or(f64::INFINITY),
+                    right: shape.ray(point, -left_dir, caps.1).unwrap_or(f64::INFINITY),
+                };
+                (hit.inside || hit.left.is_finite() || hit.right.is_finite()).then_some(hit)
+            })
+            .collect();
+        Self { point, dir, hits }
+    }
+}
+
+/// Measures the corridor at `views` (the stations ahead) against the obstacles the leader senses and
+/// appends new constrictions to `out` (merging with nearby ones). `sensed` receives the sensed indices.
+pub fn sense(
+    obstacles: &ObstacleSet,
+    inp: &SizingInput,
+    views: &[StationView],
+    sensed: &mut Vec<usize>,
+    out: &mut Vec<Constriction>,
+) {
     sensed.clear();
     obstacles.for_each_within(inp.leader, inp.detection_radius, |i, _| sensed.push(i));
     if sensed.is_empty() {
         return;
     }
-    let cap_l = inp.a_nominal * inp.extent.0 + inp.radius + inp.margin;
-    let cap_r = inp.a_nominal * inp.extent.1 + inp.radius + inp.margin;
-    for &(q, heading) in inp.stations {
-        let left_dir = heading.perp();
-        if sensed.iter().any(|&i| obstacles.shapes[i].contains(q)) {
+    let need = inp.radius + inp.margin;
+    let side = |free: f64, e: f64| {
+        if free.is_finite() && e > 1e-9 {
+            (free - need) / e
+        } else {
+            f64::INFINITY
+        }
+    };
+    for view in views {
+        let (mut inside, mut l, mut r) = (false, f64::INFINITY, f64::INFINITY);
+        for h in view.hits.iter().filter(|h| sensed.contains(&(h.obstacle as usize))) {
+            inside |= h.inside;
+            l = l.min(h.left);
+            r = r.min(h.right);
+        }
+        if inside || (l.is_infinite() && r.is_infinite()) {
             continue;
         }
-        let cast = |dir: DVec2, cap: f64| {
-            sensed
-                .iter()
-                .filter_map(|&i| obstacles.shapes[i].ray(q, dir, cap))
-                .fold(f64::INFINITY, f64::min)
-        };
-        let l = cast(left_dir, cap_l);
-        let r = cast(-left_dir, cap_r);
-        if l.is_infinite() && r.is_infinite() {
-            continue;
-        }
-        let need = inp.radius + inp.margin;
-        let side = |free: f64, e: f64| {
-            if free.is_finite() && e > 1e-9 {
-                (free - need) / e
-            } else {
-                f64::INFINITY
-            }
-        };
         let a_req = side(l, inp.extent.0).min(side(r, inp.extent.1));
         if a_req >= inp.a_nominal {
             continue;
         }
+        let q = view.point;
         let c = Constriction {
             point: q,
-            heading,
+            heading: view.dir,
             a_req,
             width: l + r,
         };
@@ -123,16 +176,9 @@ mod tests {
         ])
     }
 
-    fn stations(leader: DVec2) -> Vec<(DVec2, DVec2)> {
-        (0..=10)
-            .map(|k| (leader + DVec2::X * (k as f64 * 0.1), DVec2::X))
-            .collect()
-    }
-
-    fn input(leader: DVec2, stations: &[(DVec2, DVec2)]) -> SizingInput<'_> {
+    fn input(leader: DVec2) -> SizingInput {
         SizingInput {
             leader,
-            stations,
             a_nominal: 1.0,
             extent: lateral_extent(2),
             radius: 0.175,
@@ -142,38 +188,32 @@ mod tests {
         }
     }
 
+    /// Senses from `leader` with stations every 0.1 m up to 1 m ahead along +x.
+    fn sense_from(obstacles: &ObstacleSet, leader: DVec2) -> Vec<Constriction> {
+        let inp = input(leader);
+        let views: Vec<StationView> = (0..=10)
+            .map(|k| StationView::measure(obstacles, leader + DVec2::X * (k as f64 * 0.1), DVec2::X, inp.caps()))
+            .collect();
+        let mut out = Vec::new();
+        sense(obstacles, &inp, &views, &mut Vec::new(), &mut out);
+        out
+    }
+
     #[test]
     fn a_gap_asks_for_the_size_that_fits_it() {
         // The experiment's gap: 0.55 sqrt(3) + 2 (0.175 + 0.05) = 1.4026 m.
         let obstacles = gap(1.4026);
-        let mut out = Vec::new();
-        let st = stations(DVec2::new(-1.5, 0.0));
-        sense(
-            &obstacles,
-            &input(DVec2::new(-1.5, 0.0), &st),
-            &mut Vec::new(),
-            &mut out,
-        );
+        let out = sense_from(&obstacles, DVec2::new(-1.5, 0.0));
         let a = out.iter().map(|c| c.a_req).fold(f64::INFINITY, f64::min);
         assert!((a - 0.55).abs() < 1e-4, "a_req {a}");
         assert!(out.iter().all(|c| (c.width - 1.4026).abs() < 1e-4));
         // Nothing sensed from far away.
-        let mut far = Vec::new();
-        let st = stations(DVec2::new(-5.0, 0.0));
-        sense(
-            &obstacles,
-            &input(DVec2::new(-5.0, 0.0), &st),
-            &mut Vec::new(),
-            &mut far,
-        );
-        assert!(far.is_empty());
+        assert!(sense_from(&obstacles, DVec2::new(-5.0, 0.0)).is_empty());
     }
 
     #[test]
     fn a_wide_gap_does_not_constrain() {
-        let mut out = Vec::new();
-        let st = stations(DVec2::new(-1.5, 0.0));
-        sense(&gap(3.0), &input(DVec2::new(-1.5, 0.0), &st), &mut Vec::new(), &mut out);
+        let out = sense_from(&gap(3.0), DVec2::new(-1.5, 0.0));
         assert!(out.is_empty(), "{out:?}");
     }
 
