@@ -33,6 +33,8 @@ enum Command {
     Render(cli::render::RenderArgs),
     /// List the built-in scenarios.
     Scenarios,
+    /// Measure simulation steps/s (paper-fig11, 10 to 10000 robots) and offscreen frames/s.
+    Bench(cli::bench::BenchArgs),
 }
 
 fn main() -> ExitCode {
@@ -51,6 +53,7 @@ fn main() -> ExitCode {
         #[cfg(feature = "gpu")]
         Some(Command::Render(args)) => cli::render::run(&args),
         Some(Command::Scenarios) => cli::scenarios(),
+        Some(Command::Bench(args)) => cli::bench::run(&args),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

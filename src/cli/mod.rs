@@ -2,6 +2,7 @@
 
 #[cfg(feature = "app")]
 pub mod app;
+pub mod bench;
 #[cfg(feature = "gpu")]
 pub mod render;
 pub mod run;

@@ -219,6 +219,7 @@ pub struct Stats {
 }
 
 /// The whole simulation state.
+#[derive(Clone)]
 pub struct World {
     pub scenario: Scenario,
     pub robots: Vec<Robot>,

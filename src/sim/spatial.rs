@@ -1,17 +1,43 @@
-//! A uniform hash grid over robot positions, so neighbour queries cost O(neighbours), not O(robots).
+//! A uniform grid over robot positions, so neighbour queries cost O(neighbours), not O(robots).
 
 use glam::DVec2;
 
 /// Below this many points a query visits every point instead of the cells around it.
 pub const SCAN_ALL_BELOW: usize = 24;
 
-/// Buckets of point indices keyed by cell; rebuilt every step (cheap: one pass, no allocation after the
-/// first few steps).
+/// How many cells per point the dense layout may allocate.
+pub const DENSE_CELLS_PER_POINT: usize = 8;
+
+/// Points bucketed by square cells, rebuilt every step (one pass plus a counting sort, no allocation once
+/// warm). Cells are kept densely (row-major over the points' bounding box, so a query reads one slice
+/// per row of cells) unless the points are so spread out that the box would hold more than
+/// [`DENSE_CELLS_PER_POINT`] cells per point; then as (cell key, index) pairs sorted by key and found by
+/// binary search. Fewer than [`SCAN_ALL_BELOW`] points are simply all visited.
 #[derive(Clone, Debug, Default)]
 pub struct Grid {
     cell: f64,
-    /// (cell key, point index), sorted by key.
+    layout: Layout,
+    /// Dense: point indices grouped by cell. Scan: every index. Sparse: unused.
+    items: Vec<u32>,
+    /// Dense: `items[starts[c]..starts[c + 1]]` are cell `c`'s points.
+    starts: Vec<u32>,
+    /// Sparse: (cell key, point index) sorted by key.
     entries: Vec<(u64, u32)>,
+    /// Each point's cell, kept between the passes of a rebuild.
+    cells: Vec<(i64, i64)>,
+    /// Dense: each cell's next free place in `items` during a rebuild.
+    cursor: Vec<u32>,
+}
+
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+enum Layout {
+    #[default]
+    Scan,
+    Dense {
+        min: (i64, i64),
+        max: (i64, i64),
+    },
+    Sparse,
 }
 
 fn key(cx: i64, cy: i64) -> u64 {
@@ -24,7 +50,7 @@ impl Grid {
     pub fn new(cell: f64) -> Self {
         Self {
             cell: cell.max(1e-3),
-            entries: Vec::new(),
+            ..Self::default()
         }
     }
 
@@ -43,40 +69,87 @@ impl Grid {
 
     /// Replaces the grid's content with `points`.
     pub fn rebuild(&mut self, points: &[DVec2]) {
+        self.items.clear();
         self.entries.clear();
         if points.len() < SCAN_ALL_BELOW {
-            // Scanned whole by `for_each_near`: no cells needed.
-            self.entries.extend((0..points.len() as u32).map(|i| (0, i)));
+            self.layout = Layout::Scan;
+            self.items.extend(0..points.len() as u32);
             return;
         }
-        for (i, p) in points.iter().enumerate() {
-            let (cx, cy) = self.coords(*p);
-            self.entries.push((key(cx, cy), i as u32));
+        self.cells.clear();
+        let mut min = (i64::MAX, i64::MAX);
+        let mut max = (i64::MIN, i64::MIN);
+        for p in points {
+            let c = self.coords(*p);
+            min = (min.0.min(c.0), min.1.min(c.1));
+            max = (max.0.max(c.0), max.1.max(c.1));
+            self.cells.push(c);
         }
-        self.entries.sort_unstable();
+        let width = (i128::from(max.0) - i128::from(min.0) + 1) as u128;
+        let height = (i128::from(max.1) - i128::from(min.1) + 1) as u128;
+        if width * height > (DENSE_CELLS_PER_POINT * points.len()) as u128 {
+            self.layout = Layout::Sparse;
+            let cells = &self.cells;
+            self.entries
+                .extend(cells.iter().enumerate().map(|(i, c)| (key(c.0, c.1), i as u32)));
+            self.entries.sort_unstable();
+            return;
+        }
+        let nx = width as usize;
+        let count = nx * height as usize;
+        self.layout = Layout::Dense { min, max };
+        let index = |c: (i64, i64)| (c.1 - min.1) as usize * nx + (c.0 - min.0) as usize;
+        self.starts.clear();
+        self.starts.resize(count + 1, 0);
+        for &c in &self.cells {
+            self.starts[index(c) + 1] += 1;
+        }
+        for i in 0..count {
+            self.starts[i + 1] += self.starts[i];
+        }
+        // Counting sort, filling each cell in index order.
+        self.items.resize(points.len(), 0);
+        self.cursor.clear();
+        self.cursor.extend_from_slice(&self.starts[..count]);
+        for (i, &c) in self.cells.iter().enumerate() {
+            let cursor = &mut self.cursor[index(c)];
+            self.items[*cursor as usize] = i as u32;
+            *cursor += 1;
+        }
     }
 
     /// Calls `f(index)` for every point in a cell touching the disc of `radius` around `p` (a superset of
-    /// the points within `radius`; the caller checks the exact distance). A grid of at most
+    /// the points within `radius`; the caller checks the exact distance). A grid of fewer than
     /// [`SCAN_ALL_BELOW`] points calls `f` for all of them: cheaper than visiting the cells.
     pub fn for_each_near(&self, p: DVec2, radius: f64, mut f: impl FnMut(usize)) {
-        if self.entries.len() < SCAN_ALL_BELOW {
-            for e in &self.entries {
-                f(e.1 as usize);
+        match self.layout {
+            Layout::Scan => self.items.iter().for_each(|&i| f(i as usize)),
+            Layout::Dense { min, max } => {
+                let (x0, y0) = self.coords(p - DVec2::splat(radius));
+                let (x1, y1) = self.coords(p + DVec2::splat(radius));
+                let (x0, x1) = (x0.max(min.0), x1.min(max.0));
+                if x0 > x1 {
+                    return;
+                }
+                let nx = (max.0 - min.0 + 1) as usize;
+                for cy in y0.max(min.1)..=y1.min(max.1) {
+                    let row = (cy - min.1) as usize * nx;
+                    let from = self.starts[row + (x0 - min.0) as usize] as usize;
+                    let to = self.starts[row + (x1 - min.0) as usize + 1] as usize;
+                    self.items[from..to].iter().for_each(|&i| f(i as usize));
+                }
             }
-            return;
-        }
-        let (x0, y0) = self.coords(p - DVec2::splat(radius));
-        let (x1, y1) = self.coords(p + DVec2::splat(radius));
-        for cx in x0..=x1 {
-            for cy in y0..=y1 {
-                let k = key(cx, cy);
-                let start = self.entries.partition_point(|e| e.0 < k);
-                for e in &self.entries[start..] {
-                    if e.0 != k {
-                        break;
+            Layout::Sparse => {
+                let (x0, y0) = self.coords(p - DVec2::splat(radius));
+                let (x1, y1) = self.coords(p + DVec2::splat(radius));
+                for cx in x0..=x1 {
+                    for cy in y0..=y1 {
+                        let k = key(cx, cy);
+                        let start = self.entries.partition_point(|e| e.0 < k);
+                        for e in self.entries[start..].iter().take_while(|e| e.0 == k) {
+                            f(e.1 as usize);
+                        }
                     }
-                    f(e.1 as usize);
                 }
             }
         }
@@ -88,25 +161,43 @@ mod tests {
     use super::*;
 
     #[test]
-    fn finds_all_points_within_radius() {
+    fn finds_all_points_within_radius_in_every_layout() {
         let pts: Vec<DVec2> = (0..200)
             .map(|i| DVec2::new((i % 20) as f64 * 0.37 - 3.0, (i / 20) as f64 * 0.41 - 2.0))
             .collect();
-        // Both paths: cells (200 points) and the scan of a small grid (its first few points).
-        for pts in [&pts[..], &pts[..SCAN_ALL_BELOW - 1]] {
+        // Dense cells (200 points on a lattice), the scan of a small grid (its first few points), and
+        // sparse keys (the lattice plus points far away).
+        let mut spread = pts.clone();
+        spread.extend((0..40).map(|i| DVec2::new(1e4 * i as f64, -3e3 * i as f64)));
+        for (pts, layout) in [
+            (&pts[..], "dense"),
+            (&pts[..SCAN_ALL_BELOW - 1], "scan"),
+            (&spread[..], "sparse"),
+        ] {
             let mut g = Grid::new(0.5);
             g.rebuild(pts);
-            let q = DVec2::new(-2.1, -1.8);
-            let mut found = Vec::new();
-            g.for_each_near(q, 0.8, |i| {
-                if pts[i].distance(q) <= 0.8 {
-                    found.push(i);
-                }
-            });
-            found.sort_unstable();
-            let brute: Vec<usize> = (0..pts.len()).filter(|&i| pts[i].distance(q) <= 0.8).collect();
-            assert!(!brute.is_empty());
-            assert_eq!(found, brute);
+            let expected = match layout {
+                "dense" => matches!(g.layout, Layout::Dense { .. }),
+                "scan" => g.layout == Layout::Scan,
+                _ => g.layout == Layout::Sparse,
+            };
+            assert!(expected, "{layout}: {:?}", g.layout);
+            for q in [
+                DVec2::new(-2.1, -1.8),
+                DVec2::new(0.1, 0.2),
+                DVec2::new(4.0, 3.0),
+                DVec2::new(-9.0, 0.0),
+            ] {
+                let mut found = Vec::new();
+                g.for_each_near(q, 0.8, |i| {
+                    if pts[i].distance(q) <= 0.8 {
+                        found.push(i);
+                    }
+                });
+                found.sort_unstable();
+                let brute: Vec<usize> = (0..pts.len()).filter(|&i| pts[i].distance(q) <= 0.8).collect();
+                assert_eq!(found, brute, "{layout} at {q}");
+            }
         }
     }
 }
