@@ -1,4 +1,4 @@
-//! The `vrcsim` command line (DESIGN.md's contract): `run`, `scenarios`, and with the `gpu` / `app`
+//! The `vrcsim` command line (DESIGN.md's contract): `run`, `sweep`, `scenarios`, and with the `gpu` / `app`
 //! features the renderer and the window.
 //!
 //! Exit codes: 0 success, 2 bad usage or bad input (the message names the file, field and problem),
@@ -28,6 +28,8 @@ enum Command {
     App(cli::app::AppArgs),
     /// Run a scenario headless and report what happened.
     Run(cli::run::RunArgs),
+    /// Run every combination of a parameter grid and seeds on all cores; one CSV row per run.
+    Sweep(cli::sweep::SweepArgs),
     /// Render a run offscreen to PNG frames (no display needed).
     #[cfg(feature = "gpu")]
     Render(cli::render::RenderArgs),
@@ -48,6 +50,7 @@ fn main() -> ExitCode {
         #[cfg(feature = "app")]
         Some(Command::App(args)) => cli::app::run(&args),
         Some(Command::Run(args)) => cli::run::run(&args),
+        Some(Command::Sweep(args)) => cli::sweep::run(&args),
         #[cfg(feature = "gpu")]
         Some(Command::Render(args)) => cli::render::run(&args),
         Some(Command::Scenarios) => cli::scenarios(),

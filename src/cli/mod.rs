@@ -5,6 +5,7 @@ pub mod app;
 #[cfg(feature = "gpu")]
 pub mod render;
 pub mod run;
+pub mod sweep;
 
 use vrcsim::sim::scenario::{BUILTINS, Scenario, ScenarioError};
 
@@ -61,7 +62,7 @@ pub fn print_stdout(text: &str) -> CliResult {
     }
 }
 
-/// The scenario options `run` and `render` share.
+/// The scenario options `run`, `sweep` and `render` share.
 #[derive(clap::Args, Debug)]
 pub struct ScenarioArgs {
     /// A built-in scenario name (see `vrcsim scenarios`) or a path to a TOML file.
