@@ -317,10 +317,20 @@ pub fn run(args: &SweepArgs) -> CliResult {
         .map(|index| {
             let (picks, seed_offset) = decompose(&axes, args.seeds, index);
             let values: Vec<&str> = picks.iter().zip(&axes).map(|(&p, a)| a.values[p].as_str()).collect();
-            let mut sets = sc.sets.clone();
-            sets.extend(axes.iter().zip(&values).map(|(a, v)| format!("{}={v}", a.key)));
+            let point: Vec<String> = axes
+                .iter()
+                .zip(&values)
+                .map(|(a, v)| format!("{}={v}", a.key))
+                .collect();
+            let sets = [&sc.sets[..], &point[..]].concat();
             let seed = first_seed + seed_offset;
-            let scenario = super::load_scenario(&sc.scenario, &sets, Some(seed), args.duration)?;
+            let scenario =
+                super::load_scenario(&sc.scenario, &sets, Some(seed), args.duration).map_err(|e| CliError {
+                    code: e.code,
+                    error: e
+                        .error
+                        .context(format!("the sweep's run at {} seed {seed}", point.join(" "))),
+                })?;
             Ok((values, seed, scenario))
         })
         .collect::<Result<Vec<_>, CliError>>()?;
