@@ -7,8 +7,11 @@
 #[cfg(feature = "app")]
 pub mod app;
 #[cfg(feature = "gpu")]
+pub mod figures;
+#[cfg(feature = "gpu")]
 pub mod offscreen;
 #[cfg(feature = "gpu")]
 pub mod render;
+pub mod report;
 pub mod scene;
 pub mod sim;

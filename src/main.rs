@@ -1,5 +1,5 @@
 //! The `vrcsim` command line (DESIGN.md's contract): `run`, `scenarios`, and with the `gpu` / `app`
-//! features the renderer and the window.
+//! features the renderer, the figures and the window.
 //!
 //! Exit codes: 0 success, 2 bad usage or bad input (the message names the file, field and problem),
 //! 1 any other failure (the message says what and what to try).
@@ -31,6 +31,9 @@ enum Command {
     /// Render a run offscreen to PNG frames (no display needed).
     #[cfg(feature = "gpu")]
     Render(cli::render::RenderArgs),
+    /// Regenerate the paper's figures and the numbers behind them (summary.md).
+    #[cfg(feature = "gpu")]
+    Figures(cli::figures::FiguresArgs),
     /// List the built-in scenarios.
     Scenarios,
 }
@@ -50,6 +53,8 @@ fn main() -> ExitCode {
         Some(Command::Run(args)) => cli::run::run(&args),
         #[cfg(feature = "gpu")]
         Some(Command::Render(args)) => cli::render::run(&args),
+        #[cfg(feature = "gpu")]
+        Some(Command::Figures(args)) => cli::figures::run(&args),
         Some(Command::Scenarios) => cli::scenarios(),
     };
     match result {

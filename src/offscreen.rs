@@ -138,10 +138,23 @@ impl Slot {
 
     /// Renders `scene`, queues the copy into the readback buffer and asks for it to be mapped.
     fn start(&mut self, ctx: &GpuContext, renderer: &mut Renderer, scene: &Scene, camera: &Camera, index: usize) {
+        self.start_with(ctx, index, |encoder, view| {
+            renderer.draw(&ctx.device, &ctx.queue, encoder, scene, camera, view);
+        });
+    }
+
+    /// Records `draw` into this slot's texture, queues the copy into the readback buffer and asks for
+    /// it to be mapped.
+    fn start_with(
+        &mut self,
+        ctx: &GpuContext,
+        index: usize,
+        draw: impl FnOnce(&mut wgpu::CommandEncoder, &wgpu::TextureView),
+    ) {
         let mut encoder = ctx.device.create_command_encoder(&wgpu::CommandEncoderDescriptor {
             label: Some("vrcsim offscreen frame"),
         });
-        renderer.draw(&ctx.device, &ctx.queue, &mut encoder, scene, camera, &self.view);
+        draw(&mut encoder, &self.view);
         encoder.copy_texture_to_buffer(
             wgpu::TexelCopyTextureInfo {
                 texture: &self.texture,
@@ -222,6 +235,14 @@ pub struct Offscreen {
     ctx: GpuContext,
     renderer: Renderer,
     slot: Option<Slot>,
+    ui: Option<UiPainter>,
+}
+
+/// egui on its own, for whole-image UIs such as plots: the context (fonts, layout and widget memory)
+/// and the egui-wgpu renderer, made on first use.
+struct UiPainter {
+    ctx: egui::Context,
+    renderer: egui_wgpu::Renderer,
 }
 
 impl Offscreen {
@@ -236,6 +257,7 @@ impl Offscreen {
             ctx,
             renderer,
             slot: None,
+            ui: None,
         }
     }
 
@@ -251,12 +273,165 @@ impl Offscreen {
             _ => self.slot.insert(Slot::new(&self.ctx.device, camera.size_px)),
         };
         slot.start(&self.ctx, &mut self.renderer, scene, camera, 0);
+        Self::read_slot(&self.ctx, slot)
+    }
+
+    fn read_slot(ctx: &GpuContext, slot: &mut Slot) -> Result<RgbaImage, OffscreenError> {
         let mut pixels = Vec::new();
-        slot.finish_into(&self.ctx, &mut pixels)?;
-        let (w, h) = camera.size_px;
+        slot.finish_into(ctx, &mut pixels)?;
+        let (w, h) = slot.size;
         RgbaImage::from_raw(w, h, pixels)
             .ok_or_else(|| GpuError::Readback("read back fewer bytes than the frame has".to_owned()).into())
     }
+
+    /// Runs `ui` as a whole egui frame of `size_px` (1 pixel per point, light visuals) and returns the
+    /// painted image: how the figures draw egui_plot plots with no window. The frame is run
+    /// [`UI_PASSES`] times first so widgets that size themselves from the previous frame settle.
+    pub fn render_ui(
+        &mut self,
+        size_px: (u32, u32),
+        mut ui: impl FnMut(&mut egui::Ui),
+    ) -> Result<RgbaImage, OffscreenError> {
+        check_size(&self.ctx, size_px)?;
+        let device = &self.ctx.device;
+        let queue = &self.ctx.queue;
+        let painter = self.ui.get_or_insert_with(|| {
+            let ctx = egui::Context::default();
+            ctx.set_visuals(egui::Visuals::light());
+            UiPainter {
+                ctx,
+                renderer: egui_wgpu::Renderer::new(device, FORMAT, egui_wgpu::RendererOptions::PREDICTABLE),
+            }
+        });
+        let input = egui::RawInput {
+            screen_rect: Some(egui::Rect::from_min_size(
+                egui::Pos2::ZERO,
+                egui::vec2(size_px.0 as f32, size_px.1 as f32),
+            )),
+            ..egui::RawInput::default()
+        };
+        let mut to_free = Vec::new();
+        let mut output = None;
+        for _ in 0..UI_PASSES {
+            let mut out = painter.ctx.run_ui(input.clone(), &mut ui);
+            let mut textures = std::mem::take(&mut out.textures_delta);
+            for (id, deltas) in &textures.set {
+                for delta in deltas {
+                    painter.renderer.update_texture(device, queue, *id, delta);
+                }
+            }
+            to_free.extend(textures.free.drain());
+            // Every delta is applied above (or queued in `to_free`).
+            textures.clear();
+            output = Some(out);
+        }
+        let output = output.expect("UI_PASSES is at least 1");
+        let primitives = painter.ctx.tessellate(output.shapes, output.pixels_per_point);
+        let screen = egui_wgpu::ScreenDescriptor {
+            size_in_pixels: [size_px.0, size_px.1],
+            pixels_per_point: output.pixels_per_point,
+        };
+        let slot = match &mut self.slot {
+            Some(slot) if slot.size == size_px => slot,
+            _ => self.slot.insert(Slot::new(device, size_px)),
+        };
+        let fill = egui::Visuals::light().panel_fill.to_normalized_gamma_f32();
+        let clear = wgpu::Color {
+            r: f64::from(fill[0]),
+            g: f64::from(fill[1]),
+            b: f64::from(fill[2]),
+            a: 1.0,
+        };
+        let renderer = &mut painter.renderer;
+        slot.start_with(&self.ctx, 0, |encoder, view| {
+            // Paint callbacks are never used, so there are no extra command buffers to submit.
+            let _no_callbacks = renderer.update_buffers(device, queue, encoder, &primitives, &screen);
+            let mut pass = crate::render::begin_clear_pass(encoder, view, clear, "vrcsim offscreen ui");
+            renderer.render(&mut pass, &primitives, &screen);
+        });
+        let image = Self::read_slot(&self.ctx, slot);
+        for id in to_free {
+            painter.renderer.free_texture(&id);
+        }
+        image
+    }
+}
+
+/// How many times [`Offscreen::render_ui`] runs a frame before painting the last one.
+pub const UI_PASSES: usize = 2;
+
+/// Writes `image` to `path` as a PNG, atomically: a temporary file beside it, then a rename.
+pub fn write_png_atomic(path: &Path, image: &RgbaImage) -> Result<(), OffscreenError> {
+    write_atomic(path, |out| {
+        PngEncoder::new_with_quality(out, CompressionType::Best, FilterType::Adaptive)
+            .write_image(
+                image.as_raw(),
+                image.width(),
+                image.height(),
+                image::ExtendedColorType::Rgba8,
+            )
+            .map_err(|source| OffscreenError::Encode {
+                path: path.to_owned(),
+                source,
+            })
+    })
+}
+
+/// Writes `text` to `path` atomically (a temporary file beside it, then a rename).
+pub fn write_text_atomic(path: &Path, text: &str) -> Result<(), OffscreenError> {
+    write_atomic(path, |out| {
+        out.write_all(text.as_bytes()).map_err(|source| OffscreenError::Write {
+            path: path.to_owned(),
+            source,
+        })
+    })
+}
+
+/// Writes `frames` (all the same size) to `path` as an animated GIF that loops forever, one frame
+/// every `delay_ms`, atomically (a temporary file, then a rename).
+pub fn write_gif_atomic(path: &Path, frames: Vec<RgbaImage>, delay_ms: u32) -> Result<(), OffscreenError> {
+    use image::codecs::gif::{GifEncoder, Repeat};
+    write_atomic(path, |out| {
+        let encode = |source| OffscreenError::Encode {
+            path: path.to_owned(),
+            source,
+        };
+        // Speed 10 of 1..=30: a good palette at a few frames a second of encoding.
+        let mut encoder = GifEncoder::new_with_speed(out, 10);
+        encoder.set_repeat(Repeat::Infinite).map_err(encode)?;
+        let delay = image::Delay::from_numer_denom_ms(delay_ms, 1);
+        encoder
+            .encode_frames(frames.into_iter().map(|f| image::Frame::from_parts(f, 0, 0, delay)))
+            .map_err(encode)
+    })
+}
+
+/// Runs `write` on a buffered temporary file beside `path`, then renames it into place; on any
+/// failure the temporary file is removed and `path` is left as it was.
+fn write_atomic(
+    path: &Path,
+    write: impl FnOnce(&mut std::io::BufWriter<std::fs::File>) -> Result<(), OffscreenError>,
+) -> Result<(), OffscreenError> {
+    let name = path
+        .file_name()
+        .map_or_else(|| "out".into(), |n| n.to_string_lossy().into_owned());
+    let tmp = path.with_file_name(format!(".{name}.tmp"));
+    let io = |p: &Path| {
+        let p = p.to_owned();
+        move |source| OffscreenError::Write { path: p, source }
+    };
+    let result = (|| {
+        let file = std::fs::File::create(&tmp).map_err(io(&tmp))?;
+        let mut out = std::io::BufWriter::with_capacity(1 << 18, file);
+        write(&mut out)?;
+        out.flush().map_err(io(&tmp))?;
+        drop(out);
+        std::fs::rename(&tmp, path).map_err(io(path))
+    })();
+    if result.is_err() {
+        let _ = std::fs::remove_file(&tmp);
+    }
+    result
 }
 
 /// Makes sure `dir` can take frames: creates it if missing; an existing non-directory or an
@@ -468,33 +643,13 @@ fn encoder_loop(
 
 /// Encodes one frame to a temporary file beside its final name, then renames it into place.
 fn write_png(dir: &Path, job: &Job) -> Result<(), OffscreenError> {
-    let name = frame_file_name(job.index);
-    let path = dir.join(&name);
-    let tmp = dir.join(format!(".{name}.tmp"));
-    let result = (|| {
-        let file = std::fs::File::create(&tmp).map_err(|source| OffscreenError::Write {
-            path: tmp.clone(),
-            source,
-        })?;
-        let mut out = std::io::BufWriter::with_capacity(1 << 18, file);
-        PngEncoder::new_with_quality(&mut out, CompressionType::Fast, FilterType::Up)
+    let path = dir.join(frame_file_name(job.index));
+    write_atomic(&path, |out| {
+        PngEncoder::new_with_quality(out, CompressionType::Fast, FilterType::Up)
             .write_image(&job.pixels, job.size.0, job.size.1, image::ExtendedColorType::Rgba8)
             .map_err(|source| OffscreenError::Encode {
                 path: path.clone(),
                 source,
-            })?;
-        out.flush().map_err(|source| OffscreenError::Write {
-            path: tmp.clone(),
-            source,
-        })?;
-        drop(out);
-        std::fs::rename(&tmp, &path).map_err(|source| OffscreenError::Write {
-            path: path.clone(),
-            source,
-        })
-    })();
-    if result.is_err() {
-        let _ = std::fs::remove_file(&tmp);
-    }
-    result
+            })
+    })
 }

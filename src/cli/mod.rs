@@ -3,6 +3,8 @@
 #[cfg(feature = "app")]
 pub mod app;
 #[cfg(feature = "gpu")]
+pub mod figures;
+#[cfg(feature = "gpu")]
 pub mod render;
 pub mod run;
 

@@ -51,7 +51,7 @@ pub fn parse_size(s: &str) -> Result<(u32, u32), String> {
     Ok((parse(w)?, parse(h)?))
 }
 
-fn offscreen_error(e: OffscreenError) -> CliError {
+pub fn offscreen_error(e: OffscreenError) -> CliError {
     match e {
         OffscreenError::NotADirectory(..) | OffscreenError::CreateDir { .. } | OffscreenError::NotWritable { .. } => {
             CliError::input(anyhow::Error::new(e).context("--out"))
