@@ -1,9 +1,10 @@
-//! `vrcsim render`: offscreen PNG frames of a run, no display needed.
+//! `vrcsim render`: offscreen PNG frames of a run, or one animated GIF (`--gif FILE`), no display
+//! needed.
 
 use super::{CliError, CliResult};
 use clap::Args;
-use std::path::PathBuf;
-use vrcsim::offscreen::{FrameWriter, OffscreenError};
+use std::path::{Path, PathBuf};
+use vrcsim::offscreen::{FrameWriter, Offscreen, OffscreenError};
 use vrcsim::render::Camera;
 use vrcsim::scene::{self, ViewOptions};
 use vrcsim::sim::World;
@@ -13,8 +14,15 @@ pub struct RenderArgs {
     #[command(flatten)]
     pub scenario: super::ScenarioArgs,
     /// Output folder for frame_00000.png, ... (created if missing).
-    #[arg(long, value_name = "DIR")]
-    pub out: PathBuf,
+    #[arg(long, value_name = "DIR", required_unless_present = "gif", conflicts_with = "gif")]
+    pub out: Option<PathBuf>,
+    /// Write the frames as one looping animated GIF to FILE instead (written atomically).
+    #[arg(long, value_name = "FILE")]
+    pub gif: Option<PathBuf>,
+    /// Frames per second the GIF plays at (with --gif).
+    #[arg(long, value_name = "FPS", default_value_t = 10, requires = "gif",
+          value_parser = clap::value_parser!(u32).range(1..=100))]
+    pub fps: u32,
     /// Frame size in pixels.
     #[arg(long, value_name = "WxH", default_value = "800x600", value_parser = parse_size)]
     pub size: (u32, u32),
@@ -63,19 +71,58 @@ pub fn offscreen_error(e: OffscreenError) -> CliError {
 pub fn run(args: &RenderArgs) -> CliResult {
     let scenario = args.scenario.load(args.duration)?;
     let world = World::new(scenario)?;
+    if let Some(gif) = &args.gif {
+        check_gif_target(gif)?;
+        return render_frames(args, world, Output::Gif(gif, Vec::new()));
+    }
+    let out = args.out.as_ref().expect("clap requires --out without --gif");
     // The output folder is checked before the GPU is touched or a step is taken; one this run created
     // is removed again if the run fails before writing a frame (no GPU adapter, say).
-    let created = !args.out.exists();
-    vrcsim::offscreen::prepare_output_dir(&args.out).map_err(offscreen_error)?;
-    let result = render_frames(args, world);
+    let created = !out.exists();
+    vrcsim::offscreen::prepare_output_dir(out).map_err(offscreen_error)?;
+    let writer = FrameWriter::create(out, args.size).map_err(offscreen_error);
+    let result = writer.and_then(|w| render_frames(args, world, Output::Frames(w)));
     if result.is_err() && created {
-        let _ = std::fs::remove_dir(&args.out);
+        let _ = std::fs::remove_dir(out);
     }
     result
 }
 
-fn render_frames(args: &RenderArgs, mut world: World) -> CliResult {
-    let mut writer = FrameWriter::create(&args.out, args.size).map_err(offscreen_error)?;
+/// Checks before any work that the GIF can be written: its folder exists and is writable, and the
+/// path is not a folder (exit code 2 otherwise).
+fn check_gif_target(gif: &Path) -> CliResult {
+    if gif.is_dir() {
+        return Err(CliError::input(anyhow::anyhow!(
+            "--gif {}: is a directory; give a file name such as run.gif",
+            gif.display()
+        )));
+    }
+    let parent = match gif.parent() {
+        Some(p) if !p.as_os_str().is_empty() => p,
+        _ => Path::new("."),
+    };
+    if !parent.is_dir() {
+        return Err(CliError::input(anyhow::anyhow!(
+            "--gif {}: folder {} does not exist; create it first",
+            gif.display(),
+            parent.display()
+        )));
+    }
+    vrcsim::offscreen::prepare_output_dir(parent)
+        .map_err(|e| CliError::input(anyhow::Error::new(e).context(format!("--gif {}", gif.display()))))
+}
+
+/// Where the frames go: numbered PNGs through a pipelined writer, or images kept for one GIF.
+enum Output<'a> {
+    Frames(FrameWriter),
+    Gif(&'a Path, Vec<image::RgbaImage>),
+}
+
+fn render_frames(args: &RenderArgs, mut world: World, mut output: Output) -> CliResult {
+    let mut offscreen = match output {
+        Output::Gif(..) => Some(Offscreen::new().map_err(offscreen_error)?),
+        Output::Frames(_) => None,
+    };
     let every = args
         .every
         .unwrap_or_else(|| (1.0 / (30.0 * world.dt())).round().max(1.0) as u64);
@@ -95,12 +142,19 @@ fn render_frames(args: &RenderArgs, mut world: World) -> CliResult {
     );
     bar.set_message(format!("rendering {}", world.scenario.name));
     let start = std::time::Instant::now();
+    let mut frames = 0;
     loop {
-        writer
-            .push(&scene::build(&world, &view), &camera)
-            .map_err(offscreen_error)?;
+        let scene = scene::build(&world, &view);
+        match (&mut output, &mut offscreen) {
+            (Output::Frames(writer), _) => {
+                writer.push(&scene, &camera).map_err(offscreen_error)?;
+            }
+            (Output::Gif(_, images), Some(off)) => images.push(off.render(&scene, &camera).map_err(offscreen_error)?),
+            (Output::Gif(..), None) => unreachable!("a GIF run has its offscreen renderer"),
+        }
+        frames += 1;
         bar.inc(1);
-        if args.frames.is_some_and(|n| writer.frames() >= n) || world.finished() {
+        if args.frames.is_some_and(|n| frames >= n) || world.finished() {
             break;
         }
         for _ in 0..every {
@@ -110,14 +164,25 @@ fn render_frames(args: &RenderArgs, mut world: World) -> CliResult {
             }
         }
     }
-    let frames = writer.finish().map_err(offscreen_error)?;
+    let target = match output {
+        Output::Frames(writer) => {
+            let dir = writer.dir().to_owned();
+            writer.finish().map_err(offscreen_error)?;
+            dir
+        }
+        Output::Gif(path, images) => {
+            bar.set_message("encoding the GIF");
+            vrcsim::offscreen::write_gif_atomic(path, images, 1000 / args.fps).map_err(offscreen_error)?;
+            path.to_owned()
+        }
+    };
     bar.finish_and_clear();
     let secs = start.elapsed().as_secs_f64();
     eprintln!(
         "wrote {frames} frames ({}x{}) to {} in {secs:.2} s ({:.1} frames/s), sim time {:.2} s",
         args.size.0,
         args.size.1,
-        args.out.display(),
+        target.display(),
         frames as f64 / secs.max(1e-9),
         world.time
     );
