@@ -320,14 +320,14 @@ impl PaperRuns {
             },
             Row {
                 quantity: format!(
-                    "tracking errors settle (|x_E|, |y_E| < {} m, |theta_E| < {} rad; paper-fig11)",
+                    "tracking errors settle (x_E, y_E within {} m, theta_E within {} rad; paper-fig11)",
                     SETTLE_TOLERANCE[0], SETTLE_TOLERANCE[2]
                 ),
                 paper: "converge to 0".to_owned(),
                 vrcsim: settle.join("; "),
             },
             Row {
-                quantity: "final tracking errors |x_E|, |y_E|, |theta_E| (paper-fig11)".to_owned(),
+                quantity: "final tracking errors, absolute x_E, y_E, theta_E (paper-fig11)".to_owned(),
                 paper: "0".to_owned(),
                 vrcsim: finals.join("; "),
             },
@@ -382,7 +382,7 @@ impl PaperRuns {
     }
 }
 
-/// A markdown table of `rows` (each the same length as `head`).
+/// A markdown table of `rows` (each the same length as `head`); cells must not contain `|`.
 pub fn markdown_table(head: &[&str], rows: &[Vec<String>]) -> String {
     let mut s = format!("| {} |\n|{}\n", head.join(" | "), "---|".repeat(head.len()));
     for r in rows {

@@ -344,3 +344,85 @@ fn render_without_an_adapter_exits_1_and_says_what_to_install() {
     assert!(!err.contains("panicked"));
     assert!(!out.exists(), "no output folder is left behind");
 }
+
+#[cfg(feature = "gpu")]
+#[test]
+fn render_gif_writes_one_looping_gif_and_refuses_bad_targets() {
+    let dir = tmp("gif");
+    let gif = dir.join("run.gif");
+    let g = gif.to_str().unwrap();
+    let args = [
+        "render",
+        "--scenario",
+        "u-turn",
+        "--gif",
+        g,
+        "--size",
+        "64x48",
+        "--frames",
+        "4",
+        "--every",
+        "50",
+    ];
+    let res = vrcsim(&args);
+    assert!(res.status.success(), "{}", String::from_utf8_lossy(&res.stderr));
+    let bytes = std::fs::read(&gif).unwrap();
+    assert_eq!(&bytes[..6], b"GIF89a");
+    assert_eq!(u16::from_le_bytes([bytes[6], bytes[7]]), 64);
+    assert_eq!(u16::from_le_bytes([bytes[8], bytes[9]]), 48);
+    // NETSCAPE2.0 application extension: the animation loops.
+    assert!(bytes.windows(11).any(|w| w == b"NETSCAPE2.0"));
+    // One image descriptor (0x2C after a graphic control extension) per frame.
+    let frames = bytes.windows(2).filter(|w| w == &[0x00, 0x2C]).count();
+    assert!(frames >= 4, "{frames} frames");
+    let names: Vec<_> = std::fs::read_dir(&dir)
+        .unwrap()
+        .map(|e| e.unwrap().file_name())
+        .collect();
+    assert_eq!(names.len(), 1, "no temporary file is left: {names:?}");
+
+    let missing = dir.join("no-such-folder").join("x.gif");
+    let res = vrcsim(&["render", "--scenario", "u-turn", "--gif", missing.to_str().unwrap()]);
+    assert_eq!(res.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&res.stderr).contains("does not exist"));
+    let res = vrcsim(&["render", "--scenario", "u-turn", "--gif", dir.to_str().unwrap()]);
+    assert_eq!(res.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&res.stderr).contains("is a directory"));
+    let res = vrcsim(&[
+        "render",
+        "--scenario",
+        "u-turn",
+        "--gif",
+        g,
+        "--out",
+        dir.to_str().unwrap(),
+    ]);
+    assert_eq!(res.status.code(), Some(2), "--gif and --out conflict");
+}
+
+#[cfg(feature = "gpu")]
+#[test]
+fn figures_switching_study_prints_a_row_per_scenario_and_mode() {
+    let res = vrcsim(&["figures", "--switching-study"]);
+    assert!(res.status.success(), "{}", String::from_utf8_lossy(&res.stderr));
+    let text = String::from_utf8(res.stdout).unwrap();
+    for scenario in ["paper-fig7", "u-turn"] {
+        for mode in ["off", "paper", "optimal"] {
+            let row = text
+                .lines()
+                .find(|l| l.starts_with(&format!("| {scenario} | {mode} |")))
+                .unwrap_or_else(|| panic!("no row for {scenario} {mode} in:\n{text}"));
+            let cells: Vec<&str> = row.trim_matches('|').split('|').map(str::trim).collect();
+            assert_eq!(cells.len(), 9, "{row}");
+            for c in &cells[2..] {
+                assert!(c.parse::<f64>().is_ok(), "`{c}` in {row} is not a number");
+            }
+        }
+    }
+    let res = vrcsim(&["figures"]);
+    assert_eq!(
+        res.status.code(),
+        Some(2),
+        "--out is required without --switching-study"
+    );
+}
