@@ -17,7 +17,7 @@ use crate::scene::{
 };
 use crate::sim::scenario::ScenarioError;
 use egui::Color32;
-use egui_plot::{Corner, HLine, Legend, Line, LineStyle, Plot};
+use egui_plot::{Corner, HLine, Legend, Line, LineStyle, Plot, log_grid_spacer};
 use image::RgbaImage;
 use std::path::{Path, PathBuf};
 
@@ -59,7 +59,7 @@ pub const FIGURES: &[FigureSpec] = &[
     },
     FigureSpec {
         file: "fig13_switching_vs_not.png",
-        caption: "Fig 13: paper-fig7 with switching (left) and without (right)",
+        caption: "Fig 13: paper-fig7 with switching (top) and without (bottom)",
     },
     FigureSpec {
         file: "fig15_velocities.png",
@@ -75,7 +75,7 @@ pub const FIGURES: &[FigureSpec] = &[
     },
     FigureSpec {
         file: "dead_reckoning.png",
-        caption: "Dead-reckoned (wide, faint) against true (thin) paths (paper-fig11)",
+        caption: "Dead-reckoned (wide, faint) against true (thin) paths, and the position error against time (paper-fig7)",
     },
 ];
 
@@ -135,25 +135,41 @@ pub fn summary_markdown(runs: &PaperRuns, study: &[StudyRun], (w, h): (u32, u32)
 
 fn draw(off: &mut Offscreen, runs: &PaperRuns, file: &str, size: (u32, u32)) -> Result<RgbaImage, FiguresError> {
     let image = match file {
-        "fig07_trajectories.png" => trajectory(off, &runs.fig7, "Fig 7/8: paper-fig7, switching = paper", size, false)?,
-        "fig09_no_switching.png" => trajectory(off, &runs.fig7_off, "Fig 9: paper-fig7, switching = off", size, false)?,
-        "fig11_trajectories.png" => trajectory(off, &runs.fig11, "Fig 11: paper-fig11", size, false)?,
+        "fig07_trajectories.png" => trajectory(off, &runs.fig7, "Fig 7/8: paper-fig7, switching = paper", size)?,
+        "fig09_no_switching.png" => trajectory(off, &runs.fig7_off, "Fig 9: paper-fig7, switching = off", size)?,
+        "fig11_trajectories.png" => trajectory(off, &runs.fig11, "Fig 11: paper-fig11", size)?,
         "fig13_switching_vs_not.png" => {
-            let left_w = (size.0 / 2).max(1);
-            let left = trajectory(off, &runs.fig7, "Fig 13: switching", (left_w, size.1), false)?;
-            let right = trajectory(
-                off,
-                &runs.fig7_off,
-                "no switching",
-                ((size.0 - left_w).max(1), size.1),
-                false,
-            )?;
-            let mut both = RgbaImage::from_pixel(size.0, size.1, image::Rgba(palette::BACKGROUND));
-            image::imageops::replace(&mut both, &left, 0, 0);
-            image::imageops::replace(&mut both, &right, i64::from(left_w), 0);
-            both
+            // Stacked: the paths are much wider than tall, so each run gets the full width. No
+            // legends: at half height they would cover the paths (the colours are Fig 7's).
+            let panel = |rec: &Recording, title: &str| Scene {
+                legend: Vec::new(),
+                ..trajectory_scene(rec, title, false)
+            };
+            let top_h = (size.1 / 2).max(1);
+            let top = render_fit(off, &panel(&runs.fig7, "Fig 13: switching"), (size.0, top_h))?;
+            let bottom_size = (size.0, (size.1 - top_h).max(1));
+            let bottom = render_fit(off, &panel(&runs.fig7_off, "no switching"), bottom_size)?;
+            stack(&top, &bottom)
         }
-        "dead_reckoning.png" => trajectory(off, &runs.fig11, "Dead reckoning vs truth: paper-fig11", size, true)?,
+        "dead_reckoning.png" => {
+            // paper-fig7 has the largest drift of the paper runs (about 0.1 m), visible on the map.
+            let r = &runs.fig7;
+            let top_h = (size.1 * 3 / 5).max(1);
+            // No legend on the map: the plot below names the colours.
+            let map = Scene {
+                legend: Vec::new(),
+                ..trajectory_scene(r, "paper-fig7: true (thin) and dead-reckoned (wide, faint) paths", true)
+            };
+            let top = render_fit(off, &map, (size.0, top_h))?;
+            let plots = [PlotSpec {
+                y_label: "|p̂ − p| (m)".to_owned(),
+                series: per_robot(r, &r.robot_indices(), "", |s| s.est.distance(s.pos)),
+                hlines: Vec::new(),
+            }];
+            let bottom_size = (size.0, (size.1 - top_h).max(1));
+            let bottom = plot_figure(off, bottom_size, "dead-reckoning position error", &plots)?;
+            stack(&top, &bottom)
+        }
         "fig12_tracking_errors.png" => {
             let r = &runs.fig11;
             let comps = [("x_E (m)", 0), ("y_E (m)", 1), ("θ_E (rad)", 2)];
@@ -225,25 +241,35 @@ fn draw(off: &mut Offscreen, runs: &PaperRuns, file: &str, size: (u32, u32)) -> 
     Ok(image)
 }
 
-/// A map figure of `rec`: obstacles, path, every robot's whole path and [`SNAPSHOTS`] formation
-/// snapshots; `dead_reckoned` adds each robot's dead-reckoned path, wide and faint.
-fn trajectory(
-    off: &mut Offscreen,
-    rec: &Recording,
-    title: &str,
-    size: (u32, u32),
-    dead_reckoned: bool,
-) -> Result<RgbaImage, FiguresError> {
-    let scene = trajectory_scene(rec, title, dead_reckoned);
-    let camera = Camera::fit(scene.bounds, size);
-    Ok(off.render(&scene, &camera)?)
+/// A map figure of `rec` ([`trajectory_scene`]).
+fn trajectory(off: &mut Offscreen, rec: &Recording, title: &str, size: (u32, u32)) -> Result<RgbaImage, FiguresError> {
+    render_fit(off, &trajectory_scene(rec, title, false), size)
+}
+
+/// `top` above `bottom` (the same width) in one image.
+fn stack(top: &RgbaImage, bottom: &RgbaImage) -> RgbaImage {
+    let mut both = RgbaImage::from_pixel(
+        top.width(),
+        top.height() + bottom.height(),
+        image::Rgba(palette::BACKGROUND),
+    );
+    image::imageops::replace(&mut both, top, 0, 0);
+    image::imageops::replace(&mut both, bottom, 0, i64::from(top.height()));
+    both
+}
+
+/// `scene` with the camera fitted to its bounds.
+fn render_fit(off: &mut Offscreen, scene: &Scene, size: (u32, u32)) -> Result<RgbaImage, FiguresError> {
+    Ok(off.render(scene, &Camera::fit(scene.bounds, size))?)
 }
 
 fn v2(p: glam::DVec2) -> Vec2 {
     Vec2::new(p.x as f32, p.y as f32)
 }
 
-/// The scene of [`trajectory`] (no GPU).
+/// A map of `rec`: obstacles, path, every robot's whole path and [`SNAPSHOTS`] formation snapshots
+/// (robots, the polygon through them, the VRc); `dead_reckoned` adds each robot's dead-reckoned
+/// path, wide and faint. No GPU needed.
 pub fn trajectory_scene(rec: &Recording, title: &str, dead_reckoned: bool) -> Scene {
     let w = &rec.world;
     let view = ViewOptions {
@@ -327,12 +353,6 @@ pub fn trajectory_scene(rec: &Recording, title: &str, dead_reckoned: bool) -> Sc
         color: palette::PATH,
         text: "leader's path".to_owned(),
     });
-    if dead_reckoned {
-        scene.legend.push(LegendEntry {
-            color: palette::with_alpha(palette::LEADER, 90),
-            text: "dead-reckoned (wide)".to_owned(),
-        });
-    }
     scene
 }
 
@@ -387,6 +407,9 @@ fn plot_figure(
                     .allow_scroll(false)
                     .allow_boxed_zoom(false)
                     .allow_double_click_reset(false)
+                    // Steps of 5^n (0.2, 1, 5, 25...) label more ticks than 10^n on small plots.
+                    .x_grid_spacer(log_grid_spacer(5))
+                    .y_grid_spacer(log_grid_spacer(5))
                     .show(ui, |pu| {
                         for (name, color, pts) in &p.series {
                             pu.line(Line::new(name.as_str(), pts.clone()).color(*color).width(1.5));
