@@ -73,7 +73,8 @@ pub fn run(args: &RenderArgs) -> CliResult {
     let world = World::new(scenario)?;
     if let Some(gif) = &args.gif {
         check_gif_target(gif)?;
-        return render_frames(args, world, Output::Gif(gif, Vec::new()));
+        let offscreen = Offscreen::new().map_err(offscreen_error)?;
+        return render_frames(args, world, Output::Gif(gif, Box::new(offscreen), Vec::new()));
     }
     let out = args.out.as_ref().expect("clap requires --out without --gif");
     // The output folder is checked before the GPU is touched or a step is taken; one this run created
@@ -81,7 +82,7 @@ pub fn run(args: &RenderArgs) -> CliResult {
     let created = !out.exists();
     vrcsim::offscreen::prepare_output_dir(out).map_err(offscreen_error)?;
     let writer = FrameWriter::create(out, args.size).map_err(offscreen_error);
-    let result = writer.and_then(|w| render_frames(args, world, Output::Frames(w)));
+    let result = writer.and_then(|w| render_frames(args, world, Output::Frames(Box::new(w))));
     if result.is_err() && created {
         let _ = std::fs::remove_dir(out);
     }
@@ -112,17 +113,14 @@ fn check_gif_target(gif: &Path) -> CliResult {
         .map_err(|e| CliError::input(anyhow::Error::new(e).context(format!("--gif {}", gif.display()))))
 }
 
-/// Where the frames go: numbered PNGs through a pipelined writer, or images kept for one GIF.
+/// Where the frames go: numbered PNGs through a pipelined writer, or images rendered one at a time
+/// and kept for one GIF.
 enum Output<'a> {
-    Frames(FrameWriter),
-    Gif(&'a Path, Vec<image::RgbaImage>),
+    Frames(Box<FrameWriter>),
+    Gif(&'a Path, Box<Offscreen>, Vec<image::RgbaImage>),
 }
 
 fn render_frames(args: &RenderArgs, mut world: World, mut output: Output) -> CliResult {
-    let mut offscreen = match output {
-        Output::Gif(..) => Some(Offscreen::new().map_err(offscreen_error)?),
-        Output::Frames(_) => None,
-    };
     let every = args
         .every
         .unwrap_or_else(|| (1.0 / (30.0 * world.dt())).round().max(1.0) as u64);
@@ -145,12 +143,11 @@ fn render_frames(args: &RenderArgs, mut world: World, mut output: Output) -> Cli
     let mut frames = 0;
     loop {
         let scene = scene::build(&world, &view);
-        match (&mut output, &mut offscreen) {
-            (Output::Frames(writer), _) => {
+        match &mut output {
+            Output::Frames(writer) => {
                 writer.push(&scene, &camera).map_err(offscreen_error)?;
             }
-            (Output::Gif(_, images), Some(off)) => images.push(off.render(&scene, &camera).map_err(offscreen_error)?),
-            (Output::Gif(..), None) => unreachable!("a GIF run has its offscreen renderer"),
+            Output::Gif(_, off, images) => images.push(off.render(&scene, &camera).map_err(offscreen_error)?),
         }
         frames += 1;
         bar.inc(1);
@@ -170,7 +167,7 @@ fn render_frames(args: &RenderArgs, mut world: World, mut output: Output) -> Cli
             writer.finish().map_err(offscreen_error)?;
             dir
         }
-        Output::Gif(path, images) => {
+        Output::Gif(path, _, images) => {
             bar.set_message("encoding the GIF");
             vrcsim::offscreen::write_gif_atomic(path, images, 1000 / args.fps).map_err(offscreen_error)?;
             path.to_owned()
