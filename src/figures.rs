@@ -161,11 +161,7 @@ fn draw(off: &mut Offscreen, runs: &PaperRuns, file: &str, size: (u32, u32)) -> 
                 ..trajectory_scene(r, "paper-fig7: true (thin) and dead-reckoned (wide, faint) paths", true)
             };
             let top = render_fit(off, &map, (size.0, top_h))?;
-            let plots = [PlotSpec {
-                y_label: "|p̂ − p| (m)".to_owned(),
-                series: per_robot(r, &r.robot_indices(), "", |s| s.est.distance(s.pos)),
-                hlines: Vec::new(),
-            }];
+            let plots = [PlotSpec::all_robots(r, "|p̂ − p| (m)", |s| s.est.distance(s.pos))];
             let bottom_size = (size.0, (size.1 - top_h).max(1));
             let bottom = plot_figure(off, bottom_size, "dead-reckoning position error", &plots)?;
             stack(&top, &bottom)
@@ -175,27 +171,15 @@ fn draw(off: &mut Offscreen, runs: &PaperRuns, file: &str, size: (u32, u32)) -> 
             let comps = [("x_E (m)", 0), ("y_E (m)", 1), ("θ_E (rad)", 2)];
             let plots = comps
                 .iter()
-                .map(|(label, c)| PlotSpec {
-                    y_label: (*label).to_owned(),
-                    series: per_robot(r, &r.robot_indices(), "", |s| s.error[*c]),
-                    hlines: Vec::new(),
-                })
+                .map(|(label, c)| PlotSpec::all_robots(r, label, |s| s.error[*c]))
                 .collect::<Vec<_>>();
             plot_figure(off, size, "Fig 12: tracking errors, paper-fig11", &plots)?
         }
         "fig15_velocities.png" => {
             let r = &runs.experiment;
             let plots = [
-                PlotSpec {
-                    y_label: "v (m/s)".to_owned(),
-                    series: per_robot(r, &r.robot_indices(), "", |s| s.v),
-                    hlines: Vec::new(),
-                },
-                PlotSpec {
-                    y_label: "ω (rad/s)".to_owned(),
-                    series: per_robot(r, &r.robot_indices(), "", |s| s.omega),
-                    hlines: Vec::new(),
-                },
+                PlotSpec::all_robots(r, "v (m/s)", |s| s.v),
+                PlotSpec::all_robots(r, "ω (rad/s)", |s| s.omega),
             ];
             plot_figure(off, size, "Fig 15: velocities, paper-experiment", &plots)?
         }
@@ -222,18 +206,16 @@ fn draw(off: &mut Offscreen, runs: &PaperRuns, file: &str, size: (u32, u32)) -> 
         }
         "adaptive_estimates.png" => {
             let r = &runs.fig11;
-            let plots = [
-                PlotSpec {
-                    y_label: "â1 (1/m)".to_owned(),
-                    series: per_robot(r, &r.robot_indices(), "", |s| s.a1),
-                    hlines: vec![(format!("true 1/r = {:.3}", r.a1_true), r.a1_true, Color32::BLACK)],
-                },
-                PlotSpec {
-                    y_label: "â2".to_owned(),
-                    series: per_robot(r, &r.robot_indices(), "", |s| s.a2),
-                    hlines: vec![(format!("true L/2r = {:.3}", r.a2_true), r.a2_true, Color32::BLACK)],
-                },
+            let mut plots = [
+                PlotSpec::all_robots(r, "â1 (1/m)", |s| s.a1),
+                PlotSpec::all_robots(r, "â2", |s| s.a2),
             ];
+            plots[0]
+                .hlines
+                .push((format!("true 1/r = {:.3}", r.a1_true), r.a1_true, Color32::BLACK));
+            plots[1]
+                .hlines
+                .push((format!("true L/2r = {:.3}", r.a2_true), r.a2_true, Color32::BLACK));
             plot_figure(off, size, "Adaptive kinematic estimates, paper-fig11", &plots)?
         }
         other => unreachable!("FIGURES and draw name the same files; {other} has no drawing"),
@@ -361,6 +343,17 @@ struct PlotSpec {
     y_label: String,
     series: Vec<(String, Color32, Vec<[f64; 2]>)>,
     hlines: Vec<(String, f64, Color32)>,
+}
+
+impl PlotSpec {
+    /// One line per robot of `rec` (no reference lines).
+    fn all_robots(rec: &Recording, y_label: &str, value: impl Fn(&report::RobotSample) -> f64) -> Self {
+        Self {
+            y_label: y_label.to_owned(),
+            series: per_robot(rec, &rec.robot_indices(), "", value),
+            hlines: Vec::new(),
+        }
+    }
 }
 
 fn color32(c: scene::Rgba) -> Color32 {

@@ -69,12 +69,11 @@ pub struct Recording {
     pub world: World,
 }
 
-fn sample(w: &World) -> Sample {
-    let team = &w.teams[0];
-    let robots = w
-        .robots
-        .iter()
-        .map(|r| RobotSample {
+impl RobotSample {
+    /// Robot `i` of `w` now.
+    pub fn of(w: &World, i: usize) -> Self {
+        let r = &w.robots[i];
+        Self {
             pos: r.pose.pos(),
             est: r.estimate.pos(),
             theta: r.pose.theta,
@@ -86,8 +85,13 @@ fn sample(w: &World) -> Sample {
             leader_distance: w.robots[w.teams[r.team].leader].pose.pos().distance(r.pose.pos()),
             slot_error: if r.role == Role::Leader { 0.0 } else { r.slot_error },
             slot: r.slot,
-        })
-        .collect();
+        }
+    }
+}
+
+fn sample(w: &World) -> Sample {
+    let team = &w.teams[0];
+    let robots = (0..w.robots.len()).map(|i| RobotSample::of(w, i)).collect();
     Sample {
         time: w.time,
         robots,

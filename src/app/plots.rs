@@ -3,6 +3,7 @@
 //! the adaptive kinematic estimates against their true values. The x axis is sim time and follows
 //! the newest sample, so the plots scroll as the run goes on.
 
+use crate::report::RobotSample;
 use crate::scene::{Rgba, robot_color, robot_name};
 use crate::sim::{Role, World};
 use egui_plot::{Legend, Line, Plot};
@@ -10,21 +11,6 @@ use std::collections::VecDeque;
 
 /// Samples kept (one per frame that stepped): at 60 frames/s about 50 s of history.
 pub const HISTORY_CAPACITY: usize = 3000;
-
-/// One robot at one instant.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct RobotSample {
-    /// Tracking error in the robot frame [x_E m, y_E m, theta_E rad].
-    pub error: [f64; 3],
-    /// Linear speed v, m/s, and angular speed omega, rad/s.
-    pub v: f64,
-    pub omega: f64,
-    /// Adaptive kinematic estimates a1 = 1/r (1/m) and a2 = L/(2r).
-    pub a1: f64,
-    pub a2: f64,
-    /// Distance to its team's leader, m (0 for a leader).
-    pub leader_distance: f64,
-}
 
 /// One instant of the run.
 #[derive(Clone, Debug, PartialEq)]
@@ -102,21 +88,7 @@ impl History {
         if self.samples.back().is_some_and(|s| s.time >= world.time) {
             return;
         }
-        let robots = world
-            .robots
-            .iter()
-            .map(|r| RobotSample {
-                error: r.error,
-                v: r.v,
-                omega: r.omega,
-                a1: r.kinematic.a1,
-                a2: r.kinematic.a2,
-                leader_distance: world.robots[world.teams[r.team].leader]
-                    .pose
-                    .pos()
-                    .distance(r.pose.pos()),
-            })
-            .collect();
+        let robots = (0..world.robots.len()).map(|i| RobotSample::of(world, i)).collect();
         if self.samples.len() >= self.capacity {
             self.samples.pop_front();
         }
