@@ -51,6 +51,7 @@ fn figures_are_written_at_the_size_asked_and_summary_has_every_number() {
     let rows = table_after(&summary, "## Reproduction table");
     assert_eq!(rows.len(), expected.len(), "{summary}");
     for (row, want) in rows.iter().zip(&expected) {
+        assert_eq!(row.len(), 3, "a cell holds a stray `|`: {row:?}");
         assert_eq!(row[0], want.quantity);
         assert!(
             has_number(row[2]) && !row[2].contains("n/a"),
