@@ -17,7 +17,7 @@ use crate::scene::{
 };
 use crate::sim::scenario::ScenarioError;
 use egui::Color32;
-use egui_plot::{Corner, HLine, Legend, Line, LineStyle, Plot, log_grid_spacer};
+use egui_plot::{Corner, GridMark, HLine, Legend, Line, LineStyle, Plot, log_grid_spacer};
 use image::RgbaImage;
 use std::path::{Path, PathBuf};
 
@@ -377,6 +377,13 @@ fn per_robot(
         .collect()
 }
 
+/// A tick's number with as many decimals as its step needs (0.04 -> 2, 0.2 -> 1, 5 -> 0).
+fn tick_label(mark: GridMark, _range: &std::ops::RangeInclusive<f64>) -> String {
+    let decimals = (-mark.step_size.log10().floor()).max(0.0) as usize;
+    // `+ 0.0` turns -0 into 0.
+    format!("{:.decimals$}", mark.value + 0.0)
+}
+
 /// A figure of stacked time plots sharing the x axis (time in s), with a title.
 fn plot_figure(
     off: &mut Offscreen,
@@ -403,6 +410,8 @@ fn plot_figure(
                     // Steps of 5^n (0.2, 1, 5, 25...) label more ticks than 10^n on small plots.
                     .x_grid_spacer(log_grid_spacer(5))
                     .y_grid_spacer(log_grid_spacer(5))
+                    .x_axis_formatter(tick_label)
+                    .y_axis_formatter(tick_label)
                     .show(ui, |pu| {
                         for (name, color, pts) in &p.series {
                             pu.line(Line::new(name.as_str(), pts.clone()).color(*color).width(1.5));
