@@ -8,8 +8,11 @@
 pub mod app;
 pub mod bench;
 #[cfg(feature = "gpu")]
+pub mod figures;
+#[cfg(feature = "gpu")]
 pub mod offscreen;
 #[cfg(feature = "gpu")]
 pub mod render;
+pub mod report;
 pub mod scene;
 pub mod sim;

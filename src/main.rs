@@ -1,5 +1,5 @@
-//! The `vrcsim` command line (DESIGN.md's contract): `run`, `sweep`, `scenarios`, and with the `gpu` / `app`
-//! features the renderer and the window.
+//! The `vrcsim` command line (DESIGN.md's contract): `run`, `sweep`, `scenarios`, `bench`, and with the
+//! `gpu` / `app` features the renderer, the figures and the window.
 //!
 //! Exit codes: 0 success, 2 bad usage or bad input (the message names the file, field and problem),
 //! 1 any other failure (the message says what and what to try).
@@ -33,6 +33,9 @@ enum Command {
     /// Render a run offscreen to PNG frames (no display needed).
     #[cfg(feature = "gpu")]
     Render(cli::render::RenderArgs),
+    /// Regenerate the paper's figures and the numbers behind them (summary.md).
+    #[cfg(feature = "gpu")]
+    Figures(cli::figures::FiguresArgs),
     /// List the built-in scenarios.
     Scenarios,
     /// Measure simulation steps/s (paper-fig11, 10 to 10000 robots) and offscreen frames/s.
@@ -55,6 +58,8 @@ fn main() -> ExitCode {
         Some(Command::Sweep(args)) => cli::sweep::run(&args),
         #[cfg(feature = "gpu")]
         Some(Command::Render(args)) => cli::render::run(&args),
+        #[cfg(feature = "gpu")]
+        Some(Command::Figures(args)) => cli::figures::run(&args),
         Some(Command::Scenarios) => cli::scenarios(),
         Some(Command::Bench(args)) => cli::bench::run(&args),
     };

@@ -4,6 +4,8 @@
 pub mod app;
 pub mod bench;
 #[cfg(feature = "gpu")]
+pub mod figures;
+#[cfg(feature = "gpu")]
 pub mod render;
 pub mod run;
 pub mod sweep;
