@@ -193,8 +193,58 @@ fn dragging_an_obstacle_moves_it_in_the_scenario() {
     assert!((b[0][1] - a[0][1] - 10.0 / ppm).abs() < 1e-9);
     assert_eq!(
         s.world.scenario.obstacles[0], s.scenario.obstacles[0],
-        "the World was rebuilt with it"
+        "the running World has it"
     );
+}
+
+#[test]
+fn dragging_edits_the_running_world_without_restarting_it() {
+    let mut s = state();
+    for _ in 0..300 {
+        s.world.step();
+    }
+    let (time, poses) = (s.world.time, positions(&s.world));
+    let ppm = f64::from(s.camera.pixels_per_metre);
+    s.drag = Some(DragTarget::Obstacle(2));
+    for _ in 0..5 {
+        input::drag(&mut s, egui::vec2(4.0, 0.0), None);
+    }
+    assert_eq!(s.world.time, time, "a drag must not restart the run");
+    assert_eq!(positions(&s.world), poses);
+    let vrcsim::sim::scenario::Obstacle::Polygon { points } = &s.world.scenario.obstacles[2] else {
+        panic!("paper-fig11's third obstacle is a polygon");
+    };
+    let start = Scenario::load("paper-fig11").expect("built-in");
+    let vrcsim::sim::scenario::Obstacle::Polygon { points: orig } = &start.obstacles[2] else {
+        panic!("a polygon");
+    };
+    assert!((points[0][0] - orig[0][0] - 20.0 / ppm).abs() < 1e-9, "five 4-px moves");
+    // The goal follows the pointer, and the run drives on to it.
+    s.drag = Some(DragTarget::Goal(0));
+    let goal_px = s.camera.world_to_pixel(vrcsim::scene::Vec2::new(16.0, 2.0));
+    input::drag(&mut s, egui::vec2(1.0, 0.0), Some(goal_px));
+    let g = s.world.scenario.teams[0].path.last().copied().expect("a path");
+    assert!((g[0] - 16.0).abs() < 1e-3 && (g[1] - 2.0).abs() < 1e-3, "goal {g:?}");
+    assert_eq!(s.world.time, time);
+    for _ in 0..100 {
+        s.world.step();
+    }
+    assert!(s.world.time > time);
+    // An obstacle dragged onto a robot is refused and the World keeps the old one.
+    let before = s.world.scenario.obstacles[0].clone();
+    let leader = s.world.robots[0].pose.pos();
+    let vrcsim::sim::scenario::Obstacle::Polygon { points } = &before else {
+        panic!("a polygon");
+    };
+    let centre = points
+        .iter()
+        .fold(glam::DVec2::ZERO, |c, p| c + glam::DVec2::new(p[0], p[1]))
+        / points.len() as f64;
+    s.drag = Some(DragTarget::Obstacle(0));
+    let d = (leader - centre) * ppm;
+    input::drag(&mut s, egui::vec2(d.x as f32, -d.y as f32), None);
+    assert_eq!(s.world.scenario.obstacles[0], before, "refused");
+    assert_eq!(s.scenario.obstacles[0], before);
 }
 
 #[test]

@@ -2,8 +2,9 @@
 //!
 //! Right or middle drag pans, the wheel zooms about the cursor (the world point under it stays put),
 //! left drag moves an obstacle (polygon or disc) or a team's goal, the last point of its path. Moves
-//! edit the scenario and rebuild the World (a structural change); a move that would put a robot's
-//! start inside an obstacle is refused by validation and the status line says so.
+//! edit the scenario and the running World alike (the run goes on, as it would for a gain); a move that
+//! would put a robot's start, or a robot where it is now, inside an obstacle is refused and the status
+//! line says so.
 //!
 //! egui gives positions in points; the camera works in the map texture's physical pixels, so every
 //! position and delta is scaled by `pixels_per_point` and taken relative to the map's top-left.

@@ -51,6 +51,9 @@ pub struct AppOptions {
     pub size: (u32, u32),
     /// Wait for vertical blank when presenting (off measures the real frame rate).
     pub vsync: bool,
+    /// Automation: resize the window, minimise it to 0 x 0 and restore it during the run
+    /// ([`Exercise`]), so CI checks the surface handling in a real window.
+    pub exercise_window: bool,
 }
 
 impl Default for AppOptions {
@@ -62,6 +65,7 @@ impl Default for AppOptions {
             check_not_blank: false,
             size: (1280, 720),
             vsync: true,
+            exercise_window: false,
         }
     }
 }
@@ -128,6 +132,10 @@ pub fn run(opts: AppOptions) -> Result<RunReport, AppError> {
         ));
     }
     let event_loop = EventLoop::new().map_err(|e| AppError::NoDisplay(e.to_string()))?;
+    let opts_exercise = opts.exercise_window.then_some(Exercise {
+        minimised_left: None,
+        restored: false,
+    });
     let mut app = App {
         opts,
         state,
@@ -138,6 +146,7 @@ pub fn run(opts: AppOptions) -> Result<RunReport, AppError> {
         report: RunReport::default(),
         first_frame: None,
         last_frame: None,
+        exercise: opts_exercise,
     };
     event_loop
         .run_app(&mut app)
@@ -161,6 +170,8 @@ struct Gfx {
     egui_renderer: egui_wgpu::Renderer,
     egui_state: egui_winit::State,
     map: MapTarget,
+    /// The last surface texture was suboptimal: reconfigure after presenting it.
+    reconfigure_after_present: bool,
 }
 
 /// The offscreen texture the scene is drawn into and egui shows as the map.
@@ -283,6 +294,7 @@ impl Gfx {
             egui_renderer,
             egui_state,
             map: MapTarget { texture, view, id },
+            reconfigure_after_present: false,
         })
     }
 
@@ -325,6 +337,19 @@ struct App {
     report: RunReport,
     first_frame: Option<Instant>,
     last_frame: Option<Instant>,
+    exercise: Option<Exercise>,
+}
+
+/// The window exercise of `--exercise-window`: after presented frame 10 the window is resized to
+/// 800 x 600 (logical); after frame 20 it is minimised, which reaches the app as a 0 x 0 size (winit's
+/// `Resized(0, 0)`, sent here as the window manager would: Xvfb has none), and stays so for 10 redraws,
+/// none of which may draw; then it is restored and, after frame 30, resized back to the size asked for.
+/// Each step is logged on stderr.
+#[derive(Debug)]
+struct Exercise {
+    /// Redraws left while minimised, once minimised.
+    minimised_left: Option<u32>,
+    restored: bool,
 }
 
 impl App {
@@ -333,6 +358,31 @@ impl App {
             self.error = Some(e);
         }
         event_loop.exit();
+    }
+
+    /// The `--exercise-window` step due after presented frame `index` (0-based).
+    fn exercise_step(&mut self, index: u64) {
+        let (Some(ex), Some(gfx)) = (self.exercise.as_mut(), self.gfx.as_mut()) else {
+            return;
+        };
+        match index {
+            10 => {
+                eprintln!("exercise: resize to 800x600");
+                let _ = gfx.window.request_inner_size(winit::dpi::LogicalSize::new(800, 600));
+            }
+            20 => {
+                eprintln!("exercise: minimise (surface 0x0) for 10 redraws");
+                gfx.window.set_minimized(true);
+                ex.minimised_left = Some(10);
+                gfx.resize(winit::dpi::PhysicalSize::new(0, 0));
+            }
+            30 => {
+                let (w, h) = self.opts.size;
+                eprintln!("exercise: resize back to {w}x{h}");
+                let _ = gfx.window.request_inner_size(winit::dpi::LogicalSize::new(w, h));
+            }
+            _ => {}
+        }
     }
 
     /// Is this presented frame (0-based) the one to capture for `--screenshot`?
@@ -350,6 +400,18 @@ impl App {
             return Ok(());
         };
         if gfx.config.width == 0 || gfx.config.height == 0 {
+            if let Some(ex) = self.exercise.as_mut()
+                && let Some(left) = ex.minimised_left.as_mut()
+            {
+                *left = left.saturating_sub(1);
+                if *left == 0 && !ex.restored {
+                    ex.restored = true;
+                    gfx.window.set_minimized(false);
+                    let size = gfx.window.inner_size();
+                    eprintln!("exercise: restored to {}x{}", size.width, size.height);
+                    gfx.resize(size);
+                }
+            }
             return Ok(());
         }
         let t0 = Instant::now();
@@ -441,6 +503,10 @@ impl App {
         let t_sub = t0.elapsed();
         gfx.window.pre_present_notify();
         queue.present(frame);
+        if std::mem::take(&mut gfx.reconfigure_after_present) {
+            let size = gfx.window.inner_size();
+            gfx.resize(size);
+        }
         let t_present = t0.elapsed();
         free_textures(gfx);
         gfx.ctx.check()?;
@@ -471,6 +537,7 @@ impl App {
             }
         }
         self.report.frames += 1;
+        self.exercise_step(index);
         log::debug!(
             "frame {index}: sim {t_sim:?} ui {t_ui:?} tess {t_tess:?} submit {t_sub:?} present {t_present:?} all {:?}",
             t0.elapsed()
@@ -491,9 +558,9 @@ fn acquire(gfx: &mut Gfx) -> Result<Option<wgpu::SurfaceTexture>, AppError> {
     Ok(match gfx.surface.get_current_texture() {
         wgpu::CurrentSurfaceTexture::Success(t) => Some(t),
         wgpu::CurrentSurfaceTexture::Suboptimal(t) => {
-            // Draw this one, reconfigure for the next.
-            log::debug!("suboptimal surface: reconfiguring");
-            gfx.surface.configure(&gfx.ctx.device, &gfx.config);
+            // Draw this one, reconfigure once it is presented (not while it is held: wgpu forbids it).
+            log::debug!("suboptimal surface: reconfiguring after this frame");
+            gfx.reconfigure_after_present = true;
             Some(t)
         }
         wgpu::CurrentSurfaceTexture::Timeout | wgpu::CurrentSurfaceTexture::Occluded => None,

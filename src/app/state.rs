@@ -3,7 +3,8 @@
 //! tests exactly as in the window.
 //!
 //! Two kinds of edit: a *tunable* (gain, rate, noise, size) goes to the running World at once through
-//! [`World::retune`]; a *structural* one (scenario, seed, followers, obstacles, goal) rebuilds the World
+//! [`World::retune`]; dragging an obstacle or a goal edits the running World ([`World::set_obstacle`],
+//! [`World::set_goal`]); a *structural* one (scenario, seed, followers) rebuilds the World
 //! from `scenario`, i.e. resets the run. `scenario` is always what "Save as TOML" writes, and a World
 //! built from the saved file reproduces a reset run step for step.
 
@@ -233,34 +234,43 @@ impl AppState {
         write_atomically(path, self.scenario.to_toml().as_bytes())
     }
 
-    /// Moves `scenario.obstacles[i]` by `delta` (m) and rebuilds; refused if a robot would start
-    /// inside it.
+    /// Moves `scenario.obstacles[i]` by `delta` (m) in the running World (no restart); refused, with
+    /// the reason on the status line, if a robot's start or a robot now would be inside it.
     pub fn move_obstacle(&mut self, i: usize, delta: glam::DVec2) {
-        let previous = self.scenario.clone();
-        match self.scenario.obstacles.get_mut(i) {
-            Some(Obstacle::Polygon { points }) => {
+        let Some(mut o) = self.scenario.obstacles.get(i).cloned() else {
+            return;
+        };
+        match &mut o {
+            Obstacle::Polygon { points } => {
                 for p in points {
                     p[0] += delta.x;
                     p[1] += delta.y;
                 }
             }
-            Some(Obstacle::Circle { center, .. }) => {
+            Obstacle::Circle { center, .. } => {
                 center[0] += delta.x;
                 center[1] += delta.y;
             }
-            None => return,
         }
-        self.rebuild(previous);
+        match self.world.set_obstacle(i, o.clone()) {
+            Ok(()) => self.scenario.obstacles[i] = o,
+            Err(e) => self.fail(e.to_string()),
+        }
     }
 
-    /// Puts team `i`'s goal (last path point) at `p` (m) and rebuilds.
+    /// Puts team `i`'s goal (last path point) at `p` (m) in the running World (no restart).
     pub fn move_goal(&mut self, i: usize, p: glam::DVec2) {
-        let previous = self.scenario.clone();
-        let Some(last) = self.scenario.teams.get_mut(i).and_then(|t| t.path.last_mut()) else {
+        if self.scenario.teams.get(i).is_none_or(|t| t.path.is_empty()) {
             return;
-        };
-        *last = [p.x, p.y];
-        self.rebuild(previous);
+        }
+        match self.world.set_goal(i, p) {
+            Ok(()) => {
+                if let Some(last) = self.scenario.teams[i].path.last_mut() {
+                    *last = [p.x, p.y];
+                }
+            }
+            Err(e) => self.fail(e.to_string()),
+        }
     }
 
     /// What a left-press at world point `p` grabs: a goal within `grab_m`, else the obstacle under it.

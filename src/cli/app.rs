@@ -25,6 +25,10 @@ pub struct AppArgs {
     /// Exit 1 if the --screenshot is blank (CI check).
     #[arg(long, hide = true, requires = "screenshot")]
     pub check_not_blank: bool,
+    /// Resize, minimise and restore the window during the run (CI check of the surface handling;
+    /// needs --exit-after-frames of at least 40).
+    #[arg(long, hide = true, requires = "exit_after_frames")]
+    pub exercise_window: bool,
 }
 
 impl AppArgs {
@@ -38,6 +42,7 @@ impl AppArgs {
             size: d.size,
             no_vsync: !d.vsync,
             check_not_blank: false,
+            exercise_window: false,
         }
     }
 }
@@ -50,6 +55,7 @@ pub fn run(args: &AppArgs) -> CliResult {
         check_not_blank: args.check_not_blank,
         size: args.size,
         vsync: !args.no_vsync,
+        exercise_window: args.exercise_window,
     };
     if let Some(path) = &opts.screenshot {
         check_writable(path)?;

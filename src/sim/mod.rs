@@ -438,6 +438,76 @@ impl World {
         Ok(())
     }
 
+    /// Replaces obstacle `i` while the run goes on (the sandbox's obstacle drag). Refused, leaving the
+    /// World as it was, if the edited scenario is invalid (a robot's start inside it, say) or the
+    /// obstacle would overlap a robot where it is now. The map's cached measurements are dropped;
+    /// remembered constrictions are kept (a follower may still be in the gap).
+    pub fn set_obstacle(&mut self, i: usize, obstacle: scenario::Obstacle) -> Result<(), ScenarioError> {
+        let mut s = self.scenario.clone();
+        let Some(slot) = s.obstacles.get_mut(i) else {
+            return Err(ScenarioError::Invalid {
+                source_name: "edit".to_owned(),
+                field: format!("obstacles[{i}]"),
+                message: format!("no such obstacle: the map has {}", self.scenario.obstacles.len()),
+            });
+        };
+        *slot = obstacle;
+        s.validate("edited scenario")?;
+        let shape = obstacles::ObstacleShape::new(&s.obstacles[i]);
+        let radius = s.robot.radius;
+        if let Some((k, _)) = self.robots.iter().enumerate().find(|(_, r)| {
+            shape.box_distance(r.pose.pos()) <= radius && shape.closest(r.pose.pos()).signed_distance < radius
+        }) {
+            return Err(ScenarioError::Invalid {
+                source_name: "edit".to_owned(),
+                field: format!("obstacles[{i}]"),
+                message: format!("it would overlap robot {k} where it is now"),
+            });
+        }
+        self.scenario = s;
+        self.obstacles = ObstacleSet::new(&self.scenario.obstacles);
+        self.map_changed();
+        Ok(())
+    }
+
+    /// Moves team `team`'s goal (its path's last point) to `goal` while the run goes on; a leader that
+    /// had arrived drives on to the new goal.
+    pub fn set_goal(&mut self, team: usize, goal: DVec2) -> Result<(), ScenarioError> {
+        let mut s = self.scenario.clone();
+        let Some(last) = s.teams.get_mut(team).and_then(|t| t.path.last_mut()) else {
+            return Err(ScenarioError::Invalid {
+                source_name: "edit".to_owned(),
+                field: format!("teams[{team}].path"),
+                message: format!("no such team: the scenario has {}", self.scenario.teams.len()),
+            });
+        };
+        *last = [goal.x, goal.y];
+        s.validate("edited scenario")?;
+        let spec = &s.teams[team];
+        let t = &mut self.teams[team];
+        t.path = Path::new(DVec2::new(spec.leader[0], spec.leader[1]), &spec.path);
+        t.s_carrot = t.s_carrot.min(t.path.length());
+        t.s_projection = t.s_projection.min(t.path.length());
+        t.arrived_at = None;
+        t.station_views.clear();
+        if self.stop == Some(StopReason::GoalReached) {
+            self.stop = None;
+        }
+        self.scenario = s;
+        Ok(())
+    }
+
+    /// Drops what was measured against the map (station views, distance probes).
+    fn map_changed(&mut self) {
+        for t in &mut self.teams {
+            t.station_views.clear();
+        }
+        for r in &mut self.robots {
+            r.probe_seen = DistanceProbe::default();
+            r.probe_true = DistanceProbe::default();
+        }
+    }
+
     pub fn dt(&self) -> f64 {
         self.scenario.dt
     }
