@@ -270,3 +270,113 @@ fn panels_match_the_reference_image() {
     h.run();
     h.snapshot("ui_panels");
 }
+
+/// The map alone, 800 x 600 points at 1 pixel per point.
+fn map_harness(s: AppState) -> Harness<'static, AppState> {
+    Harness::builder()
+        .with_size((800.0, 600.0))
+        .build_ui_state(|ui, s: &mut AppState| input::map_view(ui, s, None), s)
+}
+
+/// Screen point `p` in the map's pixels: the harness's panel puts a margin around the map, which the
+/// camera's size tells (800 x 600 less the map's size, split evenly).
+fn px(h: &Harness<'_, AppState>, p: egui::Pos2) -> vrcsim::scene::Vec2 {
+    let (w, hgt) = h.state().camera.size_px;
+    let margin = egui::vec2((800.0 - w as f32) / 2.0, (600.0 - hgt as f32) / 2.0);
+    vrcsim::scene::Vec2::new(p.x - margin.x, p.y - margin.y)
+}
+
+#[test]
+fn right_drag_pans_the_map_with_the_pointer() {
+    let mut h = map_harness(state());
+    h.run();
+    let (a, b) = (egui::pos2(300.0, 200.0), egui::pos2(420.0, 260.0));
+    let grabbed = h.state().pixel_to_world(px(&h, a));
+    h.hover_at(a);
+    h.run();
+    for (pos, pressed) in [(a, true), (b, false)] {
+        if !pressed {
+            h.hover_at(egui::pos2(360.0, 230.0));
+            h.run();
+            h.hover_at(b);
+            h.run();
+        }
+        h.event(egui::Event::PointerButton {
+            pos,
+            button: egui::PointerButton::Secondary,
+            pressed,
+            modifiers: egui::Modifiers::NONE,
+        });
+        h.run();
+    }
+    let under = h.state().pixel_to_world(px(&h, b));
+    assert!(
+        under.distance(grabbed) < 1e-3,
+        "the point grabbed at {a:?} ({grabbed}) should now be under {b:?}, found {under}"
+    );
+    assert_eq!(h.state().world.time, 0.0, "panning does not touch the run");
+}
+
+#[test]
+fn wheel_zooms_about_the_cursor() {
+    let mut h = map_harness(state());
+    h.run();
+    let at = egui::pos2(250.0, 350.0);
+    h.hover_at(at);
+    h.run();
+    let (ppm, fixed) = (h.state().camera.pixels_per_metre, h.state().pixel_to_world(px(&h, at)));
+    h.event(egui::Event::MouseWheel {
+        unit: egui::MouseWheelUnit::Point,
+        delta: egui::vec2(0.0, 40.0),
+        phase: egui::TouchPhase::Move,
+        source: egui::MouseWheelSource::Unknown,
+        modifiers: egui::Modifiers::NONE,
+    });
+    // egui smooths the scroll over a few frames.
+    for _ in 0..30 {
+        h.run();
+    }
+    let zoomed = h.state().camera.pixels_per_metre;
+    assert!(zoomed > ppm * 1.05, "wheel up zooms in: {ppm} -> {zoomed} px/m");
+    let still = h.state().pixel_to_world(px(&h, at));
+    assert!(
+        still.distance(fixed) < 1e-3,
+        "{fixed} moved to {still} under the cursor"
+    );
+}
+
+#[derive(Debug)]
+struct Dropped(std::path::PathBuf);
+
+impl egui::DroppedFile for Dropped {
+    fn path(&self) -> &std::path::Path {
+        &self.0
+    }
+
+    fn bytes(&self) -> Result<Vec<u8>, String> {
+        std::fs::read(&self.0).map_err(|e| e.to_string())
+    }
+}
+
+#[test]
+fn a_toml_file_dropped_on_the_window_opens_as_the_scenario() {
+    let dir = tempfile::tempdir().expect("a temp dir");
+    let path = dir.path().join("dropped.toml");
+    let mut s = Scenario::load("u-turn").expect("built-in");
+    s.name = "dropped-u-turn".to_owned();
+    s.seed = 99;
+    std::fs::write(&path, s.to_toml()).expect("written");
+    let mut h = Harness::builder().with_size((340.0, 800.0)).build_ui_state(
+        |ui, s: &mut AppState| {
+            panels::dropped_files(ui, s);
+            panels::controls(ui, s);
+        },
+        state(),
+    );
+    h.run();
+    h.input_mut().dropped_files.push(std::sync::Arc::new(Dropped(path)));
+    h.run();
+    assert_eq!(h.state().world.scenario.name, "dropped-u-turn");
+    assert_eq!(h.state().world.scenario.seed, 99);
+    assert_eq!(h.state().scenario, h.state().world.scenario);
+}
