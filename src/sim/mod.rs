@@ -160,6 +160,8 @@ pub struct Team {
     pub stations: Vec<(DVec2, DVec2)>,
     /// Station `k` (arc length `k * station_spacing`) as measured against the map, filled on first use.
     station_views: Vec<sizing::StationView>,
+    /// Bounds the leader's distance to the map, so sensing is skipped where nothing is in range.
+    sense_probe: DistanceProbe,
     pub mode: TeamMode,
     /// Obstacles the leader currently senses (indices).
     pub sensed: Vec<usize>,
@@ -359,6 +361,7 @@ impl World {
                 constrictions: Vec::new(),
                 stations: Vec::new(),
                 station_views: Vec::new(),
+                sense_probe: DistanceProbe::default(),
                 mode: TeamMode::Formation,
                 sensed: Vec::new(),
                 speed_fraction: 1.0,
@@ -501,6 +504,7 @@ impl World {
     fn map_changed(&mut self) {
         for t in &mut self.teams {
             t.station_views.clear();
+            t.sense_probe = DistanceProbe::default();
         }
         for r in &mut self.robots {
             r.probe_seen = DistanceProbe::default();
@@ -626,6 +630,7 @@ impl World {
             &self.obstacles,
             &input,
             views,
+            &mut team.sense_probe,
             &mut team.sensed,
             &mut team.constrictions,
         );
@@ -789,17 +794,18 @@ impl World {
             }
         });
         let range = pf.d0 + rp.radius;
-        if self.obstacles.any_within(&mut self.robots[i].probe_seen, p, range) {
-            self.obstacles.for_each_within(p, range, |_, cl| {
-                let rho = cl.signed_distance - rp.radius;
-                let mut away = potential::away_from(p, cl.point);
-                if cl.signed_distance < 0.0 {
-                    away = -away;
-                }
-                f_rep += potential::repulsive(rho, away, pf.k_r, pf.d0, pf.rho_min);
-                let toward = (cl.point - p).try_normalize().unwrap_or(h);
-                near.push((rho, if cl.signed_distance < 0.0 { -toward } else { toward }));
-            });
+        {
+            self.obstacles
+                .for_each_within_probed(&mut self.robots[i].probe_seen, p, range, |_, cl| {
+                    let rho = cl.signed_distance - rp.radius;
+                    let mut away = potential::away_from(p, cl.point);
+                    if cl.signed_distance < 0.0 {
+                        away = -away;
+                    }
+                    f_rep += potential::repulsive(rho, away, pf.k_r, pf.d0, pf.rho_min);
+                    let toward = (cl.point - p).try_normalize().unwrap_or(h);
+                    near.push((rho, if cl.signed_distance < 0.0 { -toward } else { toward }));
+                });
         }
         let (fwd, back) = governor(&self.scenario, h, f_rep, near);
         // Local minima: far from the target yet not moving for `stuck_time` -> slide sideways along the

@@ -202,15 +202,33 @@ impl ObstacleSet {
         best
     }
 
-    /// Whether any obstacle's boundary is within `range` of `p` (or `p` is inside one), answered from
-    /// `probe` when its bound decides it and measured (moving the probe to `p`) otherwise.
-    pub fn any_within(&self, probe: &mut DistanceProbe, p: DVec2, range: f64) -> bool {
+    /// [`Self::for_each_within`], skipped outright where `probe` proves nothing is within `range`; a
+    /// search moves the probe to `p` with a lower bound on the nearest distance found on the way (exact
+    /// distances of the obstacles measured, bounding-box distances of the others).
+    pub fn for_each_within_probed(
+        &self,
+        probe: &mut DistanceProbe,
+        p: DVec2,
+        range: f64,
+        mut f: impl FnMut(usize, Closest),
+    ) {
         if probe.bound(p) > range {
-            return false;
+            return;
         }
-        let d = self.nearest(p).map_or(f64::INFINITY, |(_, d)| d);
-        probe.set(p, d);
-        d <= range
+        let mut lower = f64::INFINITY;
+        for (i, s) in self.shapes.iter().enumerate() {
+            let b = s.box_distance(p);
+            if b > range {
+                lower = lower.min(b);
+                continue;
+            }
+            let c = s.closest(p);
+            lower = lower.min(c.signed_distance);
+            if c.signed_distance <= range {
+                f(i, c);
+            }
+        }
+        probe.set(p, lower);
     }
 
     /// Calls `f(index, closest)` for every obstacle whose boundary is within `range` of `p`.

@@ -17,7 +17,7 @@
 //! constriction along the heading it was seen with), so `a` is restored only after the whole formation is
 //! through, never while a follower is still between the obstacles (Figure 10's failure).
 
-use super::obstacles::ObstacleSet;
+use super::obstacles::{DistanceProbe, ObstacleSet};
 use glam::DVec2;
 
 /// A remembered narrow place.
@@ -105,14 +105,24 @@ pub fn sense(
     obstacles: &ObstacleSet,
     inp: &SizingInput,
     views: &[StationView],
+    probe: &mut DistanceProbe,
     sensed: &mut Vec<usize>,
     out: &mut Vec<Constriction>,
 ) {
     sensed.clear();
-    obstacles.for_each_within(inp.leader, inp.detection_radius, |i, _| sensed.push(i));
+    obstacles.for_each_within_probed(probe, inp.leader, inp.detection_radius, |i, _| sensed.push(i));
     if sensed.is_empty() {
         return;
     }
+    // `sensed` is in index order; a bit mask answers "is it sensed?" for the first 64 obstacles.
+    let mask = sensed.iter().filter(|&&i| i < 64).fold(0u64, |m, &i| m | (1 << i));
+    let is_sensed = |i: usize| {
+        if i < 64 {
+            mask & (1 << i) != 0
+        } else {
+            sensed.binary_search(&i).is_ok()
+        }
+    };
     let need = inp.radius + inp.margin;
     let side = |free: f64, e: f64| {
         if free.is_finite() && e > 1e-9 {
@@ -123,7 +133,7 @@ pub fn sense(
     };
     for view in views {
         let (mut inside, mut l, mut r) = (false, f64::INFINITY, f64::INFINITY);
-        for h in view.hits.iter().filter(|h| sensed.contains(&(h.obstacle as usize))) {
+        for h in view.hits.iter().filter(|h| is_sensed(h.obstacle as usize)) {
             inside |= h.inside;
             l = l.min(h.left);
             r = r.min(h.right);
@@ -195,7 +205,14 @@ mod tests {
             .map(|k| StationView::measure(obstacles, leader + DVec2::X * (k as f64 * 0.1), DVec2::X, inp.caps()))
             .collect();
         let mut out = Vec::new();
-        sense(obstacles, &inp, &views, &mut Vec::new(), &mut out);
+        sense(
+            obstacles,
+            &inp,
+            &views,
+            &mut DistanceProbe::default(),
+            &mut Vec::new(),
+            &mut out,
+        );
         out
     }
 

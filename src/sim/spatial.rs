@@ -6,7 +6,7 @@ use glam::DVec2;
 pub const SCAN_ALL_BELOW: usize = 24;
 
 /// How many cells per point the dense layout may allocate.
-pub const DENSE_CELLS_PER_POINT: usize = 8;
+pub const DENSE_CELLS_PER_POINT: usize = 64;
 
 /// Points bucketed by square cells, rebuilt every step (one pass plus a counting sort, no allocation once
 /// warm). Cells are kept densely (row-major over the points' bounding box, so a query reads one slice
