@@ -466,8 +466,10 @@ impl World {
         for ti in 0..self.teams.len() {
             self.update_team(ti, dt);
         }
+        // Repulsion and the governor work on what each robot's range sensing measures: the true relative
+        // geometry, not the dead-reckoned positions (their drift would put obstacles where they are not).
         self.positions.clear();
-        self.positions.extend(self.seen.iter().map(Pose::pos));
+        self.positions.extend(self.robots.iter().map(|r| r.pose.pos()));
         let rp = &self.scenario.robot;
         let d0 = self.scenario.potential.d0;
         self.grid.set_cell_size((2.0 * rp.radius + d0).max(0.05));
@@ -661,13 +663,16 @@ impl World {
             self.robots[i].slot_error_seen = p.distance(target);
         }
 
-        // Potential field (SPEC 5).
+        // Potential field (SPEC 5). Attraction is planned in the seen frame; repulsion comes from the
+        // true pose, as a range sensor on the robot would measure it (see `step`).
         let f_att = potential::attractive(p, target, pf.k_a, pf.eps);
         let mut f_rep = DVec2::ZERO;
         let reach = 2.0 * rp.radius + pf.d0;
         let positions = &self.positions;
         let robots = &self.robots;
-        self.grid.for_each_near(p, reach, |j| {
+        let truth = robots[i].pose;
+        let q = truth.pos();
+        self.grid.for_each_near(q, reach, |j| {
             if j == i {
                 return;
             }
@@ -675,20 +680,20 @@ impl World {
             if role == Role::Leader && robots[j].team == team_idx {
                 return;
             }
-            let rho = p.distance(positions[j]) - 2.0 * rp.radius;
+            let rho = q.distance(positions[j]) - 2.0 * rp.radius;
             if rho < pf.d0 {
-                f_rep += potential::repulsive(rho, potential::away_from(p, positions[j]), pf.k_r, pf.d0, pf.rho_min);
+                f_rep += potential::repulsive(rho, potential::away_from(q, positions[j]), pf.k_r, pf.d0, pf.rho_min);
             }
         });
-        self.obstacles.for_each_within(p, pf.d0 + rp.radius, |_, cl| {
+        self.obstacles.for_each_within(q, pf.d0 + rp.radius, |_, cl| {
             let rho = cl.signed_distance - rp.radius;
-            let mut away = potential::away_from(p, cl.point);
+            let mut away = potential::away_from(q, cl.point);
             if cl.signed_distance < 0.0 {
                 away = -away;
             }
             f_rep += potential::repulsive(rho, away, pf.k_r, pf.d0, pf.rho_min);
         });
-        let (fwd, back) = self.governor(i, me, f_rep);
+        let (fwd, back) = self.governor(i, truth);
         // Local minima: far from the target yet not moving for `stuck_time` -> slide sideways along the
         // repulsion's tangent (a fixed side per episode, alternating between episodes) for `stuck_time`.
         let robot = &mut self.robots[i];
@@ -775,11 +780,14 @@ impl World {
         // Speed governor: nothing ahead closer than d0 is approached faster than its clearance allows,
         // so a robot whose heading cannot turn away in time slows instead of hitting (SPEC 5's waypoint
         // alone cannot stop a nonholonomic robot).
-        let mut v_f = v_raw.clamp(-rp.max_v * back, rp.max_v * fwd);
+        // The governor has the last word: it brakes harder than `max_accel` when an object is closer than
+        // the robot could stop in (within d0 a robot at speed may need more than d0 to stop).
+        let mut v_f = v_raw.clamp(-rp.max_v, rp.max_v);
         let mut om_f = om_raw.clamp(-rp.max_omega, rp.max_omega);
         if rp.max_accel > 0.0 {
             v_f = v_f.clamp(pv - rp.max_accel * dt, pv + rp.max_accel * dt);
         }
+        v_f = v_f.clamp(-rp.max_v * back, rp.max_v * fwd);
         if rp.max_alpha > 0.0 {
             om_f = om_f.clamp(pom - rp.max_alpha * dt, pom + rp.max_alpha * dt);
         }
@@ -796,10 +804,9 @@ impl World {
     /// Fractions of the speed limit robot `i` may drive at (forwards, backwards): for every obstacle or
     /// robot closer than d0 whose direction makes an angle beta with the direction of travel, at most
     /// `(rho - GOVERNOR_STOP) / ((d0 - GOVERNOR_STOP) cos beta)`; objects beside or behind it do not limit.
-    fn governor(&self, i: usize, me: Pose, f_rep: DVec2) -> (f64, f64) {
-        if f_rep == DVec2::ZERO {
-            return (1.0, 1.0);
-        }
+    /// A leader's own followers count here (a leader must not run a follower over) though they do not
+    /// repel it.
+    fn governor(&self, i: usize, me: Pose) -> (f64, f64) {
         let s = &self.scenario;
         let d0 = s.potential.d0;
         let radius = s.robot.radius;
@@ -820,10 +827,8 @@ impl World {
             let toward = if cl.signed_distance < 0.0 { -toward } else { toward };
             limit(cl.signed_distance - radius, toward);
         });
-        let team = self.robots[i].team;
-        let leader = self.robots[i].role == Role::Leader;
         self.grid.for_each_near(p, 2.0 * radius + d0, |j| {
-            if j == i || (leader && self.robots[j].team == team) {
+            if j == i {
                 return;
             }
             let q = self.positions[j];
