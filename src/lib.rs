@@ -6,6 +6,7 @@
 
 #[cfg(feature = "app")]
 pub mod app;
+pub mod atomic;
 #[cfg(feature = "gpu")]
 pub mod offscreen;
 #[cfg(feature = "gpu")]

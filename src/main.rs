@@ -33,6 +33,10 @@ enum Command {
     Render(cli::render::RenderArgs),
     /// List the built-in scenarios.
     Scenarios,
+    /// Run N seeded random scenarios and report collisions and closest approaches (docs/ROBUSTNESS.md);
+    /// exits 1 if any run collides. A check for CI, not a user command.
+    #[command(hide = true)]
+    Safety(cli::SafetyArgs),
 }
 
 fn main() -> ExitCode {
@@ -51,6 +55,7 @@ fn main() -> ExitCode {
         #[cfg(feature = "gpu")]
         Some(Command::Render(args)) => cli::render::run(&args),
         Some(Command::Scenarios) => cli::scenarios(),
+        Some(Command::Safety(args)) => cli::safety(&args),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

@@ -12,6 +12,7 @@
 //! then a rename), so a reader never sees half a frame. Frame indices are assigned at `push` time, so
 //! names are right whatever order the threads finish in.
 
+use crate::atomic::AtomicFile;
 use crate::render::{Camera, ContextError, GpuContext, GpuError, Renderer};
 use crate::scene::Scene;
 use image::codecs::png::{CompressionType, FilterType, PngEncoder};
@@ -466,35 +467,19 @@ fn encoder_loop(
     }
 }
 
-/// Encodes one frame to a temporary file beside its final name, then renames it into place.
+/// Encodes one frame through an [`AtomicFile`]: a temporary beside its final name, then a rename.
 fn write_png(dir: &Path, job: &Job) -> Result<(), OffscreenError> {
-    let name = frame_file_name(job.index);
-    let path = dir.join(&name);
-    let tmp = dir.join(format!(".{name}.tmp"));
-    let result = (|| {
-        let file = std::fs::File::create(&tmp).map_err(|source| OffscreenError::Write {
-            path: tmp.clone(),
-            source,
-        })?;
-        let mut out = std::io::BufWriter::with_capacity(1 << 18, file);
-        PngEncoder::new_with_quality(&mut out, CompressionType::Fast, FilterType::Up)
-            .write_image(&job.pixels, job.size.0, job.size.1, image::ExtendedColorType::Rgba8)
-            .map_err(|source| OffscreenError::Encode {
-                path: path.clone(),
-                source,
-            })?;
-        out.flush().map_err(|source| OffscreenError::Write {
-            path: tmp.clone(),
-            source,
-        })?;
-        drop(out);
-        std::fs::rename(&tmp, &path).map_err(|source| OffscreenError::Write {
+    let path = dir.join(frame_file_name(job.index));
+    let write_err = |source| OffscreenError::Write {
+        path: path.clone(),
+        source,
+    };
+    let mut out = AtomicFile::create(&path).map_err(write_err)?;
+    PngEncoder::new_with_quality(&mut out, CompressionType::Fast, FilterType::Up)
+        .write_image(&job.pixels, job.size.0, job.size.1, image::ExtendedColorType::Rgba8)
+        .map_err(|source| OffscreenError::Encode {
             path: path.clone(),
             source,
-        })
-    })();
-    if result.is_err() {
-        let _ = std::fs::remove_file(&tmp);
-    }
-    result
+        })?;
+    out.commit().map_err(write_err)
 }

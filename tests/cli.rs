@@ -344,3 +344,99 @@ fn render_without_an_adapter_exits_1_and_says_what_to_install() {
     assert!(!err.contains("panicked"));
     assert!(!out.exists(), "no output folder is left behind");
 }
+
+fn names_in(dir: &Path) -> Vec<String> {
+    let mut v: Vec<String> = std::fs::read_dir(dir)
+        .unwrap()
+        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+        .collect();
+    v.sort();
+    v
+}
+
+#[test]
+fn a_full_csv_target_is_a_clear_error_and_leaves_no_partial_file() {
+    // A 64 KiB file-size limit stands in for a full disk: the write fails with EFBIG part-way through.
+    // SIGXFSZ is ignored (ignored signals survive exec), so the write returns an error instead of killing.
+    let dir = tmp("full");
+    let csv = dir.join("out.csv");
+    let script = format!(
+        "trap '' XFSZ; ulimit -f 128; exec '{}' run --scenario u-turn --csv '{}'",
+        env!("CARGO_BIN_EXE_vrcsim"),
+        csv.display()
+    );
+    let out = Command::new("sh").args(["-c", &script]).output().unwrap();
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(1), "{err}");
+    assert!(err.contains("out.csv") && err.contains("too large"), "{err}");
+    assert!(!err.contains("panicked"), "{err}");
+    assert!(out.stdout.is_empty(), "no summary after a failed write");
+    assert!(names_in(&dir).is_empty(), "left behind: {:?}", names_in(&dir));
+}
+
+#[test]
+fn a_csv_target_under_a_file_is_refused_before_running() {
+    let dir = tmp("under-file");
+    let file = write(&dir, "plain", "x");
+    let out = vrcsim(&["run", "--scenario", "u-turn", "--csv", &format!("{file}/out.csv")]);
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(2), "{err}");
+    assert!(err.contains("is not a folder"), "{err}");
+    assert_eq!(names_in(&dir), ["plain"]);
+}
+
+#[test]
+fn oversized_inputs_are_refused_with_the_limit() {
+    let dir = tmp("limits");
+    // Over 16 MB: refused from its size, before it is read.
+    let big = dir.join("big.toml");
+    let f = std::fs::File::create(&big).unwrap();
+    f.set_len(16 * 1024 * 1024 + 1).unwrap();
+    // More than 10000 robots.
+    let followers: Vec<String> = (0..10_000)
+        .map(|k| format!("[{}.0, {}.0, 0.0]", k % 100, 1 + k / 100))
+        .collect();
+    let many = format!(
+        "[[teams]]\nleader = [0.0, -5.0, 0.0]\nfollowers = [{}]\npath = [[1.0, -5.0]]\n",
+        followers.join(", ")
+    );
+    // More than 100000 polygon vertices (30 polygons of 3400 vertices on circles, far from the robots).
+    let mut verts = String::new();
+    for o in 0..30 {
+        let pts: Vec<String> = (0..3400)
+            .map(|k| {
+                let a = k as f64 * std::f64::consts::TAU / 3400.0;
+                format!("[{:.6}, {:.6}]", 100.0 + 3.0 * o as f64 + a.cos(), 100.0 + a.sin())
+            })
+            .collect();
+        verts.push_str(&format!(
+            "[[obstacles]]\nshape = \"polygon\"\npoints = [{}]\n",
+            pts.join(", ")
+        ));
+    }
+    let inf = GOOD.replace("path = [[3.0, 0.0]]", "path = [[3.0, inf]]");
+    let cases = [
+        (
+            "over 16 MB",
+            big.to_string_lossy().into_owned(),
+            "limited to 16777216 bytes",
+        ),
+        ("10001 robots", write(&dir, "many.toml", &many), "at most 10000"),
+        (
+            "100000 vertices",
+            write(&dir, "verts.toml", &format!("{GOOD}{verts}")),
+            "at most 100000",
+        ),
+        ("infinite path point", write(&dir, "inf.toml", &inf), "teams[0].path[0]"),
+    ];
+    for (what, path, needle) in cases {
+        let out = vrcsim(&["run", "--scenario", &path]);
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(2), "{what}: {err}");
+        assert!(
+            err.contains(needle),
+            "{what}: message must mention `{needle}`, got: {err}"
+        );
+        assert!(!err.contains("panicked"), "{what}: {err}");
+    }
+}

@@ -7,249 +7,13 @@
 //! in release with 1000 scenarios, and docs/ROBUSTNESS.md reports the full-length numbers.
 
 use proptest::prelude::*;
-use rand::rngs::StdRng;
-use rand::{Rng, SeedableRng};
-use std::f64::consts::PI;
-use vrcsim::sim::formation;
-use vrcsim::sim::obstacles::ObstacleSet;
-use vrcsim::sim::scenario::{ControlLevel, Localization, Obstacle, Scenario, Switching, Team};
+use vrcsim::sim::random::{SafetyTally, Spread, random_scenario};
+use vrcsim::sim::scenario::{ControlLevel, Scenario};
 use vrcsim::sim::telemetry::{Summary, csv_header, csv_row};
-use vrcsim::sim::{DVec2, StopReason, World};
-
-/// How wide the random choices range.
-#[derive(Clone, Copy, Debug, PartialEq)]
-enum Spread {
-    /// Gains, rates and noise over (nearly) their whole documented ranges: for the no-panic and
-    /// finiteness properties, where a scenario may well fail to reach its goal.
-    Wide,
-    /// Gains near their defaults, small wheel slip: the scenarios the collision-free claim is about.
-    Safe,
-}
+use vrcsim::sim::{DVec2, World};
 
 fn env_usize(name: &str, default: usize) -> usize {
     std::env::var(name).ok().and_then(|v| v.parse().ok()).unwrap_or(default)
-}
-
-/// Distance from `p` to the polyline `path`.
-fn distance_to_path(path: &[DVec2], p: DVec2) -> f64 {
-    path.windows(2)
-        .map(|s| {
-            let (a, b) = (s[0], s[1]);
-            let ab = b - a;
-            let u = ((p - a).dot(ab) / ab.length_squared()).clamp(0.0, 1.0);
-            p.distance(a + ab * u)
-        })
-        .fold(f64::INFINITY, f64::min)
-}
-
-/// Points every `step` metres along the polyline (both ends included).
-fn sample_path(path: &[DVec2], step: f64) -> Vec<DVec2> {
-    let mut out = vec![path[0]];
-    for s in path.windows(2) {
-        let n = (s[0].distance(s[1]) / step).ceil().max(1.0) as usize;
-        out.extend((1..=n).map(|k| s[0].lerp(s[1], k as f64 / n as f64)));
-    }
-    out
-}
-
-/// A random star-shaped (hence simple) polygon around `c`, convex or not.
-fn random_polygon(rng: &mut StdRng, c: DVec2, size: f64) -> Obstacle {
-    let n = rng.random_range(3..=7);
-    // Vertices in angle order around the centre, kept apart so no two coincide.
-    let angles: Vec<f64> = (0..n)
-        .map(|k| (k as f64 + rng.random_range(0.1..0.9)) * 2.0 * PI / n as f64)
-        .collect();
-    let points = angles
-        .iter()
-        .map(|a| {
-            let r = size * rng.random_range(0.5..1.0);
-            [c.x + r * a.cos(), c.y + r * a.sin()]
-        })
-        .collect();
-    Obstacle::Polygon { points }
-}
-
-/// A valid random scenario from `seed`: one team of 1 to 8 followers, a leader path of 2 to 4 segments
-/// with turns up to 135 degrees, and an obstacle field that leaves a free corridor along the path at
-/// least as wide as the minimal formation (or, in about a third of the scenarios, only the column),
-/// with obstacles deliberately on its edges to make gaps.
-fn random_scenario(seed: u64, spread: Spread) -> Scenario {
-    let mut rng = StdRng::seed_from_u64(seed);
-    let mut s = Scenario::from_toml("", "generator").expect("the empty scenario parses");
-    s.name = format!("random-{seed}");
-    s.seed = rng.random();
-    let wide = spread == Spread::Wide;
-    let n = rng.random_range(1..=8usize);
-
-    let r = &mut s.robot;
-    r.radius = rng.random_range(0.08..0.2);
-    r.max_v = rng.random_range(0.4..1.0);
-    r.max_omega = rng.random_range(2.0..5.0);
-    r.max_accel = rng.random_range(0.5..4.0);
-    r.max_alpha = rng.random_range(3.0..20.0);
-    let radius = r.radius;
-    s.dt = rng.random_range(0.005..0.02);
-    s.control.level = [ControlLevel::Kinematic, ControlLevel::Adaptive, ControlLevel::Dynamic][rng.random_range(0..3)];
-    s.leader.speed = rng.random_range(0.15..0.45f64).min(0.6 * s.robot.max_v);
-
-    let f = &mut s.formation;
-    f.margin = rng.random_range(0.02..0.1);
-    let a_floor = formation::a_no_overlap(n, radius, f.margin);
-    f.a = a_floor + rng.random_range(0.1..1.0);
-    f.a_min = rng.random_range(0.05..f.a);
-    f.resize_rate = rng.random_range(0.2..1.0);
-    f.restore_rate = rng.random_range(0.05..0.3);
-    f.switching = [Switching::Off, Switching::Paper, Switching::Optimal][rng.random_range(0..3)];
-    f.column_fallback = rng.random_bool(0.85);
-    let margin = f.margin;
-    let a_floor = f.a_min.max(a_floor);
-
-    let pf = &mut s.potential;
-    let c = &mut s.control;
-    let nz = &mut s.noise;
-    nz.localization = if rng.random_bool(0.5) {
-        Localization::Odometry
-    } else {
-        Localization::GroundTruth
-    };
-    if wide {
-        pf.k_a = rng.random_range(0.0..100.0);
-        pf.k_r = rng.random_range(0.0..10.0);
-        pf.d0 = rng.random_range(0.01..10.0);
-        pf.max_step = rng.random_range(0.01..10.0);
-        c.k1 = rng.random_range(0.0..100.0);
-        c.k2 = rng.random_range(0.0..1e4);
-        c.k3 = rng.random_range(0.0..100.0);
-        c.gamma1 = rng.random_range(0.0..1e4);
-        c.gamma2 = rng.random_range(0.0..1e4);
-        c.estimate_bound = rng.random_range(0.0..0.95);
-        c.k_d = rng.random_range(0.0..100.0);
-        c.gamma_p = rng.random_range(0.0..1.0);
-        c.gamma3 = rng.random_range(0.0..100.0);
-        c.gamma4 = rng.random_range(0.0..100.0);
-        c.leakage = rng.random_range(0.0..100.0);
-        nz.wheel_mean = rng.random_range(-0.05..0.05);
-        nz.wheel_sigma = rng.random_range(0.0..0.1);
-        s.plant.wheel_radius_scale = rng.random_range(0.5..2.0);
-        s.plant.wheel_separation_scale = rng.random_range(0.5..2.0);
-        s.plant.mass_scale = rng.random_range(0.1..10.0);
-        s.plant.inertia_scale = rng.random_range(0.1..10.0);
-        s.plant.disturbance_torque = rng.random_range(-1.0..1.0);
-        s.plant.disturbance_amplitude = rng.random_range(0.0..1.0);
-        s.plant.disturbance_frequency = rng.random_range(0.0..5.0);
-    } else {
-        pf.k_a = rng.random_range(0.7..1.5);
-        pf.k_r = rng.random_range(0.001..0.005);
-        pf.d0 = rng.random_range(0.2..0.5);
-        c.k1 = rng.random_range(1.0..4.0);
-        c.k2 = rng.random_range(20.0..80.0);
-        c.k3 = rng.random_range(2.0..8.0);
-        c.gamma1 = rng.random_range(0.0..40.0);
-        c.gamma2 = rng.random_range(0.0..1.0);
-        nz.wheel_sigma = rng.random_range(0.0..0.004);
-        s.plant.wheel_radius_scale = rng.random_range(0.9..1.1);
-        s.plant.wheel_separation_scale = rng.random_range(0.9..1.1);
-        s.plant.mass_scale = rng.random_range(0.5..2.0);
-        s.plant.inertia_scale = rng.random_range(0.5..2.0);
-    }
-
-    // The path: from the origin, 2 to 4 segments, turns of up to 135 degrees.
-    let mut heading = rng.random_range(-PI..PI);
-    let mut path = vec![DVec2::ZERO];
-    for k in 0..rng.random_range(2..=4) {
-        if k > 0 {
-            heading += rng.random_range(-0.75 * PI..0.75 * PI);
-        }
-        let len = rng.random_range(2.0..4.0);
-        let last = *path.last().expect("path starts with the origin");
-        path.push(last + len * DVec2::from_angle(heading));
-    }
-    let leader_heading = (path[1] - path[0]).to_angle() + rng.random_range(-0.4..0.4);
-
-    // Followers near their slots of the full-size formation, never overlapping.
-    let start = path[0];
-    let mut followers: Vec<[f64; 3]> = Vec::new();
-    for k in 1..=n {
-        let slot = formation::slot(start, leader_heading, s.formation.a, k, n);
-        let p = loop {
-            let jitter = DVec2::new(rng.random_range(-0.15..0.15), rng.random_range(-0.15..0.15));
-            let p = slot + jitter;
-            let clear = |q: DVec2| q.distance(p) >= 2.0 * radius + 0.02;
-            if clear(start) && followers.iter().all(|f| clear(DVec2::new(f[0], f[1]))) {
-                break p;
-            }
-        };
-        followers.push([p.x, p.y, leader_heading + rng.random_range(-0.5..0.5)]);
-    }
-    let starts: Vec<DVec2> = std::iter::once(start)
-        .chain(followers.iter().map(|f| DVec2::new(f[0], f[1])))
-        .collect();
-
-    // The corridor: the minimal formation's width (or only the column's) plus some slack.
-    let (el, er) = formation::lateral_extent(n);
-    let robot_width = 2.0 * (radius + margin);
-    let minimal = a_floor * (el + er) + robot_width;
-    let width = if s.formation.column_fallback && rng.random_bool(0.35) {
-        robot_width * rng.random_range(1.25..2.0)
-    } else {
-        minimal * rng.random_range(1.05..1.6)
-    };
-    let half = width / 2.0;
-
-    // Obstacles: some on the corridor's edges (gaps), the rest scattered; none inside the corridor,
-    // none within reach of a start pose.
-    let samples = sample_path(&path, 0.05);
-    let (lo, hi) = samples.iter().fold(
-        (DVec2::splat(f64::INFINITY), DVec2::splat(f64::NEG_INFINITY)),
-        |(lo, hi), p| (lo.min(*p), hi.max(*p)),
-    );
-    let mut obstacles = Vec::new();
-    let wanted = rng.random_range(2..=24);
-    let mut tries = 0;
-    while obstacles.len() < wanted && tries < 400 {
-        tries += 1;
-        let size = rng.random_range(0.1..0.7);
-        let centre = if rng.random_bool(0.5) {
-            // On an edge: a path point, pushed sideways just past the corridor.
-            let i = rng.random_range(0..samples.len() - 1);
-            let along = (samples[i + 1] - samples[i]).normalize_or(DVec2::X);
-            let side = if rng.random_bool(0.5) { 1.0 } else { -1.0 };
-            samples[i] + along.perp() * side * (half + size + rng.random_range(0.0..0.3))
-        } else {
-            DVec2::new(
-                rng.random_range(lo.x - 3.0..hi.x + 3.0),
-                rng.random_range(lo.y - 3.0..hi.y + 3.0),
-            )
-        };
-        let o = if rng.random_bool(0.4) {
-            Obstacle::Circle {
-                center: [centre.x, centre.y],
-                radius: size,
-            }
-        } else {
-            random_polygon(&mut rng, centre, size)
-        };
-        let one = ObstacleSet::new(std::slice::from_ref(&o));
-        let dist = |p: DVec2| one.nearest(p).map_or(f64::INFINITY, |(_, d)| d);
-        let corridor_free = samples.iter().all(|p| dist(*p) >= half) && distance_to_path(&path, centre) > half;
-        let starts_free = starts.iter().all(|p| dist(*p) >= radius + margin + 0.05);
-        if corridor_free && starts_free {
-            obstacles.push(o);
-        }
-    }
-
-    let length: f64 = path.windows(2).map(|s| s[0].distance(s[1])).sum();
-    s.duration = (length / s.leader.speed * 1.6 + 15.0).min(90.0);
-    s.teams = vec![Team {
-        name: String::new(),
-        leader: [start.x, start.y, leader_heading],
-        followers,
-        path: path[1..].iter().map(|p| [p.x, p.y]).collect(),
-    }];
-    s.obstacles = obstacles;
-    s.validate("generator")
-        .unwrap_or_else(|e| panic!("seed {seed}: the generator made an invalid scenario: {e}"));
-    s
 }
 
 /// Bound on how far robot `i` may move in one step: its speed limit scaled by how much faster the true
@@ -368,71 +132,13 @@ proptest! {
     }
 }
 
-/// Closest approaches and collisions over many scenarios.
-#[derive(Default)]
-struct Tally {
-    runs: usize,
-    steps: u64,
-    robots: usize,
-    colliding_runs: Vec<u64>,
-    collisions_rr: usize,
-    collisions_ro: usize,
-    min_separation: f64,
-    min_clearance: f64,
-    reached_goal: usize,
-    blocked: usize,
-}
-
 #[test]
 fn no_collisions_over_random_scenarios() {
-    let count = env_usize("VRCSIM_SAFETY_SCENARIOS", 40);
-    let mut t = Tally {
-        min_separation: f64::INFINITY,
-        min_clearance: f64::INFINITY,
-        ..Tally::default()
-    };
+    let count = env_usize("VRCSIM_SAFETY_SCENARIOS", 40) as u64;
     let started = std::time::Instant::now();
-    for seed in 0..count as u64 {
-        let s = random_scenario(seed, Spread::Safe);
-        let mut w = World::new(s).expect("generated scenarios validate");
-        w.run_to_end();
-        let st = &w.stats;
-        t.runs += 1;
-        t.steps += w.steps;
-        t.robots += w.robots.len();
-        t.collisions_rr += st.collisions_robot_robot;
-        t.collisions_ro += st.collisions_robot_obstacle;
-        if st.collisions_robot_robot + st.collisions_robot_obstacle > 0 {
-            t.colliding_runs.push(seed);
-        }
-        t.min_separation = t.min_separation.min(st.min_separation);
-        t.min_clearance = t.min_clearance.min(st.min_clearance);
-        t.reached_goal += usize::from(w.elapsed().is_some());
-        t.blocked += usize::from(matches!(w.stop, Some(StopReason::Blocked(_))));
-    }
-    println!(
-        "safety: {} scenarios ({} robots, {} steps) in {:.1} s: {} with a collision ({:?}), \
-         {} robot-robot and {} robot-obstacle collisions; closest approaches: robot-robot {:.4} m, \
-         robot-obstacle {:.4} m; {} reached the goal, {} stopped blocked",
-        t.runs,
-        t.robots,
-        t.steps,
-        started.elapsed().as_secs_f64(),
-        t.colliding_runs.len(),
-        t.colliding_runs,
-        t.collisions_rr,
-        t.collisions_ro,
-        t.min_separation,
-        t.min_clearance,
-        t.reached_goal,
-        t.blocked
-    );
-    assert!(
-        t.colliding_runs.is_empty(),
-        "collisions in scenarios {:?} (seeds of `random_scenario(seed, Spread::Safe)`)",
-        t.colliding_runs
-    );
-    assert!(t.min_separation > 0.0 && t.min_clearance > 0.0);
+    let t = SafetyTally::run(0..count);
+    println!("{} in {:.1} s", t.report(), started.elapsed().as_secs_f64());
+    assert!(t.is_safe(), "{}", t.report());
 }
 
 #[test]
@@ -447,4 +153,109 @@ fn generator_is_deterministic_and_varied() {
         .filter(|&s| random_scenario(s, Spread::Safe).obstacles.len() >= 2)
         .count();
     assert!(with_obstacles >= 45, "obstacle fields: {with_obstacles} of 50");
+}
+
+/// Resident memory of this process now and at its peak, kB (Linux; 0 elsewhere).
+fn rss_kb() -> (u64, u64) {
+    let status = std::fs::read_to_string("/proc/self/status").unwrap_or_default();
+    let field = |name: &str| {
+        status
+            .lines()
+            .find_map(|l| l.strip_prefix(name))
+            .and_then(|v| v.trim().trim_end_matches("kB").trim().parse().ok())
+            .unwrap_or(0)
+    };
+    (field("VmRSS:"), field("VmHWM:"))
+}
+
+/// `u-turn` driven back and forth: its path out, then back to the start, again and again, for
+/// `seconds` of simulated time (one cycle is about 145 s at the leader's 0.3 m/s).
+fn soak_scenario(seconds: f64) -> Scenario {
+    let mut s = Scenario::load("u-turn").expect("u-turn is a built-in");
+    let start = [s.teams[0].leader[0], s.teams[0].leader[1]];
+    let out = s.teams[0].path.clone();
+    let mut back: Vec<[f64; 2]> = out.iter().rev().skip(1).copied().collect();
+    back.push(start);
+    let cycles = (seconds / 100.0).ceil() as usize + 1;
+    s.teams[0].path = (0..cycles)
+        .flat_map(|_| out.iter().chain(back.iter()).copied())
+        .collect();
+    s.duration = seconds;
+    s.name = "u-turn-soak".to_owned();
+    s
+}
+
+#[test]
+fn soak_u_turn_back_and_forth_stays_finite_bounded_and_formed() {
+    let seconds = env_usize("VRCSIM_SOAK_SECONDS", 900) as f64;
+    let mut w = World::new(soak_scenario(seconds)).expect("the soak scenario validates");
+    let started = std::time::Instant::now();
+    let quarter = (seconds / 4.0 / w.dt()) as u64;
+    let mut rss_quarter = 0;
+    // Worst slot error the controllers see, per cycle-length window: it must not grow over the run.
+    let window = (150.0 / w.dt()) as u64;
+    let mut windows: Vec<f64> = vec![0.0];
+    while !w.finished() {
+        w.step();
+        if w.steps == quarter {
+            rss_quarter = rss_kb().0;
+        }
+        if w.steps.is_multiple_of(window) {
+            windows.push(0.0);
+        }
+        let worst = w.robots.iter().map(|r| r.slot_error_seen).fold(0.0, f64::max);
+        let last = windows.last_mut().expect("one window at least");
+        *last = last.max(worst);
+        assert!(
+            w.robots
+                .iter()
+                .all(|r| r.pose.pos().is_finite() && r.estimate.pos().is_finite() && r.v.is_finite()),
+            "non-finite state at t={}",
+            w.time
+        );
+    }
+    let (rss_end, peak) = rss_kb();
+    let st = &w.stats;
+    let rms = (st.formation_error_sq_sum / st.formation_error_samples.max(1) as f64).sqrt();
+    let drift = w
+        .robots
+        .iter()
+        .map(|r| r.pose.pos().distance(r.estimate.pos()))
+        .fold(0.0, f64::max);
+    println!(
+        "soak: {seconds} s simulated ({} steps) in {:.1} s; stop {:?}; collisions {} / {}; formation error \
+         (true) rms {rms:.3} m, max {:.3} m; worst seen slot error per 150 s window {:?}; odometry drift at \
+         the end {drift:.3} m; RSS {rss_quarter} kB at a quarter, {rss_end} kB at the end, peak {peak} kB; \
+         {} switch events",
+        w.steps,
+        started.elapsed().as_secs_f64(),
+        w.stop,
+        st.collisions_robot_robot,
+        st.collisions_robot_obstacle,
+        st.formation_error_max,
+        windows
+            .iter()
+            .map(|x| (x * 1000.0).round() / 1000.0)
+            .collect::<Vec<_>>(),
+        w.switch_events.len()
+    );
+    assert_eq!(
+        w.stop,
+        Some(vrcsim::sim::StopReason::Duration),
+        "the path outlasts the soak"
+    );
+    assert_eq!(st.collisions_robot_robot + st.collisions_robot_obstacle, 0);
+    // Memory: trails are capped, nothing else grows per step; allow 4 MB of allocator noise.
+    assert!(
+        rss_end <= rss_quarter + 4096,
+        "RSS grew from {rss_quarter} kB to {rss_end} kB"
+    );
+    // Formation error the controllers can correct stays within what the first cycle needed.
+    let first = windows[0];
+    let worst_later = windows[1..].iter().copied().fold(0.0, f64::max);
+    assert!(
+        worst_later <= first + 0.25,
+        "seen slot error grew: first window {first:.3} m, later {worst_later:.3} m"
+    );
+    assert!(w.robots.iter().all(|r| r.trail.len() <= vrcsim::sim::TRAIL_LENGTH));
 }

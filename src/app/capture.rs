@@ -140,7 +140,7 @@ pub fn write_png(img: &RgbaImage, path: &Path) -> Result<(), String> {
     PngEncoder::new_with_quality(&mut bytes, CompressionType::Fast, FilterType::Up)
         .write_image(img.as_raw(), img.width(), img.height(), image::ExtendedColorType::Rgba8)
         .map_err(|e| e.to_string())?;
-    super::state::write_atomically(path, &bytes).map_err(|e| e.to_string())
+    crate::atomic::write_atomically(path, &bytes).map_err(|e| e.to_string())
 }
 
 #[cfg(test)]

@@ -230,7 +230,7 @@ impl AppState {
     /// Writes the tuned scenario as TOML, atomically: a temporary file beside `path`, then a rename,
     /// so a crash never leaves half a file and a reader never sees one.
     pub fn save_toml(&self, path: &Path) -> std::io::Result<()> {
-        write_atomically(path, self.scenario.to_toml().as_bytes())
+        crate::atomic::write_atomically(path, self.scenario.to_toml().as_bytes())
     }
 
     /// Moves `scenario.obstacles[i]` by `delta` (m) and rebuilds; refused if a robot would start
@@ -317,30 +317,6 @@ fn default_save_path(s: &Scenario, source: &str) -> String {
         s.name.replace(['/', '\\', ' '], "_")
     };
     format!("{stem}-tuned.toml")
-}
-
-/// Writes `bytes` to `path` through a temporary file in the same folder and a rename.
-pub fn write_atomically(path: &Path, bytes: &[u8]) -> std::io::Result<()> {
-    use std::io::Write;
-    let dir = match path.parent() {
-        Some(d) if !d.as_os_str().is_empty() => d.to_owned(),
-        _ => std::path::PathBuf::from("."),
-    };
-    let name = path
-        .file_name()
-        .ok_or_else(|| std::io::Error::new(std::io::ErrorKind::InvalidInput, "the path names no file"))?;
-    let tmp = dir.join(format!(".{}.{}.tmp", name.to_string_lossy(), std::process::id()));
-    let result = (|| {
-        let mut f = std::fs::File::create(&tmp)?;
-        f.write_all(bytes)?;
-        f.sync_all()?;
-        std::fs::rename(&tmp, path)
-    })();
-    if result.is_err() {
-        // Best effort: the temporary file is ours and worthless after a failure.
-        let _ = std::fs::remove_file(&tmp);
-    }
-    result
 }
 
 #[cfg(test)]

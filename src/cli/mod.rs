@@ -52,6 +52,35 @@ pub fn scenarios() -> CliResult {
     print_stdout(&text)
 }
 
+#[derive(clap::Args, Debug)]
+pub struct SafetyArgs {
+    /// How many random scenarios (seeds FIRST..FIRST+N).
+    #[arg(long, default_value_t = 1000)]
+    pub scenarios: u64,
+    /// First seed.
+    #[arg(long, default_value_t = 0)]
+    pub first: u64,
+}
+
+/// `vrcsim safety`: the collision-free claim measured over seeded random scenarios.
+pub fn safety(args: &SafetyArgs) -> CliResult {
+    let started = std::time::Instant::now();
+    let tally = vrcsim::sim::random::SafetyTally::run(args.first..args.first + args.scenarios);
+    print_stdout(&format!(
+        "{} in {:.1} s\n",
+        tally.report(),
+        started.elapsed().as_secs_f64()
+    ))?;
+    if tally.is_safe() {
+        Ok(())
+    } else {
+        Err(CliError::failure(anyhow::anyhow!(
+            "collisions in random scenarios {:?}",
+            tally.colliding_seeds
+        )))
+    }
+}
+
 /// Writes to stdout; a closed pipe (`vrcsim scenarios | head -1`) is not an error.
 pub fn print_stdout(text: &str) -> CliResult {
     use std::io::Write;

@@ -1,11 +1,11 @@
 //! `vrcsim run`: a headless run, with optional per-step CSV and a JSON summary.
 
 use super::{CliError, CliResult};
-use anyhow::Context;
 use clap::Args;
 use std::io::Write;
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 use std::time::Instant;
+use vrcsim::atomic::AtomicFile;
 use vrcsim::sim::World;
 use vrcsim::sim::telemetry::{Summary, csv_header, csv_row};
 
@@ -24,74 +24,12 @@ pub struct RunArgs {
     pub json: bool,
 }
 
-/// A file written under a temporary name beside its destination and renamed into place on `commit`,
-/// so a failed run leaves no partial file. Dropped without commit, it removes the temporary.
-pub struct AtomicFile {
-    tmp: PathBuf,
-    dest: PathBuf,
-    file: Option<std::io::BufWriter<std::fs::File>>,
-}
-
-impl AtomicFile {
-    pub fn create(dest: &Path) -> anyhow::Result<Self> {
-        if dest.is_dir() {
-            anyhow::bail!("{} is a directory; give a file name", dest.display());
-        }
-        let parent = match dest.parent() {
-            Some(p) if !p.as_os_str().is_empty() => p.to_path_buf(),
-            _ => PathBuf::from("."),
-        };
-        if !parent.is_dir() {
-            anyhow::bail!("folder {} does not exist; create it first", parent.display());
-        }
-        let name = dest
-            .file_name()
-            .context("output path has no file name")?
-            .to_string_lossy()
-            .into_owned();
-        let tmp = parent.join(format!(".{name}.{}.tmp", std::process::id()));
-        let file = std::fs::File::create(&tmp).with_context(|| format!("cannot write in {}", parent.display()))?;
-        Ok(Self {
-            tmp,
-            dest: dest.to_path_buf(),
-            file: Some(std::io::BufWriter::with_capacity(1 << 20, file)),
-        })
-    }
-
-    pub fn write_all(&mut self, bytes: &[u8]) -> anyhow::Result<()> {
-        self.file
-            .as_mut()
-            .expect("file is present until commit")
-            .write_all(bytes)
-            .with_context(|| format!("writing {}", self.tmp.display()))
-    }
-
-    pub fn commit(mut self) -> anyhow::Result<()> {
-        let file = self.file.take().expect("file is present until commit");
-        let file = file
-            .into_inner()
-            .map_err(|e| e.into_error())
-            .with_context(|| format!("writing {}", self.tmp.display()))?;
-        file.sync_all()
-            .with_context(|| format!("writing {}", self.tmp.display()))?;
-        std::fs::rename(&self.tmp, &self.dest)
-            .with_context(|| format!("moving the output into {}", self.dest.display()))?;
-        Ok(())
-    }
-}
-
-impl Drop for AtomicFile {
-    fn drop(&mut self) {
-        if self.file.is_some() {
-            let _ = std::fs::remove_file(&self.tmp);
-        }
-    }
-}
-
 pub fn run(args: &RunArgs) -> CliResult {
     let scenario = args.scenario.load(args.duration)?;
     let mut csv = match &args.csv {
-        Some(path) => Some(AtomicFile::create(path).map_err(|e| CliError::input(e.context("--csv")))?),
+        Some(path) => {
+            Some(AtomicFile::create(path).map_err(|e| CliError::input(anyhow::Error::new(e).context("--csv")))?)
+        }
         None => None,
     };
     let mut world = World::new(scenario)?;

@@ -69,7 +69,9 @@ impl Path {
     }
 
     /// Arc length of the point of the path nearest to `p`, searched from `s_hint - window` to
-    /// `s_hint + window` so a path that crosses itself is followed in order.
+    /// `s_hint + window` so a path that crosses itself is followed in order. Of equally near points the
+    /// farthest along wins: where the path doubles back on itself (out and back along one line) the
+    /// two legs are equally near, and taking the earlier one would hold the carrot at the turn forever.
     pub fn project(&self, p: DVec2, s_hint: f64, window: f64) -> f64 {
         let mut best = (f64::INFINITY, s_hint);
         for i in 0..self.points.len().saturating_sub(1) {
@@ -81,8 +83,9 @@ impl Path {
             let ab = b - a;
             let t = ((p - a).dot(ab) / ab.length_squared()).clamp(0.0, 1.0);
             let d = p.distance(a + ab * t);
-            if d < best.0 {
-                best = (d, c0 + t * (c1 - c0));
+            let at = c0 + t * (c1 - c0);
+            if d < best.0 - 1e-9 || (d <= best.0 + 1e-9 && at > best.1) {
+                best = (d, at);
             }
         }
         best.1
@@ -103,5 +106,16 @@ mod tests {
         assert!((p.point_at(99.0) - DVec2::new(3.0, 2.0)).length() < 1e-12);
         assert!((p.tangent_at(4.0).unwrap() - DVec2::X).length() < 1e-12);
         assert!((p.project(DVec2::new(2.0, 2.5), 3.0, 10.0) - 4.0).abs() < 1e-12);
+    }
+
+    #[test]
+    fn a_path_that_doubles_back_is_followed_past_the_turn() {
+        // Out to (4, 0) and back: near the turn both legs are equally near; the later one wins.
+        let p = Path::new(DVec2::ZERO, &[[4.0, 0.0], [0.0, 0.0]]);
+        let s = p.project(DVec2::new(3.8, 0.05), 3.8, 1.6);
+        assert!((s - 4.2).abs() < 1e-9, "{s}");
+        // Away from the turn the window keeps the leg in order.
+        let s = p.project(DVec2::new(1.0, 0.05), 1.0, 1.6);
+        assert!((s - 1.0).abs() < 1e-9, "{s}");
     }
 }

@@ -25,6 +25,7 @@ pub mod formation;
 pub mod leader;
 pub mod obstacles;
 pub mod potential;
+pub mod random;
 pub mod robot;
 pub mod scenario;
 pub mod sizing;

@@ -24,7 +24,7 @@ pub enum ScenarioError {
         field: String,
         message: String,
     },
-    #[error("--set {assignment}: {message}")]
+    #[error("--set `{assignment}`: {message}")]
     Override { assignment: String, message: String },
     #[error(
         "unknown scenario `{0}`: not a built-in (see `vrcsim scenarios`) and no such file; give a built-in name or a path to a .toml file"
@@ -740,7 +740,7 @@ impl Scenario {
         if n_robots > MAX_ROBOTS {
             return Err(v.err(
                 "teams",
-                &format!("{n_robots} robots; at most {MAX_ROBOTS} are supported"),
+                &format!("{n_robots} robots; at most {MAX_ROBOTS} are supported: split the scenario into smaller ones"),
             ));
         }
         let mut starts: Vec<(String, [f64; 2])> = Vec::with_capacity(n_robots);
@@ -768,12 +768,27 @@ impl Scenario {
                 v.finite(&name, p[1])?;
             }
         }
-        let mut vertices = 0usize;
+        // Counted before any per-polygon check, so an oversized map is refused without the work.
+        let vertices: usize = self
+            .obstacles
+            .iter()
+            .map(|o| match o {
+                Obstacle::Polygon { points } => points.len(),
+                Obstacle::Circle { .. } => 0,
+            })
+            .sum();
+        if vertices > MAX_VERTICES {
+            return Err(v.err(
+                "obstacles",
+                &format!(
+                    "{vertices} polygon vertices in all; at most {MAX_VERTICES} are supported: simplify the polygons"
+                ),
+            ));
+        }
         for (oi, o) in self.obstacles.iter().enumerate() {
             let base = format!("obstacles[{oi}]");
             match o {
                 Obstacle::Polygon { points } => {
-                    vertices += points.len();
                     if points.len() < 3 {
                         return Err(v.err(
                             &format!("{base}.points"),
@@ -794,12 +809,6 @@ impl Scenario {
                     v.range(&format!("{base}.radius"), *radius, Open(0.0), Closed(1e4))?;
                 }
             }
-        }
-        if vertices > MAX_VERTICES {
-            return Err(v.err(
-                "obstacles",
-                &format!("{vertices} polygon vertices in all; at most {MAX_VERTICES} are supported"),
-            ));
         }
         // Start poses: no robot inside or touching an obstacle, no two robots overlapping.
         let shapes = super::obstacles::ObstacleSet::new(&self.obstacles);
@@ -888,7 +897,7 @@ pub fn load_text(name_or_path: &str) -> Result<(String, String), ScenarioError> 
         return Err(ScenarioError::Io {
             source_name: name_or_path.to_owned(),
             message: format!(
-                "{} bytes; scenario files are limited to {MAX_FILE_BYTES} bytes",
+                "{} bytes; scenario files are limited to {MAX_FILE_BYTES} bytes (16 MiB): simplify the obstacles or split the scenario",
                 meta.len()
             ),
         });

@@ -1,0 +1,130 @@
+//! Fuzzing the scenario parser and the `--set` parser with arbitrary text (proptest; issue 7): never a
+//! panic, and every rejection names the problem (the source or the assignment, and what is wrong).
+
+use proptest::prelude::*;
+use vrcsim::sim::scenario::{BUILTINS, Scenario, ScenarioError, apply_overrides};
+
+/// A rejection must say where and what: a non-empty message after the source or assignment it names.
+fn assert_named(e: &ScenarioError, source: &str) -> Result<(), TestCaseError> {
+    let text = e.to_string();
+    match e {
+        ScenarioError::Parse { source_name, message } | ScenarioError::Io { source_name, message } => {
+            prop_assert!(source_name.starts_with(source) && !message.trim().is_empty(), "{text}");
+        }
+        ScenarioError::Invalid {
+            source_name,
+            field,
+            message,
+        } => {
+            prop_assert!(
+                source_name.starts_with(source) && !field.is_empty() && !message.trim().is_empty(),
+                "{text}"
+            );
+        }
+        ScenarioError::Override { assignment, message } => {
+            prop_assert!(
+                text.contains(&format!("`{assignment}`")) && !message.trim().is_empty(),
+                "{text}"
+            );
+        }
+        ScenarioError::Unknown(name) => prop_assert!(!name.is_empty(), "{text}"),
+    }
+    Ok(())
+}
+
+/// Parses and, if that succeeds, validates and serialises: any outcome but a panic is fine, and a
+/// rejection names the source.
+fn parse_fully(text: &str) -> Result<(), TestCaseError> {
+    match Scenario::from_toml(text, "fuzz.toml") {
+        Ok(s) => match s.validate("fuzz.toml") {
+            Ok(()) => {
+                let again = Scenario::from_toml(&s.to_toml(), "fuzz.toml").expect("a valid scenario round-trips");
+                prop_assert_eq!(again, s);
+            }
+            Err(e) => assert_named(&e, "fuzz.toml")?,
+        },
+        Err(e) => assert_named(&e, "fuzz.toml")?,
+    }
+    Ok(())
+}
+
+/// Text made of scenario-ish pieces: keys, tables, numbers (non-finite ones too), brackets, quotes.
+fn scenario_like() -> impl Strategy<Value = String> {
+    let piece = prop_oneof![
+        Just("[[teams]]\n".to_owned()),
+        Just("[[obstacles]]\nshape = \"polygon\"\n".to_owned()),
+        Just("shape = \"circle\"\n".to_owned()),
+        Just("[formation]\n".to_owned()),
+        Just("[robot]\n".to_owned()),
+        Just("leader = [0.0, 0.0, 0.0]\n".to_owned()),
+        Just("followers = [[-1.5, 0.9, 0.0]]\n".to_owned()),
+        Just("path = [[3.0, 0.0]]\n".to_owned()),
+        Just("points = [[1.0, 2.0], [2.0, 2.0], [2.0, 3.0]]\n".to_owned()),
+        Just("center = [5.0, 5.0]\nradius = 0.5\n".to_owned()),
+        Just("a = nan\n".to_owned()),
+        Just("dt = inf\n".to_owned()),
+        Just("radius = -inf\n".to_owned()),
+        Just("duration = 1e308\n".to_owned()),
+        Just("seed = -1\n".to_owned()),
+        Just("switching = \"sideways\"\n".to_owned()),
+        "[a-z_]{1,12} = -?[0-9]{1,4}(\\.[0-9]{1,3})?\n",
+        "[\\[\\]{}=\",.\n a-z0-9]{0,24}",
+    ];
+    prop::collection::vec(piece, 0..16).prop_map(|v| v.concat())
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig { cases: 400, failure_persistence: None, ..ProptestConfig::default() })]
+
+    #[test]
+    fn arbitrary_text_never_panics_the_scenario_parser(text in any::<String>()) {
+        parse_fully(&text)?;
+    }
+
+    #[test]
+    fn scenario_like_text_never_panics_and_rejections_name_the_problem(text in scenario_like()) {
+        parse_fully(&text)?;
+    }
+
+    /// A built-in with arbitrary `--set` text appended: parsed, applied, validated, without a panic.
+    #[test]
+    fn arbitrary_set_assignments_never_panic(
+        builtin in 0..BUILTINS.len(),
+        sets in prop::collection::vec(
+            prop_oneof![
+                any::<String>(),
+                "[a-z_.0-9]{0,24}=[^\n]{0,16}",
+                "(formation|robot|teams\\.0|obstacles\\.0|teams\\.0\\.path\\.0|potential)\\.[a-z_0-9]{0,10}=(nan|inf|-inf|1e999|\\[\\]|\\{\\}|\"x\"|true|-?[0-9]{1,6})",
+            ],
+            1..4,
+        ),
+    ) {
+        let (name, _) = BUILTINS[builtin];
+        let base = Scenario::load(name).expect("built-ins are valid");
+        match apply_overrides(&base, &sets, name) {
+            Ok(s) => {
+                if let Err(e) = s.validate(name) {
+                    assert_named(&e, name)?;
+                }
+            }
+            Err(e) => assert_named(&e, name)?,
+        }
+    }
+}
+
+#[test]
+fn non_finite_values_are_refused_naming_the_field() {
+    let base = Scenario::load("paper-fig11").unwrap();
+    for (set, field) in [
+        ("formation.a=nan", "formation.a"),
+        ("robot.radius=inf", "robot.radius"),
+        ("dt=-inf", "dt"),
+        ("teams.0.leader.0=nan", "teams[0].leader"),
+        ("teams.0.path.0.1=inf", "teams[0].path[0]"),
+        ("obstacles.0.points.1.0=nan", "obstacles[0].points"),
+    ] {
+        let s = apply_overrides(&base, &[set.to_owned()], "t").unwrap();
+        let e = s.validate("t").unwrap_err().to_string();
+        assert!(e.contains(field) && e.contains("not a finite number"), "{set}: {e}");
+    }
+}
