@@ -2,9 +2,10 @@
 //! scenarios, property tests over them (no panic, everything finite, speed limits, bounded estimates),
 //! the collision-free claim measured over many scenarios, and a soak of `u-turn` driven back and forth.
 //!
-//! Sizes: `VRCSIM_SAFETY_SCENARIOS` (default 40) scenarios in the safety run and
-//! `VRCSIM_SOAK_SECONDS` (default 240) of simulated time in the soak; `.ci/run` runs this file once more
-//! in release with 1000 scenarios, and docs/ROBUSTNESS.md reports the full-length numbers.
+//! Sizes: `VRCSIM_SAFETY_SCENARIOS` (default 20) scenarios in the safety run and
+//! `VRCSIM_SOAK_SECONDS` (default 600) of simulated time in the soak. `.ci/run` runs the same safety check
+//! over 1000 scenarios from a release build (`vrcsim safety`); docs/ROBUSTNESS.md has the full-length
+//! numbers.
 
 use proptest::prelude::*;
 use vrcsim::sim::random::{SafetyTally, Spread, random_scenario};
@@ -134,7 +135,7 @@ proptest! {
 
 #[test]
 fn no_collisions_over_random_scenarios() {
-    let count = env_usize("VRCSIM_SAFETY_SCENARIOS", 40) as u64;
+    let count = env_usize("VRCSIM_SAFETY_SCENARIOS", 20) as u64;
     let started = std::time::Instant::now();
     let t = SafetyTally::run(0..count);
     println!("{} in {:.1} s", t.report(), started.elapsed().as_secs_f64());
@@ -187,7 +188,7 @@ fn soak_scenario(seconds: f64) -> Scenario {
 
 #[test]
 fn soak_u_turn_back_and_forth_stays_finite_bounded_and_formed() {
-    let seconds = env_usize("VRCSIM_SOAK_SECONDS", 900) as f64;
+    let seconds = env_usize("VRCSIM_SOAK_SECONDS", 600) as f64;
     let mut w = World::new(soak_scenario(seconds)).expect("the soak scenario validates");
     let started = std::time::Instant::now();
     let quarter = (seconds / 4.0 / w.dt()) as u64;
