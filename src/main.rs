@@ -40,6 +40,10 @@ enum Command {
     Scenarios,
     /// Measure simulation steps/s (paper-fig11, 10 to 10000 robots) and offscreen frames/s.
     Bench(cli::bench::BenchArgs),
+    /// Run N seeded random scenarios and report collisions and closest approaches (docs/ROBUSTNESS.md);
+    /// exits 1 if any run collides. A check for CI, not a user command.
+    #[command(hide = true)]
+    Safety(cli::SafetyArgs),
 }
 
 fn main() -> ExitCode {
@@ -62,6 +66,7 @@ fn main() -> ExitCode {
         Some(Command::Figures(args)) => cli::figures::run(&args),
         Some(Command::Scenarios) => cli::scenarios(),
         Some(Command::Bench(args)) => cli::bench::run(&args),
+        Some(Command::Safety(args)) => cli::safety(&args),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

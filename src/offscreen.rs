@@ -12,6 +12,7 @@
 //! then a rename), so a reader never sees half a frame. Frame indices are assigned at `push` time, so
 //! names are right whatever order the threads finish in.
 
+use crate::atomic::AtomicFile;
 use crate::render::{Camera, ContextError, GpuContext, GpuError, Renderer};
 use crate::scene::Scene;
 use image::codecs::png::{CompressionType, FilterType, PngEncoder};
@@ -406,32 +407,19 @@ pub fn write_gif_atomic(path: &Path, frames: Vec<RgbaImage>, delay_ms: u32) -> R
     })
 }
 
-/// Runs `write` on a buffered temporary file beside `path`, then renames it into place; on any
-/// failure the temporary file is removed and `path` is left as it was.
+/// Runs `write` on an [`AtomicFile`] for `path` and commits it: on any failure the temporary file is
+/// removed and `path` is left as it was.
 fn write_atomic(
     path: &Path,
-    write: impl FnOnce(&mut std::io::BufWriter<std::fs::File>) -> Result<(), OffscreenError>,
+    write: impl FnOnce(&mut AtomicFile) -> Result<(), OffscreenError>,
 ) -> Result<(), OffscreenError> {
-    let name = path
-        .file_name()
-        .map_or_else(|| "out".into(), |n| n.to_string_lossy().into_owned());
-    let tmp = path.with_file_name(format!(".{name}.tmp"));
-    let io = |p: &Path| {
-        let p = p.to_owned();
-        move |source| OffscreenError::Write { path: p, source }
+    let io = |source| OffscreenError::Write {
+        path: path.to_owned(),
+        source,
     };
-    let result = (|| {
-        let file = std::fs::File::create(&tmp).map_err(io(&tmp))?;
-        let mut out = std::io::BufWriter::with_capacity(1 << 18, file);
-        write(&mut out)?;
-        out.flush().map_err(io(&tmp))?;
-        drop(out);
-        std::fs::rename(&tmp, path).map_err(io(path))
-    })();
-    if result.is_err() {
-        let _ = std::fs::remove_file(&tmp);
-    }
-    result
+    let mut out = AtomicFile::create(path).map_err(io)?;
+    write(&mut out)?;
+    out.commit().map_err(io)
 }
 
 /// Makes sure `dir` can take frames: creates it if missing; an existing non-directory or an
@@ -641,7 +629,7 @@ fn encoder_loop(
     }
 }
 
-/// Encodes one frame to a temporary file beside its final name, then renames it into place.
+/// Encodes one frame atomically ([`write_atomic`]): a temporary beside its final name, then a rename.
 fn write_png(dir: &Path, job: &Job) -> Result<(), OffscreenError> {
     let path = dir.join(frame_file_name(job.index));
     write_atomic(&path, |out| {

@@ -7,14 +7,15 @@
 //! out in that order, and `--shard I/N` takes the I-th of N contiguous blocks of it, so the shards'
 //! CSVs concatenated in shard order are the whole sweep's CSV (only shard 1 writes the header).
 
-use super::run::AtomicFile;
 use super::{CliError, CliResult, ScenarioArgs};
 use anyhow::anyhow;
 use clap::Args;
 use rayon::prelude::*;
 use std::fmt::Write as _;
+use std::io::Write as _;
 use std::path::PathBuf;
 use std::time::Instant;
+use vrcsim::atomic::AtomicFile;
 use vrcsim::sim::World;
 use vrcsim::sim::telemetry::Summary;
 
@@ -343,7 +344,9 @@ pub fn run(args: &SweepArgs) -> CliResult {
     };
 
     let mut out = match &args.csv {
-        Some(path) => Some(AtomicFile::create(path).map_err(|e| CliError::input(e.context("--csv")))?),
+        Some(path) => {
+            Some(AtomicFile::create(path).map_err(|e| CliError::input(anyhow::Error::new(e).context("--csv")))?)
+        }
         None => None,
     };
     let pool = rayon::ThreadPoolBuilder::new()

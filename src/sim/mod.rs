@@ -25,6 +25,7 @@ pub mod formation;
 pub mod leader;
 pub mod obstacles;
 pub mod potential;
+pub mod random;
 pub mod robot;
 pub mod scenario;
 pub mod sizing;
@@ -113,8 +114,8 @@ pub struct Robot {
     stuck_time: f64,
     escape_time: f64,
     escape_sign: f64,
-    /// Nearest-obstacle distance bounds at the seen pose (potential field) and the true pose (measure).
-    probe_seen: DistanceProbe,
+    /// Nearest-obstacle distance bounds for the potential field and for `measure` (both at the true pose).
+    probe_field: DistanceProbe,
     probe_true: DistanceProbe,
 }
 
@@ -320,7 +321,7 @@ impl World {
                 stuck_time: 0.0,
                 escape_time: 0.0,
                 escape_sign: 1.0,
-                probe_seen: DistanceProbe::default(),
+                probe_field: DistanceProbe::default(),
                 probe_true: DistanceProbe::default(),
             }
         };
@@ -507,7 +508,7 @@ impl World {
             t.sense_probe = DistanceProbe::default();
         }
         for r in &mut self.robots {
-            r.probe_seen = DistanceProbe::default();
+            r.probe_field = DistanceProbe::default();
             r.probe_true = DistanceProbe::default();
         }
     }
@@ -560,8 +561,10 @@ impl World {
         for ti in 0..self.teams.len() {
             self.update_team(ti, dt);
         }
+        // Repulsion and the governor work on what each robot's range sensing measures: the true relative
+        // geometry, not the dead-reckoned positions (their drift would put obstacles where they are not).
         self.positions.clear();
-        self.positions.extend(self.seen.iter().map(Pose::pos));
+        self.positions.extend(self.robots.iter().map(|r| r.pose.pos()));
         let rp = &self.scenario.robot;
         let d0 = self.scenario.potential.d0;
         self.grid.set_cell_size((2.0 * rp.radius + d0).max(0.05));
@@ -770,44 +773,46 @@ impl World {
             self.robots[i].slot_error_seen = p.distance(target);
         }
 
-        // Potential field (SPEC 5).
+        // Potential field (SPEC 5). Attraction is planned in the seen frame; repulsion comes from the
+        // true pose, as a range sensor on the robot would measure it (see `step`).
         let f_att = potential::attractive(p, target, pf.k_a, pf.eps);
         let mut f_rep = DVec2::ZERO;
         let reach = 2.0 * rp.radius + pf.d0;
         let positions = &self.positions;
         let robots = &self.robots;
+        let truth = robots[i].pose;
+        let q = truth.pos();
+        let h_true = truth.heading();
         let near = &mut self.near_scratch;
         near.clear();
-        self.grid.for_each_near(p, reach, |j| {
+        self.grid.for_each_near(q, reach, |j| {
             if j == i {
                 return;
             }
-            // A leader leaves room-keeping to its own followers; it still avoids other teams.
-            if role == Role::Leader && robots[j].team == team_idx {
-                return;
-            }
-            let rho = p.distance(positions[j]) - 2.0 * rp.radius;
+            let rho = q.distance(positions[j]) - 2.0 * rp.radius;
             if rho < pf.d0 {
-                let away = potential::away_from(p, positions[j]);
-                f_rep += potential::repulsive(rho, away, pf.k_r, pf.d0, pf.rho_min);
-                near.push((rho, (positions[j] - p).try_normalize().unwrap_or(h)));
+                // The governor counts every robot: a leader must not run its own follower over.
+                near.push((rho, (positions[j] - q).try_normalize().unwrap_or(h_true)));
+                // A leader leaves room-keeping to its own followers; it still avoids other teams.
+                if !(role == Role::Leader && robots[j].team == team_idx) {
+                    f_rep +=
+                        potential::repulsive(rho, potential::away_from(q, positions[j]), pf.k_r, pf.d0, pf.rho_min);
+                }
             }
         });
         let range = pf.d0 + rp.radius;
-        {
-            self.obstacles
-                .for_each_within_probed(&mut self.robots[i].probe_seen, p, range, |_, cl| {
-                    let rho = cl.signed_distance - rp.radius;
-                    let mut away = potential::away_from(p, cl.point);
-                    if cl.signed_distance < 0.0 {
-                        away = -away;
-                    }
-                    f_rep += potential::repulsive(rho, away, pf.k_r, pf.d0, pf.rho_min);
-                    let toward = (cl.point - p).try_normalize().unwrap_or(h);
-                    near.push((rho, if cl.signed_distance < 0.0 { -toward } else { toward }));
-                });
-        }
-        let (fwd, back) = governor(&self.scenario, h, f_rep, near);
+        self.obstacles
+            .for_each_within_probed(&mut self.robots[i].probe_field, q, range, |_, cl| {
+                let rho = cl.signed_distance - rp.radius;
+                let mut away = potential::away_from(q, cl.point);
+                if cl.signed_distance < 0.0 {
+                    away = -away;
+                }
+                f_rep += potential::repulsive(rho, away, pf.k_r, pf.d0, pf.rho_min);
+                let toward = (cl.point - q).try_normalize().unwrap_or(h_true);
+                near.push((rho, if cl.signed_distance < 0.0 { -toward } else { toward }));
+            });
+        let (fwd, back) = governor(&self.scenario, h_true, near);
         // Local minima: far from the target yet not moving for `stuck_time` -> slide sideways along the
         // repulsion's tangent (a fixed side per episode, alternating between episodes) for `stuck_time`.
         let robot = &mut self.robots[i];
@@ -894,11 +899,14 @@ impl World {
         // Speed governor: nothing ahead closer than d0 is approached faster than its clearance allows,
         // so a robot whose heading cannot turn away in time slows instead of hitting (SPEC 5's waypoint
         // alone cannot stop a nonholonomic robot).
-        let mut v_f = v_raw.clamp(-rp.max_v * back, rp.max_v * fwd);
+        // The governor has the last word: it brakes harder than `max_accel` when an object is closer than
+        // the robot could stop in (within d0 a robot at speed may need more than d0 to stop).
+        let mut v_f = v_raw.clamp(-rp.max_v, rp.max_v);
         let mut om_f = om_raw.clamp(-rp.max_omega, rp.max_omega);
         if rp.max_accel > 0.0 {
             v_f = v_f.clamp(pv - rp.max_accel * dt, pv + rp.max_accel * dt);
         }
+        v_f = v_f.clamp(-rp.max_v * back, rp.max_v * fwd);
         if rp.max_alpha > 0.0 {
             om_f = om_f.clamp(pom - rp.max_alpha * dt, pom + rp.max_alpha * dt);
         }
@@ -1093,10 +1101,7 @@ impl World {
 /// robot closer than d0 (`near`: clearance rho and unit direction towards it, as the potential field
 /// found them) whose direction makes an angle beta with the direction of travel, at most
 /// `(rho - GOVERNOR_STOP) / ((d0 - GOVERNOR_STOP) cos beta)`; objects beside or behind it do not limit.
-fn governor(s: &Scenario, h: DVec2, f_rep: DVec2, near: &[(f64, DVec2)]) -> (f64, f64) {
-    if f_rep == DVec2::ZERO {
-        return (1.0, 1.0);
-    }
+fn governor(s: &Scenario, h: DVec2, near: &[(f64, DVec2)]) -> (f64, f64) {
     let d0 = s.potential.d0;
     let (mut fwd, mut back): (f64, f64) = (1.0, 1.0);
     for &(rho, toward) in near {
