@@ -157,8 +157,8 @@ pub struct Team {
     /// 0 = polygon, 1 = column; blended at a limited rate.
     pub column_blend: f64,
     pub constrictions: Vec<Constriction>,
-    /// This step's measuring stations (point, direction) along the path ahead.
-    pub stations: Vec<(DVec2, DVec2)>,
+    /// `station_views[stations]` are this step's measuring stations along the path ahead.
+    stations: std::ops::Range<usize>,
     /// Station `k` (arc length `k * station_spacing`) as measured against the map, filled on first use.
     station_views: Vec<sizing::StationView>,
     /// Bounds the leader's distance to the map, so sensing is skipped where nothing is in range.
@@ -169,6 +169,13 @@ pub struct Team {
     /// Fraction of the cruise speed the leader drives at (lag slowdown).
     pub speed_fraction: f64,
     pub arrived_at: Option<f64>,
+}
+
+impl Team {
+    /// This step's measuring stations along the path ahead (point and direction of travel).
+    pub fn stations(&self) -> &[sizing::StationView] {
+        self.station_views.get(self.stations.clone()).unwrap_or(&[])
+    }
 }
 
 /// A switch of slot assignment (telemetry event).
@@ -360,7 +367,7 @@ impl World {
                 assignment: switching::Assignment::identity(n, phi),
                 column_blend: 0.0,
                 constrictions: Vec::new(),
-                stations: Vec::new(),
+                stations: 0..0,
                 station_views: Vec::new(),
                 sense_probe: DistanceProbe::default(),
                 mode: TeamMode::Formation,
@@ -626,9 +633,8 @@ impl World {
             let view = sizing::StationView::measure(&self.obstacles, team.path.point_at(at), dir, input.caps());
             team.station_views.push(view);
         }
-        let views = &team.station_views[first..=last];
-        team.stations.clear();
-        team.stations.extend(views.iter().map(|v| (v.point, v.dir)));
+        team.stations = first..last + 1;
+        let views = &team.station_views[team.stations.clone()];
         sizing::sense(
             &self.obstacles,
             &input,
