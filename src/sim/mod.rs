@@ -579,8 +579,12 @@ impl World {
         for i in 0..self.robots.len() {
             self.control_robot(i, dt);
         }
+        let tau_d = match self.scenario.control.level {
+            ControlLevel::Dynamic => self.disturbance(self.time),
+            ControlLevel::Kinematic | ControlLevel::Adaptive => [0.0; 2],
+        };
         for i in 0..self.robots.len() {
-            self.move_robot(i, dt);
+            self.move_robot(i, dt, tau_d);
         }
         self.time = (self.steps + 1) as f64 * dt;
         self.steps += 1;
@@ -926,10 +930,23 @@ impl World {
         robot.wheel_command = robot.kinematic.wheel_commands(v_f, om_f);
     }
 
-    fn move_robot(&mut self, i: usize, dt: f64) {
+    /// The plant's disturbance torque on the [right, left] wheels at time `t` (eq 6's `tau_d`), N m: the
+    /// same for every robot, so computed once per step.
+    fn disturbance(&self, t: f64) -> [f64; 2] {
+        let pl = &self.scenario.plant;
+        let tau = pl.disturbance_torque;
+        // Without a wave, `amplitude * sin` is a signed zero and `tau +- wave` is `tau`, unless `tau` is -0.0
+        // (then the sums' signs follow the sine's): only then is the sine needed for the same bits.
+        if pl.disturbance_amplitude == 0.0 && !(tau == 0.0 && tau.is_sign_negative()) {
+            return [tau, tau];
+        }
+        let wave = pl.disturbance_amplitude * (std::f64::consts::TAU * pl.disturbance_frequency * t).sin();
+        [tau + wave, tau - wave]
+    }
+
+    fn move_robot(&mut self, i: usize, dt: f64, tau_d: [f64; 2]) {
         let s = &self.scenario;
         let c = &s.control;
-        let t = self.time;
         let robot = &mut self.robots[i];
         match c.level {
             ControlLevel::Kinematic | ControlLevel::Adaptive => {
@@ -943,9 +960,6 @@ impl World {
                     robot
                         .torque_layer
                         .torque_terms(c, robot.wheel_command, robot.wheels, thetadot_est, dt);
-                let pl = &s.plant;
-                let wave = pl.disturbance_amplitude * (std::f64::consts::TAU * pl.disturbance_frequency * t).sin();
-                let tau_d = [pl.disturbance_torque + wave, pl.disturbance_torque - wave];
                 let new =
                     dynamics::step_wheels(&self.plant_mass, robot.wheels, thetadot_true, damping, rest, tau_d, dt);
                 robot.torque = [rest[0] - damping[0] * new[0], rest[1] - damping[1] * new[1]];
