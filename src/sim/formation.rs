@@ -16,10 +16,13 @@ pub struct Frame {
 impl Frame {
     /// The frame of a leader at `p_l` with heading reference `phi`.
     pub fn new(p_l: DVec2, phi: f64) -> Self {
-        Self {
-            leader: p_l,
-            dir: DVec2::from_angle(phi),
-        }
+        Self::along(p_l, DVec2::from_angle(phi))
+    }
+
+    /// The frame of a leader at `p_l` whose heading reference has the unit direction `dir`
+    /// (`(cos phi, sin phi)`, when the caller has it at hand already).
+    pub fn along(p_l: DVec2, dir: DVec2) -> Self {
+        Self { leader: p_l, dir }
     }
 
     /// Eq 9: the VRc, `a` behind the leader.

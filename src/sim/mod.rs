@@ -74,6 +74,10 @@ pub struct Robot {
     pub pose: Pose,
     /// Dead-reckoned pose.
     pub estimate: Pose,
+    /// Unit headings `(cos theta, sin theta)` of `pose` and `estimate`, updated with them (`move_robot`),
+    /// so that the controllers, the team's frame and `measure` share one sine and cosine per pose.
+    heading: DVec2,
+    estimate_heading: DVec2,
     /// Wheel angular speeds [right, left], rad/s.
     pub wheels: [f64; 2],
     /// True body speeds of the last step.
@@ -153,6 +157,8 @@ pub struct Team {
     pub slots: Vec<DVec2>,
     /// `formation::slot_offsets(followers)`.
     slot_offsets: Vec<DVec2>,
+    /// `formation::lateral_extent(followers)`.
+    extent: (f64, f64),
     pub assignment: switching::Assignment,
     /// 0 = polygon, 1 = column; blended at a limited rate.
     pub column_blend: f64,
@@ -302,6 +308,8 @@ impl World {
                 role,
                 pose,
                 estimate: pose,
+                heading: pose.heading(),
+                estimate_heading: pose.heading(),
                 wheels: [0.0; 2],
                 v: 0.0,
                 omega: 0.0,
@@ -364,6 +372,7 @@ impl World {
                 vrc: formation::vrc(start, phi, f.a),
                 slots: (1..=n).map(|k| formation::slot(start, phi, f.a, k, n)).collect(),
                 slot_offsets: formation::slot_offsets(n),
+                extent: formation::lateral_extent(n),
                 assignment: switching::Assignment::identity(n, phi),
                 column_blend: 0.0,
                 constrictions: Vec::new(),
@@ -547,6 +556,14 @@ impl World {
         }
     }
 
+    /// The unit heading of [`Self::seen_pose`]`(i)`.
+    fn seen_heading(&self, i: usize) -> DVec2 {
+        match self.scenario.noise.localization {
+            Localization::Odometry => self.robots[i].estimate_heading,
+            Localization::GroundTruth => self.robots[i].heading,
+        }
+    }
+
     /// Runs until the scenario's end (goal, blocked or duration).
     pub fn run_to_end(&mut self) {
         while !self.finished() {
@@ -607,13 +624,15 @@ impl World {
         let rp = &s.robot;
         let lead = self.teams[ti].leader;
         let lp = self.seen[lead];
+        let heading = self.seen_heading(lead);
         let team = &mut self.teams[ti];
         let n = team.followers.len();
         team.phi = lp.theta;
-        let heading = lp.heading();
+        // The formation's frame: phi is the leader's heading.
+        let frame = formation::Frame::along(lp.pos(), heading);
 
         // 1. Sizing (SPEC 4): stations along the path ahead of the leader's projection.
-        let extent = formation::lateral_extent(n);
+        let extent = team.extent;
         team.s_projection = team
             .path
             .project(lp.pos(), team.s_projection, s.leader.lookahead * 2.0 + 1.0);
@@ -654,7 +673,6 @@ impl World {
         if !team.constrictions.is_empty() {
             let full = &mut self.slots_scratch;
             full.clear();
-            let frame = formation::Frame::new(lp.pos(), team.phi);
             full.extend(team.slot_offsets.iter().map(|&u| frame.slot(f.a, u)));
             team.constrictions.retain(|c| {
                 !(sizing::passed(c, seen[team.leader].pos(), clear)
@@ -698,7 +716,6 @@ impl World {
 
         // 2. VRc, slots, switching (SPEC 3, 9).
         let col_spacing = formation::column_spacing(f, rp.radius);
-        let frame = formation::Frame::new(lp.pos(), team.phi);
         team.vrc = frame.vrc(team.a);
         for (k, slot) in (1..=n).zip(&mut team.slots) {
             let poly = frame.slot(team.a, team.slot_offsets[k - 1]);
@@ -776,7 +793,7 @@ impl World {
         let rp = &s.robot;
         let me = self.seen[i];
         let p = me.pos();
-        let h = me.heading();
+        let h = self.seen_heading(i);
         let (team_idx, role) = (self.robots[i].team, self.robots[i].role);
         let target = self.robots[i].target;
         if role != Role::Leader {
@@ -792,7 +809,7 @@ impl World {
         let robots = &self.robots;
         let truth = robots[i].pose;
         let q = truth.pos();
-        let h_true = truth.heading();
+        let h_true = robots[i].heading;
         let near = &mut self.near_scratch;
         near.clear();
         self.grid.for_each_near(q, reach, |j| {
@@ -980,6 +997,8 @@ impl World {
         let before = robot.pose.pos();
         robot.pose = robot.pose.integrate(v, om, dt);
         robot.estimate = robot.estimate.integrate(ve, ome, dt);
+        robot.heading = robot.pose.heading();
+        robot.estimate_heading = robot.estimate.heading();
         robot.v = v;
         robot.omega = om;
         robot.path_length += robot.pose.pos().distance(before);
@@ -1053,7 +1072,7 @@ impl World {
         let mut worst: f64 = 0.0;
         for team in &self.teams {
             let lp = self.robots[team.leader].pose;
-            let frame = formation::Frame::new(lp.pos(), lp.theta);
+            let frame = formation::Frame::along(lp.pos(), self.robots[team.leader].heading);
             st.a_min_reached = st.a_min_reached.min(team.a);
             for &ri in &team.followers {
                 let k = self.robots[ri].slot;
