@@ -32,8 +32,21 @@ pub fn tracking_error_along(robot: Pose, heading: DVec2, waypoint: DVec2, theta_
 
 /// Eq 20 (Kanayama): (v_f, omega_f) from the error and the reference (v_w, omega_w). Not saturated.
 pub fn kanayama(err: [f64; 3], v_w: f64, omega_w: f64, k1: f64, k2: f64, k3: f64) -> (f64, f64) {
-    let [xe, ye, te] = err;
-    (v_w * te.cos() + k1 * xe, omega_w + k2 * v_w * ye + k3 * te.sin())
+    kanayama_with(err, err[2].sin_cos(), v_w, omega_w, k1, k2, k3)
+}
+
+/// [`kanayama`] with `(sin theta_E, cos theta_E)` already at hand (the adaptation law needs the sine too).
+pub fn kanayama_with(
+    err: [f64; 3],
+    (sin_te, cos_te): (f64, f64),
+    v_w: f64,
+    omega_w: f64,
+    k1: f64,
+    k2: f64,
+    k3: f64,
+) -> (f64, f64) {
+    let [xe, ye, _] = err;
+    (v_w * cos_te + k1 * xe, omega_w + k2 * v_w * ye + k3 * sin_te)
 }
 
 /// The kinematic estimates a1h (of 1/r) and a2h (of L/(2r)) and their projection interval.
@@ -64,11 +77,16 @@ impl KinematicEstimates {
 
     /// Eq 25 with projection: one Euler step of the adaptation laws.
     pub fn adapt(&mut self, err: [f64; 3], v_f: f64, omega_f: f64, c: &ControlParams, dt: f64) {
+        self.adapt_with(err, err[2].sin(), v_f, omega_f, c, dt);
+    }
+
+    /// [`Self::adapt`] with `sin theta_E` already at hand (from [`kanayama_with`]).
+    pub fn adapt_with(&mut self, err: [f64; 3], sin_te: f64, v_f: f64, omega_f: f64, c: &ControlParams, dt: f64) {
         let (gamma1, gamma2, k2) = (c.gamma1, c.gamma2, c.k2);
-        let [xe, _, te] = err;
+        let xe = err[0];
         self.a1 = (self.a1 + dt * gamma1 * xe * v_f).clamp(self.a1_bounds.0, self.a1_bounds.1);
         if k2 > 0.0 {
-            self.a2 = (self.a2 + dt * gamma2 * omega_f * te.sin() / k2).clamp(self.a2_bounds.0, self.a2_bounds.1);
+            self.a2 = (self.a2 + dt * gamma2 * omega_f * sin_te / k2).clamp(self.a2_bounds.0, self.a2_bounds.1);
         }
     }
 }

@@ -921,7 +921,8 @@ impl World {
             motion_heading
         };
         let err = control::tracking_error_along(me, h, waypoint, theta_w);
-        let (v_raw, om_raw) = control::kanayama(err, v_w, omega_w, c.k1, c.k2, c.k3);
+        let trig_te = err[2].sin_cos();
+        let (v_raw, om_raw) = control::kanayama_with(err, trig_te, v_w, omega_w, c.k1, c.k2, c.k3);
         let (pv, pom) = robot.command;
         // Speed governor: nothing ahead closer than d0 is approached faster than its clearance allows,
         // so a robot whose heading cannot turn away in time slows instead of hitting (SPEC 5's waypoint
@@ -942,7 +943,7 @@ impl World {
         if c.level != ControlLevel::Kinematic && d < c.adapt_radius && v_w > c.still_speed {
             // Adapt only near a moving waypoint, where the tracking error reflects the model's error and
             // not the approach to a distant slot (the law's Lyapunov argument is local).
-            robot.kinematic.adapt(err, v_f, om_f, c, dt);
+            robot.kinematic.adapt_with(err, trig_te.0, v_f, om_f, c, dt);
         }
         robot.wheel_command = robot.kinematic.wheel_commands(v_f, om_f);
     }
