@@ -1012,7 +1012,7 @@ impl World {
         self.positions.clear();
         self.positions.extend(self.robots.iter().map(|r| r.pose.pos()));
         let reach = 2.0 * radius + 1.0;
-        let mut grid = std::mem::take(&mut self.measure_grid);
+        let grid = &mut self.measure_grid;
         grid.set_cell_size(reach);
         grid.rebuild(&self.positions);
         let mut contacts = std::mem::take(&mut self.contacts_scratch);
@@ -1063,7 +1063,6 @@ impl World {
             .filter(|c| st.contacts_ro.binary_search(c).is_err())
             .count();
         self.contacts_ro_scratch = std::mem::replace(&mut st.contacts_ro, ob_contacts);
-        self.measure_grid = grid;
 
         // Formation error: each follower against its slot placed on the leader's true pose.
         let spacing = formation::column_spacing(&self.scenario.formation, radius);

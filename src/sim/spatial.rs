@@ -121,9 +121,21 @@ impl Grid {
     /// Calls `f(index)` for every point in a cell touching the disc of `radius` around `p` (a superset of
     /// the points within `radius`; the caller checks the exact distance). A grid of fewer than
     /// [`SCAN_ALL_BELOW`] points calls `f` for all of them: cheaper than visiting the cells.
+    ///
+    /// Inlined, so that the scan of a small grid is a plain loop around the caller's closure; the cells are
+    /// visited out of line.
+    #[inline]
     pub fn for_each_near(&self, p: DVec2, radius: f64, mut f: impl FnMut(usize)) {
         match self.layout {
             Layout::Scan => self.items.iter().for_each(|&i| f(i as usize)),
+            _ => self.for_each_in_cells_near(p, radius, f),
+        }
+    }
+
+    #[inline(never)]
+    fn for_each_in_cells_near(&self, p: DVec2, radius: f64, mut f: impl FnMut(usize)) {
+        match self.layout {
+            Layout::Scan => unreachable!("a scan visits no cells"),
             Layout::Dense { min, max } => {
                 let (x0, y0) = self.coords(p - DVec2::splat(radius));
                 let (x1, y1) = self.coords(p + DVec2::splat(radius));
