@@ -49,6 +49,13 @@ pub fn kanayama_with(
     (v_w * cos_te + k1 * xe, omega_w + k2 * v_w * ye + k3 * sin_te)
 }
 
+/// `(sin x, cos x)` from one libm `sincos` call (the same bits as `sin` and `cos`). Out of line: inlined,
+/// the optimiser may sink the cosine past a branch to its use and then needs two calls.
+#[inline(never)]
+pub fn sin_cos(x: f64) -> (f64, f64) {
+    x.sin_cos()
+}
+
 /// The kinematic estimates a1h (of 1/r) and a2h (of L/(2r)) and their projection interval.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct KinematicEstimates {

@@ -921,7 +921,7 @@ impl World {
             motion_heading
         };
         let err = control::tracking_error_along(me, h, waypoint, theta_w);
-        let trig_te = err[2].sin_cos();
+        let trig_te = control::sin_cos(err[2]);
         let (v_raw, om_raw) = control::kanayama_with(err, trig_te, v_w, omega_w, c.k1, c.k2, c.k3);
         let (pv, pom) = robot.command;
         // Speed governor: nothing ahead closer than d0 is approached faster than its clearance allows,
