@@ -169,6 +169,8 @@ pub struct Team {
     station_views: Vec<sizing::StationView>,
     /// Bounds the leader's distance to the map, so sensing is skipped where nothing is in range.
     sense_probe: DistanceProbe,
+    /// The last sizing that changed no constriction, so that an identical one is skipped.
+    sense_memo: sizing::SenseMemo,
     pub mode: TeamMode,
     /// Obstacles the leader currently senses (indices).
     pub sensed: Vec<usize>,
@@ -181,6 +183,12 @@ impl Team {
     /// This step's measuring stations along the path ahead (point and direction of travel).
     pub fn stations(&self) -> &[sizing::StationView] {
         self.station_views.get(self.stations.clone()).unwrap_or(&[])
+    }
+
+    /// Drops the measured stations (the map, the path or the sizing's parameters changed).
+    fn forget_stations(&mut self) {
+        self.station_views.clear();
+        self.sense_memo.forget();
     }
 }
 
@@ -379,6 +387,7 @@ impl World {
                 stations: 0..0,
                 station_views: Vec::new(),
                 sense_probe: DistanceProbe::default(),
+                sense_memo: sizing::SenseMemo::default(),
                 mode: TeamMode::Formation,
                 sensed: Vec::new(),
                 speed_fraction: 1.0,
@@ -450,7 +459,7 @@ impl World {
                 .max(formation::a_no_overlap(n, rp.radius, s.formation.margin));
             t.a = t.a.clamp(t.a_floor.min(s.formation.a), s.formation.a.max(t.a_floor));
             // Station views depend on the nominal size, margin, radius and spacing.
-            t.station_views.clear();
+            t.forget_stations();
         }
         self.noise = (s.noise.wheel_sigma > 0.0)
             .then(|| Normal::new(s.noise.wheel_mean, s.noise.wheel_sigma).expect("sigma validated"));
@@ -509,7 +518,7 @@ impl World {
         t.s_carrot = t.s_carrot.min(t.path.length());
         t.s_projection = t.s_projection.min(t.path.length());
         t.arrived_at = None;
-        t.station_views.clear();
+        t.forget_stations();
         if self.stop == Some(StopReason::GoalReached) {
             self.stop = None;
         }
@@ -520,7 +529,7 @@ impl World {
     /// Drops what was measured against the map (station views, distance probes).
     fn map_changed(&mut self) {
         for t in &mut self.teams {
-            t.station_views.clear();
+            t.forget_stations();
             t.sense_probe = DistanceProbe::default();
         }
         for r in &mut self.robots {
@@ -657,15 +666,16 @@ impl World {
             team.station_views.push(view);
         }
         team.stations = first..last + 1;
-        let views = &team.station_views[team.stations.clone()];
-        sizing::sense(
-            &self.obstacles,
-            &input,
-            views,
-            &mut team.sense_probe,
-            &mut team.sensed,
-            &mut team.constrictions,
-        );
+        sizing::sense_obstacles(&self.obstacles, &input, &mut team.sense_probe, &mut team.sensed);
+        if !team
+            .sense_memo
+            .unchanged(&team.stations, &team.sensed, team.constrictions.len())
+        {
+            let views = &team.station_views[team.stations.clone()];
+            let changed = sizing::constrict(&input, views, &team.sensed, &mut team.constrictions);
+            team.sense_memo
+                .record(changed, &team.stations, &team.sensed, team.constrictions.len());
+        }
         let clear = rp.radius + f.margin;
         let seen = &self.seen;
         // Forget a constriction once the leader, every follower and every slot of the full-size formation

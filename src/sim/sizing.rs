@@ -109,10 +109,24 @@ pub fn sense(
     sensed: &mut Vec<usize>,
     out: &mut Vec<Constriction>,
 ) {
+    sense_obstacles(obstacles, inp, probe, sensed);
+    constrict(inp, views, sensed, out);
+}
+
+/// The first half of [`sense`]: `sensed` receives the indices (in order) of the obstacles within the
+/// detection radius of the leader.
+pub fn sense_obstacles(obstacles: &ObstacleSet, inp: &SizingInput, probe: &mut DistanceProbe, sensed: &mut Vec<usize>) {
     sensed.clear();
     obstacles.for_each_within_probed(probe, inp.leader, inp.detection_radius, |i, _| sensed.push(i));
+}
+
+/// The second half of [`sense`]: the constrictions at `views` against the `sensed` obstacles, merged
+/// into `out`. Returns whether `out` changed; it depends on nothing but its arguments (the leader's
+/// position only enters through `sensed`), so a call that changed nothing changes nothing again on the
+/// same views, sensed obstacles and `out` (see [`SenseMemo`]).
+pub fn constrict(inp: &SizingInput, views: &[StationView], sensed: &[usize], out: &mut Vec<Constriction>) -> bool {
     if sensed.is_empty() {
-        return;
+        return false;
     }
     // `sensed` is in index order; a bit mask answers "is it sensed?" for the first 64 obstacles.
     let mask = sensed.iter().filter(|&&i| i < 64).fold(0u64, |m, &i| m | (1 << i));
@@ -131,6 +145,7 @@ pub fn sense(
             f64::INFINITY
         }
     };
+    let mut changed = false;
     for view in views {
         let (mut inside, mut l, mut r) = (false, f64::INFINITY, f64::INFINITY);
         for h in view.hits.iter().filter(|h| is_sensed(h.obstacle as usize)) {
@@ -156,10 +171,52 @@ pub fn sense(
             Some(o) => {
                 if a_req < o.a_req {
                     *o = c;
+                    changed = true;
                 }
             }
-            None => out.push(c),
+            None => {
+                out.push(c);
+                changed = true;
+            }
         }
+    }
+    changed
+}
+
+/// Remembers a [`constrict`] call that changed nothing, so that the next one on the same stations, sensed
+/// obstacles and constrictions can be skipped: it would change nothing either.
+#[derive(Clone, Debug, Default)]
+pub struct SenseMemo {
+    /// The stations' indices, the sensed obstacles and how many constrictions there were; `None` when
+    /// nothing is remembered.
+    stations: Option<std::ops::Range<usize>>,
+    sensed: Vec<usize>,
+    constrictions: usize,
+}
+
+impl SenseMemo {
+    /// Whether a [`constrict`] call on these stations (indices into a list of views that only grows),
+    /// sensed obstacles and constrictions would change nothing. Constrictions must only ever have been
+    /// removed since the call remembered (their number tells), and the views must be the same.
+    pub fn unchanged(&self, stations: &std::ops::Range<usize>, sensed: &[usize], constrictions: usize) -> bool {
+        self.stations.as_ref() == Some(stations) && self.sensed == sensed && self.constrictions == constrictions
+    }
+
+    /// Remembers a call that changed nothing, or forgets when `changed`.
+    pub fn record(&mut self, changed: bool, stations: &std::ops::Range<usize>, sensed: &[usize], constrictions: usize) {
+        if changed {
+            self.forget();
+        } else {
+            self.stations = Some(stations.clone());
+            self.sensed.clear();
+            self.sensed.extend_from_slice(sensed);
+            self.constrictions = constrictions;
+        }
+    }
+
+    /// Forgets the remembered call (the views or the inputs of the sizing changed).
+    pub fn forget(&mut self) {
+        self.stations = None;
     }
 }
 
@@ -226,6 +283,40 @@ mod tests {
         assert!(out.iter().all(|c| (c.width - 1.4026).abs() < 1e-4));
         // Nothing sensed from far away.
         assert!(sense_from(&obstacles, DVec2::new(-5.0, 0.0)).is_empty());
+    }
+
+    #[test]
+    fn constricting_again_changes_nothing() {
+        let obstacles = gap(1.4026);
+        let inp = input(DVec2::new(-1.5, 0.0));
+        let views: Vec<StationView> = (0..=10)
+            .map(|k| {
+                StationView::measure(
+                    &obstacles,
+                    inp.leader + DVec2::X * (k as f64 * 0.1),
+                    DVec2::X,
+                    inp.caps(),
+                )
+            })
+            .collect();
+        let mut sensed = Vec::new();
+        sense_obstacles(&obstacles, &inp, &mut DistanceProbe::default(), &mut sensed);
+        let mut out = Vec::new();
+        assert!(constrict(&inp, &views, &sensed, &mut out));
+        let first = out.clone();
+        assert!(!constrict(&inp, &views, &sensed, &mut out));
+        assert_eq!(out, first);
+        let mut memo = SenseMemo::default();
+        let stations = 0..views.len();
+        assert!(!memo.unchanged(&stations, &sensed, out.len()));
+        memo.record(false, &stations, &sensed, out.len());
+        assert!(memo.unchanged(&stations, &sensed, out.len()));
+        assert!(
+            !memo.unchanged(&stations, &sensed, out.len() - 1),
+            "a forgotten constriction may come back"
+        );
+        memo.forget();
+        assert!(!memo.unchanged(&stations, &sensed, out.len()));
     }
 
     #[test]
