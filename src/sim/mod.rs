@@ -168,7 +168,7 @@ pub struct Team {
     /// Station `k` (arc length `k * station_spacing`) as measured against the map, filled on first use.
     station_views: Vec<sizing::StationView>,
     /// Bounds the leader's distance to the map, so sensing is skipped where nothing is in range.
-    sense_probe: DistanceProbe,
+    sense_probe: obstacles::WithinProbes,
     /// The last sizing that changed no constriction, so that an identical one is skipped.
     sense_memo: sizing::SenseMemo,
     pub mode: TeamMode,
@@ -386,7 +386,7 @@ impl World {
                 constrictions: Vec::new(),
                 stations: 0..0,
                 station_views: Vec::new(),
-                sense_probe: DistanceProbe::default(),
+                sense_probe: obstacles::WithinProbes::default(),
                 sense_memo: sizing::SenseMemo::default(),
                 mode: TeamMode::Formation,
                 sensed: Vec::new(),
@@ -530,7 +530,7 @@ impl World {
     fn map_changed(&mut self) {
         for t in &mut self.teams {
             t.forget_stations();
-            t.sense_probe = DistanceProbe::default();
+            t.sense_probe = obstacles::WithinProbes::default();
         }
         for r in &mut self.robots {
             r.probe_field = DistanceProbe::default();

@@ -170,6 +170,37 @@ impl DistanceProbe {
     pub fn set(&mut self, p: DVec2, distance: f64) {
         *self = Self { at: p, distance };
     }
+
+    /// Whether the signed distance from `p` is at most `range`, where this probe tells by more than
+    /// `slack` either way; `None` where it cannot (or has measured nothing yet).
+    fn within(&self, p: DVec2, range: f64, slack: f64) -> Option<bool> {
+        if self.distance == f64::NEG_INFINITY {
+            return None;
+        }
+        let moved = p.distance(self.at);
+        if self.distance + moved + slack <= range {
+            Some(true)
+        } else if self.distance - moved - slack > range {
+            Some(false)
+        } else {
+            None
+        }
+    }
+}
+
+/// The distances the shapes' queries compute are exact only to parry's f32 precision (about 1e-7 of the
+/// coordinates), so they are 1-Lipschitz only up to that: a probe decides one obstacle's distance
+/// against a range only by a margin far above it (1 mm, plus 1e-5 of the coordinates).
+fn probe_slack(p: DVec2) -> f64 {
+    1e-3 + 1e-5 * p.abs().max_element()
+}
+
+/// The probes of [`ObstacleSet::indices_within`]: one bounding the distance to the whole map and one per
+/// obstacle, so that only the obstacles near the range's edge are measured again as the query point moves.
+#[derive(Clone, Debug, Default)]
+pub struct WithinProbes {
+    map: DistanceProbe,
+    each: Vec<DistanceProbe>,
 }
 
 /// All obstacles of a map.
@@ -229,6 +260,44 @@ impl ObstacleSet {
             }
         }
         probe.set(p, lower);
+    }
+
+    /// Appends to `out` the indices (in order) of the obstacles whose boundary is within `range` of `p`:
+    /// those [`Self::for_each_within`] visits. `probes` (of earlier calls, reset when the map changes)
+    /// skip the query where nothing is within range, and each obstacle's own measurement where
+    /// its last one decides it (see [`probe_slack`]).
+    pub fn indices_within(&self, probes: &mut WithinProbes, p: DVec2, range: f64, out: &mut Vec<usize>) {
+        if probes.map.bound(p) > range {
+            return;
+        }
+        if probes.each.len() != self.shapes.len() {
+            probes.each = vec![DistanceProbe::default(); self.shapes.len()];
+        }
+        let slack = probe_slack(p);
+        let mut lower = f64::INFINITY;
+        for (i, (s, probe)) in self.shapes.iter().zip(&mut probes.each).enumerate() {
+            let b = s.box_distance(p);
+            if b > range {
+                lower = lower.min(b);
+                continue;
+            }
+            let inside = match probe.within(p, range, slack) {
+                Some(inside) => {
+                    lower = lower.min(probe.bound(p) - slack);
+                    inside
+                }
+                None => {
+                    let d = s.closest(p).signed_distance;
+                    probe.set(p, d);
+                    lower = lower.min(d);
+                    d <= range
+                }
+            };
+            if inside {
+                out.push(i);
+            }
+        }
+        probes.map.set(p, lower);
     }
 
     /// Calls `f(index, closest)` for every obstacle whose boundary is within `range` of `p`.
@@ -413,6 +482,30 @@ mod tests {
         });
         let t = c.ray(DVec2::ZERO, DVec2::X, 10.0).unwrap();
         assert!((t - 4.0).abs() < 1e-5);
+    }
+
+    #[test]
+    fn probed_indices_within_match_the_plain_query() {
+        let set = ObstacleSet::new(&[
+            square(),
+            Obstacle::Circle {
+                center: [3.0, 0.5],
+                radius: 0.7,
+            },
+        ]);
+        let mut probes = WithinProbes::default();
+        let mut found = Vec::new();
+        // A walk past both obstacles, in and out of range of each, in small and large steps.
+        for k in 0..2000 {
+            let t = k as f64 * 0.003;
+            let p =
+                DVec2::new(-2.0 + t, 0.5 + 1.2 * (t * 1.7).sin()) + DVec2::splat(if k % 97 == 0 { 0.5 } else { 0.0 });
+            found.clear();
+            set.indices_within(&mut probes, p, 0.6, &mut found);
+            let mut plain = Vec::new();
+            set.for_each_within(p, 0.6, |i, _| plain.push(i));
+            assert_eq!(found, plain, "at {p}");
+        }
     }
 
     #[test]

@@ -17,7 +17,7 @@
 //! constriction along the heading it was seen with), so `a` is restored only after the whole formation is
 //! through, never while a follower is still between the obstacles (Figure 10's failure).
 
-use super::obstacles::{DistanceProbe, ObstacleSet};
+use super::obstacles::{ObstacleSet, WithinProbes};
 use glam::DVec2;
 
 /// A remembered narrow place.
@@ -105,19 +105,19 @@ pub fn sense(
     obstacles: &ObstacleSet,
     inp: &SizingInput,
     views: &[StationView],
-    probe: &mut DistanceProbe,
+    probes: &mut WithinProbes,
     sensed: &mut Vec<usize>,
     out: &mut Vec<Constriction>,
 ) {
-    sense_obstacles(obstacles, inp, probe, sensed);
+    sense_obstacles(obstacles, inp, probes, sensed);
     constrict(inp, views, sensed, out);
 }
 
 /// The first half of [`sense`]: `sensed` receives the indices (in order) of the obstacles within the
 /// detection radius of the leader.
-pub fn sense_obstacles(obstacles: &ObstacleSet, inp: &SizingInput, probe: &mut DistanceProbe, sensed: &mut Vec<usize>) {
+pub fn sense_obstacles(obstacles: &ObstacleSet, inp: &SizingInput, probes: &mut WithinProbes, sensed: &mut Vec<usize>) {
     sensed.clear();
-    obstacles.for_each_within_probed(probe, inp.leader, inp.detection_radius, |i, _| sensed.push(i));
+    obstacles.indices_within(probes, inp.leader, inp.detection_radius, sensed);
 }
 
 /// The second half of [`sense`]: the constrictions at `views` against the `sensed` obstacles, merged
@@ -266,7 +266,7 @@ mod tests {
             obstacles,
             &inp,
             &views,
-            &mut DistanceProbe::default(),
+            &mut WithinProbes::default(),
             &mut Vec::new(),
             &mut out,
         );
@@ -300,7 +300,7 @@ mod tests {
             })
             .collect();
         let mut sensed = Vec::new();
-        sense_obstacles(&obstacles, &inp, &mut DistanceProbe::default(), &mut sensed);
+        sense_obstacles(&obstacles, &inp, &mut WithinProbes::default(), &mut sensed);
         let mut out = Vec::new();
         assert!(constrict(&inp, &views, &sensed, &mut out));
         let first = out.clone();
