@@ -1,107 +1,16 @@
-//! What `vrcsim bench` and `benches/sim.rs` measure: the benchmark maps and the timing of
-//! [`World::step`] over them. Timing lives here, outside [`crate::sim`], which never sees a clock.
-//!
-//! The scaling maps put `robots` robots on one map with [`OBSTACLES`] round obstacles: teams of a leader
-//! and two followers (the last team takes the one or two left over) in lanes 5 m apart, teams 8 m apart
-//! along a lane, each driving straight along its lane with the paper's dynamic controller and odometry
-//! noise on; the obstacles stand between the lanes. The map grows with the robot count so the density,
-//! and with it the work per robot, stays the same: a spatial index keeps the cost per robot-step flat.
-//! [`wide_formation`] is one leader with 100 followers on a 101-gon (a = 8 m, optimal switching).
+//! What `vrcsim bench` and `benches/sim.rs` measure: the benchmark maps ([`crate::sim::generated`]:
+//! `swarm-N` for each of [`SCALES`] and `formation-100`) and the timing of [`World::step`] over them.
+//! Timing lives here, outside [`crate::sim`], which never sees a clock.
 
-use crate::sim::formation;
-use crate::sim::scenario::{Obstacle, Scenario, Switching, Team};
+use crate::sim::scenario::Scenario;
 use crate::sim::{ScenarioError, World};
-use glam::DVec2;
 use serde::Serialize;
 use std::time::{Duration, Instant};
 
-/// Obstacles on every scaling map.
-pub const OBSTACLES: usize = 50;
+pub use crate::sim::generated::{OBSTACLES, swarm, wide_formation};
+
 /// Robot counts of the scaling maps `vrcsim bench` runs.
 pub const SCALES: [usize; 4] = [10, 100, 1000, 10_000];
-
-const LANE_SPACING: f64 = 5.0;
-const TEAM_SPACING: f64 = 8.0;
-
-/// A scenario of `robots` robots (at least 3) in teams of three on one map with [`OBSTACLES`] obstacles.
-pub fn swarm(robots: usize) -> Result<Scenario, ScenarioError> {
-    let teams = (robots / 3).max(1);
-    let lanes = (teams as f64).sqrt().ceil() as usize;
-    let per_lane = teams.div_ceil(lanes);
-    let mut s = base(
-        &format!("swarm-{robots}"),
-        "bench: teams of three in lanes among 50 obstacles",
-    )?;
-    let a = s.formation.a;
-    for t in 0..teams {
-        let (lane, slot) = (t / per_lane, t % per_lane);
-        let leader = DVec2::new(slot as f64 * TEAM_SPACING, lane as f64 * LANE_SPACING);
-        let followers = if t + 1 == teams {
-            robots - 3 * (teams - 1) - 1
-        } else {
-            2
-        };
-        s.teams.push(team(leader, a, followers, 10_000.0));
-    }
-    let width = per_lane as f64 * TEAM_SPACING;
-    let per_gap = OBSTACLES.div_ceil(lanes);
-    for k in 0..OBSTACLES {
-        let (gap, along) = (k % lanes, k / lanes);
-        s.obstacles.push(Obstacle::Circle {
-            center: [
-                (along as f64 + 0.5) * width / per_gap as f64,
-                (gap as f64 + 0.5) * LANE_SPACING,
-            ],
-            radius: 0.4,
-        });
-    }
-    s.validate(&s.name.clone())?;
-    Ok(s)
-}
-
-/// One leader with 100 followers on a 101-gon (a = 8 m, optimal switching) among [`OBSTACLES`] obstacles.
-pub fn wide_formation() -> Result<Scenario, ScenarioError> {
-    let mut s = base("formation-100", "bench: one formation of 100 followers")?;
-    s.formation.a = 8.0;
-    s.formation.a_min = 7.0;
-    s.formation.switching = Switching::Optimal;
-    s.teams.push(team(DVec2::ZERO, s.formation.a, 100, 10_000.0));
-    for k in 0..OBSTACLES {
-        let side = if k % 2 == 0 { 1.0 } else { -1.0 };
-        s.obstacles.push(Obstacle::Circle {
-            center: [(k / 2) as f64 * 6.0, side * 20.0],
-            radius: 0.4,
-        });
-    }
-    s.validate(&s.name.clone())?;
-    Ok(s)
-}
-
-fn base(name: &str, description: &str) -> Result<Scenario, ScenarioError> {
-    let mut s = Scenario::load("paper-fig11")?;
-    s.name = name.to_owned();
-    s.description = description.to_owned();
-    s.duration = 1e6;
-    s.map = None;
-    s.teams.clear();
-    s.obstacles.clear();
-    Ok(s)
-}
-
-/// A team whose leader starts at `leader` heading +x, followers on their slots, driving `length` m.
-fn team(leader: DVec2, a: f64, followers: usize, length: f64) -> Team {
-    Team {
-        name: String::new(),
-        leader: [leader.x, leader.y, 0.0],
-        followers: (1..=followers)
-            .map(|k| {
-                let p = formation::slot(leader, 0.0, a, k, followers);
-                [p.x, p.y, 0.0]
-            })
-            .collect(),
-        path: vec![[leader.x + length, leader.y]],
-    }
-}
 
 /// Simulation speed on one scenario.
 #[derive(Clone, Debug, Serialize, PartialEq)]

@@ -260,3 +260,24 @@ fn adaptive_layer_learns_the_true_wheel_geometry() {
         );
     }
 }
+
+/// The generated maps load by name wherever a scenario is asked for, `--set` included; names outside
+/// their range are unknown, and the hand-made `swarm-8` stays the TOML built-in.
+#[test]
+fn generated_scenarios_load_by_name() {
+    let s = Scenario::load("swarm-1000").expect("generated");
+    assert_eq!(s.robot_count(), 1000);
+    assert_eq!(s.obstacles.len(), vrcsim::sim::generated::OBSTACLES);
+    assert_eq!(Scenario::load("formation-100").expect("generated").robot_count(), 101);
+    let tuned =
+        vrcsim::sim::scenario::load_with_overrides("swarm-30", &["seed=5".to_owned(), "potential.d0=0.7".to_owned()])
+            .expect("overrides apply to a generated scenario");
+    assert_eq!((tuned.seed, tuned.potential.d0, tuned.robot_count()), (5, 0.7, 30));
+    let builtin = Scenario::load("swarm-8").expect("built-in");
+    let toml_text = BUILTINS.iter().find(|(n, _)| *n == "swarm-8").expect("listed").1;
+    assert_eq!(builtin, Scenario::from_toml(toml_text, "swarm-8").expect("parses"));
+    for bad in ["swarm-2", "swarm-10001", "swarm-x", "swarm-", "formation-99"] {
+        let e = Scenario::load(bad).expect_err(bad);
+        assert!(e.to_string().contains(bad), "{bad}: {e}");
+    }
+}

@@ -42,7 +42,7 @@ impl From<ScenarioError> for CliError {
 
 pub type CliResult = Result<(), CliError>;
 
-/// `vrcsim scenarios`: one line per built-in.
+/// `vrcsim scenarios`: one line per built-in, then the generated families.
 pub fn scenarios() -> CliResult {
     let mut text = String::new();
     for (name, _) in BUILTINS {
@@ -52,6 +52,10 @@ pub fn scenarios() -> CliResult {
             s.robot_count(),
             s.description
         ));
+    }
+    text.push_str("\ngenerated (any command takes these names too):\n");
+    for (name, description) in vrcsim::sim::generated::FAMILIES {
+        text.push_str(&format!("{name:<18} {description}\n"));
     }
     print_stdout(&text)
 }

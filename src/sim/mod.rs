@@ -22,6 +22,7 @@
 pub mod control;
 pub mod dynamics;
 pub mod formation;
+pub mod generated;
 pub mod leader;
 pub mod obstacles;
 pub mod potential;

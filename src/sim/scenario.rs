@@ -554,7 +554,7 @@ impl Scenario {
         })
     }
 
-    /// A built-in by name, or a TOML file by path; parsed and validated.
+    /// A built-in or generated scenario by name, or a TOML file by path; parsed and validated.
     pub fn load(name_or_path: &str) -> Result<Self, ScenarioError> {
         let (text, source) = load_text(name_or_path)?;
         let s = Self::from_toml(&text, &source)?;
@@ -868,10 +868,14 @@ impl Scenario {
     }
 }
 
-/// Reads a built-in's text or a file's (size-checked). Returns (text, name used in messages).
+/// Reads a built-in's text, a generated scenario's ([`super::generated`], as TOML) or a file's
+/// (size-checked). Returns (text, name used in messages).
 pub fn load_text(name_or_path: &str) -> Result<(String, String), ScenarioError> {
     if let Some((_, text)) = BUILTINS.iter().find(|(n, _)| *n == name_or_path) {
         return Ok(((*text).to_owned(), format!("built-in scenario `{name_or_path}`")));
+    }
+    if let Some(generated) = super::generated::by_name(name_or_path) {
+        return Ok((generated?.to_toml(), format!("generated scenario `{name_or_path}`")));
     }
     let path = Path::new(name_or_path);
     let looks_like_path = name_or_path.contains('/') || name_or_path.contains('\\') || name_or_path.ends_with(".toml");
