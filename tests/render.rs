@@ -35,6 +35,36 @@ fn bounds(min: (f32, f32), max: (f32, f32)) -> Bounds {
     }
 }
 
+/// Submits `encoder` with a copy of `texture` (4 bytes a texel) appended and returns its bytes, rows
+/// padded to `padded_bytes_per_row`, and that row stride.
+fn read_back(ctx: &GpuContext, mut encoder: wgpu::CommandEncoder, texture: &wgpu::Texture) -> (Vec<u8>, u32) {
+    let (w, h) = (texture.width(), texture.height());
+    let row = padded_bytes_per_row(w);
+    let buffer = ctx.device.create_buffer(&wgpu::BufferDescriptor {
+        label: Some("test readback"),
+        size: u64::from(row * h),
+        usage: wgpu::BufferUsages::COPY_DST | wgpu::BufferUsages::MAP_READ,
+        mapped_at_creation: false,
+    });
+    encoder.copy_texture_to_buffer(
+        texture.as_image_copy(),
+        wgpu::TexelCopyBufferInfo {
+            buffer: &buffer,
+            layout: wgpu::TexelCopyBufferLayout {
+                offset: 0,
+                bytes_per_row: Some(row),
+                rows_per_image: Some(h),
+            },
+        },
+        texture.size(),
+    );
+    ctx.queue.submit([encoder.finish()]);
+    buffer.slice(..).map_async(wgpu::MapMode::Read, |r| r.expect("map"));
+    ctx.device.poll(wgpu::PollType::wait_indefinitely()).expect("poll");
+    let data = buffer.slice(..).get_mapped_range().expect("mapped").to_vec();
+    (data, row)
+}
+
 fn px(img: &RgbaImage, p: Vec2) -> [u8; 4] {
     img.get_pixel(p.x.floor() as u32, p.y.floor() as u32).0
 }
@@ -407,13 +437,6 @@ fn srgb_targets_store_the_scene_bytes_too() {
         view_formats: &[],
     });
     let view = texture.create_view(&wgpu::TextureViewDescriptor::default());
-    let row = padded_bytes_per_row(w);
-    let buffer = ctx.device.create_buffer(&wgpu::BufferDescriptor {
-        label: Some("srgb test readback"),
-        size: u64::from(row * h),
-        usage: wgpu::BufferUsages::COPY_DST | wgpu::BufferUsages::MAP_READ,
-        mapped_at_creation: false,
-    });
     let mut scene = Scene::empty([30, 60, 90, 255], bounds((-1.0, -1.0), (1.0, 1.0)));
     scene.discs.push(Disc {
         center: Vec2::ZERO,
@@ -432,27 +455,103 @@ fn srgb_targets_store_the_scene_bytes_too() {
         &Camera::fit(scene.bounds, (w, h)),
         &view,
     );
-    encoder.copy_texture_to_buffer(
-        texture.as_image_copy(),
-        wgpu::TexelCopyBufferInfo {
-            buffer: &buffer,
-            layout: wgpu::TexelCopyBufferLayout {
-                offset: 0,
-                bytes_per_row: Some(row),
-                rows_per_image: Some(h),
-            },
-        },
-        texture.size(),
-    );
-    ctx.queue.submit([encoder.finish()]);
-    buffer.slice(..).map_async(wgpu::MapMode::Read, |r| r.expect("map"));
-    ctx.device.poll(wgpu::PollType::wait_indefinitely()).expect("poll");
-    let data = buffer.slice(..).get_mapped_range().expect("mapped");
+    let (data, row) = read_back(&ctx, encoder, &texture);
     let at = |x: u32, y: u32| {
         let i = (y * row + x * 4) as usize;
         [data[i], data[i + 1], data[i + 2], data[i + 3]]
     };
     assert_eq!(at(2, 2), [30, 60, 90, 255], "background");
     assert_eq!(at(32, 32), [200, 100, 50, 255], "disc");
+    ctx.check().expect("no GPU errors");
+}
+
+/// The window's map blit: a texture lands 1:1 at its origin in the target, clipped at the target's
+/// edge, and nothing else in the target changes.
+#[test]
+fn blit_copies_a_texture_one_to_one_at_its_origin_clipped_to_the_target() {
+    use vrcsim::render::blit::Blit;
+    let ctx = context();
+    let format = wgpu::TextureFormat::Rgba8Unorm;
+    let texture = |w: u32, h: u32, usage: wgpu::TextureUsages| {
+        ctx.device.create_texture(&wgpu::TextureDescriptor {
+            label: Some("blit test"),
+            size: wgpu::Extent3d {
+                width: w,
+                height: h,
+                depth_or_array_layers: 1,
+            },
+            mip_level_count: 1,
+            sample_count: 1,
+            dimension: wgpu::TextureDimension::D2,
+            format,
+            usage,
+            view_formats: &[],
+        })
+    };
+    // A 40 x 30 source whose every texel is distinct: (x, y, x ^ y, 255).
+    let (sw, sh) = (40u32, 30u32);
+    let source = texture(
+        sw,
+        sh,
+        wgpu::TextureUsages::TEXTURE_BINDING | wgpu::TextureUsages::COPY_DST,
+    );
+    let texel = |x: u32, y: u32| [x as u8, y as u8, (x ^ y) as u8 | 0x80, 255];
+    let bytes: Vec<u8> = (0..sh).flat_map(|y| (0..sw).flat_map(move |x| texel(x, y))).collect();
+    ctx.queue.write_texture(
+        source.as_image_copy(),
+        &bytes,
+        wgpu::TexelCopyBufferLayout {
+            offset: 0,
+            bytes_per_row: Some(4 * sw),
+            rows_per_image: Some(sh),
+        },
+        source.size(),
+    );
+    // Into a 64 x 48 target at (37, 25): only 27 x 23 of it fits.
+    let (tw, th, origin) = (64u32, 48u32, (37u32, 25u32));
+    let target = texture(
+        tw,
+        th,
+        wgpu::TextureUsages::RENDER_ATTACHMENT | wgpu::TextureUsages::COPY_SRC,
+    );
+    let view = target.create_view(&wgpu::TextureViewDescriptor::default());
+    let clear = [10u8, 20, 30, 255];
+    let blit = Blit::new(&ctx.device, format);
+    let mut encoder = ctx.device.create_command_encoder(&Default::default());
+    {
+        let to_f = |b: u8| f64::from(b) / 255.0;
+        let colour = wgpu::Color {
+            r: to_f(clear[0]),
+            g: to_f(clear[1]),
+            b: to_f(clear[2]),
+            a: 1.0,
+        };
+        let mut pass = vrcsim::render::begin_clear_pass(&mut encoder, &view, colour, "blit test");
+        blit.draw(&ctx, &mut pass, &source, origin, (tw, th));
+    }
+    let (data, row) = read_back(&ctx, encoder, &target);
+    let mut wrong = Vec::new();
+    for y in 0..th {
+        for x in 0..tw {
+            let i = (y * row + x * 4) as usize;
+            let got = [data[i], data[i + 1], data[i + 2], data[i + 3]];
+            let inside = x >= origin.0 && y >= origin.1;
+            let want = if inside {
+                texel(x - origin.0, y - origin.1)
+            } else {
+                clear
+            };
+            if got != want {
+                wrong.push((x, y, got, want));
+            }
+        }
+    }
+    assert!(
+        wrong.is_empty(),
+        "{} of {} pixels wrong, first {:?}",
+        wrong.len(),
+        tw * th,
+        &wrong[..wrong.len().min(5)]
+    );
     ctx.check().expect("no GPU errors");
 }

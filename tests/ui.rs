@@ -251,7 +251,7 @@ fn dragging_edits_the_running_world_without_restarting_it() {
 fn whole_window_lays_out_and_sizes_the_map_camera() {
     let mut kind = PlotKind::Errors;
     let mut h = Harness::builder().with_size((1280.0, 720.0)).build_ui_state(
-        move |ui, s: &mut AppState| panels::frame(ui, s, &mut kind, None),
+        move |ui, s: &mut AppState| panels::frame(ui, s, &mut kind, input::MapSource::Placeholder),
         state(),
     );
     h.run();
@@ -273,9 +273,10 @@ fn panels_match_the_reference_image() {
 
 /// The map alone, 800 x 600 points at 1 pixel per point.
 fn map_harness(s: AppState) -> Harness<'static, AppState> {
-    Harness::builder()
-        .with_size((800.0, 600.0))
-        .build_ui_state(|ui, s: &mut AppState| input::map_view(ui, s, None), s)
+    Harness::builder().with_size((800.0, 600.0)).build_ui_state(
+        |ui, s: &mut AppState| input::map_view(ui, s, input::MapSource::Placeholder),
+        s,
+    )
 }
 
 /// Screen point `p` in the map's pixels: the harness's panel puts a margin around the map, which the

@@ -17,9 +17,20 @@ pub const GRAB_RADIUS_PX: f32 = 12.0;
 /// Zoom factor per point of wheel scroll (e^(0.0025 * 40) ≈ 1.1 per notch).
 const ZOOM_PER_POINT: f32 = 0.0025;
 
-/// Lays out the map in all the space left, draws `texture` there (or a placeholder headless), sizes
-/// the camera to it and handles the mouse.
-pub fn map_view(ui: &mut egui::Ui, state: &mut AppState, texture: Option<egui::TextureId>) {
+/// What egui paints in the map area.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum MapSource {
+    /// Nothing: the window draws the scene into the map's rectangle ([`AppState::map_origin_px`],
+    /// camera size) under egui's output. On a software rasteriser that costs a fraction of an egui
+    /// image, whose every pixel runs egui's textured shader.
+    Composited,
+    /// A flat placeholder (headless tests).
+    Placeholder,
+}
+
+/// Lays out the map in all the space left, shows `source` there, sizes the camera to it and handles
+/// the mouse.
+pub fn map_view(ui: &mut egui::Ui, state: &mut AppState, source: MapSource) {
     let rect = ui.available_rect_before_wrap();
     let response = ui.allocate_rect(rect, egui::Sense::click_and_drag());
     let ppp = ui.ctx().pixels_per_point();
@@ -28,14 +39,12 @@ pub fn map_view(ui: &mut egui::Ui, state: &mut AppState, texture: Option<egui::T
         (rect.height() * ppp).round().max(1.0) as u32,
     );
     state.prepare_camera(size_px);
-    match texture {
-        Some(id) => {
-            let uv = egui::Rect::from_min_max(egui::pos2(0.0, 0.0), egui::pos2(1.0, 1.0));
-            ui.painter().image(id, rect, uv, egui::Color32::WHITE);
-        }
-        None => {
-            ui.painter().rect_filled(rect, 0.0, egui::Color32::from_gray(240));
-        }
+    state.map_origin_px = (
+        (rect.min.x * ppp).round().max(0.0) as u32,
+        (rect.min.y * ppp).round().max(0.0) as u32,
+    );
+    if source == MapSource::Placeholder {
+        ui.painter().rect_filled(rect, 0.0, egui::Color32::from_gray(240));
     }
     let to_px = |p: egui::Pos2| Vec2::new((p.x - rect.min.x) * ppp, (p.y - rect.min.y) * ppp);
 

@@ -4,12 +4,15 @@
 //! How a frame goes: the elapsed real time times the playback speed is owed to the World, which takes
 //! a whole number of `step()`s of its fixed `dt` (the remainder carries over, so the simulation is
 //! independent of the frame rate: [`AppState::advance`]). egui then lays out the panels
-//! ([`panels::frame`]); the map is an egui image of an offscreen `Rgba8Unorm` texture, sized to the
-//! map area in physical pixels. The scene is rendered into that texture by the same [`Renderer`] the
-//! offscreen path uses (so HUD and legend land in the map's corners, not under a panel), then egui
-//! paints the whole window into the surface texture in the same command buffer, and the frame is
-//! presented. Choosing a texture rather than drawing into the surface behind egui also makes the
-//! window's content one egui frame, which is what a screenshot reads back ([`capture`]).
+//! ([`panels::frame`]). The scene is rendered into an offscreen map texture of the surface's format,
+//! sized to the map area in physical pixels, by the same [`Renderer`] the offscreen path uses (so HUD
+//! and legend land in the map's corners, not under a panel). The window's pass then clears the surface
+//! to the panel colour, draws the map texture 1:1 into the map's rectangle ([`Blit`]) and lets egui
+//! paint over it, all in one command buffer; a screenshot reads back the same composition
+//! ([`capture`]). The panels have no fill of their own (the clear provides it) and egui paints no map
+//! image: on a software rasteriser (llvmpipe) every pixel egui paints runs its textured shader, so
+//! leaving the map and the panel backgrounds to the clear and the blit takes most of the window out of
+//! egui's hands.
 //!
 //! Surfaces: resizes reconfigure, a 0 x 0 (minimised) window is not configured and not drawn,
 //! `Outdated`/`Lost` surfaces are reconfigured and the frame skipped, `Timeout`/`Occluded` skip it.
@@ -24,6 +27,7 @@ pub mod state;
 
 pub use state::AppState;
 
+use crate::render::blit::Blit;
 use crate::render::{GpuContext, GpuError, Renderer};
 use crate::sim::ScenarioError;
 use plots::PlotKind;
@@ -140,7 +144,11 @@ pub fn run(opts: AppOptions) -> Result<RunReport, AppError> {
         opts,
         state,
         plot_kind: PlotKind::Errors,
-        egui_ctx: egui::Context::default(),
+        egui_ctx: {
+            let ctx = egui::Context::default();
+            transparent_panels(&ctx);
+            ctx
+        },
         gfx: None,
         error: None,
         report: RunReport::default(),
@@ -170,18 +178,22 @@ struct Gfx {
     egui_renderer: egui_wgpu::Renderer,
     egui_state: egui_winit::State,
     map: MapTarget,
+    blit: Blit,
     /// The last surface texture was suboptimal: reconfigure after presenting it.
     reconfigure_after_present: bool,
 }
 
-/// The offscreen texture the scene is drawn into and egui shows as the map.
+/// The offscreen texture the scene is drawn into, blitted into the map's rectangle.
 struct MapTarget {
     texture: wgpu::Texture,
     view: wgpu::TextureView,
-    id: egui::TextureId,
 }
 
-fn map_texture(device: &wgpu::Device, size: (u32, u32)) -> (wgpu::Texture, wgpu::TextureView) {
+fn map_texture(
+    device: &wgpu::Device,
+    size: (u32, u32),
+    format: wgpu::TextureFormat,
+) -> (wgpu::Texture, wgpu::TextureView) {
     let texture = device.create_texture(&wgpu::TextureDescriptor {
         label: Some("vrcsim map"),
         size: wgpu::Extent3d {
@@ -192,8 +204,8 @@ fn map_texture(device: &wgpu::Device, size: (u32, u32)) -> (wgpu::Texture, wgpu:
         mip_level_count: 1,
         sample_count: 1,
         dimension: wgpu::TextureDimension::D2,
-        // egui-wgpu's native textures must be Rgba8Unorm; the renderer stores sRGB bytes in it.
-        format: crate::offscreen::FORMAT,
+        // The surface's: the blit passes texels through unchanged, so both must agree on sRGB.
+        format,
         usage: wgpu::TextureUsages::RENDER_ATTACHMENT | wgpu::TextureUsages::TEXTURE_BINDING,
         view_formats: &[],
     });
@@ -271,10 +283,10 @@ impl Gfx {
             info.name,
             info.backend
         );
-        let scene_renderer = Renderer::new(&ctx.device, crate::offscreen::FORMAT);
-        let mut egui_renderer = egui_wgpu::Renderer::new(&ctx.device, format, egui_wgpu::RendererOptions::default());
-        let (texture, view) = map_texture(&ctx.device, (1, 1));
-        let id = egui_renderer.register_native_texture(&ctx.device, &view, wgpu::FilterMode::Nearest);
+        let scene_renderer = Renderer::new(&ctx.device, format);
+        let egui_renderer = egui_wgpu::Renderer::new(&ctx.device, format, egui_wgpu::RendererOptions::default());
+        let blit = Blit::new(&ctx.device, format);
+        let (texture, view) = map_texture(&ctx.device, (1, 1), format);
         let max_side = ctx.device.limits().max_texture_dimension_2d as usize;
         let egui_state = egui_winit::State::new(
             egui_ctx.clone(),
@@ -293,7 +305,8 @@ impl Gfx {
             scene_renderer,
             egui_renderer,
             egui_state,
-            map: MapTarget { texture, view, id },
+            map: MapTarget { texture, view },
+            blit,
             reconfigure_after_present: false,
         })
     }
@@ -307,7 +320,7 @@ impl Gfx {
         }
     }
 
-    /// Makes the map texture `size` (physical pixels), re-pointing its egui id at the new one.
+    /// Makes the map texture `size` (physical pixels).
     fn ensure_map(&mut self, size: (u32, u32)) {
         let cur = self.map.texture.size();
         if (cur.width, cur.height) == size {
@@ -315,13 +328,7 @@ impl Gfx {
         }
         let limit = self.ctx.device.limits().max_texture_dimension_2d;
         let size = (size.0.clamp(1, limit), size.1.clamp(1, limit));
-        let (texture, view) = map_texture(&self.ctx.device, size);
-        self.egui_renderer.update_egui_texture_from_wgpu_texture(
-            &self.ctx.device,
-            &view,
-            wgpu::FilterMode::Nearest,
-            self.map.id,
-        );
+        let (texture, view) = map_texture(&self.ctx.device, size, self.scene_renderer.format());
         self.map.texture = texture;
         self.map.view = view;
     }
@@ -419,10 +426,10 @@ impl App {
         let t_sim = t0.elapsed();
 
         let raw = gfx.egui_state.take_egui_input(&gfx.window);
-        let (state, kind, map_id) = (&mut self.state, &mut self.plot_kind, gfx.map.id);
+        let (state, kind) = (&mut self.state, &mut self.plot_kind);
         let out = self
             .egui_ctx
-            .run_ui(raw, |ui| panels::frame(ui, state, kind, Some(map_id)));
+            .run_ui(raw, |ui| panels::frame(ui, state, kind, input::MapSource::Composited));
         gfx.egui_state.handle_platform_output(&gfx.window, out.platform_output);
         let ppp = out.pixels_per_point;
         let t_ui = t0.elapsed();
@@ -468,8 +475,13 @@ impl App {
         let extra = gfx
             .egui_renderer
             .update_buffers(device, queue, &mut encoder, &jobs, &screen);
-        let surface_view = frame.texture.create_view(&wgpu::TextureViewDescriptor::default());
-        paint_egui(&gfx.egui_renderer, &mut encoder, &surface_view, &jobs, &screen);
+        let window = WindowPaint {
+            jobs: &jobs,
+            screen: &screen,
+            map_origin: self.state.map_origin_px,
+            panel: panel_colour(&self.egui_ctx, gfx.config.format.is_srgb()),
+        };
+        paint_window(gfx, &mut encoder, &frame.texture, &window);
 
         let want_capture = cli_capture || self.state.screenshot_requested;
         let mut pending = None;
@@ -491,11 +503,12 @@ impl App {
                     sample_count: 1,
                     dimension: wgpu::TextureDimension::D2,
                     format: gfx.config.format,
-                    usage: wgpu::TextureUsages::RENDER_ATTACHMENT | wgpu::TextureUsages::COPY_SRC,
+                    usage: wgpu::TextureUsages::RENDER_ATTACHMENT
+                        | wgpu::TextureUsages::COPY_SRC
+                        | wgpu::TextureUsages::COPY_DST,
                     view_formats: &[],
                 });
-                let view = copy.create_view(&wgpu::TextureViewDescriptor::default());
-                paint_egui(&gfx.egui_renderer, &mut encoder, &view, &jobs, &screen);
+                paint_window(gfx, &mut encoder, &copy, &window);
                 pending = Some(capture::queue_copy(device, &mut encoder, &copy, size));
             }
         }
@@ -587,22 +600,40 @@ fn acquire(gfx: &mut Gfx) -> Result<Option<wgpu::SurfaceTexture>, AppError> {
     })
 }
 
-/// egui's pass over `target`: clears to the panel colour and paints the whole frame.
-fn paint_egui(
-    renderer: &egui_wgpu::Renderer,
-    encoder: &mut wgpu::CommandEncoder,
-    target: &wgpu::TextureView,
-    jobs: &[egui::ClippedPrimitive],
-    screen: &egui_wgpu::ScreenDescriptor,
-) {
-    let panel = wgpu::Color {
-        r: 0.1,
-        g: 0.1,
-        b: 0.1,
-        a: 1.0,
+/// What [`paint_window`] paints.
+struct WindowPaint<'a> {
+    jobs: &'a [egui::ClippedPrimitive],
+    screen: &'a egui_wgpu::ScreenDescriptor,
+    /// Top-left of the map's rectangle, physical pixels.
+    map_origin: (u32, u32),
+    /// The panels' background (they are painted without a fill of their own).
+    panel: wgpu::Color,
+}
+
+/// Paints the window into `target`: clears it to the panel colour, blits the map texture into the
+/// map's rectangle (clipped to the target) and lets egui paint over that, in one pass.
+fn paint_window(gfx: &Gfx, encoder: &mut wgpu::CommandEncoder, target: &wgpu::Texture, paint: &WindowPaint) {
+    let view = target.create_view(&wgpu::TextureViewDescriptor::default());
+    let mut pass = crate::render::begin_clear_pass(encoder, &view, paint.panel, "vrcsim window");
+    let target_size = (target.width(), target.height());
+    gfx.blit
+        .draw(&gfx.ctx, &mut pass, &gfx.map.texture, paint.map_origin, target_size);
+    gfx.egui_renderer.render(&mut pass, paint.jobs, paint.screen);
+}
+
+/// Panels are painted without a fill: the pass under them clears to it, which on a software rasteriser
+/// saves a textured quad the size of each panel every frame.
+fn transparent_panels(ctx: &egui::Context) {
+    ctx.all_styles_mut(|style| style.visuals.panel_fill = egui::Color32::TRANSPARENT);
+}
+
+/// The panel fill of egui's current theme, as a clear colour for the surface.
+fn panel_colour(ctx: &egui::Context, srgb_target: bool) -> wgpu::Color {
+    let fill = match ctx.theme() {
+        egui::Theme::Dark => egui::Visuals::dark().panel_fill,
+        egui::Theme::Light => egui::Visuals::light().panel_fill,
     };
-    let mut pass = crate::render::begin_clear_pass(encoder, target, panel, "vrcsim egui");
-    renderer.render(&mut pass, jobs, screen);
+    crate::render::clear_color(fill.to_array(), srgb_target)
 }
 
 impl ApplicationHandler for App {

@@ -56,6 +56,8 @@ pub struct AppState {
     accumulator: f64,
     /// Map camera; its size is the map area in physical pixels.
     pub camera: Camera,
+    /// Top-left corner of the map area in the window, physical pixels (set by the map's layout).
+    pub map_origin_px: (u32, u32),
     /// Fit the camera to the world at the next frame (new scenario, or the user asked).
     pub fit_pending: bool,
     pub history: History,
@@ -86,6 +88,7 @@ impl AppState {
             accumulator: 0.0,
             camera,
             fit_pending: true,
+            map_origin_px: (0, 0),
             history,
             status: None,
             open_path: String::new(),

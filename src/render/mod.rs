@@ -22,6 +22,7 @@ pub mod context;
 pub mod gpu_types;
 
 mod arrow;
+pub mod blit;
 mod buffer;
 mod disc;
 mod grid;
@@ -263,7 +264,8 @@ pub fn begin_clear_pass(
         .forget_lifetime()
 }
 
-fn clear_color(c: crate::scene::Rgba, srgb_target: bool) -> wgpu::Color {
+/// `c` (sRGB bytes) as a clear colour for a target that is (`srgb_target`) or is not sRGB-encoded.
+pub fn clear_color(c: crate::scene::Rgba, srgb_target: bool) -> wgpu::Color {
     let ch = |b: u8| {
         let v = f64::from(b) / 255.0;
         if srgb_target { srgb_to_linear(v) } else { v }
