@@ -392,6 +392,24 @@ pub fn world_bounds(world: &World) -> Bounds {
         .expanded(1.0)
 }
 
+/// Most teams whose sizes `a` are listed one by one; beyond it, [`sizes_text`] gives their range.
+pub const LISTED_SIZES: usize = 4;
+
+/// The teams' formation sizes `a` with `decimals` decimals and the unit: each listed (`1.00, 0.55 m`)
+/// for up to [`LISTED_SIZES`] teams, else their range (`0.55-1.00 m, 333 teams`), so a swarm's HUD and
+/// metrics stay one short line.
+pub fn sizes_text(world: &World, decimals: usize) -> String {
+    let sizes = world.teams.iter().map(|t| t.a);
+    if world.teams.len() <= LISTED_SIZES {
+        return format!(
+            "{} m",
+            sizes.map(|a| format!("{a:.decimals$}")).collect::<Vec<_>>().join(", ")
+        );
+    }
+    let (lo, hi) = sizes.fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), a| (lo.min(a), hi.max(a)));
+    format!("{lo:.decimals$}-{hi:.decimals$} m, {} teams", world.teams.len())
+}
+
 /// Turns the world's current state into draw data.
 #[allow(clippy::too_many_lines)]
 pub fn build(world: &World, view: &ViewOptions) -> Scene {
@@ -594,12 +612,11 @@ pub fn build(world: &World, view: &ViewOptions) -> Scene {
         }
     }
     if view.hud {
-        let a: Vec<String> = world.teams.iter().map(|t| format!("{:.2}", t.a)).collect();
         let name = if s.name.is_empty() { "scenario" } else { &s.name };
         scene.labels.push(Label {
             anchor: Anchor::Screen(Vec2::new(8.0, 6.0)),
             align: Align::TopLeft,
-            text: format!("{name}   t = {:.2} s   a = {} m", world.time, a.join(", ")),
+            text: format!("{name}   t = {:.2} s   a = {}", world.time, sizes_text(world, 2)),
             size_px: 14.0,
             color: palette::TEXT,
         });
@@ -659,5 +676,24 @@ mod tests {
         let b = world_bounds(&w);
         assert_eq!(b.min, Vec2::new(-4.0, -4.0));
         assert_eq!(b.max, Vec2::new(15.0, 8.0));
+    }
+
+    #[test]
+    fn sizes_are_listed_for_a_few_teams_and_summarised_for_a_swarm() {
+        let mut w = World::new(Scenario::load("two-teams").unwrap()).unwrap();
+        w.teams[1].a = 0.55;
+        assert_eq!(sizes_text(&w, 2), "0.80, 0.55 m");
+        let mut w = World::new(Scenario::load("swarm-30").unwrap()).unwrap();
+        w.teams[3].a = 0.6;
+        assert_eq!(sizes_text(&w, 3), "0.600-1.000 m, 10 teams");
+    }
+
+    #[test]
+    fn a_generated_swarm_is_framed_at_its_start_not_its_10_km_paths() {
+        let w = World::new(Scenario::load("swarm-1000").unwrap()).unwrap();
+        let b = world_bounds(&w);
+        let inside = |p: Vec2| p.x > b.min.x && p.y > b.min.y && p.x < b.max.x && p.y < b.max.y;
+        assert!(w.robots.iter().all(|r| inside(v2(r.pose.pos()))), "{b:?}");
+        assert!(b.max.x - b.min.x < 200.0, "{b:?}");
     }
 }

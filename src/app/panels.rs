@@ -17,9 +17,9 @@ use std::ops::RangeInclusive;
 /// Width of the left and right panels, points.
 pub const SIDE_PANEL_WIDTH: f32 = 300.0;
 
-/// The whole window: side panels, plots and the map (`map` is the scene texture; `None` headless).
-/// Also handles the keyboard shortcuts and files dropped on the window.
-pub fn frame(ui: &mut Ui, state: &mut AppState, plot_kind: &mut PlotKind, map: Option<egui::TextureId>) {
+/// The whole window: side panels, plots and the map (shown as `map` says). Also handles the keyboard
+/// shortcuts and files dropped on the window.
+pub fn frame(ui: &mut Ui, state: &mut AppState, plot_kind: &mut PlotKind, map: input::MapSource) {
     shortcuts(ui, state);
     dropped_files(ui, state);
     egui::Panel::left("controls")
@@ -383,8 +383,7 @@ pub fn metrics(ui: &mut Ui, state: &AppState) {
             "formed at",
             st.formed_at.map_or("–".to_owned(), |t| format!("{t:.2} s")),
         );
-        let a: Vec<String> = w.teams.iter().map(|t| format!("{:.3}", t.a)).collect();
-        row("a now", format!("{} m", a.join(", ")));
+        row("a now", crate::scene::sizes_text(w, 3));
         row("a smallest", metres(st.a_min_reached));
         row("switch events", w.switch_events.len().to_string());
     });
@@ -402,9 +401,12 @@ pub fn metrics(ui: &mut Ui, state: &AppState) {
 
 /// The plots panel: a choice of plot and the plot itself.
 pub fn plots_panel(ui: &mut Ui, state: &AppState, kind: &mut PlotKind) {
-    ui.horizontal(|ui| {
+    ui.horizontal_wrapped(|ui| {
         for k in PlotKind::ALL {
             ui.selectable_value(kind, k, k.label());
+        }
+        if let Some(caption) = state.history.caption() {
+            ui.weak(format!("plotted: {caption}"));
         }
     });
     let h = (ui.available_height() - 4.0).max(60.0);

@@ -2,6 +2,10 @@
 //! frame's steps: tracking errors, leader-follower distances, the formation size a(t), speeds, and
 //! the adaptive kinematic estimates against their true values. The x axis is sim time and follows
 //! the newest sample, so the plots scroll as the run goes on.
+//!
+//! A swarm would give thousands of lines no one can tell apart, and a history of hundreds of MB: the
+//! plots follow the first [`PLOTTED_ROBOTS`] robots and [`PLOTTED_TEAMS`] teams (the first teams, in the
+//! scenario's order), and the panel says so ([`History::caption`]).
 
 use crate::report::RobotSample;
 use crate::scene::{Rgba, robot_color, robot_name};
@@ -11,13 +15,17 @@ use std::collections::VecDeque;
 
 /// Samples kept (one per frame that stepped): at 60 frames/s about 50 s of history.
 pub const HISTORY_CAPACITY: usize = 3000;
+/// Robots (the first ones) and teams the plots follow.
+pub const PLOTTED_ROBOTS: usize = 9;
+pub const PLOTTED_TEAMS: usize = 3;
 
 /// One instant of the run.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Sample {
     pub time: f64,
+    /// The plotted robots' states (robot `i` of the World is `robots[i]`, `i < PLOTTED_ROBOTS`).
     pub robots: Vec<RobotSample>,
-    /// Formation size a per team, m.
+    /// Formation size a of the plotted teams, m.
     pub a: Vec<f64>,
 }
 
@@ -26,10 +34,14 @@ pub struct Sample {
 pub struct History {
     pub samples: VecDeque<Sample>,
     pub capacity: usize,
-    /// Robot names and colours, fixed for a World.
+    /// The plotted robots' names and colours, fixed for a World.
     pub names: Vec<String>,
     pub colors: Vec<Rgba>,
+    /// The plotted followers (robot indices).
     pub followers: Vec<usize>,
+    /// Robots and teams of the World (plotted or not).
+    pub robots_total: usize,
+    pub teams_total: usize,
     /// True a1 = 1/r and a2 = L/(2r) of the simulated plant.
     pub a1_true: f64,
     pub a2_true: f64,
@@ -63,18 +75,20 @@ impl History {
     /// An empty history for `world`'s robots, with its first sample.
     pub fn new(world: &World) -> Self {
         let g = world.plant_geometry();
+        let plotted = world.robots.len().min(PLOTTED_ROBOTS);
         let mut h = Self {
             samples: VecDeque::with_capacity(HISTORY_CAPACITY),
             capacity: HISTORY_CAPACITY,
-            names: (0..world.robots.len()).map(|i| robot_name(world, i)).collect(),
-            colors: world.robots.iter().map(|r| robot_color(r.role)).collect(),
-            followers: world
-                .robots
+            names: (0..plotted).map(|i| robot_name(world, i)).collect(),
+            colors: world.robots[..plotted].iter().map(|r| robot_color(r.role)).collect(),
+            followers: world.robots[..plotted]
                 .iter()
                 .enumerate()
                 .filter(|(_, r)| matches!(r.role, Role::Follower(_)))
                 .map(|(i, _)| i)
                 .collect(),
+            robots_total: world.robots.len(),
+            teams_total: world.teams.len(),
             a1_true: 1.0 / g.wheel_radius,
             a2_true: g.separation / (2.0 * g.wheel_radius),
         };
@@ -88,15 +102,26 @@ impl History {
         if self.samples.back().is_some_and(|s| s.time >= world.time) {
             return;
         }
-        let robots = (0..world.robots.len()).map(|i| RobotSample::of(world, i)).collect();
+        let robots = (0..self.names.len()).map(|i| RobotSample::of(world, i)).collect();
         if self.samples.len() >= self.capacity {
             self.samples.pop_front();
         }
         self.samples.push_back(Sample {
             time: world.time,
             robots,
-            a: world.teams.iter().map(|t| t.a).collect(),
+            a: world.teams.iter().take(PLOTTED_TEAMS).map(|t| t.a).collect(),
         });
+    }
+
+    /// What the plots leave out, when they do: "robots 1-9 of 1000, teams 1-3 of 333".
+    pub fn caption(&self) -> Option<String> {
+        let (robots, teams) = (self.names.len(), self.teams_total.min(PLOTTED_TEAMS));
+        (robots < self.robots_total || teams < self.teams_total).then(|| {
+            format!(
+                "robots 1-{robots} of {}, teams 1-{teams} of {}",
+                self.robots_total, self.teams_total
+            )
+        })
     }
 
     fn series(&self, f: impl Fn(&Sample) -> f64) -> Vec<[f64; 2]> {
@@ -217,5 +242,21 @@ mod tests {
         // Same time again: skipped.
         h.sample(&w);
         assert_eq!(h.samples.len(), 10);
+        assert_eq!(h.caption(), None, "all 3 robots and the one team are plotted");
+    }
+
+    #[test]
+    fn a_swarm_plots_its_first_robots_and_teams_and_says_so() {
+        let mut w = World::new(crate::sim::Scenario::load("swarm-30").unwrap()).unwrap();
+        let mut h = History::new(&w);
+        w.step();
+        h.sample(&w);
+        let last = h.samples.back().unwrap();
+        assert_eq!(last.robots.len(), PLOTTED_ROBOTS);
+        assert_eq!(last.a.len(), PLOTTED_TEAMS);
+        assert_eq!(last.robots[4], RobotSample::of(&w, 4));
+        assert_eq!(h.names.len(), PLOTTED_ROBOTS);
+        assert_eq!(h.followers, vec![1, 2, 4, 5, 7, 8]);
+        assert_eq!(h.caption().as_deref(), Some("robots 1-9 of 30, teams 1-3 of 10"));
     }
 }

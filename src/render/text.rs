@@ -12,6 +12,10 @@ use super::grid;
 use crate::scene::{Align, Anchor, Label, LegendEntry, Rgba, Scene};
 use egui::{Align2, Color32, FontId, Pos2, Rect, Stroke, StrokeKind, Vec2 as EVec2};
 
+/// Scenes with more world-anchored labels than this are decluttered ([`paint_label`]); a few robots'
+/// names are always all shown, even where they overlap.
+const DECLUTTER_ABOVE: usize = 12;
+
 /// Legend layout, pixels.
 const LEGEND_MARGIN: f32 = 8.0;
 const LEGEND_PADDING: f32 = 6.0;
@@ -25,6 +29,8 @@ pub(super) struct TextRenderer {
     /// Grid numbers this frame (scratch).
     grid_labels: Vec<Label>,
     primitives: Vec<egui::ClippedPrimitive>,
+    /// Where this frame's world-anchored labels went, pixels (scratch; see [`paint_label`]).
+    placed: Vec<Rect>,
     screen: egui_wgpu::ScreenDescriptor,
     to_free: Vec<egui::TextureId>,
 }
@@ -36,6 +42,7 @@ impl TextRenderer {
             renderer: egui_wgpu::Renderer::new(device, format, egui_wgpu::RendererOptions::PREDICTABLE),
             grid_labels: Vec::new(),
             primitives: Vec::new(),
+            placed: Vec::new(),
             screen: egui_wgpu::ScreenDescriptor {
                 size_in_pixels: [1, 1],
                 pixels_per_point: 1.0,
@@ -66,10 +73,18 @@ impl TextRenderer {
             ..egui::RawInput::default()
         };
         let grid_labels = &self.grid_labels;
+        let placed = &mut self.placed;
+        placed.clear();
+        let world_labels = scene
+            .labels
+            .iter()
+            .filter(|l| matches!(l.anchor, Anchor::World(_)))
+            .count();
+        let declutter = world_labels > DECLUTTER_ABOVE;
         let mut output = self.ctx.run_pass(input, |ctx| {
             let painter = ctx.layer_painter(egui::LayerId::background());
             for label in grid_labels.iter().chain(&scene.labels) {
-                paint_label(&painter, label, camera);
+                paint_label(&painter, label, camera, declutter.then_some(&mut *placed));
             }
             paint_legend(&painter, &scene.legend, scene.background, size.x);
         });
@@ -122,21 +137,30 @@ fn align2(a: Align) -> Align2 {
     }
 }
 
-fn paint_label(painter: &egui::Painter, label: &Label, camera: &Camera) {
-    let at = match label.anchor {
-        Anchor::World(p) => camera.world_to_pixel(p),
-        Anchor::Screen(p) => p,
+/// Paints `label`. When decluttering (`placed` given), a world-anchored label (a robot's name, say)
+/// that would fall off the map or overlap one painted before it this frame (kept in `placed`) is left
+/// out, so a zoomed-out swarm shows a readable subset instead of a smear of overlapping names; zooming in
+/// brings them back. Screen-anchored text (HUD, pointer readout) is always painted.
+fn paint_label(painter: &egui::Painter, label: &Label, camera: &Camera, placed: Option<&mut Vec<Rect>>) {
+    let (at, world) = match label.anchor {
+        Anchor::World(p) => (camera.world_to_pixel(p), true),
+        Anchor::Screen(p) => (p, false),
     };
     if !(at.is_finite() && label.size_px.is_finite() && label.size_px > 0.0) {
         return;
     }
-    painter.text(
-        Pos2::new(at.x, at.y),
-        align2(label.align),
-        &label.text,
-        FontId::proportional(label.size_px),
-        color32(label.color),
-    );
+    let color = color32(label.color);
+    let galley = painter.layout_no_wrap(label.text.clone(), FontId::proportional(label.size_px), color);
+    let rect = align2(label.align).anchor_size(Pos2::new(at.x, at.y), galley.size());
+    if world && let Some(placed) = placed {
+        let size = camera.size_f32();
+        let map = Rect::from_min_size(Pos2::ZERO, EVec2::new(size.x, size.y));
+        if !map.intersects(rect) || placed.iter().any(|r| r.intersects(rect)) {
+            return;
+        }
+        placed.push(rect);
+    }
+    painter.galley(rect.min, galley, color);
 }
 
 /// The legend: a box in the top-right corner, one row per entry (swatch, text), its colours chosen
@@ -183,5 +207,45 @@ fn paint_legend(painter: &egui::Painter, legend: &[LegendEntry], background: Rgb
             top + ((LEGEND_ROW - galley.size().y) * 0.5).round(),
         );
         painter.galley(text_pos, galley, text_color);
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::scene::Vec2;
+
+    #[test]
+    fn overlapping_or_off_map_world_labels_are_left_out_and_screen_labels_kept() {
+        let ctx = egui::Context::default();
+        // 100 px per metre on a 200 x 100 map centred on the origin.
+        let camera = Camera::new(Vec2::ZERO, 100.0, (200, 100));
+        let label = |anchor| Label {
+            anchor,
+            align: Align::Center,
+            text: "F1".to_owned(),
+            size_px: 12.0,
+            color: [0, 0, 0, 255],
+        };
+        let mut placed = Vec::new();
+        let input = egui::RawInput {
+            screen_rect: Some(Rect::from_min_size(Pos2::ZERO, EVec2::new(200.0, 100.0))),
+            ..egui::RawInput::default()
+        };
+        let mut out = ctx.run_pass(input, |ctx| {
+            let p = ctx.layer_painter(egui::LayerId::background());
+            // Painted; 1 px away: overlaps it, left out; 50 px away: painted; off the map: left out.
+            for x in [0.0, 0.01, 0.5, 5.0] {
+                paint_label(&p, &label(Anchor::World(Vec2::new(x, 0.0))), &camera, Some(&mut placed));
+            }
+            // Screen text on top of the first: always painted.
+            let at = camera.world_to_pixel(Vec2::ZERO);
+            paint_label(&p, &label(Anchor::Screen(at)), &camera, Some(&mut placed));
+            // Not decluttering: painted, overlap or not.
+            paint_label(&p, &label(Anchor::World(Vec2::new(0.01, 0.0))), &camera, None);
+        });
+        out.textures_delta.clear(); // the font atlas: no GPU here to upload it to
+        assert_eq!(placed.len(), 2, "{placed:?}");
+        assert_eq!(out.shapes.len(), 4);
     }
 }
