@@ -23,7 +23,7 @@ pub struct BenchArgs {
     /// Skip the scaling maps with more robots than this.
     #[arg(long, value_name = "N", default_value_t = 10_000)]
     pub max_robots: usize,
-    /// Frames rendered for the offscreen figure.
+    /// Frames rendered for the offscreen figure (at most the ~2000 of one paper-fig11 run).
     #[arg(long, value_name = "N", default_value_t = 300, value_parser = clap::value_parser!(u32).range(1..))]
     pub frames: u32,
     /// Leave out the offscreen rendering figure.
@@ -113,24 +113,14 @@ fn render_into(dir: &std::path::Path, size: (u32, u32), frames: usize) -> Result
     use vrcsim::offscreen::FrameWriter;
     use vrcsim::render::Camera;
     use vrcsim::scene::{self, ViewOptions};
-    let fresh = vrcsim::sim::World::new(Scenario::load("paper-fig11")?)?;
-    let camera = Camera::fit(scene::world_bounds(&fresh), size);
-    let view = ViewOptions::default();
-    let every = (1.0 / (30.0 * fresh.dt())).round().max(1.0) as usize;
+    let mut world = vrcsim::sim::World::new(Scenario::load("paper-fig11")?)?;
+    let camera = Camera::fit(scene::world_bounds(&world), size);
+    let every = (1.0 / (30.0 * world.dt())).round().max(1.0) as u64;
     let mut writer = FrameWriter::create(dir, size).map_err(CliError::failure)?;
-    let mut world = fresh.clone();
     let start = std::time::Instant::now();
-    for _ in 0..frames {
-        if world.finished() {
-            world = fresh.clone();
-        }
-        writer
-            .push(&scene::build(&world, &view), &camera)
-            .map_err(CliError::failure)?;
-        for _ in 0..every {
-            world.step();
-        }
-    }
+    super::render::for_each_frame(&mut world, &ViewOptions::default(), every, Some(frames), |scene| {
+        writer.push(scene, &camera).map(drop).map_err(CliError::failure)
+    })?;
     let written = writer.finish().map_err(CliError::failure)?;
     let secs = start.elapsed().as_secs_f64();
     Ok(RenderFigure {

@@ -113,6 +113,31 @@ fn check_gif_target(gif: &Path) -> CliResult {
         .map_err(|e| CliError::input(anyhow::Error::new(e).context(format!("--gif {}", gif.display()))))
 }
 
+/// The frame loop of `vrcsim render` and `vrcsim bench`: hands `frame` the scene of `world` now and after
+/// every `every` further steps, until `frames` scenes (when given) or the run's end. Returns how many.
+pub fn for_each_frame(
+    world: &mut World,
+    view: &ViewOptions,
+    every: u64,
+    frames: Option<usize>,
+    mut frame: impl FnMut(&scene::Scene) -> CliResult,
+) -> Result<usize, CliError> {
+    let mut done = 0;
+    loop {
+        frame(&scene::build(world, view))?;
+        done += 1;
+        if frames.is_some_and(|n| done >= n) || world.finished() {
+            return Ok(done);
+        }
+        for _ in 0..every {
+            world.step();
+            if world.finished() {
+                break;
+            }
+        }
+    }
+}
+
 /// Where the frames go: numbered PNGs through a pipelined writer, or images rendered one at a time
 /// and kept for one GIF.
 enum Output<'a> {
@@ -140,27 +165,16 @@ fn render_frames(args: &RenderArgs, mut world: World, mut output: Output) -> Cli
     );
     bar.set_message(format!("rendering {}", world.scenario.name));
     let start = std::time::Instant::now();
-    let mut frames = 0;
-    loop {
-        let scene = scene::build(&world, &view);
+    let frames = for_each_frame(&mut world, &view, every, args.frames, |scene| {
         match &mut output {
             Output::Frames(writer) => {
-                writer.push(&scene, &camera).map_err(offscreen_error)?;
+                writer.push(scene, &camera).map_err(offscreen_error)?;
             }
-            Output::Gif(_, off, images) => images.push(off.render(&scene, &camera).map_err(offscreen_error)?),
+            Output::Gif(_, off, images) => images.push(off.render(scene, &camera).map_err(offscreen_error)?),
         }
-        frames += 1;
         bar.inc(1);
-        if args.frames.is_some_and(|n| frames >= n) || world.finished() {
-            break;
-        }
-        for _ in 0..every {
-            world.step();
-            if world.finished() {
-                break;
-            }
-        }
-    }
+        Ok(())
+    })?;
     let target = match output {
         Output::Frames(writer) => {
             let dir = writer.dir().to_owned();
