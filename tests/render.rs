@@ -35,6 +35,29 @@ fn bounds(min: (f32, f32), max: (f32, f32)) -> Bounds {
     }
 }
 
+/// A 2D texture of one mip level for a test.
+fn test_texture(
+    ctx: &GpuContext,
+    (width, height): (u32, u32),
+    format: wgpu::TextureFormat,
+    usage: wgpu::TextureUsages,
+) -> wgpu::Texture {
+    ctx.device.create_texture(&wgpu::TextureDescriptor {
+        label: Some("test texture"),
+        size: wgpu::Extent3d {
+            width,
+            height,
+            depth_or_array_layers: 1,
+        },
+        mip_level_count: 1,
+        sample_count: 1,
+        dimension: wgpu::TextureDimension::D2,
+        format,
+        usage,
+        view_formats: &[],
+    })
+}
+
 /// Submits `encoder` with a copy of `texture` (4 bytes a texel) appended and returns its bytes, rows
 /// padded to `padded_bytes_per_row`, and that row stride.
 fn read_back(ctx: &GpuContext, mut encoder: wgpu::CommandEncoder, texture: &wgpu::Texture) -> (Vec<u8>, u32) {
@@ -422,20 +445,12 @@ fn srgb_targets_store_the_scene_bytes_too() {
     let ctx = context();
     let format = wgpu::TextureFormat::Rgba8UnormSrgb;
     let (w, h) = (64u32, 64u32);
-    let texture = ctx.device.create_texture(&wgpu::TextureDescriptor {
-        label: Some("srgb test target"),
-        size: wgpu::Extent3d {
-            width: w,
-            height: h,
-            depth_or_array_layers: 1,
-        },
-        mip_level_count: 1,
-        sample_count: 1,
-        dimension: wgpu::TextureDimension::D2,
+    let texture = test_texture(
+        &ctx,
+        (w, h),
         format,
-        usage: wgpu::TextureUsages::RENDER_ATTACHMENT | wgpu::TextureUsages::COPY_SRC,
-        view_formats: &[],
-    });
+        wgpu::TextureUsages::RENDER_ATTACHMENT | wgpu::TextureUsages::COPY_SRC,
+    );
     let view = texture.create_view(&wgpu::TextureViewDescriptor::default());
     let mut scene = Scene::empty([30, 60, 90, 255], bounds((-1.0, -1.0), (1.0, 1.0)));
     scene.discs.push(Disc {
@@ -472,22 +487,7 @@ fn blit_copies_a_texture_one_to_one_at_its_origin_clipped_to_the_target() {
     use vrcsim::render::blit::Blit;
     let ctx = context();
     let format = wgpu::TextureFormat::Rgba8Unorm;
-    let texture = |w: u32, h: u32, usage: wgpu::TextureUsages| {
-        ctx.device.create_texture(&wgpu::TextureDescriptor {
-            label: Some("blit test"),
-            size: wgpu::Extent3d {
-                width: w,
-                height: h,
-                depth_or_array_layers: 1,
-            },
-            mip_level_count: 1,
-            sample_count: 1,
-            dimension: wgpu::TextureDimension::D2,
-            format,
-            usage,
-            view_formats: &[],
-        })
-    };
+    let texture = |w: u32, h: u32, usage| test_texture(&ctx, (w, h), format, usage);
     // A 40 x 30 source whose every texel is distinct: (x, y, x ^ y, 255).
     let (sw, sh) = (40u32, 30u32);
     let source = texture(
