@@ -277,6 +277,23 @@ impl Offscreen {
         Self::read_slot(&self.ctx, slot)
     }
 
+    /// Runs `draw` on a command encoder for a `size_px` texture of [`FORMAT`] (its view given; it starts
+    /// undefined, so `draw` should clear it) and returns the texture read back: any painter's output as
+    /// an image.
+    pub fn render_with(
+        &mut self,
+        size_px: (u32, u32),
+        draw: impl FnOnce(&mut wgpu::CommandEncoder, &wgpu::TextureView),
+    ) -> Result<RgbaImage, OffscreenError> {
+        check_size(&self.ctx, size_px)?;
+        let slot = match &mut self.slot {
+            Some(slot) if slot.size == size_px => slot,
+            _ => self.slot.insert(Slot::new(&self.ctx.device, size_px)),
+        };
+        slot.start_with(&self.ctx, 0, draw);
+        Self::read_slot(&self.ctx, slot)
+    }
+
     fn read_slot(ctx: &GpuContext, slot: &mut Slot) -> Result<RgbaImage, OffscreenError> {
         let mut pixels = Vec::new();
         slot.finish_into(ctx, &mut pixels)?;

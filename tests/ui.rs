@@ -381,3 +381,89 @@ fn a_toml_file_dropped_on_the_window_opens_as_the_scenario() {
     assert_eq!(h.state().world.scenario.seed, 99);
     assert_eq!(h.state().scenario, h.state().world.scenario);
 }
+
+/// The window's own egui painter paints a whole sandbox frame (panels, plots, text) as egui-wgpu does
+/// with dithering off: the same pixels, within one step of rounding.
+#[test]
+fn the_window_painter_matches_egui_wgpu_on_a_whole_frame() {
+    use vrcsim::offscreen::{FORMAT, Offscreen};
+    use vrcsim::render::egui_paint::{EguiPainter, Screen};
+    let ctx = vrcsim::render::GpuContext::new_headless()
+        .unwrap_or_else(|e| panic!("this test needs a GPU adapter and must not skip: {e}"));
+    let (device, queue) = (ctx.device.clone(), ctx.queue.clone());
+    let mut off = Offscreen::with_context(ctx);
+    let mut ours = EguiPainter::new(&device, FORMAT);
+    let mut theirs = egui_wgpu::Renderer::new(
+        &device,
+        FORMAT,
+        egui_wgpu::RendererOptions {
+            dithering: false,
+            ..Default::default()
+        },
+    );
+    let (w, h) = (1280u32, 720u32);
+    let egui_ctx = egui::Context::default();
+    let mut s = state();
+    s.playing = true;
+    s.advance(3.0);
+    let mut kind = PlotKind::Errors;
+    let input = egui::RawInput {
+        screen_rect: Some(egui::Rect::from_min_size(
+            egui::Pos2::ZERO,
+            egui::vec2(w as f32, h as f32),
+        )),
+        ..Default::default()
+    };
+    let mut out = None;
+    for _ in 0..2 {
+        let mut o = egui_ctx.run_ui(input.clone(), |ui| {
+            panels::frame(ui, &mut s, &mut kind, input::MapSource::Placeholder)
+        });
+        for (id, deltas) in &o.textures_delta.set {
+            for delta in deltas {
+                ours.update_texture(&device, &queue, *id, delta);
+                theirs.update_texture(&device, &queue, *id, delta);
+            }
+        }
+        o.textures_delta.clear();
+        out = Some(o);
+    }
+    let out = out.expect("ran");
+    let jobs = egui_ctx.tessellate(out.shapes, out.pixels_per_point);
+    let screen = Screen {
+        size_px: [w, h],
+        pixels_per_point: out.pixels_per_point,
+    };
+    let descriptor = egui_wgpu::ScreenDescriptor {
+        size_in_pixels: [w, h],
+        pixels_per_point: out.pixels_per_point,
+    };
+    let clear = wgpu::Color {
+        r: 0.1,
+        g: 0.1,
+        b: 0.1,
+        a: 1.0,
+    };
+    let a = off
+        .render_with((w, h), |encoder, view| {
+            ours.prepare(&device, &queue, &jobs, screen);
+            let mut pass = vrcsim::render::begin_clear_pass(encoder, view, clear, "ours");
+            ours.paint(&mut pass, &jobs, screen);
+        })
+        .expect("ours");
+    let b = off
+        .render_with((w, h), |encoder, view| {
+            let _no_callbacks = theirs.update_buffers(&device, &queue, encoder, &jobs, &descriptor);
+            let mut pass = vrcsim::render::begin_clear_pass(encoder, view, clear, "egui-wgpu");
+            theirs.render(&mut pass, &jobs, &descriptor);
+        })
+        .expect("egui-wgpu");
+    let differ = a
+        .pixels()
+        .zip(b.pixels())
+        .filter(|(p, q)| p.0.iter().zip(q.0).any(|(x, y)| x.abs_diff(y) > 1))
+        .count();
+    let distinct: std::collections::HashSet<[u8; 4]> = a.pixels().map(|p| p.0).collect();
+    assert!(distinct.len() > 50, "a real frame: {} colours", distinct.len());
+    assert_eq!(differ, 0, "{differ} of {} pixels differ by more than 1", w * h);
+}

@@ -7,12 +7,15 @@
 //! ([`panels::frame`]). The scene is rendered into an offscreen map texture of the surface's format,
 //! sized to the map area in physical pixels, by the same [`Renderer`] the offscreen path uses (so HUD
 //! and legend land in the map's corners, not under a panel). The window's pass then clears the surface
-//! to the panel colour, draws the map texture 1:1 into the map's rectangle ([`Blit`]) and lets egui
-//! paint over it, all in one command buffer; a screenshot reads back the same composition
-//! ([`capture`]). The panels have no fill of their own (the clear provides it) and egui paints no map
-//! image: on a software rasteriser (llvmpipe) every pixel egui paints runs its textured shader, so
-//! leaving the map and the panel backgrounds to the clear and the blit takes most of the window out of
-//! egui's hands.
+//! to the panel colour, draws the map texture 1:1 into the map's rectangle ([`Blit`]) and paints egui's
+//! meshes over it with the window's own [`EguiPainter`], all in one command buffer; a screenshot reads
+//! back the same composition ([`capture`]).
+//!
+//! Why this way: on a software rasteriser (llvmpipe) the cost of a frame is the pixels each shader
+//! touches. The panels have no fill of their own (the clear provides it), egui paints no map image (the
+//! blit does, at a tenth of the cost), and egui's meshes go through a straight-line shader rather than
+//! egui-wgpu's branching one (about a third of the cost per pixel). Plots thin their series to the
+//! plot's width ([`plots::decimate`]).
 //!
 //! Surfaces: resizes reconfigure, a 0 x 0 (minimised) window is not configured and not drawn,
 //! `Outdated`/`Lost` surfaces are reconfigured and the frame skipped, `Timeout`/`Occluded` skip it.
@@ -28,6 +31,7 @@ pub mod state;
 pub use state::AppState;
 
 use crate::render::blit::Blit;
+use crate::render::egui_paint::{EguiPainter, Screen};
 use crate::render::{GpuContext, GpuError, Renderer};
 use crate::sim::ScenarioError;
 use plots::PlotKind;
@@ -56,7 +60,7 @@ pub struct AppOptions {
     /// Wait for vertical blank when presenting (off measures the real frame rate).
     pub vsync: bool,
     /// Automation: resize the window, minimise it to 0 x 0 and restore it during the run
-    /// ([`Exercise`]), so CI checks the surface handling in a real window.
+    /// (`Exercise`), so CI checks the surface handling in a real window.
     pub exercise_window: bool,
 }
 
@@ -175,7 +179,7 @@ struct Gfx {
     surface_copy_src: bool,
     ctx: GpuContext,
     scene_renderer: Renderer,
-    egui_renderer: egui_wgpu::Renderer,
+    egui_painter: EguiPainter,
     egui_state: egui_winit::State,
     map: MapTarget,
     blit: Blit,
@@ -284,7 +288,7 @@ impl Gfx {
             info.backend
         );
         let scene_renderer = Renderer::new(&ctx.device, format);
-        let egui_renderer = egui_wgpu::Renderer::new(&ctx.device, format, egui_wgpu::RendererOptions::default());
+        let egui_painter = EguiPainter::new(&ctx.device, format);
         let blit = Blit::new(&ctx.device, format);
         let (texture, view) = map_texture(&ctx.device, (1, 1), format);
         let max_side = ctx.device.limits().max_texture_dimension_2d as usize;
@@ -303,7 +307,7 @@ impl Gfx {
             surface_copy_src,
             ctx,
             scene_renderer,
-            egui_renderer,
+            egui_painter,
             egui_state,
             map: MapTarget { texture, view },
             blit,
@@ -439,7 +443,7 @@ impl App {
         let mut textures = out.textures_delta;
         for (id, deltas) in textures.set.drain() {
             for delta in deltas {
-                gfx.egui_renderer
+                gfx.egui_painter
                     .update_texture(&gfx.ctx.device, &gfx.ctx.queue, id, &delta);
             }
         }
@@ -448,7 +452,7 @@ impl App {
         // Freed after this frame's submission (or now, if it is skipped).
         let free_textures = |gfx: &mut Gfx| {
             for id in &free {
-                gfx.egui_renderer.free_texture(id);
+                gfx.egui_painter.free_texture(*id);
             }
         };
         let Some(frame) = frame? else {
@@ -468,16 +472,14 @@ impl App {
         gfx.scene_renderer
             .draw(device, queue, &mut encoder, &scene, &self.state.camera, &gfx.map.view);
 
-        let screen = egui_wgpu::ScreenDescriptor {
-            size_in_pixels: [size.0, size.1],
+        let screen = Screen {
+            size_px: [size.0, size.1],
             pixels_per_point: ppp,
         };
-        let extra = gfx
-            .egui_renderer
-            .update_buffers(device, queue, &mut encoder, &jobs, &screen);
+        gfx.egui_painter.prepare(device, queue, &jobs, screen);
         let window = WindowPaint {
             jobs: &jobs,
-            screen: &screen,
+            screen,
             map_origin: self.state.map_origin_px,
             panel: panel_colour(&self.egui_ctx, gfx.config.format.is_srgb()),
         };
@@ -512,7 +514,7 @@ impl App {
                 pending = Some(capture::queue_copy(device, &mut encoder, &copy, size));
             }
         }
-        let submission = queue.submit(extra.into_iter().chain([encoder.finish()]));
+        let submission = queue.submit([encoder.finish()]);
         let t_sub = t0.elapsed();
         gfx.window.pre_present_notify();
         queue.present(frame);
@@ -603,7 +605,7 @@ fn acquire(gfx: &mut Gfx) -> Result<Option<wgpu::SurfaceTexture>, AppError> {
 /// What [`paint_window`] paints.
 struct WindowPaint<'a> {
     jobs: &'a [egui::ClippedPrimitive],
-    screen: &'a egui_wgpu::ScreenDescriptor,
+    screen: Screen,
     /// Top-left of the map's rectangle, physical pixels.
     map_origin: (u32, u32),
     /// The panels' background (they are painted without a fill of their own).
@@ -618,7 +620,7 @@ fn paint_window(gfx: &Gfx, encoder: &mut wgpu::CommandEncoder, target: &wgpu::Te
     let target_size = (target.width(), target.height());
     gfx.blit
         .draw(&gfx.ctx, &mut pass, &gfx.map.texture, paint.map_origin, target_size);
-    gfx.egui_renderer.render(&mut pass, paint.jobs, paint.screen);
+    gfx.egui_painter.paint(&mut pass, paint.jobs, paint.screen);
 }
 
 /// Panels are painted without a fill: the pass under them clears to it, which on a software rasteriser

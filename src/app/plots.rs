@@ -124,9 +124,36 @@ impl History {
         })
     }
 
-    fn series(&self, f: impl Fn(&Sample) -> f64) -> Vec<[f64; 2]> {
-        self.samples.iter().map(|s| [s.time, f(s)]).collect()
+    /// `f` of every sample against time, thinned to at most `2 * columns` points ([`decimate`]).
+    fn series(&self, columns: usize, f: impl Fn(&Sample) -> f64) -> Vec<[f64; 2]> {
+        decimate(self.samples.iter().map(|s| [s.time, f(s)]).collect(), columns)
     }
+}
+
+/// Thins a time series to at most `2 * buckets` points for a plot `buckets` pixels wide: the points are
+/// cut into `buckets` runs of consecutive samples and each run keeps its lowest and highest point, in
+/// time order, so every peak and trough still shows. A plot draws a line segment per point, and on a
+/// software rasteriser each segment's triangles cost time: a 50 s history has 3000 samples a line for a
+/// plot some 600 pixels wide. Series short enough are returned as they are.
+pub fn decimate(points: Vec<[f64; 2]>, buckets: usize) -> Vec<[f64; 2]> {
+    let buckets = buckets.max(1);
+    if points.len() <= 2 * buckets {
+        return points;
+    }
+    let mut out = Vec::with_capacity(2 * buckets);
+    for b in 0..buckets {
+        let run = &points[b * points.len() / buckets..(b + 1) * points.len() / buckets];
+        let by_value = |a: &&[f64; 2], b: &&[f64; 2]| a[1].total_cmp(&b[1]);
+        let (Some(lo), Some(hi)) = (run.iter().min_by(by_value), run.iter().max_by(by_value)) else {
+            continue;
+        };
+        let (first, second) = if lo[0] <= hi[0] { (lo, hi) } else { (hi, lo) };
+        out.push(*first);
+        if second != first {
+            out.push(*second);
+        }
+    }
+    out
 }
 
 fn color(c: Rgba) -> egui::Color32 {
@@ -143,6 +170,8 @@ pub fn plot(ui: &mut egui::Ui, history: &History, kind: PlotKind, height: f32) {
         PlotKind::Estimates => ("a1 (1/m), a2", "plot_estimates"),
     };
     let newest = history.samples.back().map_or(0.0, |s| s.time);
+    // One bucket per pixel column of the plot (a little less: the axes take some).
+    let cols = (ui.available_width() * ui.ctx().pixels_per_point()).max(1.0) as usize;
     let plot = Plot::new(id)
         .height(height)
         .legend(Legend::default())
@@ -161,7 +190,7 @@ pub fn plot(ui: &mut egui::Ui, history: &History, kind: PlotKind, height: f32) {
                     for (c, comp) in ["x_E", "y_E", "θ_E"].iter().enumerate() {
                         let line = Line::new(
                             format!("{} {comp}", history.names[i]),
-                            history.series(|s| s.robots[i].error[c]),
+                            history.series(cols, |s| s.robots[i].error[c]),
                         );
                         let col = color(history.colors[i]).gamma_multiply(1.0 - 0.3 * c as f32);
                         p.line(line.color(col));
@@ -172,7 +201,7 @@ pub fn plot(ui: &mut egui::Ui, history: &History, kind: PlotKind, height: f32) {
                 for &i in &history.followers {
                     let line = Line::new(
                         format!("{}–leader", history.names[i]),
-                        history.series(|s| s.robots[i].leader_distance),
+                        history.series(cols, |s| s.robots[i].leader_distance),
                     );
                     p.line(line.color(color(history.colors[i])));
                 }
@@ -180,16 +209,25 @@ pub fn plot(ui: &mut egui::Ui, history: &History, kind: PlotKind, height: f32) {
             PlotKind::Size => {
                 let teams = history.samples.back().map_or(0, |s| s.a.len());
                 for t in 0..teams {
-                    p.line(Line::new(format!("a team {}", t + 1), history.series(|s| s.a[t])));
+                    p.line(Line::new(format!("a team {}", t + 1), history.series(cols, |s| s.a[t])));
                 }
             }
             PlotKind::Speeds => {
                 for i in robots {
                     let col = color(history.colors[i]);
-                    p.line(Line::new(format!("{} v", history.names[i]), history.series(|s| s.robots[i].v)).color(col));
                     p.line(
-                        Line::new(format!("{} ω", history.names[i]), history.series(|s| s.robots[i].omega))
-                            .color(col.gamma_multiply(0.6)),
+                        Line::new(
+                            format!("{} v", history.names[i]),
+                            history.series(cols, |s| s.robots[i].v),
+                        )
+                        .color(col),
+                    );
+                    p.line(
+                        Line::new(
+                            format!("{} ω", history.names[i]),
+                            history.series(cols, |s| s.robots[i].omega),
+                        )
+                        .color(col.gamma_multiply(0.6)),
                     );
                 }
             }
@@ -197,11 +235,18 @@ pub fn plot(ui: &mut egui::Ui, history: &History, kind: PlotKind, height: f32) {
                 for i in robots {
                     let col = color(history.colors[i]);
                     p.line(
-                        Line::new(format!("{} a1", history.names[i]), history.series(|s| s.robots[i].a1)).color(col),
+                        Line::new(
+                            format!("{} a1", history.names[i]),
+                            history.series(cols, |s| s.robots[i].a1),
+                        )
+                        .color(col),
                     );
                     p.line(
-                        Line::new(format!("{} a2", history.names[i]), history.series(|s| s.robots[i].a2))
-                            .color(col.gamma_multiply(0.6)),
+                        Line::new(
+                            format!("{} a2", history.names[i]),
+                            history.series(cols, |s| s.robots[i].a2),
+                        )
+                        .color(col.gamma_multiply(0.6)),
                     );
                 }
                 let (t0, t1) = (history.samples.front().map_or(0.0, |s| s.time), newest);
@@ -243,6 +288,33 @@ mod tests {
         h.sample(&w);
         assert_eq!(h.samples.len(), 10);
         assert_eq!(h.caption(), None, "all 3 robots and the one team are plotted");
+    }
+
+    #[test]
+    fn decimation_keeps_each_runs_extremes_in_time_order() {
+        // A slow ramp with a one-sample spike and a one-sample dip: 3000 points.
+        let points: Vec<[f64; 2]> = (0..3000)
+            .map(|k| {
+                let y = match k {
+                    1234 => 50.0,
+                    2222 => -50.0,
+                    _ => k as f64 * 0.001,
+                };
+                [k as f64 * 0.01, y]
+            })
+            .collect();
+        let thin = decimate(points.clone(), 600);
+        assert!(thin.len() <= 1200, "{}", thin.len());
+        assert!(thin.windows(2).all(|w| w[0][0] < w[1][0]), "time order");
+        assert!(thin.iter().all(|p| points.contains(p)), "only original points");
+        for spike in [points[1234], points[2222], points[0], points[2999]] {
+            assert!(thin.contains(&spike), "{spike:?} kept");
+        }
+        assert_eq!(
+            decimate(points[..1000].to_vec(), 600),
+            points[..1000].to_vec(),
+            "short: unchanged"
+        );
     }
 
     #[test]

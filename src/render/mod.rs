@@ -25,6 +25,7 @@ mod arrow;
 pub mod blit;
 mod buffer;
 mod disc;
+pub mod egui_paint;
 mod grid;
 mod line;
 mod marker;
