@@ -232,6 +232,7 @@ pub struct ViewOptions {
     pub slots: bool,
     pub waypoints: bool,
     pub path: bool,
+    /// Past positions; a scene keeps about [`TRAIL_SEGMENTS`] trail segments in all (every k-th point).
     pub trails: bool,
     pub detection_radius: bool,
     pub d0_rings: bool,
@@ -392,6 +393,9 @@ pub fn world_bounds(world: &World) -> Bounds {
         .expanded(1.0)
 }
 
+/// Trail segments a scene holds at most (about): beyond it, trails keep every k-th point.
+pub const TRAIL_SEGMENTS: usize = 20_000;
+
 /// Most teams whose sizes `a` are listed one by one; beyond it, [`sizes_text`] gives their range.
 pub const LISTED_SIZES: usize = 4;
 
@@ -467,11 +471,23 @@ pub fn build(world: &World, view: &ViewOptions) -> Scene {
         }
     }
     if view.trails {
+        // Every `stride`-th trail point (each trail's newest point and the robot always), so the scene
+        // holds at most about TRAIL_SEGMENTS segments: a swarm's trails would otherwise be hundreds of
+        // thousands of tiny quads, each costing triangle setup on a software rasteriser.
+        let points: usize = world.robots.iter().map(|r| r.trail.len()).sum();
+        let stride = points.div_ceil(TRAIL_SEGMENTS).max(1);
         for r in &world.robots {
             let n = r.trail.len();
             let c = robot_color(r.role);
             let mut prev: Option<Vec2> = None;
-            for (k, p) in r.trail.iter().chain(std::iter::once(&r.pose.pos())).enumerate() {
+            let now = r.pose.pos();
+            let kept = r
+                .trail
+                .iter()
+                .enumerate()
+                .filter(|(k, _)| (n - 1 - k).is_multiple_of(stride))
+                .chain(std::iter::once((n, &now)));
+            for (k, p) in kept {
                 let p = v2(*p);
                 if let Some(a) = prev {
                     // Fades from transparent (oldest) to 180 (newest).
@@ -695,5 +711,39 @@ mod tests {
         let inside = |p: Vec2| p.x > b.min.x && p.y > b.min.y && p.x < b.max.x && p.y < b.max.y;
         assert!(w.robots.iter().all(|r| inside(v2(r.pose.pos()))), "{b:?}");
         assert!(b.max.x - b.min.x < 200.0, "{b:?}");
+    }
+
+    #[test]
+    fn a_swarms_trails_are_thinned_to_the_budget_and_a_teams_are_not() {
+        let trail_lines = |w: &World| {
+            let lines = |trails| {
+                let view = ViewOptions {
+                    trails,
+                    ..ViewOptions::minimal()
+                };
+                build(w, &view).lines.len()
+            };
+            lines(true) - lines(false)
+        };
+        let mut w = World::new(Scenario::load("paper-fig11").unwrap()).unwrap();
+        for _ in 0..1000 {
+            w.step();
+        }
+        let points: usize = w.robots.iter().map(|r| r.trail.len()).sum();
+        assert_eq!(
+            trail_lines(&w),
+            points,
+            "every point kept: one segment per point up to the robot"
+        );
+        let mut w = World::new(Scenario::load("swarm-1000").unwrap()).unwrap();
+        for _ in 0..450 {
+            w.step();
+        }
+        let points: usize = w.robots.iter().map(|r| r.trail.len()).sum();
+        assert!(points > 2 * TRAIL_SEGMENTS, "{points}");
+        assert_eq!(points, 46 * 1000);
+        let lines = trail_lines(&w);
+        assert!(lines <= TRAIL_SEGMENTS + w.robots.len(), "{lines}");
+        assert!(lines >= TRAIL_SEGMENTS / 2, "{lines}");
     }
 }
