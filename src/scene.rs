@@ -393,8 +393,10 @@ pub fn world_bounds(world: &World) -> Bounds {
         .expanded(1.0)
 }
 
-/// Trail segments a scene holds at most (about): beyond it, trails keep every k-th point.
-pub const TRAIL_SEGMENTS: usize = 20_000;
+/// Trail segments a scene holds at most (about): beyond it, trails keep every k-th point. On a software
+/// rasteriser each segment costs about as much as its triangles' setup (some microseconds), whatever
+/// its size; 5000 is 8 robots' full 60 s trails, and a swarm's trails still read as paths.
+pub const TRAIL_SEGMENTS: usize = 5_000;
 
 /// Most teams whose sizes `a` are listed one by one; beyond it, [`sizes_text`] gives their range.
 pub const LISTED_SIZES: usize = 4;
@@ -736,12 +738,12 @@ mod tests {
             "every point kept: one segment per point up to the robot"
         );
         let mut w = World::new(Scenario::load("swarm-1000").unwrap()).unwrap();
-        for _ in 0..450 {
+        for _ in 0..150 {
             w.step();
         }
         let points: usize = w.robots.iter().map(|r| r.trail.len()).sum();
         assert!(points > 2 * TRAIL_SEGMENTS, "{points}");
-        assert_eq!(points, 46 * 1000);
+        assert_eq!(points, 16 * 1000);
         let lines = trail_lines(&w);
         assert!(lines <= TRAIL_SEGMENTS + w.robots.len(), "{lines}");
         assert!(lines >= TRAIL_SEGMENTS / 2, "{lines}");

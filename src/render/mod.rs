@@ -202,7 +202,7 @@ impl Renderer {
         self.robot.prepare(device, queue, &scene.robots);
         self.marker.prepare(device, queue, &scene.markers);
         self.arrow.prepare(device, queue, &scene.arrows);
-        self.text.prepare(device, queue, encoder, scene, camera);
+        self.text.prepare(device, queue, scene, camera);
 
         let mut pass = begin_clear_pass(encoder, target, clear_color(scene.background, srgb), "vrcsim scene");
         pass.set_bind_group(0, &self.globals_bind_group, &[]);

@@ -1,13 +1,16 @@
 //! Text: scene labels, the legend box and the grid's metre numbers, drawn by egui into the same pass.
 //!
 //! How it works: this is the one layer without its own WGSL; glyph rasterisation and the font atlas
-//! are egui's (`default_fonts`), drawn by `egui_wgpu::Renderer` with `RendererOptions::PREDICTABLE`
-//! (no dithering, software texture filtering) so pixels repeat across adapters. Each frame that has
+//! are egui's (`default_fonts`), drawn by the project's [`EguiPainter`] (no dithering, one texture
+//! sample at the texel centre: egui snaps text to pixels at 1 pixel per point, so any adapter reads
+//! the atlas's texels as they are, as egui-wgpu's software filtering would, at a fraction of its cost
+//! on a software rasteriser). Each frame that has
 //! any text runs one egui pass with a background-layer painter (no widgets, 1 pixel per point),
 //! tessellates it, uploads font-atlas changes and vertices, and paints after the SDF layers. Frames
 //! without text skip egui entirely. The `egui::Context` kept here is only the font and layout cache.
 
 use super::camera::Camera;
+use super::egui_paint::{EguiPainter, Screen};
 use super::grid;
 use crate::scene::{Align, Anchor, Label, LegendEntry, Rgba, Scene};
 use egui::{Align2, Color32, FontId, Pos2, Rect, Stroke, StrokeKind, Vec2 as EVec2};
@@ -25,13 +28,13 @@ const LEGEND_TEXT: f32 = 13.0;
 
 pub(super) struct TextRenderer {
     ctx: egui::Context,
-    renderer: egui_wgpu::Renderer,
+    painter: EguiPainter,
     /// Grid numbers this frame (scratch).
     grid_labels: Vec<Label>,
     primitives: Vec<egui::ClippedPrimitive>,
     /// Where this frame's world-anchored labels went, pixels (scratch; see [`paint_label`]).
     placed: Vec<Rect>,
-    screen: egui_wgpu::ScreenDescriptor,
+    screen: Screen,
     to_free: Vec<egui::TextureId>,
 }
 
@@ -39,26 +42,19 @@ impl TextRenderer {
     pub fn new(device: &wgpu::Device, format: wgpu::TextureFormat) -> Self {
         Self {
             ctx: egui::Context::default(),
-            renderer: egui_wgpu::Renderer::new(device, format, egui_wgpu::RendererOptions::PREDICTABLE),
+            painter: EguiPainter::new(device, format),
             grid_labels: Vec::new(),
             primitives: Vec::new(),
             placed: Vec::new(),
-            screen: egui_wgpu::ScreenDescriptor {
-                size_in_pixels: [1, 1],
+            screen: Screen {
+                size_px: [1, 1],
                 pixels_per_point: 1.0,
             },
             to_free: Vec::new(),
         }
     }
 
-    pub fn prepare(
-        &mut self,
-        device: &wgpu::Device,
-        queue: &wgpu::Queue,
-        encoder: &mut wgpu::CommandEncoder,
-        scene: &Scene,
-        camera: &Camera,
-    ) {
+    pub fn prepare(&mut self, device: &wgpu::Device, queue: &wgpu::Queue, scene: &Scene, camera: &Camera) {
         self.primitives.clear();
         self.grid_labels.clear();
         if let Some(g) = &scene.grid {
@@ -91,7 +87,7 @@ impl TextRenderer {
         let mut textures = std::mem::take(&mut output.textures_delta);
         for (id, deltas) in &textures.set {
             for delta in deltas {
-                self.renderer.update_texture(device, queue, *id, delta);
+                self.painter.update_texture(device, queue, *id, delta);
             }
         }
         self.to_free.extend(textures.free.drain());
@@ -99,26 +95,23 @@ impl TextRenderer {
         textures.clear();
         let shapes = std::mem::take(&mut output.shapes);
         self.primitives = self.ctx.tessellate(shapes, output.pixels_per_point);
-        self.screen = egui_wgpu::ScreenDescriptor {
-            size_in_pixels: [camera.size_px.0.max(1), camera.size_px.1.max(1)],
+        self.screen = Screen {
+            size_px: [camera.size_px.0.max(1), camera.size_px.1.max(1)],
             pixels_per_point: output.pixels_per_point,
         };
-        // Paint callbacks are never used, so there are no extra command buffers to submit.
-        let _no_callbacks = self
-            .renderer
-            .update_buffers(device, queue, encoder, &self.primitives, &self.screen);
+        self.painter.prepare(device, queue, &self.primitives, self.screen);
     }
 
     pub fn paint(&self, pass: &mut wgpu::RenderPass<'static>) {
         if !self.primitives.is_empty() {
-            self.renderer.render(pass, &self.primitives, &self.screen);
+            self.painter.paint(pass, &self.primitives, self.screen);
         }
     }
 
     /// Frees the textures egui no longer needs, after the frame that last used them was recorded.
     pub fn finish(&mut self) {
         for id in self.to_free.drain(..) {
-            self.renderer.free_texture(&id);
+            self.painter.free_texture(id);
         }
     }
 }
