@@ -163,6 +163,8 @@ pub struct Team {
     /// 0 = polygon, 1 = column; blended at a limited rate.
     pub column_blend: f64,
     pub constrictions: Vec<Constriction>,
+    /// Which point was last found short of each constriction (see [`sizing::forget_passed`]).
+    blockers: Vec<usize>,
     /// `station_views[stations]` are this step's measuring stations along the path ahead.
     stations: std::ops::Range<usize>,
     /// Station `k` (arc length `k * station_spacing`) as measured against the map, filled on first use.
@@ -264,10 +266,10 @@ pub struct World {
     contacts_scratch: Vec<(u32, u32)>,
     contacts_ro_scratch: Vec<(u32, u32)>,
     followers_scratch: Vec<(DVec2, f64)>,
+    /// The leader's and the followers' positions (constriction bookkeeping).
+    points_scratch: Vec<DVec2>,
     /// Objects within d0 of the robot being controlled: (clearance, unit direction towards it).
     near_scratch: Vec<(f64, DVec2)>,
-    /// The full-size formation's slots (constriction bookkeeping).
-    slots_scratch: Vec<DVec2>,
     seen: Vec<Pose>,
     positions: Vec<DVec2>,
     settle_since: Option<f64>,
@@ -384,6 +386,7 @@ impl World {
                 assignment: switching::Assignment::identity(n, phi),
                 column_blend: 0.0,
                 constrictions: Vec::new(),
+                blockers: Vec::new(),
                 stations: 0..0,
                 station_views: Vec::new(),
                 sense_probe: obstacles::WithinProbes::default(),
@@ -431,8 +434,8 @@ impl World {
             contacts_scratch: Vec::new(),
             contacts_ro_scratch: Vec::new(),
             followers_scratch: Vec::new(),
+            points_scratch: Vec::new(),
             near_scratch: Vec::new(),
-            slots_scratch: Vec::new(),
             seen: Vec::with_capacity(n),
             positions: Vec::with_capacity(n),
             settle_since: None,
@@ -681,14 +684,20 @@ impl World {
         // Forget a constriction once the leader, every follower and every slot of the full-size formation
         // are past it: growing the formation moves the slots back, and they must not grow into the gap.
         if !team.constrictions.is_empty() {
-            let full = &mut self.slots_scratch;
-            full.clear();
-            full.extend(team.slot_offsets.iter().map(|&u| frame.slot(f.a, u)));
-            team.constrictions.retain(|c| {
-                !(sizing::passed(c, seen[team.leader].pos(), clear)
-                    && team.followers.iter().all(|&i| sizing::passed(c, seen[i].pos(), clear))
-                    && full.iter().all(|&q| sizing::passed(c, q, clear)))
-            });
+            // Checked in order: the leader, the followers, the full-size slots.
+            let points = &mut self.points_scratch;
+            points.clear();
+            points.push(seen[lead].pos());
+            points.extend(team.followers.iter().map(|&i| seen[i].pos()));
+            let offsets = &team.slot_offsets;
+            sizing::forget_passed(
+                &mut team.constrictions,
+                &mut team.blockers,
+                points,
+                offsets.len(),
+                clear,
+                |k| frame.slot(f.a, offsets[k]),
+            );
         }
         let need = team.constrictions.iter().map(|c| c.a_req).fold(f.a, f64::min);
         let narrowest = team.constrictions.iter().map(|c| c.width).fold(f64::INFINITY, f64::min);

@@ -225,6 +225,48 @@ pub fn passed(c: &Constriction, p: DVec2, clear: f64) -> bool {
     (p - c.point).dot(c.heading) > clear
 }
 
+/// Forgets (keeping the others in order) every constriction that all the `points` (the leader and the
+/// followers) and all `extra` points have [`passed`]: extra point `k` is `extra(k)`, a pure function
+/// (the slots of the full-size formation, so computed only where they decide). Checked in that order.
+///
+/// `short[i]` remembers which point (an index into `points` and then the extra ones) was found short of
+/// constriction `i` the last time (resized to `out`, 0 for new ones). That point is checked first: a
+/// constriction rarely lets its blocker through from one step to the next, so one check usually keeps
+/// it. This is exact for any hint: if the hinted point has not passed, the conjunction over all points
+/// is false whatever the others say; if it has, all points are checked in order as without the hint.
+pub fn forget_passed(
+    out: &mut Vec<Constriction>,
+    short: &mut Vec<usize>,
+    points: &[DVec2],
+    extra: usize,
+    clear: f64,
+    extra_point: impl Fn(usize) -> DVec2,
+) {
+    let point = |k: usize| match points.get(k) {
+        Some(&p) => p,
+        None => extra_point(k - points.len()),
+    };
+    let count = points.len() + extra;
+    short.resize(out.len(), 0);
+    let mut gone = false;
+    for (c, hint) in out.iter().zip(short.iter_mut()) {
+        if *hint < count && !passed(c, point(*hint), clear) {
+            continue;
+        }
+        // Passed by all: marked for removal (`count` is no point's index).
+        *hint = (0..count).find(|&k| !passed(c, point(k), clear)).unwrap_or(count);
+        gone |= *hint == count;
+    }
+    if gone {
+        let mut i = 0;
+        out.retain(|_| {
+            i += 1;
+            short[i - 1] < count
+        });
+        short.retain(|&k| k < count);
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -335,5 +377,48 @@ mod tests {
         };
         assert!(!passed(&c, DVec2::new(0.1, 0.0), 0.2));
         assert!(passed(&c, DVec2::new(0.3, 5.0), 0.2));
+    }
+
+    #[test]
+    fn hinted_forgetting_matches_the_plain_retain() {
+        // Constrictions along a line, points walking past them at different speeds (and sometimes back),
+        // some constrictions replaced and added on the way: the hints must never change what is kept.
+        let mut out: Vec<Constriction> = Vec::new();
+        let mut plain: Vec<Constriction> = Vec::new();
+        let mut short = Vec::new();
+        let clear = 0.2;
+        let mut forgotten = 0;
+        for step in 0..4000 {
+            let t = step as f64 * 0.01;
+            if step % 150 == 0 {
+                let c = Constriction {
+                    point: DVec2::new(t * 0.4 + 1.0, 0.1 * (t * 3.0).sin()),
+                    heading: DVec2::from_angle(0.05 * (step % 7) as f64),
+                    a_req: 0.5,
+                    width: 1.0,
+                };
+                out.push(c);
+                plain.push(c);
+            }
+            if step % 333 == 0 && !out.is_empty() {
+                // A constriction replaced in place keeps its (now stale) hint.
+                out[0].point.x += 0.3;
+                plain[0].point.x += 0.3;
+            }
+            let points: Vec<DVec2> = (0..5)
+                .map(|k| DVec2::new(t * (0.3 + 0.05 * k as f64) - 0.5 * (t * (1.0 + k as f64)).sin(), 0.0))
+                .collect();
+            let before = out.len();
+            forget_passed(&mut out, &mut short, &points[..2], 3, clear, |k| points[2 + k]);
+            forgotten += before - out.len();
+            plain.retain(|c| !points.iter().all(|&p| passed(c, p, clear)));
+            assert_eq!(out, plain, "at step {step}");
+            assert_eq!(short.len(), out.len());
+        }
+        assert!(
+            forgotten > 10 && !out.is_empty(),
+            "{forgotten} forgotten, {} kept",
+            out.len()
+        );
     }
 }
