@@ -928,14 +928,15 @@ impl World {
         robot.ref_heading = Some(motion_heading);
         let to_wp = waypoint - p;
         let d = to_wp.length();
-        let bearing = to_wp.y.atan2(to_wp.x);
+        // The bearing's atan2 only where it is used (a close waypoint of a moving reference needs none).
+        let bearing = || to_wp.y.atan2(to_wp.x);
         let theta_w = if v_w <= c.still_speed {
-            if d > 0.05 { bearing } else { hold_heading }
+            if d > 0.05 { bearing() } else { hold_heading }
         } else if d >= c.far_distance {
-            bearing
+            bearing()
         } else if d > c.far_distance * 0.5 {
             let u = (d - c.far_distance * 0.5) / (c.far_distance * 0.5);
-            wrap(motion_heading + u * wrap(bearing - motion_heading))
+            wrap(motion_heading + u * wrap(bearing() - motion_heading))
         } else {
             motion_heading
         };
