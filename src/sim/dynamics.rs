@@ -71,8 +71,43 @@ pub fn step_wheels(
     tau_d: [f64; 2],
     dt: f64,
 ) -> [f64; 2] {
-    let (m11, m12) = plant.inertia_matrix();
-    let c = plant.coriolis_coefficient() * thetadot;
+    step_wheels_with(&plant.matrices(), wheels, thetadot, damping, rest, tau_d, dt)
+}
+
+/// `M` and `V / thetadot` of a [`MassParams`], for [`step_wheels_with`]: the same for every robot and
+/// step, so computed once.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct PlantMatrices {
+    /// M11 = M22 and M12 = M21.
+    pub m11: f64,
+    pub m12: f64,
+    /// [`MassParams::coriolis_coefficient`].
+    pub coriolis: f64,
+}
+
+impl MassParams {
+    pub fn matrices(&self) -> PlantMatrices {
+        let (m11, m12) = self.inertia_matrix();
+        PlantMatrices {
+            m11,
+            m12,
+            coriolis: self.coriolis_coefficient(),
+        }
+    }
+}
+
+/// [`step_wheels`] with the plant's matrices at hand.
+pub fn step_wheels_with(
+    plant: &PlantMatrices,
+    wheels: [f64; 2],
+    thetadot: f64,
+    damping: [f64; 2],
+    rest: [f64; 2],
+    tau_d: [f64; 2],
+    dt: f64,
+) -> [f64; 2] {
+    let (m11, m12) = (plant.m11, plant.m12);
+    let c = plant.coriolis * thetadot;
     // V v
     let vv = [c * wheels[1], -c * wheels[0]];
     let rhs = [

@@ -259,6 +259,8 @@ pub struct World {
     nominal_geometry: Geometry,
     plant_geometry: Geometry,
     plant_mass: MassParams,
+    /// `plant_mass.matrices()`.
+    plant_matrices: dynamics::PlantMatrices,
     rng: StdRng,
     noise: Option<Normal<f64>>,
     grid: Grid,
@@ -428,6 +430,7 @@ impl World {
             nominal_geometry,
             plant_geometry,
             plant_mass,
+            plant_matrices: plant_mass.matrices(),
             noise,
             grid: Grid::new(1.0),
             measure_grid: Grid::new(1.0),
@@ -605,8 +608,15 @@ impl World {
         let d0 = self.scenario.potential.d0;
         self.grid.set_cell_size((2.0 * rp.radius + d0).max(0.05));
         self.grid.rebuild(&self.positions);
+        // The reference filter's gain, the same for every robot and both filters.
+        let c = &self.scenario.control;
+        let k_ref = if c.reference_filter > 0.0 {
+            dt / (c.reference_filter + dt)
+        } else {
+            1.0
+        };
         for i in 0..self.robots.len() {
-            self.control_robot(i, dt);
+            self.control_robot(i, dt, k_ref);
         }
         let tau_d = match self.scenario.control.level {
             ControlLevel::Dynamic => self.disturbance(self.time),
@@ -805,7 +815,8 @@ impl World {
         }
     }
 
-    fn control_robot(&mut self, i: usize, dt: f64) {
+    /// Steers robot `i`; `k_ref` is the reference filter's gain `dt / (reference_filter + dt)` (1 without).
+    fn control_robot(&mut self, i: usize, dt: f64, k_ref: f64) {
         let s = &self.scenario;
         let pf = &s.potential;
         let c = &s.control;
@@ -894,12 +905,7 @@ impl World {
                 Some(prev) => (target - prev) / dt,
                 None => robot.ref_velocity,
             };
-            let k = if c.reference_filter > 0.0 {
-                dt / (c.reference_filter + dt)
-            } else {
-                1.0
-            };
-            robot.ref_velocity += (vt - robot.ref_velocity) * k;
+            robot.ref_velocity += (vt - robot.ref_velocity) * k_ref;
         }
         robot.prev_target = Some(target);
         let v_w = robot.ref_velocity.length().min(rp.max_v);
@@ -915,12 +921,7 @@ impl World {
         let omega_w = match robot.ref_heading {
             Some(prev) if v_w > c.still_speed => {
                 let raw = (wrap(motion_heading - prev) / dt).clamp(-rp.max_omega, rp.max_omega);
-                let k = if c.reference_filter > 0.0 {
-                    dt / (c.reference_filter + dt)
-                } else {
-                    1.0
-                };
-                robot.ref_omega + (raw - robot.ref_omega) * k
+                robot.ref_omega + (raw - robot.ref_omega) * k_ref
             }
             _ => 0.0,
         };
@@ -998,8 +999,15 @@ impl World {
                     robot
                         .torque_layer
                         .torque_terms(c, robot.wheel_command, robot.wheels, thetadot_est, dt);
-                let new =
-                    dynamics::step_wheels(&self.plant_mass, robot.wheels, thetadot_true, damping, rest, tau_d, dt);
+                let new = dynamics::step_wheels_with(
+                    &self.plant_matrices,
+                    robot.wheels,
+                    thetadot_true,
+                    damping,
+                    rest,
+                    tau_d,
+                    dt,
+                );
                 robot.torque = [rest[0] - damping[0] * new[0], rest[1] - damping[1] * new[1]];
                 robot.wheels = new;
             }
