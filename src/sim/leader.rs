@@ -9,6 +9,16 @@ pub struct Path {
     pub points: Vec<DVec2>,
     /// Cumulative arc length at each point, m.
     cumulative: Vec<f64>,
+    /// Per segment `i`: `points[i + 1] - points[i]`, its squared length and its unit direction (what
+    /// [`Self::project`] and [`Self::tangent_at`] compute from the points, computed once).
+    segments: Vec<Segment>,
+}
+
+#[derive(Clone, Copy, Debug)]
+struct Segment {
+    ab: DVec2,
+    length_squared: f64,
+    tangent: Option<DVec2>,
 }
 
 impl Path {
@@ -28,9 +38,21 @@ impl Path {
             s += w[0].distance(w[1]);
             cumulative.push(s);
         }
+        let segments = pts
+            .windows(2)
+            .map(|w| {
+                let ab = w[1] - w[0];
+                Segment {
+                    ab,
+                    length_squared: ab.length_squared(),
+                    tangent: ab.try_normalize(),
+                }
+            })
+            .collect();
         Self {
             points: pts,
             cumulative,
+            segments,
         }
     }
 
@@ -65,7 +87,7 @@ impl Path {
             return None;
         }
         let i = self.segment_at(s.clamp(0.0, self.length()));
-        (self.points[i + 1] - self.points[i]).try_normalize()
+        self.segments[i].tangent
     }
 
     /// Arc length of the point of the path nearest to `p`, searched from `s_hint - window` to
@@ -74,14 +96,13 @@ impl Path {
     /// two legs are equally near, and taking the earlier one would hold the carrot at the turn forever.
     pub fn project(&self, p: DVec2, s_hint: f64, window: f64) -> f64 {
         let mut best = (f64::INFINITY, s_hint);
-        for i in 0..self.points.len().saturating_sub(1) {
+        for (i, seg) in self.segments.iter().enumerate() {
             let (c0, c1) = (self.cumulative[i], self.cumulative[i + 1]);
             if c1 < s_hint - window || c0 > s_hint + window {
                 continue;
             }
-            let (a, b) = (self.points[i], self.points[i + 1]);
-            let ab = b - a;
-            let t = ((p - a).dot(ab) / ab.length_squared()).clamp(0.0, 1.0);
+            let (a, ab) = (self.points[i], seg.ab);
+            let t = ((p - a).dot(ab) / seg.length_squared).clamp(0.0, 1.0);
             let d = p.distance(a + ab * t);
             let at = c0 + t * (c1 - c0);
             if d < best.0 - 1e-9 || (d <= best.0 + 1e-9 && at > best.1) {

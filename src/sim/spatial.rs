@@ -69,13 +69,18 @@ impl Grid {
 
     /// Replaces the grid's content with `points`.
     pub fn rebuild(&mut self, points: &[DVec2]) {
-        self.items.clear();
-        self.entries.clear();
         if points.len() < SCAN_ALL_BELOW {
-            self.layout = Layout::Scan;
-            self.items.extend(0..points.len() as u32);
+            // A scan's items are `0..len` whatever the points are: as many as last time need nothing.
+            if self.layout != Layout::Scan || self.items.len() != points.len() {
+                self.layout = Layout::Scan;
+                self.items.clear();
+                self.entries.clear();
+                self.items.extend(0..points.len() as u32);
+            }
             return;
         }
+        self.items.clear();
+        self.entries.clear();
         self.cells.clear();
         let mut min = (i64::MAX, i64::MAX);
         let mut max = (i64::MIN, i64::MIN);
