@@ -108,7 +108,9 @@ pub struct TorqueLayer {
     /// Estimate of P = [M11, M12, (r^2/L) m_c d_c].
     pub p_hat: [f64; 3],
     /// The nominal P the leakage pulls towards.
-    pub p_nominal: [f64; 3],
+    p_nominal: [f64; 3],
+    /// The projection interval of each estimate, `nominal -+ (P_BOUND |nominal| + 1e-9)`, computed once.
+    p_bounds: [(f64, f64); 3],
     pub c0: f64,
     pub c1: f64,
     /// Previous wheel speed command, for its derivative.
@@ -116,11 +118,21 @@ pub struct TorqueLayer {
 }
 
 impl TorqueLayer {
+    /// The nominal P the leakage pulls towards.
+    pub fn p_nominal(&self) -> [f64; 3] {
+        self.p_nominal
+    }
+
     pub fn new(nominal: &MassParams) -> Self {
         let p = nominal.p();
+        let p_bounds = p.map(|nominal| {
+            let bound = P_BOUND * nominal.abs() + 1e-9;
+            (nominal - bound, nominal + bound)
+        });
         Self {
             p_hat: p,
             p_nominal: p,
+            p_bounds,
             c0: 0.0,
             c1: 0.0,
             prev_command: None,
@@ -172,9 +184,8 @@ impl TorqueLayer {
         for (k, p_hat) in self.p_hat.iter_mut().enumerate() {
             let yte = y[0][k] * e[0] + y[1][k] * e[1];
             let nominal = self.p_nominal[k];
-            let bound = P_BOUND * nominal.abs() + 1e-9;
-            *p_hat = (*p_hat + dt * (-c.gamma_p * yte - c.leakage * (*p_hat - nominal)))
-                .clamp(nominal - bound, nominal + bound);
+            let (lo, hi) = self.p_bounds[k];
+            *p_hat = (*p_hat + dt * (-c.gamma_p * yte - c.leakage * (*p_hat - nominal))).clamp(lo, hi);
         }
         self.c0 = (self.c0 + dt * (c.gamma3 * e_norm - c.leakage * self.c0)).clamp(0.0, C0_MAX);
         self.c1 = (self.c1 + dt * (c.gamma4 * speed * e_norm - c.leakage * self.c1)).clamp(0.0, C1_MAX);
