@@ -76,8 +76,10 @@ pub struct Robot {
     pub estimate: Pose,
     /// Unit headings `(cos theta, sin theta)` of `pose` and `estimate`, updated with them (`move_robot`),
     /// so that the controllers, the team's frame and `measure` share one sine and cosine per pose.
-    heading: DVec2,
-    estimate_heading: DVec2,
+    /// `None` where no one reads it every step (see [`Robot::true_heading`]); then it is computed, with the
+    /// same bits, only when it is read.
+    heading: Option<DVec2>,
+    estimate_heading: Option<DVec2>,
     /// Wheel angular speeds [right, left], rad/s.
     pub wheels: [f64; 2],
     /// True body speeds of the last step.
@@ -121,6 +123,18 @@ pub struct Robot {
     /// Nearest-obstacle distance bounds for the potential field and for `measure` (both at the true pose).
     probe_field: DistanceProbe,
     probe_true: DistanceProbe,
+}
+
+impl Robot {
+    /// The unit heading of the true pose: cached where `move_robot` computed it, else computed now.
+    fn true_heading(&self) -> DVec2 {
+        self.heading.unwrap_or_else(|| self.pose.heading())
+    }
+
+    /// The unit heading of the dead-reckoned pose, likewise.
+    fn estimate_heading(&self) -> DVec2 {
+        self.estimate_heading.unwrap_or_else(|| self.estimate.heading())
+    }
 }
 
 /// What a team is doing about the gaps ahead.
@@ -320,8 +334,8 @@ impl World {
                 role,
                 pose,
                 estimate: pose,
-                heading: pose.heading(),
-                estimate_heading: pose.heading(),
+                heading: Some(pose.heading()),
+                estimate_heading: Some(pose.heading()),
                 wheels: [0.0; 2],
                 v: 0.0,
                 omega: 0.0,
@@ -574,8 +588,8 @@ impl World {
     /// The unit heading of [`Self::seen_pose`]`(i)`.
     fn seen_heading(&self, i: usize) -> DVec2 {
         match self.scenario.noise.localization {
-            Localization::Odometry => self.robots[i].estimate_heading,
-            Localization::GroundTruth => self.robots[i].heading,
+            Localization::Odometry => self.robots[i].estimate_heading(),
+            Localization::GroundTruth => self.robots[i].true_heading(),
         }
     }
 
@@ -839,7 +853,10 @@ impl World {
         let robots = &self.robots;
         let truth = robots[i].pose;
         let q = truth.pos();
-        let h_true = robots[i].heading;
+        // Read only where an object is near (the governor, a direction's fallback): a follower out in
+        // the open needs no sine and cosine of its true heading.
+        let cached = robots[i].heading;
+        let h_true = || cached.unwrap_or_else(|| truth.heading());
         let near = &mut self.near_scratch;
         near.clear();
         self.grid.for_each_near(q, reach, |j| {
@@ -849,7 +866,7 @@ impl World {
             let rho = q.distance(positions[j]) - 2.0 * rp.radius;
             if rho < pf.d0 {
                 // The governor counts every robot: a leader must not run its own follower over.
-                near.push((rho, (positions[j] - q).try_normalize().unwrap_or(h_true)));
+                near.push((rho, (positions[j] - q).try_normalize().unwrap_or_else(h_true)));
                 // A leader leaves room-keeping to its own followers; it still avoids other teams.
                 if !(role == Role::Leader && robots[j].team == team_idx) {
                     f_rep +=
@@ -866,10 +883,14 @@ impl World {
                     away = -away;
                 }
                 f_rep += potential::repulsive(rho, away, pf.k_r, pf.d0, pf.rho_min);
-                let toward = (cl.point - q).try_normalize().unwrap_or(h_true);
+                let toward = (cl.point - q).try_normalize().unwrap_or_else(h_true);
                 near.push((rho, if cl.signed_distance < 0.0 { -toward } else { toward }));
             });
-        let (fwd, back) = governor(&self.scenario, h_true, near);
+        let (fwd, back) = if near.is_empty() {
+            (1.0, 1.0)
+        } else {
+            governor(&self.scenario, h_true(), near)
+        };
         // Local minima: far from the target yet not moving for `stuck_time` -> slide sideways along the
         // repulsion's tangent (a fixed side per episode, alternating between episodes) for `stuck_time`.
         let robot = &mut self.robots[i];
@@ -1026,8 +1047,11 @@ impl World {
         let before = robot.pose.pos();
         robot.pose = robot.pose.integrate(v, om, dt);
         robot.estimate = robot.estimate.integrate(ve, ome, dt);
-        robot.heading = robot.pose.heading();
-        robot.estimate_heading = robot.estimate.heading();
+        // Every step, the leader's true heading places its team's frame (`measure`), and the controllers
+        // read the headings `noise.localization` names; the others only now and then.
+        let seen_truth = s.noise.localization == Localization::GroundTruth;
+        robot.heading = (seen_truth || robot.role == Role::Leader).then(|| robot.pose.heading());
+        robot.estimate_heading = (!seen_truth).then(|| robot.estimate.heading());
         robot.v = v;
         robot.omega = om;
         robot.path_length += robot.pose.pos().distance(before);
@@ -1100,7 +1124,7 @@ impl World {
         let mut worst: f64 = 0.0;
         for team in &self.teams {
             let lp = self.robots[team.leader].pose;
-            let frame = formation::Frame::along(lp.pos(), self.robots[team.leader].heading);
+            let frame = formation::Frame::along(lp.pos(), self.robots[team.leader].true_heading());
             st.a_min_reached = st.a_min_reached.min(team.a);
             for &ri in &team.followers {
                 let k = self.robots[ri].slot;
