@@ -179,6 +179,8 @@ pub struct Team {
     pub constrictions: Vec<Constriction>,
     /// Which point was last found short of each constriction (see [`sizing::forget_passed`]).
     blockers: Vec<usize>,
+    /// The constrictions' smallest `a` and width, forgotten whenever they change.
+    limits: sizing::Limits,
     /// `station_views[stations]` are this step's measuring stations along the path ahead.
     stations: std::ops::Range<usize>,
     /// Station `k` (arc length `k * station_spacing`) as measured against the map, filled on first use.
@@ -403,6 +405,7 @@ impl World {
                 column_blend: 0.0,
                 constrictions: Vec::new(),
                 blockers: Vec::new(),
+                limits: sizing::Limits::default(),
                 stations: 0..0,
                 station_views: Vec::new(),
                 sense_probe: obstacles::WithinProbes::default(),
@@ -700,6 +703,9 @@ impl World {
         {
             let views = &team.station_views[team.stations.clone()];
             let changed = sizing::constrict(&input, views, &team.sensed, &mut team.constrictions);
+            if changed {
+                team.limits.forget();
+            }
             team.sense_memo
                 .record(changed, &team.stations, &team.sensed, team.constrictions.len());
         }
@@ -714,7 +720,7 @@ impl World {
             points.push(seen[lead].pos());
             points.extend(team.followers.iter().map(|&i| seen[i].pos()));
             let offsets = &team.slot_offsets;
-            sizing::forget_passed(
+            let gone = sizing::forget_passed(
                 &mut team.constrictions,
                 &mut team.blockers,
                 points,
@@ -722,9 +728,11 @@ impl World {
                 clear,
                 |k| frame.slot(f.a, offsets[k]),
             );
+            if gone {
+                team.limits.forget();
+            }
         }
-        let need = team.constrictions.iter().map(|c| c.a_req).fold(f.a, f64::min);
-        let narrowest = team.constrictions.iter().map(|c| c.width).fold(f64::INFINITY, f64::min);
+        let (need, narrowest) = team.limits.get(f.a, &team.constrictions);
         let robot_width = 2.0 * (rp.radius + f.margin);
         if !team.mode.is_blocked() {
             if narrowest < robot_width || (need < team.a_floor && !f.column_fallback) {

@@ -241,7 +241,7 @@ pub fn forget_passed(
     extra: usize,
     clear: f64,
     extra_point: impl Fn(usize) -> DVec2,
-) {
+) -> bool {
     let point = |k: usize| match points.get(k) {
         Some(&p) => p,
         None => extra_point(k - points.len()),
@@ -264,6 +264,37 @@ pub fn forget_passed(
             short[i - 1] < count
         });
         short.retain(|&k| k < count);
+    }
+    gone
+}
+
+/// What the sizing reads of the constrictions every step: the smallest `a` they allow (at most the
+/// nominal one) and the narrowest width. Remembered until the list changes: [`Self::forget`] must be
+/// called whenever a constriction is added, replaced or removed (its number and the nominal `a` are
+/// checked too).
+#[derive(Clone, Debug, Default)]
+pub struct Limits {
+    /// The nominal `a` (its bits) and the number of constrictions the values were computed with.
+    key: Option<(u64, usize)>,
+    need: f64,
+    narrowest: f64,
+}
+
+impl Limits {
+    /// `(need, narrowest)`: the folds `min(a_nominal, a_req...)` and `min(inf, width...)` over `out`.
+    pub fn get(&mut self, a_nominal: f64, out: &[Constriction]) -> (f64, f64) {
+        let key = (a_nominal.to_bits(), out.len());
+        if self.key != Some(key) {
+            self.need = out.iter().map(|c| c.a_req).fold(a_nominal, f64::min);
+            self.narrowest = out.iter().map(|c| c.width).fold(f64::INFINITY, f64::min);
+            self.key = Some(key);
+        }
+        (self.need, self.narrowest)
+    }
+
+    /// Forgets the values (the constrictions changed).
+    pub fn forget(&mut self) {
+        self.key = None;
     }
 }
 
@@ -388,6 +419,7 @@ mod tests {
         let mut short = Vec::new();
         let clear = 0.2;
         let mut forgotten = 0;
+        let mut limits = Limits::default();
         for step in 0..4000 {
             let t = step as f64 * 0.01;
             if step % 150 == 0 {
@@ -409,10 +441,17 @@ mod tests {
                 .map(|k| DVec2::new(t * (0.3 + 0.05 * k as f64) - 0.5 * (t * (1.0 + k as f64)).sin(), 0.0))
                 .collect();
             let before = out.len();
-            forget_passed(&mut out, &mut short, &points[..2], 3, clear, |k| points[2 + k]);
+            let gone = forget_passed(&mut out, &mut short, &points[..2], 3, clear, |k| points[2 + k]);
+            assert_eq!(gone, out.len() < before);
             forgotten += before - out.len();
             plain.retain(|c| !points.iter().all(|&p| passed(c, p, clear)));
             assert_eq!(out, plain, "at step {step}");
+            if gone || step % 150 == 0 || step % 333 == 0 {
+                limits.forget();
+            }
+            let need = plain.iter().map(|c| c.a_req).fold(0.8, f64::min);
+            let narrowest = plain.iter().map(|c| c.width).fold(f64::INFINITY, f64::min);
+            assert_eq!(limits.get(0.8, &out), (need, narrowest), "at step {step}");
             assert_eq!(short.len(), out.len());
         }
         assert!(
