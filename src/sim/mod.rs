@@ -1071,24 +1071,36 @@ impl World {
         let radius = rp.radius;
         self.positions.clear();
         self.positions.extend(self.robots.iter().map(|r| r.pose.pos()));
-        let reach = 2.0 * radius + 1.0;
-        let grid = &mut self.measure_grid;
-        grid.set_cell_size(reach);
-        grid.rebuild(&self.positions);
         let mut contacts = std::mem::take(&mut self.contacts_scratch);
         contacts.clear();
         let mut min_sep = f64::INFINITY;
-        for (i, p) in self.positions.iter().enumerate() {
-            grid.for_each_near(*p, reach, |j| {
-                if j <= i {
-                    return;
+        let positions = &self.positions;
+        let mut pair = |i: usize, j: usize| {
+            let sep = positions[i].distance(positions[j]) - 2.0 * radius;
+            min_sep = min_sep.min(sep);
+            if sep < 0.0 {
+                contacts.push((i as u32, j as u32));
+            }
+        };
+        if positions.len() < spatial::SCAN_ALL_BELOW {
+            // The grid would visit every point: the same pairs, in the same order, without it.
+            for i in 0..positions.len() {
+                for j in i + 1..positions.len() {
+                    pair(i, j);
                 }
-                let sep = p.distance(self.positions[j]) - 2.0 * radius;
-                min_sep = min_sep.min(sep);
-                if sep < 0.0 {
-                    contacts.push((i as u32, j as u32));
-                }
-            });
+            }
+        } else {
+            let reach = 2.0 * radius + 1.0;
+            let grid = &mut self.measure_grid;
+            grid.set_cell_size(reach);
+            grid.rebuild(positions);
+            for (i, p) in positions.iter().enumerate() {
+                grid.for_each_near(*p, reach, |j| {
+                    if j > i {
+                        pair(i, j);
+                    }
+                });
+            }
         }
         contacts.sort_unstable();
         let st = &mut self.stats;
