@@ -177,8 +177,8 @@ pub struct Team {
     /// 0 = polygon, 1 = column; blended at a limited rate.
     pub column_blend: f64,
     pub constrictions: Vec<Constriction>,
-    /// Which point was last found short of each constriction (see [`sizing::forget_passed`]).
-    blockers: Vec<usize>,
+    /// Which point was last found short of each constriction, and by how far.
+    forgetting: sizing::Forgetting,
     /// The constrictions' smallest `a` and width, forgotten whenever they change.
     limits: sizing::Limits,
     /// `station_views[stations]` are this step's measuring stations along the path ahead.
@@ -284,7 +284,7 @@ pub struct World {
     contacts_scratch: Vec<(u32, u32)>,
     contacts_ro_scratch: Vec<(u32, u32)>,
     followers_scratch: Vec<(DVec2, f64)>,
-    /// The leader's and the followers' positions (constriction bookkeeping).
+    /// The leader's, the followers' and the full-size slots' positions (constriction bookkeeping).
     points_scratch: Vec<DVec2>,
     /// Objects within d0 of the robot being controlled: (clearance, unit direction towards it).
     near_scratch: Vec<(f64, DVec2)>,
@@ -404,7 +404,7 @@ impl World {
                 assignment: switching::Assignment::identity(n, phi),
                 column_blend: 0.0,
                 constrictions: Vec::new(),
-                blockers: Vec::new(),
+                forgetting: sizing::Forgetting::default(),
                 limits: sizing::Limits::default(),
                 stations: 0..0,
                 station_views: Vec::new(),
@@ -705,6 +705,7 @@ impl World {
             let changed = sizing::constrict(&input, views, &team.sensed, &mut team.constrictions);
             if changed {
                 team.limits.forget();
+                team.forgetting.forget();
             }
             team.sense_memo
                 .record(changed, &team.stations, &team.sensed, team.constrictions.len());
@@ -719,15 +720,8 @@ impl World {
             points.clear();
             points.push(seen[lead].pos());
             points.extend(team.followers.iter().map(|&i| seen[i].pos()));
-            let offsets = &team.slot_offsets;
-            let gone = sizing::forget_passed(
-                &mut team.constrictions,
-                &mut team.blockers,
-                points,
-                offsets.len(),
-                clear,
-                |k| frame.slot(f.a, offsets[k]),
-            );
+            points.extend(team.slot_offsets.iter().map(|&u| frame.slot(f.a, u)));
+            let gone = team.forgetting.forget_passed(&mut team.constrictions, points, clear);
             if gone {
                 team.limits.forget();
             }

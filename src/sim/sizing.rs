@@ -225,47 +225,92 @@ pub fn passed(c: &Constriction, p: DVec2, clear: f64) -> bool {
     (p - c.point).dot(c.heading) > clear
 }
 
-/// Forgets (keeping the others in order) every constriction that all the `points` (the leader and the
-/// followers) and all `extra` points have [`passed`]: extra point `k` is `extra(k)`, a pure function
-/// (the slots of the full-size formation, so computed only where they decide). Checked in that order.
-///
-/// `short[i]` remembers which point (an index into `points` and then the extra ones) was found short of
-/// constriction `i` the last time (resized to `out`, 0 for new ones). That point is checked first: a
-/// constriction rarely lets its blocker through from one step to the next, so one check usually keeps
-/// it. This is exact for any hint: if the hinted point has not passed, the conjunction over all points
-/// is false whatever the others say; if it has, all points are checked in order as without the hint.
-pub fn forget_passed(
-    out: &mut Vec<Constriction>,
-    short: &mut Vec<usize>,
-    points: &[DVec2],
-    extra: usize,
-    clear: f64,
-    extra_point: impl Fn(usize) -> DVec2,
-) -> bool {
-    let point = |k: usize| match points.get(k) {
-        Some(&p) => p,
-        None => extra_point(k - points.len()),
-    };
-    let count = points.len() + extra;
-    short.resize(out.len(), 0);
-    let mut gone = false;
-    for (c, hint) in out.iter().zip(short.iter_mut()) {
-        if *hint < count && !passed(c, point(*hint), clear) {
-            continue;
+/// Forgets constrictions once they are passed by all of a team's points ([`Self::forget_passed`]),
+/// cheaply: it remembers which point was found short of each constriction (its blocker) and by how far,
+/// so that a step in which no blocker can have moved past one of its constrictions checks nothing.
+#[derive(Clone, Debug, Default)]
+pub struct Forgetting {
+    /// The blocker of each constriction: an index into the points (a hint, see below).
+    short: Vec<usize>,
+    /// Where each point was at the last full check, and how far it may move from there before it could
+    /// pass one of the constrictions it blocks (infinite when it blocks none); `at` is empty when nothing
+    /// is remembered.
+    at: Vec<DVec2>,
+    room: Vec<f64>,
+}
+
+impl Forgetting {
+    /// Forgets the blockers' rooms (a constriction was added or replaced: it must be checked).
+    pub fn forget(&mut self) {
+        self.at.clear();
+    }
+
+    /// Forgets (keeping the others in order) every constriction that all `points` (the leader, the
+    /// followers, the slots of the full-size formation, checked in that order) have [`passed`]; returns
+    /// whether any was forgotten. [`Self::forget`] must have been called since any constriction was
+    /// added or replaced.
+    ///
+    /// Exact, whatever is remembered: a constriction is kept as long as one point has not passed it.
+    /// Each constriction's blocker is checked first; if it has passed, all points are checked in order.
+    /// A blocker that has moved less than its room since the last full check is still short of every
+    /// constriction it blocks, so then nothing is checked: `passed` is `s > clear` for the computed
+    /// `s = (p - c.point) . c.heading`, which moves by at most the distance moved (the heading is a unit
+    /// vector) plus its rounding, and the room is the margin `clear - s` less a rounding allowance
+    /// far above that.
+    pub fn forget_passed(&mut self, out: &mut Vec<Constriction>, points: &[DVec2], clear: f64) -> bool {
+        let count = points.len();
+        if self.short.len() == out.len()
+            && self.at.len() == count
+            && points
+                .iter()
+                .zip(&self.at)
+                .zip(&self.room)
+                .all(|((p, at), &room)| room == f64::INFINITY || p.distance(*at) * (1.0 + 1e-9) < room)
+        {
+            return false;
         }
-        // Passed by all: marked for removal (`count` is no point's index).
-        *hint = (0..count).find(|&k| !passed(c, point(k), clear)).unwrap_or(count);
-        gone |= *hint == count;
+        self.short.resize(out.len(), 0);
+        self.at.clear();
+        self.at.extend_from_slice(points);
+        self.room.clear();
+        self.room.resize(count, f64::INFINITY);
+        let margin = |c: &Constriction, k: usize| clear - (points[k] - c.point).dot(c.heading);
+        let mut gone = false;
+        for (c, hint) in out.iter().zip(self.short.iter_mut()) {
+            // `passed` is `clear - s < 0`: a blocker has a margin of at least 0.
+            let blocker = if *hint < count && margin(c, *hint) >= 0.0 {
+                Some(*hint)
+            } else {
+                (0..count).find(|&k| !passed(c, points[k], clear))
+            };
+            match blocker {
+                Some(k) => {
+                    *hint = k;
+                    let rounding = 1e-9 * (1.0 + points[k].abs().max_element() + c.point.abs().max_element());
+                    let room = margin(c, k) - rounding;
+                    // A NaN room (NaN coordinates) never lets a check be skipped.
+                    if room < self.room[k] || room.is_nan() {
+                        self.room[k] = room;
+                    }
+                }
+                None => {
+                    // Passed by all: marked for removal (`count` is no point's index).
+                    *hint = count;
+                    gone = true;
+                }
+            }
+        }
+        if gone {
+            let short = &self.short;
+            let mut i = 0;
+            out.retain(|_| {
+                i += 1;
+                short[i - 1] < count
+            });
+            self.short.retain(|&k| k < count);
+        }
+        gone
     }
-    if gone {
-        let mut i = 0;
-        out.retain(|_| {
-            i += 1;
-            short[i - 1] < count
-        });
-        short.retain(|&k| k < count);
-    }
-    gone
 }
 
 /// What the sizing reads of the constrictions every step: the smallest `a` they allow (at most the
@@ -411,12 +456,13 @@ mod tests {
     }
 
     #[test]
-    fn hinted_forgetting_matches_the_plain_retain() {
+    fn remembered_forgetting_matches_the_plain_retain() {
         // Constrictions along a line, points walking past them at different speeds (and sometimes back),
-        // some constrictions replaced and added on the way: the hints must never change what is kept.
+        // some constrictions replaced and added on the way: what is remembered must never change what is
+        // kept.
         let mut out: Vec<Constriction> = Vec::new();
         let mut plain: Vec<Constriction> = Vec::new();
-        let mut short = Vec::new();
+        let mut forgetting = Forgetting::default();
         let clear = 0.2;
         let mut forgotten = 0;
         let mut limits = Limits::default();
@@ -431,17 +477,19 @@ mod tests {
                 };
                 out.push(c);
                 plain.push(c);
+                forgetting.forget();
             }
             if step % 333 == 0 && !out.is_empty() {
                 // A constriction replaced in place keeps its (now stale) hint.
                 out[0].point.x += 0.3;
                 plain[0].point.x += 0.3;
+                forgetting.forget();
             }
             let points: Vec<DVec2> = (0..5)
                 .map(|k| DVec2::new(t * (0.3 + 0.05 * k as f64) - 0.5 * (t * (1.0 + k as f64)).sin(), 0.0))
                 .collect();
             let before = out.len();
-            let gone = forget_passed(&mut out, &mut short, &points[..2], 3, clear, |k| points[2 + k]);
+            let gone = forgetting.forget_passed(&mut out, &points, clear);
             assert_eq!(gone, out.len() < before);
             forgotten += before - out.len();
             plain.retain(|c| !points.iter().all(|&p| passed(c, p, clear)));
@@ -452,7 +500,6 @@ mod tests {
             let need = plain.iter().map(|c| c.a_req).fold(0.8, f64::min);
             let narrowest = plain.iter().map(|c| c.width).fold(f64::INFINITY, f64::min);
             assert_eq!(limits.get(0.8, &out), (need, narrowest), "at step {step}");
-            assert_eq!(short.len(), out.len());
         }
         assert!(
             forgotten > 10 && !out.is_empty(),
