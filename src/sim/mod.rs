@@ -768,7 +768,10 @@ impl World {
         }
         let followers = &mut self.followers_scratch;
         followers.clear();
-        followers.extend(team.followers.iter().map(|&i| (seen[i].pos(), seen[i].theta)));
+        // Only the optimal assignment reads the followers' poses.
+        if f.switching == Switching::Optimal {
+            followers.extend(team.followers.iter().map(|&i| (seen[i].pos(), seen[i].theta)));
+        }
         if team.column_blend == 0.0
             && team
                 .assignment

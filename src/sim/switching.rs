@@ -42,7 +42,8 @@ impl Assignment {
 
     /// Updates the assignment for this step; returns true when it changed (a switch event).
     ///
-    /// `followers` are the followers' (position, heading); `slots` the 1-based slots' positions
+    /// `followers` are the followers' (position, heading), read only by [`Switching::Optimal`] (the other
+    /// modes may pass none); `slots` the 1-based slots' positions
     /// (`slots[k-1]`) and `slot_heading` the heading a follower has on its slot.
     pub fn update(
         &mut self,
