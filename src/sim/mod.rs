@@ -291,6 +291,13 @@ pub struct World {
     seen: Vec<Pose>,
     positions: Vec<DVec2>,
     settle_since: Option<f64>,
+    /// Steps between two trail points: [`trail_every`] of the scenario's `dt`.
+    trail_every: u64,
+}
+
+/// Steps between two trail points at time step `dt`.
+fn trail_every(dt: f64) -> u64 {
+    (TRAIL_INTERVAL / dt).round().max(1.0) as u64
 }
 
 impl World {
@@ -421,6 +428,7 @@ impl World {
         });
         let obstacles = ObstacleSet::new(&scenario.obstacles);
         let n = robots.len();
+        let scenario_dt = scenario.dt;
         let mut w = Self {
             rng: StdRng::seed_from_u64(scenario.seed),
             scenario,
@@ -459,6 +467,7 @@ impl World {
             seen: Vec::with_capacity(n),
             positions: Vec::with_capacity(n),
             settle_since: None,
+            trail_every: trail_every(scenario_dt),
         };
         w.stats.a_min_reached = w.teams.iter().map(|t| t.a).fold(f64::INFINITY, f64::min);
         w.measure();
@@ -486,6 +495,7 @@ impl World {
         }
         self.noise = (s.noise.wheel_sigma > 0.0)
             .then(|| Normal::new(s.noise.wheel_mean, s.noise.wheel_sigma).expect("sigma validated"));
+        self.trail_every = trail_every(s.dt);
         self.scenario = s;
         Ok(())
     }
@@ -644,8 +654,7 @@ impl World {
         }
         self.time = (self.steps + 1) as f64 * dt;
         self.steps += 1;
-        let every = (TRAIL_INTERVAL / dt).round().max(1.0) as u64;
-        if self.steps.is_multiple_of(every) {
+        if self.steps.is_multiple_of(self.trail_every) {
             for r in &mut self.robots {
                 if r.trail.len() == TRAIL_LENGTH {
                     r.trail.pop_front();
@@ -685,9 +694,10 @@ impl World {
             detection_radius: s.sensing.detection_radius,
             station_spacing: spacing,
         };
-        let first = (team.s_projection / spacing).floor() as usize;
-        let last =
-            ((team.s_projection + s.sensing.safe_range).min(team.path.length() + 1e-9) / spacing).floor() as usize;
+        // `x.floor() as usize` is `x as usize` for every `x` (the cast truncates, and saturates below zero
+        // where the two differ) without the libm call.
+        let first = (team.s_projection / spacing) as usize;
+        let last = ((team.s_projection + s.sensing.safe_range).min(team.path.length() + 1e-9) / spacing) as usize;
         let last = last.max(first);
         while team.station_views.len() <= last {
             let at = team.station_views.len() as f64 * spacing;
@@ -1222,4 +1232,25 @@ fn governor(s: &Scenario, h: DVec2, near: &[(f64, DVec2)]) -> (f64, f64) {
         }
     }
     (fwd, back)
+}
+
+#[cfg(test)]
+mod tests {
+    #[test]
+    fn a_cast_to_usize_floors() {
+        // The station indices rely on it: `x as usize` truncates, which is the floor at and above zero,
+        // and saturates to 0 below it, where the floor's cast saturates too.
+        let mut xs = vec![0.0, -0.0, 0.5, 0.999_999_999, 1.0, 7.3, -0.3, -1.0, -5.5, 1e300, -1e300];
+        xs.extend([
+            f64::NAN,
+            f64::INFINITY,
+            f64::NEG_INFINITY,
+            f64::MIN_POSITIVE,
+            -f64::MIN_POSITIVE,
+        ]);
+        xs.extend((0..1000).map(|k| (k as f64 - 500.0) * 0.0137));
+        for x in xs {
+            assert_eq!(x.floor() as usize, x as usize, "{x}");
+        }
+    }
 }
