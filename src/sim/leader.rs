@@ -71,14 +71,22 @@ impl Path {
 
     /// The point at arc length `s` (clamped to the path).
     pub fn point_at(&self, s: f64) -> DVec2 {
+        self.point_and_tangent_at(s).0
+    }
+
+    /// [`Self::point_at`] and [`Self::tangent_at`] together, from one search for the segment.
+    pub fn point_and_tangent_at(&self, s: f64) -> (DVec2, Option<DVec2>) {
         if self.points.len() == 1 {
-            return self.points[0];
+            return (self.points[0], None);
         }
         let s = s.clamp(0.0, self.length());
         let i = self.segment_at(s);
         let (a, b) = (self.points[i], self.points[i + 1]);
         let len = self.cumulative[i + 1] - self.cumulative[i];
-        a + (b - a) * ((s - self.cumulative[i]) / len).clamp(0.0, 1.0)
+        (
+            a + (b - a) * ((s - self.cumulative[i]) / len).clamp(0.0, 1.0),
+            self.segments[i].tangent,
+        )
     }
 
     /// Unit tangent at arc length `s` (the last segment's direction at the end).
@@ -126,6 +134,9 @@ mod tests {
         assert!((p.point_at(3.0) - DVec2::new(1.0, 2.0)).length() < 1e-12);
         assert!((p.point_at(99.0) - DVec2::new(3.0, 2.0)).length() < 1e-12);
         assert!((p.tangent_at(4.0).unwrap() - DVec2::X).length() < 1e-12);
+        for s in [-1.0, 0.0, 1.0, 2.0, 3.5, 5.0, 9.0] {
+            assert_eq!(p.point_and_tangent_at(s), (p.point_at(s), p.tangent_at(s)));
+        }
         assert!((p.project(DVec2::new(2.0, 2.5), 3.0, 10.0) - 4.0).abs() < 1e-12);
     }
 

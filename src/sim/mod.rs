@@ -825,7 +825,7 @@ impl World {
                 .min(team.path.length());
             team.s_carrot = team.s_carrot.max(team.s_projection.min(team.path.length()));
         }
-        let carrot = team.path.point_at(team.s_carrot);
+        let (carrot, tangent) = team.path.point_and_tangent_at(team.s_carrot);
         let at_end = team.s_carrot >= team.path.length() - 1e-9;
         if team.arrived_at.is_none() && at_end && lp.pos().distance(team.path.end()) <= l.goal_tolerance {
             team.arrived_at = Some(self.time);
@@ -833,7 +833,6 @@ impl World {
         let leader = &mut self.robots[lead];
         leader.target = carrot;
         let moving = !at_end && !team.mode.is_blocked();
-        let tangent = team.path.tangent_at(team.s_carrot);
         leader.ref_velocity = match (moving, tangent) {
             (true, Some(tan)) => tan * l.speed * team.speed_fraction,
             _ => DVec2::ZERO,
