@@ -1081,21 +1081,26 @@ impl World {
         contacts.clear();
         let mut min_sep = f64::INFINITY;
         let positions = &self.positions;
-        let mut pair = |i: usize, j: usize| {
-            let sep = positions[i].distance(positions[j]) - 2.0 * radius;
-            min_sep = min_sep.min(sep);
-            if sep < 0.0 {
-                contacts.push((i as u32, j as u32));
-            }
-        };
+        let diameter = 2.0 * radius;
         if positions.len() < spatial::SCAN_ALL_BELOW {
             // The grid would visit every point: the same pairs, in the same order, without it.
-            for i in 0..positions.len() {
-                for j in i + 1..positions.len() {
-                    pair(i, j);
+            for (i, p) in positions.iter().enumerate() {
+                for (j, q) in positions.iter().enumerate().skip(i + 1) {
+                    let sep = p.distance(*q) - diameter;
+                    min_sep = min_sep.min(sep);
+                    if sep < 0.0 {
+                        contacts.push((i as u32, j as u32));
+                    }
                 }
             }
         } else {
+            let mut pair = |i: usize, j: usize| {
+                let sep = positions[i].distance(positions[j]) - diameter;
+                min_sep = min_sep.min(sep);
+                if sep < 0.0 {
+                    contacts.push((i as u32, j as u32));
+                }
+            };
             let reach = 2.0 * radius + 1.0;
             let grid = &mut self.measure_grid;
             grid.set_cell_size(reach);
