@@ -9,16 +9,20 @@ pub struct Path {
     pub points: Vec<DVec2>,
     /// Cumulative arc length at each point, m.
     cumulative: Vec<f64>,
-    /// Per segment `i`: `points[i + 1] - points[i]`, its squared length and its unit direction (what
-    /// [`Self::project`] and [`Self::tangent_at`] compute from the points, computed once).
+    /// Per segment `i`: its start `points[i]`, `points[i + 1] - points[i]`, its squared length, its unit
+    /// direction and the arc lengths at its ends (what [`Self::project`] and [`Self::tangent_at`] compute
+    /// from the points and `cumulative`, computed once).
     segments: Vec<Segment>,
 }
 
 #[derive(Clone, Copy, Debug)]
 struct Segment {
+    a: DVec2,
     ab: DVec2,
     length_squared: f64,
     tangent: Option<DVec2>,
+    c0: f64,
+    c1: f64,
 }
 
 impl Path {
@@ -40,12 +44,16 @@ impl Path {
         }
         let segments = pts
             .windows(2)
-            .map(|w| {
+            .zip(cumulative.windows(2))
+            .map(|(w, c)| {
                 let ab = w[1] - w[0];
                 Segment {
+                    a: w[0],
                     ab,
                     length_squared: ab.length_squared(),
                     tangent: ab.try_normalize(),
+                    c0: c[0],
+                    c1: c[1],
                 }
             })
             .collect();
@@ -104,12 +112,13 @@ impl Path {
     /// two legs are equally near, and taking the earlier one would hold the carrot at the turn forever.
     pub fn project(&self, p: DVec2, s_hint: f64, window: f64) -> f64 {
         let mut best = (f64::INFINITY, s_hint);
-        for (i, seg) in self.segments.iter().enumerate() {
-            let (c0, c1) = (self.cumulative[i], self.cumulative[i + 1]);
-            if c1 < s_hint - window || c0 > s_hint + window {
+        let (from, to) = (s_hint - window, s_hint + window);
+        for seg in &self.segments {
+            let (c0, c1) = (seg.c0, seg.c1);
+            if c1 < from || c0 > to {
                 continue;
             }
-            let (a, ab) = (self.points[i], seg.ab);
+            let (a, ab) = (seg.a, seg.ab);
             let t = ((p - a).dot(ab) / seg.length_squared).clamp(0.0, 1.0);
             let d = p.distance(a + ab * t);
             let at = c0 + t * (c1 - c0);
