@@ -77,6 +77,15 @@ impl ObstacleShape {
         d.length()
     }
 
+    /// Whether [`point_in_polygon`] is false at `p` for want of crossings: below the lowest vertex or
+    /// at or above the highest (no edge has its ends on both sides of `p.y`: the test's comparisons are
+    /// exact), or beside the box by more than the crossings' rounding (then every crossing is on the
+    /// same side of `p.x`, and a closed polygon has an even number of them).
+    fn outside_polygon_box(&self, p: DVec2) -> bool {
+        let rounding = 1e-9 * (1.0 + self.min.abs().max(self.max.abs()).max_element());
+        p.y < self.min.y || p.y >= self.max.y || p.x < self.min.x - rounding || p.x > self.max.x + rounding
+    }
+
     /// Whether `p` is inside (or on) the obstacle.
     pub fn contains(&self, p: DVec2) -> bool {
         match &self.shape {
@@ -92,9 +101,10 @@ impl ObstacleShape {
                 let proj = boundary.project_local_point(to32(p), false);
                 let q = to64(proj.point);
                 let d = p.distance(q);
+                let inside = !self.outside_polygon_box(p) && point_in_polygon(points, p);
                 Closest {
                     point: q,
-                    signed_distance: if point_in_polygon(points, p) { -d } else { d },
+                    signed_distance: if inside { -d } else { d },
                 }
             }
             Shape::Circle { ball, center } => {
@@ -505,6 +515,45 @@ mod tests {
             let mut plain = Vec::new();
             set.for_each_within(p, 0.6, |i, _| plain.push(i));
             assert_eq!(found, plain, "at {p}");
+        }
+    }
+
+    #[test]
+    fn the_box_decides_only_what_the_even_odd_test_says() {
+        let shapes = [
+            square(),
+            Obstacle::Polygon {
+                points: vec![[5.0, 5.0], [6.0, 4.0], [6.433, 4.3], [5.433, 5.3]],
+            },
+            Obstacle::Polygon {
+                points: vec![[0.0, 0.0], [4.0, 0.0], [4.0, 3.0], [2.0, 1.0], [0.0, 3.0]],
+            },
+        ];
+        for o in &shapes {
+            let s = ObstacleShape::new(o);
+            let pts = s.polygon().expect("a polygon");
+            let (lo, hi) = (s.min - 0.5, s.max + 0.5);
+            for i in 0..=120 {
+                for j in 0..=120 {
+                    let p = lo + (hi - lo) * DVec2::new(i as f64, j as f64) / 120.0;
+                    if s.outside_polygon_box(p) {
+                        assert!(!point_in_polygon(pts, p), "{p}");
+                    }
+                }
+            }
+            // On the box's edges and vertices.
+            for &v in pts {
+                for p in [
+                    v,
+                    DVec2::new(v.x, s.min.y),
+                    DVec2::new(s.max.x, v.y),
+                    DVec2::new(s.min.x, v.y),
+                ] {
+                    if s.outside_polygon_box(p) {
+                        assert!(!point_in_polygon(pts, p), "{p}");
+                    }
+                }
+            }
         }
     }
 
