@@ -146,6 +146,7 @@ impl TorqueLayer {
     /// are handed to the plant to integrate implicitly (see `dynamics::step_wheels`): a wheel's inertia is
     /// of order 1e-3 kg m^2, so any explicit torque feedback at the planner's 100 Hz would be unstable,
     /// where a real robot closes this loop at a kHz. Also advances the adaptation laws (eq 33) by dt.
+    #[inline]
     pub fn torque_terms(
         &mut self,
         c: &ControlParams,
