@@ -88,6 +88,7 @@ impl KinematicEstimates {
     }
 
     /// [`Self::adapt`] with `sin theta_E` already at hand (from [`kanayama_with`]).
+    #[inline]
     pub fn adapt_with(&mut self, err: [f64; 3], sin_te: f64, v_f: f64, omega_f: f64, c: &ControlParams, dt: f64) {
         let (gamma1, gamma2, k2) = (c.gamma1, c.gamma2, c.k2);
         let xe = err[0];

@@ -246,6 +246,7 @@ impl ObstacleSet {
     /// [`Self::for_each_within`], skipped outright where `probe` proves nothing is within `range`; a
     /// search moves the probe to `p` with a lower bound on the nearest distance found on the way (exact
     /// distances of the obstacles measured, bounding-box distances of the others).
+    #[inline]
     pub fn for_each_within_probed(
         &self,
         probe: &mut DistanceProbe,
