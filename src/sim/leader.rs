@@ -83,6 +83,7 @@ impl Path {
     }
 
     /// [`Self::point_at`] and [`Self::tangent_at`] together, from one search for the segment.
+    #[inline]
     pub fn point_and_tangent_at(&self, s: f64) -> (DVec2, Option<DVec2>) {
         if self.points.len() == 1 {
             return (self.points[0], None);
@@ -110,6 +111,7 @@ impl Path {
     /// `s_hint + window` so a path that crosses itself is followed in order. Of equally near points the
     /// farthest along wins: where the path doubles back on itself (out and back along one line) the
     /// two legs are equally near, and taking the earlier one would hold the carrot at the turn forever.
+    #[inline]
     pub fn project(&self, p: DVec2, s_hint: f64, window: f64) -> f64 {
         let mut best = (f64::INFINITY, s_hint);
         let (from, to) = (s_hint - window, s_hint + window);

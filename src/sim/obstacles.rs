@@ -277,6 +277,7 @@ impl ObstacleSet {
     /// those [`Self::for_each_within`] visits. `probes` (of earlier calls, reset when the map changes)
     /// skip the query where nothing is within range, and each obstacle's own measurement where
     /// its last one decides it (see [`probe_slack`]).
+    #[inline]
     pub fn indices_within(&self, probes: &mut WithinProbes, p: DVec2, range: f64, out: &mut Vec<usize>) {
         if probes.map.bound(p) > range {
             return;

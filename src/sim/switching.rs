@@ -45,6 +45,7 @@ impl Assignment {
     /// `followers` are the followers' (position, heading), read only by [`Switching::Optimal`] (the other
     /// modes may pass none); `slots` the 1-based slots' positions
     /// (`slots[k-1]`) and `slot_heading` the heading a follower has on its slot.
+    #[inline]
     pub fn update(
         &mut self,
         p: &FormationParams,
