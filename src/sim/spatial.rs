@@ -68,6 +68,10 @@ impl Grid {
     }
 
     /// Replaces the grid's content with `points`.
+    ///
+    /// Inlined, so that the rebuild of a small grid with as many points as before is a comparison; the
+    /// cells are built out of line.
+    #[inline]
     pub fn rebuild(&mut self, points: &[DVec2]) {
         if points.len() < SCAN_ALL_BELOW {
             // A scan's items are `0..len` whatever the points are: as many as last time need nothing.
@@ -79,6 +83,11 @@ impl Grid {
             }
             return;
         }
+        self.rebuild_cells(points);
+    }
+
+    #[inline(never)]
+    fn rebuild_cells(&mut self, points: &[DVec2]) {
         self.items.clear();
         self.entries.clear();
         self.cells.clear();
