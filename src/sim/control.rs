@@ -56,6 +56,27 @@ pub fn sin_cos(x: f64) -> (f64, f64) {
     x.sin_cos()
 }
 
+/// `atan2` of a vector, remembered with the vector's bits: a leader's reference velocity stays the same
+/// along a straight stretch of its path, and so does its heading. Exact: the same bits in, the same bits
+/// out (bits, not `==`: `atan2` tells -0.0 from 0.0).
+#[derive(Clone, Copy, Debug, Default)]
+pub struct AngleMemo {
+    of: Option<[u64; 2]>,
+    angle: f64,
+}
+
+impl AngleMemo {
+    /// `v.y.atan2(v.x)`.
+    pub fn angle(&mut self, v: DVec2) -> f64 {
+        let bits = [v.x.to_bits(), v.y.to_bits()];
+        if self.of != Some(bits) {
+            self.angle = v.y.atan2(v.x);
+            self.of = Some(bits);
+        }
+        self.angle
+    }
+}
+
 /// The kinematic estimates a1h (of 1/r) and a2h (of L/(2r)) and their projection interval.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct KinematicEstimates {
@@ -215,6 +236,27 @@ mod tests {
         );
         assert!((e[0] - 2.0).abs() < 1e-12 && (e[1] - 1.0).abs() < 1e-12);
         assert!((e[2] + std::f64::consts::FRAC_PI_2).abs() < 1e-12);
+    }
+
+    #[test]
+    fn a_remembered_angle_is_the_atan2() {
+        let mut memo = AngleMemo::default();
+        let vs = [
+            DVec2::new(1.0, 0.0),
+            DVec2::new(1.0, 0.0),
+            DVec2::new(-1.0, 0.0),
+            DVec2::new(-1.0, -0.0),
+            DVec2::new(-1.0, -0.0),
+            DVec2::new(0.0, 0.0),
+            DVec2::new(-0.0, 0.0),
+            DVec2::new(0.3, -0.7),
+            DVec2::new(0.3, -0.7),
+            DVec2::new(f64::NAN, 1.0),
+            DVec2::new(0.3, -0.7),
+        ];
+        for v in vs {
+            assert_eq!(memo.angle(v).to_bits(), v.y.atan2(v.x).to_bits(), "{v}");
+        }
     }
 
     #[test]

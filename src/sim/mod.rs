@@ -114,6 +114,8 @@ pub struct Robot {
     /// Past true positions, one every `TRAIL_INTERVAL` s, at most `TRAIL_LENGTH` (oldest first).
     pub trail: std::collections::VecDeque<DVec2>,
     ref_velocity: DVec2,
+    /// The direction of `ref_velocity`.
+    motion_heading: control::AngleMemo,
     ref_heading: Option<f64>,
     ref_omega: f64,
     prev_target: Option<DVec2>,
@@ -365,6 +367,7 @@ impl World {
                 escaping: false,
                 trail: std::collections::VecDeque::from([pose.pos()]),
                 ref_velocity: DVec2::ZERO,
+                motion_heading: control::AngleMemo::default(),
                 ref_heading: None,
                 ref_omega: 0.0,
                 prev_target: None,
@@ -949,7 +952,7 @@ impl World {
             Role::Follower(_) => self.teams[team_idx].phi,
         };
         let motion_heading = if v_w > c.still_speed {
-            robot.ref_velocity.y.atan2(robot.ref_velocity.x)
+            robot.motion_heading.angle(robot.ref_velocity)
         } else {
             hold_heading
         };
