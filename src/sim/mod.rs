@@ -622,11 +622,10 @@ impl World {
             return;
         }
         let dt = self.scenario.dt;
+        let odometry = self.scenario.noise.localization == Localization::Odometry;
         self.seen.clear();
-        for i in 0..self.robots.len() {
-            let p = self.seen_pose(i);
-            self.seen.push(p);
-        }
+        self.seen
+            .extend(self.robots.iter().map(|r| if odometry { r.estimate } else { r.pose }));
         for ti in 0..self.teams.len() {
             self.update_team(ti, dt);
         }
@@ -808,10 +807,16 @@ impl World {
 
         // 3. Leader carrot (SPEC 10).
         let l = &s.leader;
+        // A follower's distance to its slot is also its `slot_error_seen` (its target is that slot).
+        let robots = &mut self.robots;
         let worst = team
             .followers
             .iter()
-            .map(|&i| seen[i].pos().distance(team.slots[self.robots[i].slot - 1]))
+            .map(|&i| {
+                let e = seen[i].pos().distance(team.slots[robots[i].slot - 1]);
+                robots[i].slot_error_seen = e;
+                e
+            })
             .fold(0.0, f64::max);
         team.speed_fraction = if worst <= l.lag_slow {
             1.0
@@ -856,10 +861,8 @@ impl World {
         let p = me.pos();
         let h = self.seen_heading(i);
         let (team_idx, role) = (self.robots[i].team, self.robots[i].role);
+        // (A follower's `slot_error_seen` was set with its target, in `update_team`.)
         let target = self.robots[i].target;
-        if role != Role::Leader {
-            self.robots[i].slot_error_seen = p.distance(target);
-        }
 
         // Potential field (SPEC 5). Attraction is planned in the seen frame; repulsion comes from the
         // true pose, as a range sensor on the robot would measure it (see `step`).
