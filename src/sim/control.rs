@@ -56,6 +56,27 @@ pub fn sin_cos(x: f64) -> (f64, f64) {
     x.sin_cos()
 }
 
+/// `atan2` of a vector, remembered with the vector's bits: a leader's reference velocity stays the same
+/// along a straight stretch of its path, and so does its heading. Exact: the same bits in, the same bits
+/// out (bits, not `==`: `atan2` tells -0.0 from 0.0).
+#[derive(Clone, Copy, Debug, Default)]
+pub struct AngleMemo {
+    of: Option<[u64; 2]>,
+    angle: f64,
+}
+
+impl AngleMemo {
+    /// `v.y.atan2(v.x)`.
+    pub fn angle(&mut self, v: DVec2) -> f64 {
+        let bits = [v.x.to_bits(), v.y.to_bits()];
+        if self.of != Some(bits) {
+            self.angle = v.y.atan2(v.x);
+            self.of = Some(bits);
+        }
+        self.angle
+    }
+}
+
 /// The kinematic estimates a1h (of 1/r) and a2h (of L/(2r)) and their projection interval.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct KinematicEstimates {
@@ -88,6 +109,7 @@ impl KinematicEstimates {
     }
 
     /// [`Self::adapt`] with `sin theta_E` already at hand (from [`kanayama_with`]).
+    #[inline]
     pub fn adapt_with(&mut self, err: [f64; 3], sin_te: f64, v_f: f64, omega_f: f64, c: &ControlParams, dt: f64) {
         let (gamma1, gamma2, k2) = (c.gamma1, c.gamma2, c.k2);
         let xe = err[0];
@@ -108,7 +130,9 @@ pub struct TorqueLayer {
     /// Estimate of P = [M11, M12, (r^2/L) m_c d_c].
     pub p_hat: [f64; 3],
     /// The nominal P the leakage pulls towards.
-    pub p_nominal: [f64; 3],
+    p_nominal: [f64; 3],
+    /// The projection interval of each estimate, `nominal -+ (P_BOUND |nominal| + 1e-9)`, computed once.
+    p_bounds: [(f64, f64); 3],
     pub c0: f64,
     pub c1: f64,
     /// Previous wheel speed command, for its derivative.
@@ -116,11 +140,21 @@ pub struct TorqueLayer {
 }
 
 impl TorqueLayer {
+    /// The nominal P the leakage pulls towards.
+    pub fn p_nominal(&self) -> [f64; 3] {
+        self.p_nominal
+    }
+
     pub fn new(nominal: &MassParams) -> Self {
         let p = nominal.p();
+        let p_bounds = p.map(|nominal| {
+            let bound = P_BOUND * nominal.abs() + 1e-9;
+            (nominal - bound, nominal + bound)
+        });
         Self {
             p_hat: p,
             p_nominal: p,
+            p_bounds,
             c0: 0.0,
             c1: 0.0,
             prev_command: None,
@@ -134,6 +168,7 @@ impl TorqueLayer {
     /// are handed to the plant to integrate implicitly (see `dynamics::step_wheels`): a wheel's inertia is
     /// of order 1e-3 kg m^2, so any explicit torque feedback at the planner's 100 Hz would be unstable,
     /// where a real robot closes this loop at a kHz. Also advances the adaptation laws (eq 33) by dt.
+    #[inline]
     pub fn torque_terms(
         &mut self,
         c: &ControlParams,
@@ -172,9 +207,8 @@ impl TorqueLayer {
         for (k, p_hat) in self.p_hat.iter_mut().enumerate() {
             let yte = y[0][k] * e[0] + y[1][k] * e[1];
             let nominal = self.p_nominal[k];
-            let bound = P_BOUND * nominal.abs() + 1e-9;
-            *p_hat = (*p_hat + dt * (-c.gamma_p * yte - c.leakage * (*p_hat - nominal)))
-                .clamp(nominal - bound, nominal + bound);
+            let (lo, hi) = self.p_bounds[k];
+            *p_hat = (*p_hat + dt * (-c.gamma_p * yte - c.leakage * (*p_hat - nominal))).clamp(lo, hi);
         }
         self.c0 = (self.c0 + dt * (c.gamma3 * e_norm - c.leakage * self.c0)).clamp(0.0, C0_MAX);
         self.c1 = (self.c1 + dt * (c.gamma4 * speed * e_norm - c.leakage * self.c1)).clamp(0.0, C1_MAX);
@@ -202,6 +236,27 @@ mod tests {
         );
         assert!((e[0] - 2.0).abs() < 1e-12 && (e[1] - 1.0).abs() < 1e-12);
         assert!((e[2] + std::f64::consts::FRAC_PI_2).abs() < 1e-12);
+    }
+
+    #[test]
+    fn a_remembered_angle_is_the_atan2() {
+        let mut memo = AngleMemo::default();
+        let vs = [
+            DVec2::new(1.0, 0.0),
+            DVec2::new(1.0, 0.0),
+            DVec2::new(-1.0, 0.0),
+            DVec2::new(-1.0, -0.0),
+            DVec2::new(-1.0, -0.0),
+            DVec2::new(0.0, 0.0),
+            DVec2::new(-0.0, 0.0),
+            DVec2::new(0.3, -0.7),
+            DVec2::new(0.3, -0.7),
+            DVec2::new(f64::NAN, 1.0),
+            DVec2::new(0.3, -0.7),
+        ];
+        for v in vs {
+            assert_eq!(memo.angle(v).to_bits(), v.y.atan2(v.x).to_bits(), "{v}");
+        }
     }
 
     #[test]

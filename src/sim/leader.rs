@@ -9,6 +9,20 @@ pub struct Path {
     pub points: Vec<DVec2>,
     /// Cumulative arc length at each point, m.
     cumulative: Vec<f64>,
+    /// Per segment `i`: its start `points[i]`, `points[i + 1] - points[i]`, its squared length, its unit
+    /// direction and the arc lengths at its ends (what [`Self::project`] and [`Self::tangent_at`] compute
+    /// from the points and `cumulative`, computed once).
+    segments: Vec<Segment>,
+}
+
+#[derive(Clone, Copy, Debug)]
+struct Segment {
+    a: DVec2,
+    ab: DVec2,
+    length_squared: f64,
+    tangent: Option<DVec2>,
+    c0: f64,
+    c1: f64,
 }
 
 impl Path {
@@ -28,9 +42,25 @@ impl Path {
             s += w[0].distance(w[1]);
             cumulative.push(s);
         }
+        let segments = pts
+            .windows(2)
+            .zip(cumulative.windows(2))
+            .map(|(w, c)| {
+                let ab = w[1] - w[0];
+                Segment {
+                    a: w[0],
+                    ab,
+                    length_squared: ab.length_squared(),
+                    tangent: ab.try_normalize(),
+                    c0: c[0],
+                    c1: c[1],
+                }
+            })
+            .collect();
         Self {
             points: pts,
             cumulative,
+            segments,
         }
     }
 
@@ -49,14 +79,23 @@ impl Path {
 
     /// The point at arc length `s` (clamped to the path).
     pub fn point_at(&self, s: f64) -> DVec2 {
+        self.point_and_tangent_at(s).0
+    }
+
+    /// [`Self::point_at`] and [`Self::tangent_at`] together, from one search for the segment.
+    #[inline]
+    pub fn point_and_tangent_at(&self, s: f64) -> (DVec2, Option<DVec2>) {
         if self.points.len() == 1 {
-            return self.points[0];
+            return (self.points[0], None);
         }
         let s = s.clamp(0.0, self.length());
         let i = self.segment_at(s);
         let (a, b) = (self.points[i], self.points[i + 1]);
         let len = self.cumulative[i + 1] - self.cumulative[i];
-        a + (b - a) * ((s - self.cumulative[i]) / len).clamp(0.0, 1.0)
+        (
+            a + (b - a) * ((s - self.cumulative[i]) / len).clamp(0.0, 1.0),
+            self.segments[i].tangent,
+        )
     }
 
     /// Unit tangent at arc length `s` (the last segment's direction at the end).
@@ -65,23 +104,24 @@ impl Path {
             return None;
         }
         let i = self.segment_at(s.clamp(0.0, self.length()));
-        (self.points[i + 1] - self.points[i]).try_normalize()
+        self.segments[i].tangent
     }
 
     /// Arc length of the point of the path nearest to `p`, searched from `s_hint - window` to
     /// `s_hint + window` so a path that crosses itself is followed in order. Of equally near points the
     /// farthest along wins: where the path doubles back on itself (out and back along one line) the
     /// two legs are equally near, and taking the earlier one would hold the carrot at the turn forever.
+    #[inline]
     pub fn project(&self, p: DVec2, s_hint: f64, window: f64) -> f64 {
         let mut best = (f64::INFINITY, s_hint);
-        for i in 0..self.points.len().saturating_sub(1) {
-            let (c0, c1) = (self.cumulative[i], self.cumulative[i + 1]);
-            if c1 < s_hint - window || c0 > s_hint + window {
+        let (from, to) = (s_hint - window, s_hint + window);
+        for seg in &self.segments {
+            let (c0, c1) = (seg.c0, seg.c1);
+            if c1 < from || c0 > to {
                 continue;
             }
-            let (a, b) = (self.points[i], self.points[i + 1]);
-            let ab = b - a;
-            let t = ((p - a).dot(ab) / ab.length_squared()).clamp(0.0, 1.0);
+            let (a, ab) = (seg.a, seg.ab);
+            let t = ((p - a).dot(ab) / seg.length_squared).clamp(0.0, 1.0);
             let d = p.distance(a + ab * t);
             let at = c0 + t * (c1 - c0);
             if d < best.0 - 1e-9 || (d <= best.0 + 1e-9 && at > best.1) {
@@ -105,6 +145,9 @@ mod tests {
         assert!((p.point_at(3.0) - DVec2::new(1.0, 2.0)).length() < 1e-12);
         assert!((p.point_at(99.0) - DVec2::new(3.0, 2.0)).length() < 1e-12);
         assert!((p.tangent_at(4.0).unwrap() - DVec2::X).length() < 1e-12);
+        for s in [-1.0, 0.0, 1.0, 2.0, 3.5, 5.0, 9.0] {
+            assert_eq!(p.point_and_tangent_at(s), (p.point_at(s), p.tangent_at(s)));
+        }
         assert!((p.project(DVec2::new(2.0, 2.5), 3.0, 10.0) - 4.0).abs() < 1e-12);
     }
 

@@ -77,8 +77,10 @@ pub struct Robot {
     pub estimate: Pose,
     /// Unit headings `(cos theta, sin theta)` of `pose` and `estimate`, updated with them (`move_robot`),
     /// so that the controllers, the team's frame and `measure` share one sine and cosine per pose.
-    heading: DVec2,
-    estimate_heading: DVec2,
+    /// `None` where no one reads it every step (see [`Robot::true_heading`]); then it is computed, with the
+    /// same bits, only when it is read.
+    heading: Option<DVec2>,
+    estimate_heading: Option<DVec2>,
     /// Wheel angular speeds [right, left], rad/s.
     pub wheels: [f64; 2],
     /// True body speeds of the last step.
@@ -113,6 +115,8 @@ pub struct Robot {
     /// Past true positions, one every `TRAIL_INTERVAL` s, at most `TRAIL_LENGTH` (oldest first).
     pub trail: std::collections::VecDeque<DVec2>,
     ref_velocity: DVec2,
+    /// The direction of `ref_velocity`.
+    motion_heading: control::AngleMemo,
     ref_heading: Option<f64>,
     ref_omega: f64,
     prev_target: Option<DVec2>,
@@ -122,6 +126,18 @@ pub struct Robot {
     /// Nearest-obstacle distance bounds for the potential field and for `measure` (both at the true pose).
     probe_field: DistanceProbe,
     probe_true: DistanceProbe,
+}
+
+impl Robot {
+    /// The unit heading of the true pose: cached where `move_robot` computed it, else computed now.
+    fn true_heading(&self) -> DVec2 {
+        self.heading.unwrap_or_else(|| self.pose.heading())
+    }
+
+    /// The unit heading of the dead-reckoned pose, likewise.
+    fn estimate_heading(&self) -> DVec2 {
+        self.estimate_heading.unwrap_or_else(|| self.estimate.heading())
+    }
 }
 
 /// What a team is doing about the gaps ahead.
@@ -164,6 +180,10 @@ pub struct Team {
     /// 0 = polygon, 1 = column; blended at a limited rate.
     pub column_blend: f64,
     pub constrictions: Vec<Constriction>,
+    /// Which point was last found short of each constriction, and by how far.
+    forgetting: sizing::Forgetting,
+    /// The constrictions' smallest `a` and width, forgotten whenever they change.
+    limits: sizing::Limits,
     /// `station_views[stations]` are this step's measuring stations along the path ahead.
     stations: std::ops::Range<usize>,
     /// Station `k` (arc length `k * station_spacing`) as measured against the map, filled on first use.
@@ -258,6 +278,8 @@ pub struct World {
     nominal_geometry: Geometry,
     plant_geometry: Geometry,
     plant_mass: MassParams,
+    /// `plant_mass.matrices()`.
+    plant_matrices: dynamics::PlantMatrices,
     rng: StdRng,
     noise: Option<Normal<f64>>,
     grid: Grid,
@@ -265,13 +287,20 @@ pub struct World {
     contacts_scratch: Vec<(u32, u32)>,
     contacts_ro_scratch: Vec<(u32, u32)>,
     followers_scratch: Vec<(DVec2, f64)>,
+    /// The leader's, the followers' and the full-size slots' positions (constriction bookkeeping).
+    points_scratch: Vec<DVec2>,
     /// Objects within d0 of the robot being controlled: (clearance, unit direction towards it).
     near_scratch: Vec<(f64, DVec2)>,
-    /// The full-size formation's slots (constriction bookkeeping).
-    slots_scratch: Vec<DVec2>,
     seen: Vec<Pose>,
     positions: Vec<DVec2>,
     settle_since: Option<f64>,
+    /// Steps between two trail points: [`trail_every`] of the scenario's `dt`.
+    trail_every: u64,
+}
+
+/// Steps between two trail points at time step `dt`.
+fn trail_every(dt: f64) -> u64 {
+    (TRAIL_INTERVAL / dt).round().max(1.0) as u64
 }
 
 impl World {
@@ -317,8 +346,8 @@ impl World {
                 role,
                 pose,
                 estimate: pose,
-                heading: pose.heading(),
-                estimate_heading: pose.heading(),
+                heading: Some(pose.heading()),
+                estimate_heading: Some(pose.heading()),
                 wheels: [0.0; 2],
                 v: 0.0,
                 omega: 0.0,
@@ -339,6 +368,7 @@ impl World {
                 escaping: false,
                 trail: std::collections::VecDeque::from([pose.pos()]),
                 ref_velocity: DVec2::ZERO,
+                motion_heading: control::AngleMemo::default(),
                 ref_heading: None,
                 ref_omega: 0.0,
                 prev_target: None,
@@ -385,6 +415,8 @@ impl World {
                 assignment: switching::Assignment::identity(n, phi),
                 column_blend: 0.0,
                 constrictions: Vec::new(),
+                forgetting: sizing::Forgetting::default(),
+                limits: sizing::Limits::default(),
                 stations: 0..0,
                 station_views: Vec::new(),
                 sense_probe: obstacles::WithinProbes::default(),
@@ -400,6 +432,7 @@ impl World {
         });
         let obstacles = ObstacleSet::new(&scenario.obstacles);
         let n = robots.len();
+        let scenario_dt = scenario.dt;
         let mut w = Self {
             rng: StdRng::seed_from_u64(scenario.seed),
             scenario,
@@ -426,17 +459,19 @@ impl World {
             nominal_geometry,
             plant_geometry,
             plant_mass,
+            plant_matrices: plant_mass.matrices(),
             noise,
             grid: Grid::new(1.0),
             measure_grid: Grid::new(1.0),
             contacts_scratch: Vec::new(),
             contacts_ro_scratch: Vec::new(),
             followers_scratch: Vec::new(),
+            points_scratch: Vec::new(),
             near_scratch: Vec::new(),
-            slots_scratch: Vec::new(),
             seen: Vec::with_capacity(n),
             positions: Vec::with_capacity(n),
             settle_since: None,
+            trail_every: trail_every(scenario_dt),
         };
         w.stats.a_min_reached = w.teams.iter().map(|t| t.a).fold(f64::INFINITY, f64::min);
         w.measure();
@@ -464,6 +499,7 @@ impl World {
         }
         self.noise = (s.noise.wheel_sigma > 0.0)
             .then(|| Normal::new(s.noise.wheel_mean, s.noise.wheel_sigma).expect("sigma validated"));
+        self.trail_every = trail_every(s.dt);
         self.scenario = s;
         Ok(())
     }
@@ -569,8 +605,8 @@ impl World {
     /// The unit heading of [`Self::seen_pose`]`(i)`.
     fn seen_heading(&self, i: usize) -> DVec2 {
         match self.scenario.noise.localization {
-            Localization::Odometry => self.robots[i].estimate_heading,
-            Localization::GroundTruth => self.robots[i].heading,
+            Localization::Odometry => self.robots[i].estimate_heading(),
+            Localization::GroundTruth => self.robots[i].true_heading(),
         }
     }
 
@@ -587,11 +623,10 @@ impl World {
             return;
         }
         let dt = self.scenario.dt;
+        let odometry = self.scenario.noise.localization == Localization::Odometry;
         self.seen.clear();
-        for i in 0..self.robots.len() {
-            let p = self.seen_pose(i);
-            self.seen.push(p);
-        }
+        self.seen
+            .extend(self.robots.iter().map(|r| if odometry { r.estimate } else { r.pose }));
         for ti in 0..self.teams.len() {
             self.update_team(ti, dt);
         }
@@ -603,8 +638,15 @@ impl World {
         let d0 = self.scenario.potential.d0;
         self.grid.set_cell_size((2.0 * rp.radius + d0).max(0.05));
         self.grid.rebuild(&self.positions);
+        // The reference filter's gain, the same for every robot and both filters.
+        let c = &self.scenario.control;
+        let k_ref = if c.reference_filter > 0.0 {
+            dt / (c.reference_filter + dt)
+        } else {
+            1.0
+        };
         for i in 0..self.robots.len() {
-            self.control_robot(i, dt);
+            self.control_robot(i, dt, k_ref);
         }
         let tau_d = match self.scenario.control.level {
             ControlLevel::Dynamic => self.disturbance(self.time),
@@ -615,8 +657,7 @@ impl World {
         }
         self.time = (self.steps + 1) as f64 * dt;
         self.steps += 1;
-        let every = (TRAIL_INTERVAL / dt).round().max(1.0) as u64;
-        if self.steps.is_multiple_of(every) {
+        if self.steps.is_multiple_of(self.trail_every) {
             for r in &mut self.robots {
                 if r.trail.len() == TRAIL_LENGTH {
                     r.trail.pop_front();
@@ -656,9 +697,10 @@ impl World {
             detection_radius: s.sensing.detection_radius,
             station_spacing: spacing,
         };
-        let first = (team.s_projection / spacing).floor() as usize;
-        let last =
-            ((team.s_projection + s.sensing.safe_range).min(team.path.length() + 1e-9) / spacing).floor() as usize;
+        // `x.floor() as usize` is `x as usize` for every `x` (the cast truncates, and saturates below zero
+        // where the two differ) without the libm call.
+        let first = (team.s_projection / spacing) as usize;
+        let last = ((team.s_projection + s.sensing.safe_range).min(team.path.length() + 1e-9) / spacing) as usize;
         let last = last.max(first);
         while team.station_views.len() <= last {
             let at = team.station_views.len() as f64 * spacing;
@@ -674,6 +716,10 @@ impl World {
         {
             let views = &team.station_views[team.stations.clone()];
             let changed = sizing::constrict(&input, views, &team.sensed, &mut team.constrictions);
+            if changed {
+                team.limits.forget();
+                team.forgetting.forget();
+            }
             team.sense_memo
                 .record(changed, &team.stations, &team.sensed, team.constrictions.len());
         }
@@ -682,17 +728,18 @@ impl World {
         // Forget a constriction once the leader, every follower and every slot of the full-size formation
         // are past it: growing the formation moves the slots back, and they must not grow into the gap.
         if !team.constrictions.is_empty() {
-            let full = &mut self.slots_scratch;
-            full.clear();
-            full.extend(team.slot_offsets.iter().map(|&u| frame.slot(f.a, u)));
-            team.constrictions.retain(|c| {
-                !(sizing::passed(c, seen[team.leader].pos(), clear)
-                    && team.followers.iter().all(|&i| sizing::passed(c, seen[i].pos(), clear))
-                    && full.iter().all(|&q| sizing::passed(c, q, clear)))
-            });
+            // Checked in order: the leader, the followers, the full-size slots.
+            let points = &mut self.points_scratch;
+            points.clear();
+            points.push(seen[lead].pos());
+            points.extend(team.followers.iter().map(|&i| seen[i].pos()));
+            points.extend(team.slot_offsets.iter().map(|&u| frame.slot(f.a, u)));
+            let gone = team.forgetting.forget_passed(&mut team.constrictions, points, clear);
+            if gone {
+                team.limits.forget();
+            }
         }
-        let need = team.constrictions.iter().map(|c| c.a_req).fold(f.a, f64::min);
-        let narrowest = team.constrictions.iter().map(|c| c.width).fold(f64::INFINITY, f64::min);
+        let (need, narrowest) = team.limits.get(f.a, &team.constrictions);
         let robot_width = 2.0 * (rp.radius + f.margin);
         if !team.mode.is_blocked() {
             if narrowest < robot_width || (need < team.a_floor && !f.column_fallback) {
@@ -734,7 +781,10 @@ impl World {
         }
         let followers = &mut self.followers_scratch;
         followers.clear();
-        followers.extend(team.followers.iter().map(|&i| (seen[i].pos(), seen[i].theta)));
+        // Only the optimal assignment reads the followers' poses.
+        if f.switching == Switching::Optimal {
+            followers.extend(team.followers.iter().map(|&i| (seen[i].pos(), seen[i].theta)));
+        }
         if team.column_blend == 0.0
             && team
                 .assignment
@@ -758,10 +808,16 @@ impl World {
 
         // 3. Leader carrot (SPEC 10).
         let l = &s.leader;
+        // A follower's distance to its slot is also its `slot_error_seen` (its target is that slot).
+        let robots = &mut self.robots;
         let worst = team
             .followers
             .iter()
-            .map(|&i| seen[i].pos().distance(team.slots[self.robots[i].slot - 1]))
+            .map(|&i| {
+                let e = seen[i].pos().distance(team.slots[robots[i].slot - 1]);
+                robots[i].slot_error_seen = e;
+                e
+            })
             .fold(0.0, f64::max);
         team.speed_fraction = if worst <= l.lag_slow {
             1.0
@@ -778,7 +834,7 @@ impl World {
                 .min(team.path.length());
             team.s_carrot = team.s_carrot.max(team.s_projection.min(team.path.length()));
         }
-        let carrot = team.path.point_at(team.s_carrot);
+        let (carrot, tangent) = team.path.point_and_tangent_at(team.s_carrot);
         let at_end = team.s_carrot >= team.path.length() - 1e-9;
         if team.arrived_at.is_none() && at_end && lp.pos().distance(team.path.end()) <= l.goal_tolerance {
             team.arrived_at = Some(self.time);
@@ -786,7 +842,6 @@ impl World {
         let leader = &mut self.robots[lead];
         leader.target = carrot;
         let moving = !at_end && !team.mode.is_blocked();
-        let tangent = team.path.tangent_at(team.s_carrot);
         leader.ref_velocity = match (moving, tangent) {
             (true, Some(tan)) => tan * l.speed * team.speed_fraction,
             _ => DVec2::ZERO,
@@ -797,7 +852,8 @@ impl World {
         }
     }
 
-    fn control_robot(&mut self, i: usize, dt: f64) {
+    /// Steers robot `i`; `k_ref` is the reference filter's gain `dt / (reference_filter + dt)` (1 without).
+    fn control_robot(&mut self, i: usize, dt: f64, k_ref: f64) {
         let s = &self.scenario;
         let pf = &s.potential;
         let c = &s.control;
@@ -806,10 +862,8 @@ impl World {
         let p = me.pos();
         let h = self.seen_heading(i);
         let (team_idx, role) = (self.robots[i].team, self.robots[i].role);
+        // (A follower's `slot_error_seen` was set with its target, in `update_team`.)
         let target = self.robots[i].target;
-        if role != Role::Leader {
-            self.robots[i].slot_error_seen = p.distance(target);
-        }
 
         // Potential field (SPEC 5). Attraction is planned in the seen frame; repulsion comes from the
         // true pose, as a range sensor on the robot would measure it (see `step`).
@@ -820,7 +874,10 @@ impl World {
         let robots = &self.robots;
         let truth = robots[i].pose;
         let q = truth.pos();
-        let h_true = robots[i].heading;
+        // Read only where an object is near (the governor, a direction's fallback): a follower out in
+        // the open needs no sine and cosine of its true heading.
+        let cached = robots[i].heading;
+        let h_true = || cached.unwrap_or_else(|| truth.heading());
         let near = &mut self.near_scratch;
         near.clear();
         self.grid.for_each_near(q, reach, |j| {
@@ -830,7 +887,7 @@ impl World {
             let rho = q.distance(positions[j]) - 2.0 * rp.radius;
             if rho < pf.d0 {
                 // The governor counts every robot: a leader must not run its own follower over.
-                near.push((rho, (positions[j] - q).try_normalize().unwrap_or(h_true)));
+                near.push((rho, (positions[j] - q).try_normalize().unwrap_or_else(h_true)));
                 // A leader leaves room-keeping to its own followers; it still avoids other teams.
                 if !(role == Role::Leader && robots[j].team == team_idx) {
                     f_rep +=
@@ -847,10 +904,14 @@ impl World {
                     away = -away;
                 }
                 f_rep += potential::repulsive(rho, away, pf.k_r, pf.d0, pf.rho_min);
-                let toward = (cl.point - q).try_normalize().unwrap_or(h_true);
+                let toward = (cl.point - q).try_normalize().unwrap_or_else(h_true);
                 near.push((rho, if cl.signed_distance < 0.0 { -toward } else { toward }));
             });
-        let (fwd, back) = governor(&self.scenario, h_true, near);
+        let (fwd, back) = if near.is_empty() {
+            (1.0, 1.0)
+        } else {
+            governor(&self.scenario, h_true(), near)
+        };
         // Local minima: far from the target yet not moving for `stuck_time` -> slide sideways along the
         // repulsion's tangent (a fixed side per episode, alternating between episodes) for `stuck_time`.
         let robot = &mut self.robots[i];
@@ -886,12 +947,7 @@ impl World {
                 Some(prev) => (target - prev) / dt,
                 None => robot.ref_velocity,
             };
-            let k = if c.reference_filter > 0.0 {
-                dt / (c.reference_filter + dt)
-            } else {
-                1.0
-            };
-            robot.ref_velocity += (vt - robot.ref_velocity) * k;
+            robot.ref_velocity += (vt - robot.ref_velocity) * k_ref;
         }
         robot.prev_target = Some(target);
         let v_w = robot.ref_velocity.length().min(rp.max_v);
@@ -900,19 +956,14 @@ impl World {
             Role::Follower(_) => self.teams[team_idx].phi,
         };
         let motion_heading = if v_w > c.still_speed {
-            robot.ref_velocity.y.atan2(robot.ref_velocity.x)
+            robot.motion_heading.angle(robot.ref_velocity)
         } else {
             hold_heading
         };
         let omega_w = match robot.ref_heading {
             Some(prev) if v_w > c.still_speed => {
                 let raw = (wrap(motion_heading - prev) / dt).clamp(-rp.max_omega, rp.max_omega);
-                let k = if c.reference_filter > 0.0 {
-                    dt / (c.reference_filter + dt)
-                } else {
-                    1.0
-                };
-                robot.ref_omega + (raw - robot.ref_omega) * k
+                robot.ref_omega + (raw - robot.ref_omega) * k_ref
             }
             _ => 0.0,
         };
@@ -920,14 +971,15 @@ impl World {
         robot.ref_heading = Some(motion_heading);
         let to_wp = waypoint - p;
         let d = to_wp.length();
-        let bearing = to_wp.y.atan2(to_wp.x);
+        // The bearing's atan2 only where it is used (a close waypoint of a moving reference needs none).
+        let bearing = || to_wp.y.atan2(to_wp.x);
         let theta_w = if v_w <= c.still_speed {
-            if d > 0.05 { bearing } else { hold_heading }
+            if d > 0.05 { bearing() } else { hold_heading }
         } else if d >= c.far_distance {
-            bearing
+            bearing()
         } else if d > c.far_distance * 0.5 {
             let u = (d - c.far_distance * 0.5) / (c.far_distance * 0.5);
-            wrap(motion_heading + u * wrap(bearing - motion_heading))
+            wrap(motion_heading + u * wrap(bearing() - motion_heading))
         } else {
             motion_heading
         };
@@ -989,8 +1041,15 @@ impl World {
                     robot
                         .torque_layer
                         .torque_terms(c, robot.wheel_command, robot.wheels, thetadot_est, dt);
-                let new =
-                    dynamics::step_wheels(&self.plant_mass, robot.wheels, thetadot_true, damping, rest, tau_d, dt);
+                let new = dynamics::step_wheels_with(
+                    &self.plant_matrices,
+                    robot.wheels,
+                    thetadot_true,
+                    damping,
+                    rest,
+                    tau_d,
+                    dt,
+                );
                 robot.torque = [rest[0] - damping[0] * new[0], rest[1] - damping[1] * new[1]];
                 robot.wheels = new;
             }
@@ -1009,8 +1068,11 @@ impl World {
         let before = robot.pose.pos();
         robot.pose = robot.pose.integrate(v, om, dt);
         robot.estimate = robot.estimate.integrate(ve, ome, dt);
-        robot.heading = robot.pose.heading();
-        robot.estimate_heading = robot.estimate.heading();
+        // Every step, the leader's true heading places its team's frame (`measure`), and the controllers
+        // read the headings `noise.localization` names; the others only now and then.
+        let seen_truth = s.noise.localization == Localization::GroundTruth;
+        robot.heading = (seen_truth || robot.role == Role::Leader).then(|| robot.pose.heading());
+        robot.estimate_heading = (!seen_truth).then(|| robot.estimate.heading());
         robot.v = v;
         robot.omega = om;
         robot.path_length += robot.pose.pos().distance(before);
@@ -1022,24 +1084,41 @@ impl World {
         let radius = rp.radius;
         self.positions.clear();
         self.positions.extend(self.robots.iter().map(|r| r.pose.pos()));
-        let reach = 2.0 * radius + 1.0;
-        let grid = &mut self.measure_grid;
-        grid.set_cell_size(reach);
-        grid.rebuild(&self.positions);
         let mut contacts = std::mem::take(&mut self.contacts_scratch);
         contacts.clear();
         let mut min_sep = f64::INFINITY;
-        for (i, p) in self.positions.iter().enumerate() {
-            grid.for_each_near(*p, reach, |j| {
-                if j <= i {
-                    return;
+        let positions = &self.positions;
+        let diameter = 2.0 * radius;
+        if positions.len() < spatial::SCAN_ALL_BELOW {
+            // The grid would visit every point: the same pairs, in the same order, without it.
+            for (i, p) in positions.iter().enumerate() {
+                for (j, q) in positions.iter().enumerate().skip(i + 1) {
+                    let sep = p.distance(*q) - diameter;
+                    min_sep = min_sep.min(sep);
+                    if sep < 0.0 {
+                        contacts.push((i as u32, j as u32));
+                    }
                 }
-                let sep = p.distance(self.positions[j]) - 2.0 * radius;
+            }
+        } else {
+            let mut pair = |i: usize, j: usize| {
+                let sep = positions[i].distance(positions[j]) - diameter;
                 min_sep = min_sep.min(sep);
                 if sep < 0.0 {
                     contacts.push((i as u32, j as u32));
                 }
-            });
+            };
+            let reach = 2.0 * radius + 1.0;
+            let grid = &mut self.measure_grid;
+            grid.set_cell_size(reach);
+            grid.rebuild(positions);
+            for (i, p) in positions.iter().enumerate() {
+                grid.for_each_near(*p, reach, |j| {
+                    if j > i {
+                        pair(i, j);
+                    }
+                });
+            }
         }
         contacts.sort_unstable();
         let st = &mut self.stats;
@@ -1083,7 +1162,7 @@ impl World {
         let mut worst: f64 = 0.0;
         for team in &self.teams {
             let lp = self.robots[team.leader].pose;
-            let frame = formation::Frame::along(lp.pos(), self.robots[team.leader].heading);
+            let frame = formation::Frame::along(lp.pos(), self.robots[team.leader].true_heading());
             st.a_min_reached = st.a_min_reached.min(team.a);
             for &ri in &team.followers {
                 let k = self.robots[ri].slot;
@@ -1164,4 +1243,25 @@ fn governor(s: &Scenario, h: DVec2, near: &[(f64, DVec2)]) -> (f64, f64) {
         }
     }
     (fwd, back)
+}
+
+#[cfg(test)]
+mod tests {
+    #[test]
+    fn a_cast_to_usize_floors() {
+        // The station indices rely on it: `x as usize` truncates, which is the floor at and above zero,
+        // and saturates to 0 below it, where the floor's cast saturates too.
+        let mut xs = vec![0.0, -0.0, 0.5, 0.999_999_999, 1.0, 7.3, -0.3, -1.0, -5.5, 1e300, -1e300];
+        xs.extend([
+            f64::NAN,
+            f64::INFINITY,
+            f64::NEG_INFINITY,
+            f64::MIN_POSITIVE,
+            -f64::MIN_POSITIVE,
+        ]);
+        xs.extend((0..1000).map(|k| (k as f64 - 500.0) * 0.0137));
+        for x in xs {
+            assert_eq!(x.floor() as usize, x as usize, "{x}");
+        }
+    }
 }
