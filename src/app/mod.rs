@@ -1,5 +1,5 @@
 //! The interactive sandbox window: a winit 0.30 [`ApplicationHandler`] event loop, a wgpu surface,
-//! egui (egui-winit for input, egui-wgpu for painting) and the shared scene [`Renderer`].
+//! egui (egui-winit for input, the project's [`EguiPainter`] for painting) and the shared scene [`Renderer`].
 //!
 //! How a frame goes: the elapsed real time times the playback speed is owed to the World, which takes
 //! a whole number of `step()`s of its fixed `dt` (the remainder carries over, so the simulation is
