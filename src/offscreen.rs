@@ -137,6 +137,14 @@ impl Slot {
         }
     }
 
+    /// The slot in `kept` if it is `size`, else a new one of `size` in its place.
+    fn sized<'a>(kept: &'a mut Option<Slot>, device: &wgpu::Device, size: (u32, u32)) -> &'a mut Slot {
+        if kept.as_ref().is_none_or(|slot| slot.size != size) {
+            *kept = Some(Slot::new(device, size));
+        }
+        kept.as_mut().expect("a slot of `size` is kept")
+    }
+
     /// Renders `scene`, queues the copy into the readback buffer and asks for it to be mapped.
     fn start(&mut self, ctx: &GpuContext, renderer: &mut Renderer, scene: &Scene, camera: &Camera, index: usize) {
         self.start_with(ctx, index, |encoder, view| {
@@ -269,10 +277,7 @@ impl Offscreen {
     /// Renders `scene` through `camera` into an image of `camera.size_px`.
     pub fn render(&mut self, scene: &Scene, camera: &Camera) -> Result<RgbaImage, OffscreenError> {
         check_size(&self.ctx, camera.size_px)?;
-        let slot = match &mut self.slot {
-            Some(slot) if slot.size == camera.size_px => slot,
-            _ => self.slot.insert(Slot::new(&self.ctx.device, camera.size_px)),
-        };
+        let slot = Slot::sized(&mut self.slot, &self.ctx.device, camera.size_px);
         slot.start(&self.ctx, &mut self.renderer, scene, camera, 0);
         Self::read_slot(&self.ctx, slot)
     }
@@ -286,10 +291,7 @@ impl Offscreen {
         draw: impl FnOnce(&mut wgpu::CommandEncoder, &wgpu::TextureView),
     ) -> Result<RgbaImage, OffscreenError> {
         check_size(&self.ctx, size_px)?;
-        let slot = match &mut self.slot {
-            Some(slot) if slot.size == size_px => slot,
-            _ => self.slot.insert(Slot::new(&self.ctx.device, size_px)),
-        };
+        let slot = Slot::sized(&mut self.slot, &self.ctx.device, size_px);
         slot.start_with(&self.ctx, 0, draw);
         Self::read_slot(&self.ctx, slot)
     }
@@ -349,10 +351,7 @@ impl Offscreen {
             size_in_pixels: [size_px.0, size_px.1],
             pixels_per_point: output.pixels_per_point,
         };
-        let slot = match &mut self.slot {
-            Some(slot) if slot.size == size_px => slot,
-            _ => self.slot.insert(Slot::new(device, size_px)),
-        };
+        let slot = Slot::sized(&mut self.slot, device, size_px);
         let fill = egui::Visuals::light().panel_fill.to_normalized_gamma_f32();
         let clear = wgpu::Color {
             r: f64::from(fill[0]),

@@ -527,7 +527,11 @@ fn blit_copies_a_texture_one_to_one_at_its_origin_clipped_to_the_target() {
             a: 1.0,
         };
         let mut pass = vrcsim::render::begin_clear_pass(&mut encoder, &view, colour, "blit test");
-        blit.draw(&ctx, &mut pass, &source, origin, (tw, th));
+        let bound = blit.source(
+            &ctx.device,
+            &source.create_view(&wgpu::TextureViewDescriptor::default()),
+        );
+        blit.draw(&ctx.queue, &mut pass, &bound, origin, (tw, th));
     }
     let (data, row) = read_back(&ctx, encoder, &target);
     let mut wrong = Vec::new();

@@ -30,7 +30,7 @@ pub mod state;
 
 pub use state::AppState;
 
-use crate::render::blit::Blit;
+use crate::render::blit::{Blit, BlitSource};
 use crate::render::egui_paint::{EguiPainter, Screen};
 use crate::render::{GpuContext, GpuError, Renderer};
 use crate::sim::ScenarioError;
@@ -187,34 +187,33 @@ struct Gfx {
     reconfigure_after_present: bool,
 }
 
-/// The offscreen texture the scene is drawn into, blitted into the map's rectangle.
+/// The offscreen texture the scene is drawn into (`view`), bound for the blit into the map's rectangle.
 struct MapTarget {
-    texture: wgpu::Texture,
     view: wgpu::TextureView,
+    source: BlitSource,
 }
 
-fn map_texture(
-    device: &wgpu::Device,
-    size: (u32, u32),
-    format: wgpu::TextureFormat,
-) -> (wgpu::Texture, wgpu::TextureView) {
-    let texture = device.create_texture(&wgpu::TextureDescriptor {
-        label: Some("vrcsim map"),
-        size: wgpu::Extent3d {
-            width: size.0.max(1),
-            height: size.1.max(1),
-            depth_or_array_layers: 1,
-        },
-        mip_level_count: 1,
-        sample_count: 1,
-        dimension: wgpu::TextureDimension::D2,
-        // The surface's: the blit passes texels through unchanged, so both must agree on sRGB.
-        format,
-        usage: wgpu::TextureUsages::RENDER_ATTACHMENT | wgpu::TextureUsages::TEXTURE_BINDING,
-        view_formats: &[],
-    });
-    let view = texture.create_view(&wgpu::TextureViewDescriptor::default());
-    (texture, view)
+impl MapTarget {
+    fn new(device: &wgpu::Device, blit: &Blit, size: (u32, u32), format: wgpu::TextureFormat) -> Self {
+        let texture = device.create_texture(&wgpu::TextureDescriptor {
+            label: Some("vrcsim map"),
+            size: wgpu::Extent3d {
+                width: size.0.max(1),
+                height: size.1.max(1),
+                depth_or_array_layers: 1,
+            },
+            mip_level_count: 1,
+            sample_count: 1,
+            dimension: wgpu::TextureDimension::D2,
+            // The surface's: the blit passes texels through unchanged, so both must agree on sRGB.
+            format,
+            usage: wgpu::TextureUsages::RENDER_ATTACHMENT | wgpu::TextureUsages::TEXTURE_BINDING,
+            view_formats: &[],
+        });
+        let view = texture.create_view(&wgpu::TextureViewDescriptor::default());
+        let source = blit.source(device, &view);
+        Self { view, source }
+    }
 }
 
 impl Gfx {
@@ -290,7 +289,7 @@ impl Gfx {
         let scene_renderer = Renderer::new(&ctx.device, format);
         let egui_painter = EguiPainter::new(&ctx.device, format);
         let blit = Blit::new(&ctx.device, format);
-        let (texture, view) = map_texture(&ctx.device, (1, 1), format);
+        let map = MapTarget::new(&ctx.device, &blit, (1, 1), format);
         let max_side = ctx.device.limits().max_texture_dimension_2d as usize;
         let egui_state = egui_winit::State::new(
             egui_ctx.clone(),
@@ -309,7 +308,7 @@ impl Gfx {
             scene_renderer,
             egui_painter,
             egui_state,
-            map: MapTarget { texture, view },
+            map,
             blit,
             reconfigure_after_present: false,
         })
@@ -326,15 +325,13 @@ impl Gfx {
 
     /// Makes the map texture `size` (physical pixels).
     fn ensure_map(&mut self, size: (u32, u32)) {
-        let cur = self.map.texture.size();
+        let cur = self.map.view.texture().size();
         if (cur.width, cur.height) == size {
             return;
         }
         let limit = self.ctx.device.limits().max_texture_dimension_2d;
         let size = (size.0.clamp(1, limit), size.1.clamp(1, limit));
-        let (texture, view) = map_texture(&self.ctx.device, size, self.scene_renderer.format());
-        self.map.texture = texture;
-        self.map.view = view;
+        self.map = MapTarget::new(&self.ctx.device, &self.blit, size, self.scene_renderer.format());
     }
 }
 
@@ -618,8 +615,13 @@ fn paint_window(gfx: &Gfx, encoder: &mut wgpu::CommandEncoder, target: &wgpu::Te
     let view = target.create_view(&wgpu::TextureViewDescriptor::default());
     let mut pass = crate::render::begin_clear_pass(encoder, &view, paint.panel, "vrcsim window");
     let target_size = (target.width(), target.height());
-    gfx.blit
-        .draw(&gfx.ctx, &mut pass, &gfx.map.texture, paint.map_origin, target_size);
+    gfx.blit.draw(
+        &gfx.ctx.queue,
+        &mut pass,
+        &gfx.map.source,
+        paint.map_origin,
+        target_size,
+    );
     gfx.egui_painter.paint(&mut pass, paint.jobs, paint.screen);
 }
 

@@ -85,26 +85,10 @@ impl Blit {
         }
     }
 
-    /// Draws `source` into `pass` with its top-left at `origin` (target pixels), clipped to the
-    /// target of `target_size`. Nothing is drawn if no part of it lands on the target.
-    pub fn draw(
-        &self,
-        ctx: &super::GpuContext,
-        pass: &mut wgpu::RenderPass<'_>,
-        source: &wgpu::Texture,
-        origin: (u32, u32),
-        target_size: (u32, u32),
-    ) {
-        let (device, queue) = (&ctx.device, &ctx.queue);
-        let source_size = (source.width(), source.height());
-        let width = source_size.0.min(target_size.0.saturating_sub(origin.0));
-        let height = source_size.1.min(target_size.1.saturating_sub(origin.1));
-        if width == 0 || height == 0 {
-            return;
-        }
-        let view = source.create_view(&wgpu::TextureViewDescriptor::default());
-        let data: [f32; 4] = [origin.0 as f32, origin.1 as f32, 0.0, 0.0];
-        queue.write_buffer(&self.uniform, 0, bytemuck::cast_slice(&data));
+    /// What [`Blit::draw`] reads `view` through: made once per source texture (the window's map, each
+    /// time it is resized), not per frame.
+    pub fn source(&self, device: &wgpu::Device, view: &wgpu::TextureView) -> BlitSource {
+        let texture = view.texture();
         let bind_group = device.create_bind_group(&wgpu::BindGroupDescriptor {
             label: Some("vrcsim blit"),
             layout: &self.layout,
@@ -115,17 +99,46 @@ impl Blit {
                 },
                 wgpu::BindGroupEntry {
                     binding: 1,
-                    resource: wgpu::BindingResource::TextureView(&view),
+                    resource: wgpu::BindingResource::TextureView(view),
                 },
             ],
         });
+        BlitSource {
+            bind_group,
+            size: (texture.width(), texture.height()),
+        }
+    }
+
+    /// Draws `source` into `pass` with its top-left at `origin` (target pixels), clipped to the
+    /// target of `target_size`. Nothing is drawn if no part of it lands on the target.
+    pub fn draw(
+        &self,
+        queue: &wgpu::Queue,
+        pass: &mut wgpu::RenderPass<'_>,
+        source: &BlitSource,
+        origin: (u32, u32),
+        target_size: (u32, u32),
+    ) {
+        let width = source.size.0.min(target_size.0.saturating_sub(origin.0));
+        let height = source.size.1.min(target_size.1.saturating_sub(origin.1));
+        if width == 0 || height == 0 {
+            return;
+        }
+        let data: [f32; 4] = [origin.0 as f32, origin.1 as f32, 0.0, 0.0];
+        queue.write_buffer(&self.uniform, 0, bytemuck::cast_slice(&data));
         let (x, y) = (origin.0 as f32, origin.1 as f32);
         pass.set_viewport(x, y, width as f32, height as f32, 0.0, 1.0);
         pass.set_scissor_rect(origin.0, origin.1, width, height);
         pass.set_pipeline(&self.pipeline);
-        pass.set_bind_group(0, &bind_group, &[]);
+        pass.set_bind_group(0, &source.bind_group, &[]);
         pass.draw(0..3, 0..1);
         pass.set_viewport(0.0, 0.0, target_size.0 as f32, target_size.1 as f32, 0.0, 1.0);
         pass.set_scissor_rect(0, 0, target_size.0, target_size.1);
     }
+}
+
+/// A texture bound for [`Blit::draw`] ([`Blit::source`]).
+pub struct BlitSource {
+    bind_group: wgpu::BindGroup,
+    size: (u32, u32),
 }

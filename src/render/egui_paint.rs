@@ -352,22 +352,18 @@ fn buffer(device: &wgpu::Device, label: &str, usage: wgpu::BufferUsages, size: u
     })
 }
 
-/// Writes `data` into `buffer`, first replacing it with one twice as large as needed if it is too small.
+/// Writes `data` into `buf`, first replacing it with one twice as large as needed if it is too small.
+/// Vertices (20 bytes) and `u32` indices always come in whole multiples of the copy alignment (4).
 fn upload(device: &wgpu::Device, queue: &wgpu::Queue, buf: &mut wgpu::Buffer, usage: wgpu::BufferUsages, data: &[u8]) {
     if data.is_empty() {
         return;
     }
-    let needed = (data.len() as u64).next_multiple_of(wgpu::COPY_BUFFER_ALIGNMENT);
+    let needed = data.len() as u64;
+    debug_assert!(needed.is_multiple_of(wgpu::COPY_BUFFER_ALIGNMENT));
     if buf.size() < needed {
         *buf = buffer(device, "vrcsim egui mesh", usage, (2 * needed).next_power_of_two());
     }
-    if data.len() as u64 == needed {
-        queue.write_buffer(buf, 0, data);
-    } else {
-        let mut padded = data.to_vec();
-        padded.resize(needed as usize, 0);
-        queue.write_buffer(buf, 0, &padded);
-    }
+    queue.write_buffer(buf, 0, data);
 }
 
 fn sampler(device: &wgpu::Device, options: TextureOptions) -> wgpu::Sampler {

@@ -319,7 +319,7 @@ mod tests {
             };
             let thetadot = g.body_speeds(w).1;
             let (rest, damping) = layer.torque_terms(&c, cmd, w, thetadot, dt);
-            w = step_wheels(&plant, w, thetadot, damping, rest, [0.02, 0.02], dt);
+            w = step_wheels(&plant.matrices(), w, thetadot, damping, rest, [0.02, 0.02], dt);
             last_err = ((w[0] - cmd[0]).powi(2) + (w[1] - cmd[1]).powi(2)).sqrt();
             assert!(w[0].is_finite() && w[1].is_finite());
         }

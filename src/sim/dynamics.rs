@@ -56,25 +56,7 @@ impl MassParams {
     }
 }
 
-/// Advances the wheel speeds one step under the closed torque loop `tau_i = rest_i - damping_i v'_i`.
-///
-/// The damping part is integrated implicitly,
-/// `(M + dt diag(damping)) v' = M v + dt (rest - V v - tau_d)`: the torque loop of a real robot runs much
-/// faster than the 100 Hz planner, and an explicit step at the planner's rate would be unstable for the
-/// stiff gains a wheel needs. Returns the new wheel speeds.
-pub fn step_wheels(
-    plant: &MassParams,
-    wheels: [f64; 2],
-    thetadot: f64,
-    damping: [f64; 2],
-    rest: [f64; 2],
-    tau_d: [f64; 2],
-    dt: f64,
-) -> [f64; 2] {
-    step_wheels_with(&plant.matrices(), wheels, thetadot, damping, rest, tau_d, dt)
-}
-
-/// `M` and `V / thetadot` of a [`MassParams`], for [`step_wheels_with`]: the same for every robot and
+/// `M` and `V / thetadot` of a [`MassParams`], for [`step_wheels`]: the same for every robot and
 /// step, so computed once.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct PlantMatrices {
@@ -96,8 +78,15 @@ impl MassParams {
     }
 }
 
-/// [`step_wheels`] with the plant's matrices at hand.
-pub fn step_wheels_with(
+/// Advances the wheel speeds one step under the closed torque loop `tau_i = rest_i - damping_i v'_i`.
+///
+/// The damping part is integrated implicitly,
+/// `(M + dt diag(damping)) v' = M v + dt (rest - V v - tau_d)`: the torque loop of a real robot runs much
+/// faster than the 100 Hz planner, and an explicit step at the planner's rate would be unstable for the
+/// stiff gains a wheel needs. Returns the new wheel speeds.
+///
+/// `plant` is the plant's [`MassParams::matrices`].
+pub fn step_wheels(
     plant: &PlantMatrices,
     wheels: [f64; 2],
     thetadot: f64,
@@ -140,7 +129,7 @@ mod tests {
         let mut w = [0.0, 0.0];
         // Equal torque on both wheels, damping k_d: steady state w = tau / k_d on both wheels.
         for _ in 0..20_000 {
-            w = step_wheels(&p, w, 0.0, [0.5, 0.5], [1.0, 1.0], [0.0, 0.0], 0.001);
+            w = step_wheels(&p.matrices(), w, 0.0, [0.5, 0.5], [1.0, 1.0], [0.0, 0.0], 0.001);
         }
         assert!((w[0] - 2.0).abs() < 1e-6 && (w[1] - 2.0).abs() < 1e-6, "{w:?}");
     }

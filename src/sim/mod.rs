@@ -1041,7 +1041,7 @@ impl World {
                     robot
                         .torque_layer
                         .torque_terms(c, robot.wheel_command, robot.wheels, thetadot_est, dt);
-                let new = dynamics::step_wheels_with(
+                let new = dynamics::step_wheels(
                     &self.plant_matrices,
                     robot.wheels,
                     thetadot_true,
