@@ -98,8 +98,7 @@ impl ObstacleShape {
     pub fn closest(&self, p: DVec2) -> Closest {
         match &self.shape {
             Shape::Polygon { boundary, points } => {
-                let proj = boundary.project_local_point(to32(p), false);
-                let q = to64(proj.point);
+                let q = to64(nearest_on_boundary(boundary, to32(p)));
                 let d = p.distance(q);
                 let inside = !self.outside_polygon_box(p) && point_in_polygon(points, p);
                 Closest {
@@ -331,6 +330,45 @@ impl ObstacleSet {
     }
 }
 
+/// Boundaries of at most this many segments are searched by [`nearest_on_boundary`] one segment after
+/// another rather than through parry's BVH, whose traversal costs more than the few projections it saves.
+pub const SCAN_SEGMENTS: usize = 16;
+
+/// The point of `boundary` nearest `p`: what `boundary.project_local_point(p, false).point` gives, found by
+/// projecting `p` on each segment with parry's own segment projection and keeping the nearest by parry's
+/// cost (`(q - p).length()`, f32), for boundaries of up to [`SCAN_SEGMENTS`] segments.
+///
+/// Where the BVH query could answer differently it is asked instead: when two segments are equally near
+/// by different points (the BVH keeps whichever it visits first), and when `p` is not finite. So the
+/// answer is the BVH's bit for bit, save where two segments' distances differ by less than the rounding
+/// of the BVH's box distances, which can make it keep the farther of the two (then this is the nearer,
+/// itself a correct answer). Over every built-in scenario and the tests' sweeps the results are
+/// identical to the BVH's.
+pub fn nearest_on_boundary(boundary: &Polyline, p: Vec2) -> Vec2 {
+    if boundary.num_segments() <= SCAN_SEGMENTS && p.is_finite() {
+        let mut best: Option<(f32, Vec2)> = None;
+        let mut tied = false;
+        for segment in boundary.segments() {
+            let q = segment.project_local_point(p, false).point;
+            let d = (q - p).length();
+            match best {
+                Some((bd, _)) if d > bd => {}
+                Some((bd, bq)) if d == bd => tied |= q != bq,
+                _ => {
+                    best = Some((d, q));
+                    tied = false;
+                }
+            }
+        }
+        if let Some((_, q)) = best
+            && !tied
+        {
+            return q;
+        }
+    }
+    boundary.project_local_point(p, false).point
+}
+
 /// Even-odd point-in-polygon test (boundary counts as inside up to rounding).
 pub fn point_in_polygon(points: &[DVec2], p: DVec2) -> bool {
     let mut inside = false;
@@ -449,6 +487,70 @@ mod tests {
         Obstacle::Polygon {
             points: vec![[0.0, 0.0], [1.0, 0.0], [1.0, 1.0], [0.0, 1.0]],
         }
+    }
+
+    /// The segment scan against parry's BVH query it stands for: over convex, concave and many-sided
+    /// boundaries (17 sides: the BVH itself) and points inside, outside, on vertices and at centres of
+    /// symmetry (ties, which go to the BVH), the same point, or one at most rounding nearer.
+    #[test]
+    fn nearest_on_boundary_is_the_bvh_projection() {
+        use rand::{Rng, SeedableRng};
+        let ring = |n: usize, r: f64| -> Vec<[f64; 2]> {
+            (0..n)
+                .map(|i| {
+                    let t = i as f64 / n as f64 * std::f64::consts::TAU;
+                    [r * t.cos() + 0.3, r * t.sin() - 0.2]
+                })
+                .collect()
+        };
+        let shapes = [
+            vec![[0.0, 0.0], [1.0, 0.0], [1.0, 1.0], [0.0, 1.0]],
+            vec![[2.0, 4.0], [2.0, 3.0], [3.5, 3.0], [3.5, 4.0]],
+            vec![[0.0, 0.0], [3.0, 0.0], [3.0, 1.0], [1.0, 1.0], [1.0, 3.0], [0.0, 3.0]],
+            vec![[-1.0, -1.0], [2.0, -0.5], [0.2, 2.5]],
+            ring(16, 1.7),
+            ring(17, 1.7),
+        ];
+        let mut rng = rand::rngs::StdRng::seed_from_u64(7);
+        let (mut same, mut nearer) = (0, 0);
+        for points in shapes {
+            let shape = ObstacleShape::new(&Obstacle::Polygon { points: points.clone() });
+            let Shape::Polygon { boundary, .. } = &shape.shape else {
+                unreachable!("a polygon")
+            };
+            let mut queries: Vec<Vec2> = points.iter().map(|p| Vec2::new(p[0] as f32, p[1] as f32)).collect();
+            queries.push(to32((shape.min + shape.max) * 0.5));
+            queries.extend((0..4000).map(|_| {
+                let lo = shape.min - DVec2::splat(2.0);
+                let hi = shape.max + DVec2::splat(2.0);
+                to32(DVec2::new(rng.random_range(lo.x..hi.x), rng.random_range(lo.y..hi.y)))
+            }));
+            for p in queries {
+                let scan = nearest_on_boundary(boundary, p);
+                let bvh = boundary.project_local_point(p, false).point;
+                if scan == bvh {
+                    same += 1;
+                } else {
+                    let (ds, db) = ((scan - p).length(), (bvh - p).length());
+                    assert!(
+                        ds < db && db - ds <= 1e-6 * (1.0 + db),
+                        "{p:?}: scan {scan:?} ({ds}), bvh {bvh:?} ({db})"
+                    );
+                    nearer += 1;
+                }
+            }
+        }
+        assert!(nearer * 1000 <= same, "{nearer} of {} points differ", same + nearer);
+        // The square's centre is equally near all four sides: the BVH's choice, not the first side's.
+        let sq = ObstacleShape::new(&square());
+        let Shape::Polygon { boundary, .. } = &sq.shape else {
+            unreachable!("a polygon")
+        };
+        let c = Vec2::new(0.5, 0.5);
+        assert_eq!(
+            nearest_on_boundary(boundary, c),
+            boundary.project_local_point(c, false).point
+        );
     }
 
     #[test]
