@@ -171,6 +171,11 @@ pub struct Scene {
     pub grid: Option<Grid>,
     pub polygons: Vec<FilledPolygon>,
     pub lines: Vec<Line>,
+    /// How many of `lines`, from the first, are fixed to the world (obstacle outlines, paths). With the
+    /// background, the grid and the polygons they are the scene's fixed layer, which a renderer draws
+    /// once and copies while it stays the same (see [`crate::render::Renderer`]). Only a hint: any
+    /// lines may be counted, at worst redrawing the layer each frame.
+    pub fixed_lines: usize,
     pub discs: Vec<Disc>,
     pub robots: Vec<RobotGlyph>,
     pub markers: Vec<Marker>,
@@ -188,6 +193,7 @@ impl Scene {
             grid: None,
             polygons: Vec::new(),
             lines: Vec::new(),
+            fixed_lines: 0,
             discs: Vec::new(),
             robots: Vec::new(),
             markers: Vec::new(),
@@ -472,6 +478,8 @@ pub fn build(world: &World, view: &ViewOptions) -> Scene {
             }
         }
     }
+    // Obstacle outlines and paths: nothing after them is fixed to the world.
+    scene.fixed_lines = scene.lines.len();
     if view.trails {
         // Every `stride`-th trail point (each trail's newest point and the robot always), so the scene
         // holds at most about TRAIL_SEGMENTS segments: a swarm's trails would otherwise be hundreds of

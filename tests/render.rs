@@ -480,6 +480,78 @@ fn srgb_targets_store_the_scene_bytes_too() {
     ctx.check().expect("no GPU errors");
 }
 
+/// The fixed layer a renderer keeps between frames (background, grid, polygons, the scene's first
+/// `fixed_lines` lines) gives exactly the pixels of the same frame drawn in one pass: when the layer is
+/// first drawn, when it is reused under moving content, and after the camera, a polygon or the split
+/// changes (each of which a stale layer would get wrong); on Unorm and sRGB targets.
+#[test]
+fn the_kept_fixed_layer_gives_the_pixels_of_one_pass() {
+    use vrcsim::render::Renderer;
+    let ctx = context();
+    let (w, h) = (160u32, 120u32);
+    let base = world_scene();
+    let camera = Camera::fit(base.bounds, (w, h));
+    // The trail's first 20 segments are fixed; its others are drawn over the copied layer.
+    let split = Scene {
+        fixed_lines: 20,
+        ..base.clone()
+    };
+    let mut moved = split.clone();
+    moved.robots[0].center += Vec2::new(-1.0, -0.5);
+    moved.lines[30].b += Vec2::new(0.3, -0.4);
+    let panned = Camera {
+        center: camera.center + Vec2::new(0.4, 0.25),
+        ..camera
+    };
+    let mut reshaped = split.clone();
+    reshaped.polygons[0].points[2] += Vec2::new(0.5, 0.5);
+    let frames = [
+        ("first frame", &split, camera),
+        ("same frame again", &split, camera),
+        ("robot and a dynamic line moved", &moved, camera),
+        ("camera moved", &moved, panned),
+        ("polygon changed", &reshaped, panned),
+        ("nothing fixed but the grid and polygons", &base, panned),
+    ];
+    for format in [wgpu::TextureFormat::Rgba8Unorm, wgpu::TextureFormat::Rgba8UnormSrgb] {
+        let texture = test_texture(
+            &ctx,
+            (w, h),
+            format,
+            wgpu::TextureUsages::RENDER_ATTACHMENT | wgpu::TextureUsages::COPY_SRC | wgpu::TextureUsages::COPY_DST,
+        );
+        let view = texture.create_view(&wgpu::TextureViewDescriptor::default());
+        let mut kept = Renderer::new(&ctx.device, format);
+        let mut plain = Renderer::new(&ctx.device, format);
+        plain.set_fixed_layer(false);
+        let draw = |r: &mut Renderer, scene: &Scene, camera: &Camera| {
+            let mut encoder = ctx.device.create_command_encoder(&Default::default());
+            r.draw(&ctx.device, &ctx.queue, &mut encoder, scene, camera, &view);
+            read_back(&ctx, encoder, &texture).0
+        };
+        let mut previous: Option<Vec<u8>> = None;
+        for (what, scene, camera) in &frames {
+            let got = draw(&mut kept, scene, camera);
+            let want = draw(&mut plain, scene, camera);
+            let differing = got.chunks(4).zip(want.chunks(4)).filter(|(a, b)| a != b).count();
+            assert_eq!(
+                differing, 0,
+                "{format:?}, {what}: {differing} pixels differ from one pass"
+            );
+            if let Some(p) = &previous
+                && *what != "same frame again"
+            {
+                assert_ne!(
+                    p, &want,
+                    "{format:?}, {what}: the frame should differ from the one before"
+                );
+            }
+            previous = Some(want);
+        }
+    }
+    ctx.check().expect("no GPU errors");
+}
+
 /// The window's map blit: a texture lands 1:1 at its origin in the target, clipped at the target's
 /// edge, and nothing else in the target changes.
 #[test]

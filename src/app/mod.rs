@@ -207,7 +207,10 @@ impl MapTarget {
             dimension: wgpu::TextureDimension::D2,
             // The surface's: the blit passes texels through unchanged, so both must agree on sRGB.
             format,
-            usage: wgpu::TextureUsages::RENDER_ATTACHMENT | wgpu::TextureUsages::TEXTURE_BINDING,
+            // COPY_DST: the renderer copies the map's fixed layer in.
+            usage: wgpu::TextureUsages::RENDER_ATTACHMENT
+                | wgpu::TextureUsages::TEXTURE_BINDING
+                | wgpu::TextureUsages::COPY_DST,
             view_formats: &[],
         });
         let view = texture.create_view(&wgpu::TextureViewDescriptor::default());

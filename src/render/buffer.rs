@@ -101,10 +101,19 @@ impl<T: Pod> Instanced<T> {
 
     /// One instanced draw of everything uploaded; nothing when there is nothing.
     pub fn paint(&self, pass: &mut wgpu::RenderPass<'_>) {
-        if let Some(slice) = self.instances.slice() {
+        self.paint_range(pass, 0..self.instances.len());
+    }
+
+    /// One instanced draw of the uploaded instances `range` (clipped to those uploaded); nothing when
+    /// that is none.
+    pub fn paint_range(&self, pass: &mut wgpu::RenderPass<'_>, range: std::ops::Range<u32>) {
+        let range = range.start..range.end.min(self.instances.len());
+        if let Some(slice) = self.instances.slice()
+            && !range.is_empty()
+        {
             pass.set_pipeline(&self.pipeline);
             pass.set_vertex_buffer(0, slice);
-            pass.draw(QUAD_VERTICES, 0..self.instances.len());
+            pass.draw(QUAD_VERTICES, range);
         }
     }
 }

@@ -26,24 +26,28 @@ impl LineRenderer {
         ))
     }
 
-    pub fn prepare(&mut self, device: &wgpu::Device, queue: &wgpu::Queue, lines: &[Line]) {
+    /// Uploads the drawable `lines`; returns how many instances come from `lines[..split]` (they are
+    /// the first ones), so the two parts can be drawn apart ([`LineRenderer::paint_range`]).
+    pub fn prepare(&mut self, device: &wgpu::Device, queue: &wgpu::Queue, lines: &[Line], split: usize) -> u32 {
         let staging = &mut self.0.instances.staging;
         staging.clear();
-        staging.extend(
-            lines
-                .iter()
-                .filter(|l| l.a.is_finite() && l.b.is_finite() && l.width_px > 0.0)
-                .map(|l| LineInstance {
-                    a: l.a.to_array(),
-                    b: l.b.to_array(),
-                    width_px: l.width_px,
-                    color: l.color,
-                }),
-        );
+        let instance = |l: &Line| {
+            (l.a.is_finite() && l.b.is_finite() && l.width_px > 0.0).then(|| LineInstance {
+                a: l.a.to_array(),
+                b: l.b.to_array(),
+                width_px: l.width_px,
+                color: l.color,
+            })
+        };
+        let split = split.min(lines.len());
+        staging.extend(lines[..split].iter().filter_map(instance));
+        let first = u32::try_from(staging.len()).unwrap_or(u32::MAX);
+        staging.extend(lines[split..].iter().filter_map(instance));
         self.0.instances.upload(device, queue);
+        first
     }
 
-    pub fn paint(&self, pass: &mut wgpu::RenderPass<'_>) {
-        self.0.paint(pass);
+    pub fn paint_range(&self, pass: &mut wgpu::RenderPass<'_>, range: std::ops::Range<u32>) {
+        self.0.paint_range(pass, range);
     }
 }

@@ -52,6 +52,81 @@ pub struct Renderer {
     marker: marker::MarkerRenderer,
     arrow: arrow::ArrowRenderer,
     text: text::TextRenderer,
+    fixed_layer_on: bool,
+    fixed_layer: Option<FixedLayer>,
+}
+
+/// What a scene's fixed layer is drawn from: kept with the layer's pixels and compared whole (not
+/// hashed), so a layer is reused only for exactly the same input.
+#[derive(Clone, Debug)]
+struct FixedContent {
+    camera: Camera,
+    background: crate::scene::Rgba,
+    grid: Option<crate::scene::Grid>,
+    polygons: Vec<crate::scene::FilledPolygon>,
+    lines: Vec<crate::scene::Line>,
+}
+
+impl FixedContent {
+    fn of(scene: &Scene, camera: &Camera) -> Self {
+        Self {
+            camera: *camera,
+            background: scene.background,
+            grid: scene.grid,
+            polygons: scene.polygons.clone(),
+            lines: fixed_lines(scene).to_vec(),
+        }
+    }
+
+    /// `self == FixedContent::of(scene, camera)`, without the copy.
+    fn matches(&self, scene: &Scene, camera: &Camera) -> bool {
+        self.camera == *camera
+            && self.background == scene.background
+            && self.grid == scene.grid
+            && self.polygons == scene.polygons
+            && self.lines == fixed_lines(scene)
+    }
+}
+
+fn fixed_lines(scene: &Scene) -> &[crate::scene::Line] {
+    &scene.lines[..scene.fixed_lines.min(scene.lines.len())]
+}
+
+/// The fixed layer's pixels and what they were drawn from.
+struct FixedLayer {
+    texture: wgpu::Texture,
+    view: wgpu::TextureView,
+    content: Option<FixedContent>,
+}
+
+impl FixedLayer {
+    /// A layer texture of `size`, yet to be drawn.
+    fn new(device: &wgpu::Device, format: wgpu::TextureFormat, size: wgpu::Extent3d) -> Self {
+        let texture = device.create_texture(&wgpu::TextureDescriptor {
+            label: Some("vrcsim fixed layer"),
+            size,
+            mip_level_count: 1,
+            sample_count: 1,
+            dimension: wgpu::TextureDimension::D2,
+            format,
+            usage: wgpu::TextureUsages::RENDER_ATTACHMENT | wgpu::TextureUsages::COPY_SRC,
+            view_formats: &[],
+        });
+        let view = texture.create_view(&wgpu::TextureViewDescriptor::default());
+        Self {
+            texture,
+            view,
+            content: None,
+        }
+    }
+
+    /// This layer's texture, to be drawn with `content`.
+    fn with(self, content: FixedContent) -> Self {
+        Self {
+            content: Some(content),
+            ..self
+        }
+    }
 }
 
 /// What each primitive renderer needs to build its pipeline.
@@ -162,6 +237,8 @@ impl Renderer {
             marker: marker::MarkerRenderer::new(&shared),
             arrow: arrow::ArrowRenderer::new(&shared),
             text: text::TextRenderer::new(device, format),
+            fixed_layer_on: true,
+            fixed_layer: None,
         }
     }
 
@@ -170,8 +247,16 @@ impl Renderer {
         self.format
     }
 
-    /// Records the whole frame into `encoder`: uploads this frame's data (through `queue`), then one
-    /// render pass that clears `target` to the scene's background and draws every layer.
+    /// Records the whole frame into `encoder`: uploads this frame's data (through `queue`), then
+    /// draws every layer over the scene's background into `target`.
+    ///
+    /// When `target`'s texture can be copied into (`COPY_DST`), the scene's fixed layer (background,
+    /// grid, polygons and `lines[..fixed_lines]`) is drawn into a texture kept by the renderer, copied
+    /// into `target`, and the other layers drawn over it; a later frame with the same fixed layer and
+    /// camera only copies it. Otherwise, or with [`Renderer::set_fixed_layer`]`(false)`, everything is
+    /// drawn in one pass. Both give the same pixels: each pixel sees the same primitives blended in
+    /// the same order, and a pass boundary only stores the target's values, which blending reads
+    /// from the target's format anyway.
     ///
     /// `target` must be a view of a texture of this renderer's format and of `camera.size_px`. The
     /// per-frame buffers are reused, so **submit `encoder` before calling `draw` again**; uploads made
@@ -194,21 +279,56 @@ impl Renderer {
             _pad: [0; 2],
         };
         queue.write_buffer(&self.globals, 0, bytemuck::bytes_of(&globals));
-
-        self.grid.prepare(device, queue, scene.grid.as_ref(), camera);
-        self.polygon.prepare(device, queue, &scene.polygons);
-        self.line.prepare(device, queue, &scene.lines);
+        let background = clear_color(scene.background, srgb);
+        let fixed_lines = self.line.prepare(device, queue, &scene.lines, scene.fixed_lines);
         self.disc.prepare(device, queue, &scene.discs);
         self.robot.prepare(device, queue, &scene.robots);
         self.marker.prepare(device, queue, &scene.markers);
         self.arrow.prepare(device, queue, &scene.arrows);
         self.text.prepare(device, queue, scene, camera);
 
-        let mut pass = begin_clear_pass(encoder, target, clear_color(scene.background, srgb), "vrcsim scene");
+        let texture = target.texture();
+        let layer_fits = self.fixed_layer_on
+            && texture.usage().contains(wgpu::TextureUsages::COPY_DST)
+            && texture.format() == self.format
+            && texture.mip_level_count() == 1
+            && texture.sample_count() == 1
+            && texture.depth_or_array_layers() == 1
+            && (texture.width(), texture.height()) == camera.size_px;
+        let mut pass = if layer_fits {
+            let layer = match self.fixed_layer.take() {
+                Some(layer) if layer.content.as_ref().is_some_and(|c| c.matches(scene, camera)) => layer,
+                old => {
+                    let layer = old
+                        .filter(|l| l.texture.size() == texture.size())
+                        .unwrap_or_else(|| FixedLayer::new(device, self.format, texture.size()))
+                        .with(FixedContent::of(scene, camera));
+                    self.grid.prepare(device, queue, scene.grid.as_ref(), camera);
+                    self.polygon.prepare(device, queue, &scene.polygons);
+                    let mut pass = begin_clear_pass(encoder, &layer.view, background, "vrcsim fixed layer");
+                    pass.set_bind_group(0, &self.globals_bind_group, &[]);
+                    self.grid.paint(&mut pass);
+                    self.polygon.paint(&mut pass);
+                    self.line.paint_range(&mut pass, 0..fixed_lines);
+                    drop(pass);
+                    layer
+                }
+            };
+            encoder.copy_texture_to_texture(layer.texture.as_image_copy(), texture.as_image_copy(), texture.size());
+            self.fixed_layer = Some(layer);
+            begin_pass(encoder, target, wgpu::LoadOp::Load, "vrcsim scene")
+        } else {
+            self.grid.prepare(device, queue, scene.grid.as_ref(), camera);
+            self.polygon.prepare(device, queue, &scene.polygons);
+            let mut pass = begin_clear_pass(encoder, target, background, "vrcsim scene");
+            pass.set_bind_group(0, &self.globals_bind_group, &[]);
+            self.grid.paint(&mut pass);
+            self.polygon.paint(&mut pass);
+            self.line.paint_range(&mut pass, 0..fixed_lines);
+            pass
+        };
         pass.set_bind_group(0, &self.globals_bind_group, &[]);
-        self.grid.paint(&mut pass);
-        self.polygon.paint(&mut pass);
-        self.line.paint(&mut pass);
+        self.line.paint_range(&mut pass, fixed_lines..u32::MAX);
         self.disc.paint(&mut pass);
         self.robot.paint(&mut pass);
         self.marker.paint(&mut pass);
@@ -216,6 +336,15 @@ impl Renderer {
         self.text.paint(&mut pass);
         drop(pass);
         self.text.finish();
+    }
+
+    /// Whether [`Renderer::draw`] may keep the scene's fixed layer between frames (on by default).
+    /// Off, every frame is drawn in one pass, as with a target that cannot be copied into.
+    pub fn set_fixed_layer(&mut self, on: bool) {
+        self.fixed_layer_on = on;
+        if !on {
+            self.fixed_layer = None;
+        }
     }
 
     /// [`Renderer::draw`] into a fresh encoder, submitted at once; returns the submission to wait on.
@@ -245,6 +374,16 @@ pub fn begin_clear_pass(
     clear: wgpu::Color,
     label: &str,
 ) -> wgpu::RenderPass<'static> {
+    begin_pass(encoder, target, wgpu::LoadOp::Clear(clear), label)
+}
+
+/// A render pass over `target` that starts by `load`ing it (clearing, or keeping what it holds).
+fn begin_pass(
+    encoder: &mut wgpu::CommandEncoder,
+    target: &wgpu::TextureView,
+    load: wgpu::LoadOp<wgpu::Color>,
+    label: &str,
+) -> wgpu::RenderPass<'static> {
     encoder
         .begin_render_pass(&wgpu::RenderPassDescriptor {
             label: Some(label),
@@ -253,7 +392,7 @@ pub fn begin_clear_pass(
                 depth_slice: None,
                 resolve_target: None,
                 ops: wgpu::Operations {
-                    load: wgpu::LoadOp::Clear(clear),
+                    load,
                     store: wgpu::StoreOp::Store,
                 },
             })],
