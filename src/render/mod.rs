@@ -5,9 +5,10 @@
 //! `include_wgsl!`), one instance buffer per kind that grows on demand and is reused every frame, a
 //! single uniform buffer of [`gpu_types::Globals`] and the one bind group that points at it. A frame
 //! is: write the globals, copy each kind's instances into its buffer (`Queue::write_buffer`), then
-//! one render pass that clears to the background and issues **one instanced draw per kind** in the
-//! scene's layer order (grid, polygons, lines, discs, robots, markers, arrows), then egui's text pass
-//! (labels, legend, grid numbers) into the same pass.
+//! **one instanced draw per kind** in the scene's layer order (grid, polygons, lines, discs, robots,
+//! markers, arrows), then egui's text (labels, legend, grid numbers). The layers that stay put while
+//! the camera does (background, grid, polygons, the scene's fixed lines: obstacle outlines and paths)
+//! are drawn once into a texture the renderer keeps and copied in each frame (see [`Renderer::draw`]).
 //!
 //! Anti-aliasing is done without MSAA: every primitive is a screen-space quad one pixel larger than
 //! its shape, and the fragment shader computes the signed distance `d` (pixels) from the pixel centre
