@@ -4,11 +4,16 @@ struct Globals {
     center: vec2<f32>,
     size_px: vec2<f32>,
     pixels_per_metre: f32,
-    srgb_target: u32,
+    _pad0: u32,
     _pad: vec2<u32>,
 };
 
 @group(0) @binding(0) var<uniform> globals: Globals;
+
+// Whether the target is an `*Srgb` format, set per pipeline (src/render/mod.rs). A constant rather than
+// a uniform: a software rasteriser (llvmpipe) evaluates a branch on a uniform for every pixel, here the
+// three `pow`s of the sRGB decode, where a constant's branch is compiled away.
+override SRGB_TARGET: bool = false;
 
 // World metres (y up) to pixels (origin top-left, y down); same formula as Camera::world_to_pixel.
 fn world_to_px(p: vec2<f32>) -> vec2<f32> {
@@ -51,7 +56,7 @@ fn srgb_to_linear(c: vec3<f32>) -> vec3<f32> {
 // Premultiplied sRGB-space colour to what the target stores: unchanged for Unorm targets; for Srgb
 // targets decoded to linear so the hardware's encoding gives the scene's bytes back.
 fn finish(c: vec4<f32>) -> vec4<f32> {
-    if globals.srgb_target == 0u || c.a <= 0.0 {
+    if !SRGB_TARGET || c.a <= 0.0 {
         return c;
     }
     return vec4<f32>(srgb_to_linear(c.rgb / c.a) * c.a, c.a);

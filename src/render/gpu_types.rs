@@ -16,10 +16,7 @@ pub struct Globals {
     /// View size, pixels.
     pub size_px: [f32; 2],
     pub pixels_per_metre: f32,
-    /// 1 when the target is an `*Srgb` format: shaders then decode their sRGB colours to linear so
-    /// the hardware's re-encoding stores the scene's bytes.
-    pub srgb_target: u32,
-    pub _pad: [u32; 2],
+    pub _pad: [u32; 3],
 }
 
 /// One grid line or axis spanning the whole view.

@@ -172,7 +172,10 @@ impl PipelineShared<'_> {
             fragment: Some(wgpu::FragmentState {
                 module,
                 entry_point: Some("fs_main"),
-                compilation_options: wgpu::PipelineCompilationOptions::default(),
+                compilation_options: wgpu::PipelineCompilationOptions {
+                    constants: &[("SRGB_TARGET", f64::from(u8::from(self.format.is_srgb())))],
+                    ..wgpu::PipelineCompilationOptions::default()
+                },
                 targets: &[Some(wgpu::ColorTargetState {
                     format: self.format,
                     blend: Some(wgpu::BlendState::PREMULTIPLIED_ALPHA_BLENDING),
@@ -276,8 +279,7 @@ impl Renderer {
             center: camera.center.to_array(),
             size_px: camera.size_f32().to_array(),
             pixels_per_metre: camera.pixels_per_metre,
-            srgb_target: u32::from(srgb),
-            _pad: [0; 2],
+            _pad: [0; 3],
         };
         queue.write_buffer(&self.globals, 0, bytemuck::bytes_of(&globals));
         let background = clear_color(scene.background, srgb);
