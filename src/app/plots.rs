@@ -160,6 +160,95 @@ fn color(c: Rgba) -> egui::Color32 {
     egui::Color32::from_rgb(c[0], c[1], c[2])
 }
 
+/// Drops the points of a polyline that lie within `tolerance` pixels of the line drawn through the
+/// points kept (Ramer-Douglas-Peucker), distances measured with x scaled by `scale[0]` and y by
+/// `scale[1]` pixels per unit: the line drawn moves by at most `tolerance` pixels, and its first and
+/// last points stay. A point with a coordinate that is not finite (a gap) is kept, and the runs either
+/// side of it are simplified apart. A plot draws its lines with several triangles per segment, so
+/// flat and smooth stretches, most of a settled run's plot, would otherwise cost a software
+/// rasteriser as much as the noisy ones.
+pub fn simplify(points: &[[f64; 2]], scale: [f64; 2], tolerance: f64) -> Vec<[f64; 2]> {
+    let mut out = Vec::new();
+    let mut run = 0;
+    for (k, p) in points.iter().enumerate() {
+        if !(p[0].is_finite() && p[1].is_finite()) {
+            simplify_run(&points[run..k], scale, tolerance, &mut out);
+            out.push(*p);
+            run = k + 1;
+        }
+    }
+    simplify_run(&points[run..], scale, tolerance, &mut out);
+    out
+}
+
+/// [`simplify`] of finite `points`, appended to `out`.
+fn simplify_run(points: &[[f64; 2]], scale: [f64; 2], tolerance: f64, out: &mut Vec<[f64; 2]>) {
+    let n = points.len();
+    if n <= 2 {
+        out.extend_from_slice(points);
+        return;
+    }
+    let px = |p: &[f64; 2]| [p[0] * scale[0], p[1] * scale[1]];
+    let mut keep = vec![false; n];
+    keep[0] = true;
+    keep[n - 1] = true;
+    let mut spans = vec![(0, n - 1)];
+    while let Some((a, b)) = spans.pop() {
+        let (pa, pb) = (px(&points[a]), px(&points[b]));
+        let d = [pb[0] - pa[0], pb[1] - pa[1]];
+        let len2 = d[0] * d[0] + d[1] * d[1];
+        // Distance from p to the segment a-b (to a itself when a and b coincide).
+        let distance = |p: [f64; 2]| {
+            let v = [p[0] - pa[0], p[1] - pa[1]];
+            let t = if len2 > 0.0 {
+                ((v[0] * d[0] + v[1] * d[1]) / len2).clamp(0.0, 1.0)
+            } else {
+                0.0
+            };
+            (v[0] - t * d[0]).hypot(v[1] - t * d[1])
+        };
+        let (mut worst, mut at) = (tolerance, None);
+        for (k, p) in points.iter().enumerate().take(b).skip(a + 1) {
+            let e = distance(px(p));
+            if e > worst {
+                (worst, at) = (e, Some(k));
+            }
+        }
+        if let Some(k) = at {
+            keep[k] = true;
+            spans.push((a, k));
+            spans.push((k, b));
+        }
+    }
+    out.extend(points.iter().zip(keep).filter_map(|(p, k)| k.then_some(*p)));
+}
+
+/// Pixels a plot's simplified lines may stray from their samples: a quarter pixel, not to be seen.
+pub const SIMPLIFY_TOLERANCE_PX: f64 = 0.25;
+
+/// The pixels per unit, at least, of a plot `size_px` pixels large that shows `points`: the plot's
+/// bounds hold all of them (and any other line it shows, and a margin), so its scale is at most this
+/// whichever lines are shown.
+fn scale_at_least(points: &[[f64; 2]], size_px: [f64; 2]) -> [f64; 2] {
+    let mut lo = [f64::INFINITY; 2];
+    let mut hi = [f64::NEG_INFINITY; 2];
+    for p in points.iter().filter(|p| p[0].is_finite() && p[1].is_finite()) {
+        for a in 0..2 {
+            lo[a] = lo[a].min(p[a]);
+            hi[a] = hi[a].max(p[a]);
+        }
+    }
+    std::array::from_fn(|a| {
+        let span = hi[a] - lo[a];
+        // A flat or empty span: any finite scale does (every point is on the line).
+        if span.is_finite() && span > 0.0 {
+            size_px[a] / span
+        } else {
+            1.0
+        }
+    })
+}
+
 /// A plot of `kind` filling the width of `ui`, `height` points tall.
 pub fn plot(ui: &mut egui::Ui, history: &History, kind: PlotKind, height: f32) {
     let (y_label, id) = match kind {
@@ -170,8 +259,72 @@ pub fn plot(ui: &mut egui::Ui, history: &History, kind: PlotKind, height: f32) {
         PlotKind::Estimates => ("a1 (1/m), a2", "plot_estimates"),
     };
     let newest = history.samples.back().map_or(0.0, |s| s.time);
+    let ppp = f64::from(ui.ctx().pixels_per_point());
     // One bucket per pixel column of the plot (a little less: the axes take some).
-    let cols = (ui.available_width() * ui.ctx().pixels_per_point()).max(1.0) as usize;
+    let width_px = (f64::from(ui.available_width()) * ppp).max(1.0);
+    let cols = width_px as usize;
+    let mut lines = Vec::new();
+    // Each line's name, points and colour (egui_plot's own when none).
+    let mut add = |name: String, points: Vec<[f64; 2]>, col: Option<egui::Color32>| lines.push((name, points, col));
+    let robots = 0..history.names.len();
+    match kind {
+        PlotKind::Errors => {
+            for i in robots {
+                for (c, comp) in ["x_E", "y_E", "θ_E"].iter().enumerate() {
+                    let col = color(history.colors[i]).gamma_multiply(1.0 - 0.3 * c as f32);
+                    let points = history.series(cols, |s| s.robots[i].error[c]);
+                    add(format!("{} {comp}", history.names[i]), points, Some(col));
+                }
+            }
+        }
+        PlotKind::Distances => {
+            for &i in &history.followers {
+                let points = history.series(cols, |s| s.robots[i].leader_distance);
+                add(
+                    format!("{}–leader", history.names[i]),
+                    points,
+                    Some(color(history.colors[i])),
+                );
+            }
+        }
+        PlotKind::Size => {
+            let teams = history.samples.back().map_or(0, |s| s.a.len());
+            for t in 0..teams {
+                let points = history.series(cols, |s| s.a[t]);
+                add(format!("a team {}", t + 1), points, None);
+            }
+        }
+        PlotKind::Speeds => {
+            for i in robots {
+                let col = color(history.colors[i]);
+                add(
+                    format!("{} v", history.names[i]),
+                    history.series(cols, |s| s.robots[i].v),
+                    Some(col),
+                );
+                let omega = history.series(cols, |s| s.robots[i].omega);
+                add(format!("{} ω", history.names[i]), omega, Some(col.gamma_multiply(0.6)));
+            }
+        }
+        PlotKind::Estimates => {
+            for i in robots {
+                let col = color(history.colors[i]);
+                add(
+                    format!("{} a1", history.names[i]),
+                    history.series(cols, |s| s.robots[i].a1),
+                    Some(col),
+                );
+                let a2 = history.series(cols, |s| s.robots[i].a2);
+                add(format!("{} a2", history.names[i]), a2, Some(col.gamma_multiply(0.6)));
+            }
+            let t0 = history.samples.front().map_or(0.0, |s| s.time);
+            let a1 = vec![[t0, history.a1_true], [newest, history.a1_true]];
+            add("a1 true (1/r)".to_owned(), a1, Some(egui::Color32::BLACK));
+            let a2 = vec![[t0, history.a2_true], [newest, history.a2_true]];
+            add("a2 true (L/2r)".to_owned(), a2, Some(egui::Color32::DARK_GRAY));
+        }
+    }
+    let size_px = [width_px, f64::from(height) * ppp];
     let plot = Plot::new(id)
         .height(height)
         .legend(Legend::default())
@@ -183,82 +336,16 @@ pub fn plot(ui: &mut egui::Ui, history: &History, kind: PlotKind, height: f32) {
         .include_x(newest)
         .auto_bounds(egui::Vec2b::TRUE);
     plot.show(ui, |p| {
-        let robots = 0..history.names.len();
-        match kind {
-            PlotKind::Errors => {
-                for i in robots {
-                    for (c, comp) in ["x_E", "y_E", "θ_E"].iter().enumerate() {
-                        let line = Line::new(
-                            format!("{} {comp}", history.names[i]),
-                            history.series(cols, |s| s.robots[i].error[c]),
-                        );
-                        let col = color(history.colors[i]).gamma_multiply(1.0 - 0.3 * c as f32);
-                        p.line(line.color(col));
-                    }
-                }
-            }
-            PlotKind::Distances => {
-                for &i in &history.followers {
-                    let line = Line::new(
-                        format!("{}–leader", history.names[i]),
-                        history.series(cols, |s| s.robots[i].leader_distance),
-                    );
-                    p.line(line.color(color(history.colors[i])));
-                }
-            }
-            PlotKind::Size => {
-                let teams = history.samples.back().map_or(0, |s| s.a.len());
-                for t in 0..teams {
-                    p.line(Line::new(format!("a team {}", t + 1), history.series(cols, |s| s.a[t])));
-                }
-            }
-            PlotKind::Speeds => {
-                for i in robots {
-                    let col = color(history.colors[i]);
-                    p.line(
-                        Line::new(
-                            format!("{} v", history.names[i]),
-                            history.series(cols, |s| s.robots[i].v),
-                        )
-                        .color(col),
-                    );
-                    p.line(
-                        Line::new(
-                            format!("{} ω", history.names[i]),
-                            history.series(cols, |s| s.robots[i].omega),
-                        )
-                        .color(col.gamma_multiply(0.6)),
-                    );
-                }
-            }
-            PlotKind::Estimates => {
-                for i in robots {
-                    let col = color(history.colors[i]);
-                    p.line(
-                        Line::new(
-                            format!("{} a1", history.names[i]),
-                            history.series(cols, |s| s.robots[i].a1),
-                        )
-                        .color(col),
-                    );
-                    p.line(
-                        Line::new(
-                            format!("{} a2", history.names[i]),
-                            history.series(cols, |s| s.robots[i].a2),
-                        )
-                        .color(col.gamma_multiply(0.6)),
-                    );
-                }
-                let (t0, t1) = (history.samples.front().map_or(0.0, |s| s.time), newest);
-                p.line(
-                    Line::new("a1 true (1/r)", vec![[t0, history.a1_true], [t1, history.a1_true]])
-                        .color(egui::Color32::BLACK),
-                );
-                p.line(
-                    Line::new("a2 true (L/2r)", vec![[t0, history.a2_true], [t1, history.a2_true]])
-                        .color(egui::Color32::DARK_GRAY),
-                );
-            }
+        for (name, points, col) in lines {
+            let scale = scale_at_least(&points, size_px);
+            // No band: egui_plot draws a line whose points crowd one pixel column as a band filled
+            // between its columns, and between a kept point far left and a column's jump (a step in
+            // the data) that band is a wrong filled triangle.
+            let line = Line::new(name, simplify(&points, scale, SIMPLIFY_TOLERANCE_PX)).allow_band(false);
+            p.line(match col {
+                Some(col) => line.color(col),
+                None => line,
+            });
         }
     });
 }
@@ -330,5 +417,85 @@ mod tests {
         assert_eq!(h.names.len(), PLOTTED_ROBOTS);
         assert_eq!(h.followers, vec![1, 2, 4, 5, 7, 8]);
         assert_eq!(h.caption().as_deref(), Some("robots 1-9 of 30, teams 1-3 of 10"));
+    }
+
+    /// Distance from `p` to the polyline `line`, after scaling.
+    fn distance_to_polyline(p: [f64; 2], line: &[[f64; 2]], scale: [f64; 2]) -> f64 {
+        let sc = |q: [f64; 2]| [q[0] * scale[0], q[1] * scale[1]];
+        let p = sc(p);
+        line.windows(2)
+            .map(|w| {
+                let (a, b) = (sc(w[0]), sc(w[1]));
+                let d = [b[0] - a[0], b[1] - a[1]];
+                let len2 = d[0] * d[0] + d[1] * d[1];
+                let v = [p[0] - a[0], p[1] - a[1]];
+                let t = if len2 > 0.0 {
+                    ((v[0] * d[0] + v[1] * d[1]) / len2).clamp(0.0, 1.0)
+                } else {
+                    0.0
+                };
+                (v[0] - t * d[0]).hypot(v[1] - t * d[1])
+            })
+            .fold(f64::INFINITY, f64::min)
+    }
+
+    #[test]
+    fn simplified_lines_stay_within_the_tolerance_of_every_sample() {
+        // paper-fig11's history as the sandbox plots it: every series of every plot.
+        let mut w = World::new(crate::sim::Scenario::load("paper-fig11").unwrap()).unwrap();
+        let mut h = History::new(&w);
+        while w.time < 30.0 {
+            w.step();
+            h.sample(&w);
+        }
+        let size = [600.0, 170.0];
+        let mut kept = 0;
+        let mut all = 0;
+        for i in 0..h.names.len() {
+            for c in 0..3 {
+                let points = h.series(600, |s| s.robots[i].error[c]);
+                let scale = scale_at_least(&points, size);
+                let thin = simplify(&points, scale, SIMPLIFY_TOLERANCE_PX);
+                assert_eq!(thin.first(), points.first());
+                assert_eq!(thin.last(), points.last());
+                for p in &points {
+                    let d = distance_to_polyline(*p, &thin, scale);
+                    assert!(
+                        d <= SIMPLIFY_TOLERANCE_PX + 1e-9,
+                        "robot {i} error {c}: {p:?} is {d} px off"
+                    );
+                }
+                kept += thin.len();
+                all += points.len();
+            }
+        }
+        assert!(kept * 4 < all, "{kept} of {all} points kept");
+    }
+
+    #[test]
+    fn simplify_drops_what_the_eye_cannot_see_and_keeps_the_rest() {
+        let scale = [10.0, 10.0];
+        let straight: Vec<[f64; 2]> = (0..100).map(|k| [k as f64, 0.5 * k as f64]).collect();
+        assert_eq!(simplify(&straight, scale, 0.25), vec![straight[0], straight[99]]);
+        // A spike of one sample, 1 px tall at this scale: kept, with its neighbours.
+        let mut spiked = vec![[0.0, 0.0]; 50]
+            .into_iter()
+            .enumerate()
+            .map(|(k, _)| [k as f64, 0.0])
+            .collect::<Vec<_>>();
+        spiked[20][1] = 0.1;
+        assert_eq!(
+            simplify(&spiked, scale, 0.25),
+            vec![[0.0, 0.0], [19.0, 0.0], [20.0, 0.1], [21.0, 0.0], [49.0, 0.0]]
+        );
+        // ... but not at a tenth of the scale, where it is 0.1 px.
+        assert_eq!(simplify(&spiked, [1.0, 1.0], 0.25), vec![[0.0, 0.0], [49.0, 0.0]]);
+        // A sample that is not a number stays, and so does the line either side of it.
+        let mut gap = straight.clone();
+        gap[40][1] = f64::NAN;
+        let thin = simplify(&gap, scale, 0.25);
+        assert_eq!(thin.len(), 5, "{thin:?}");
+        assert!(thin[2][1].is_nan() && thin[2][0] == 40.0);
+        assert_eq!(simplify(&straight[..2], scale, 0.25), straight[..2].to_vec());
     }
 }
