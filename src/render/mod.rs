@@ -93,6 +93,14 @@ fn fixed_lines(scene: &Scene) -> &[crate::scene::Line] {
     &scene.lines[..scene.fixed_lines.min(scene.lines.len())]
 }
 
+/// Where [`Renderer::draw_fixed`] draws the fixed layer: into `target`, cleared to `background`, with
+/// the first `lines` line instances.
+struct FixedDraw<'a> {
+    target: &'a wgpu::TextureView,
+    background: wgpu::Color,
+    lines: u32,
+}
+
 /// The fixed layer's pixels and what they were drawn from.
 struct FixedLayer {
     texture: wgpu::Texture,
@@ -306,14 +314,12 @@ impl Renderer {
                         .filter(|l| l.texture.size() == texture.size())
                         .unwrap_or_else(|| FixedLayer::new(device, self.format, texture.size()))
                         .with(FixedContent::of(scene, camera));
-                    self.grid.prepare(device, queue, scene.grid.as_ref(), camera);
-                    self.polygon.prepare(device, queue, &scene.polygons);
-                    let mut pass = begin_clear_pass(encoder, &layer.view, background, "vrcsim fixed layer");
-                    pass.set_bind_group(0, &self.globals_bind_group, &[]);
-                    self.grid.paint(&mut pass);
-                    self.polygon.paint(&mut pass);
-                    self.line.paint_range(&mut pass, 0..fixed_lines);
-                    drop(pass);
+                    let fixed = FixedDraw {
+                        target: &layer.view,
+                        background,
+                        lines: fixed_lines,
+                    };
+                    drop(self.draw_fixed(device, queue, encoder, scene, camera, &fixed));
                     layer
                 }
             };
@@ -321,14 +327,12 @@ impl Renderer {
             self.fixed_layer = Some(layer);
             begin_pass(encoder, target, wgpu::LoadOp::Load, "vrcsim scene")
         } else {
-            self.grid.prepare(device, queue, scene.grid.as_ref(), camera);
-            self.polygon.prepare(device, queue, &scene.polygons);
-            let mut pass = begin_clear_pass(encoder, target, background, "vrcsim scene");
-            pass.set_bind_group(0, &self.globals_bind_group, &[]);
-            self.grid.paint(&mut pass);
-            self.polygon.paint(&mut pass);
-            self.line.paint_range(&mut pass, 0..fixed_lines);
-            pass
+            let fixed = FixedDraw {
+                target,
+                background,
+                lines: fixed_lines,
+            };
+            self.draw_fixed(device, queue, encoder, scene, camera, &fixed)
         };
         pass.set_bind_group(0, &self.globals_bind_group, &[]);
         self.line.paint_range(&mut pass, fixed_lines..u32::MAX);
@@ -339,6 +343,27 @@ impl Renderer {
         self.text.paint(&mut pass);
         drop(pass);
         self.text.finish();
+    }
+
+    /// Starts a pass over `fixed.target` that clears it to the background and draws the fixed layer
+    /// (grid, polygons, the first `fixed.lines` line instances); returns the pass, for more to follow.
+    fn draw_fixed(
+        &mut self,
+        device: &wgpu::Device,
+        queue: &wgpu::Queue,
+        encoder: &mut wgpu::CommandEncoder,
+        scene: &Scene,
+        camera: &Camera,
+        fixed: &FixedDraw<'_>,
+    ) -> wgpu::RenderPass<'static> {
+        self.grid.prepare(device, queue, scene.grid.as_ref(), camera);
+        self.polygon.prepare(device, queue, &scene.polygons);
+        let mut pass = begin_clear_pass(encoder, fixed.target, fixed.background, "vrcsim scene");
+        pass.set_bind_group(0, &self.globals_bind_group, &[]);
+        self.grid.paint(&mut pass);
+        self.polygon.paint(&mut pass);
+        self.line.paint_range(&mut pass, 0..fixed.lines);
+        pass
     }
 
     /// Whether [`Renderer::draw`] may keep the scene's fixed layer between frames (on by default).
