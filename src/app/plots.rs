@@ -294,35 +294,29 @@ pub fn plot(ui: &mut egui::Ui, history: &History, kind: PlotKind, height: f32) {
                 add(format!("a team {}", t + 1), points, None);
             }
         }
-        PlotKind::Speeds => {
+        PlotKind::Speeds | PlotKind::Estimates => {
+            // Two series a robot, the second a paler shade of its colour.
+            type Of = fn(&RobotSample) -> f64;
+            let pair: [(&str, Of); 2] = if kind == PlotKind::Speeds {
+                [("v", |r| r.v), ("ω", |r| r.omega)]
+            } else {
+                [("a1", |r| r.a1), ("a2", |r| r.a2)]
+            };
             for i in robots {
                 let col = color(history.colors[i]);
-                add(
-                    format!("{} v", history.names[i]),
-                    history.series(cols, |s| s.robots[i].v),
-                    Some(col),
-                );
-                let omega = history.series(cols, |s| s.robots[i].omega);
-                add(format!("{} ω", history.names[i]), omega, Some(col.gamma_multiply(0.6)));
+                for ((name, of), col) in pair.into_iter().zip([col, col.gamma_multiply(0.6)]) {
+                    let points = history.series(cols, |s| of(&s.robots[i]));
+                    add(format!("{} {name}", history.names[i]), points, Some(col));
+                }
             }
         }
-        PlotKind::Estimates => {
-            for i in robots {
-                let col = color(history.colors[i]);
-                add(
-                    format!("{} a1", history.names[i]),
-                    history.series(cols, |s| s.robots[i].a1),
-                    Some(col),
-                );
-                let a2 = history.series(cols, |s| s.robots[i].a2);
-                add(format!("{} a2", history.names[i]), a2, Some(col.gamma_multiply(0.6)));
-            }
-            let t0 = history.samples.front().map_or(0.0, |s| s.time);
-            let a1 = vec![[t0, history.a1_true], [newest, history.a1_true]];
-            add("a1 true (1/r)".to_owned(), a1, Some(egui::Color32::BLACK));
-            let a2 = vec![[t0, history.a2_true], [newest, history.a2_true]];
-            add("a2 true (L/2r)".to_owned(), a2, Some(egui::Color32::DARK_GRAY));
-        }
+    }
+    if kind == PlotKind::Estimates {
+        let t0 = history.samples.front().map_or(0.0, |s| s.time);
+        let a1 = vec![[t0, history.a1_true], [newest, history.a1_true]];
+        add("a1 true (1/r)".to_owned(), a1, Some(egui::Color32::BLACK));
+        let a2 = vec![[t0, history.a2_true], [newest, history.a2_true]];
+        add("a2 true (L/2r)".to_owned(), a2, Some(egui::Color32::DARK_GRAY));
     }
     let size_px = [width_px, f64::from(height) * ppp];
     let plot = Plot::new(id)

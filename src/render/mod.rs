@@ -93,14 +93,6 @@ fn fixed_lines(scene: &Scene) -> &[crate::scene::Line] {
     &scene.lines[..scene.fixed_lines.min(scene.lines.len())]
 }
 
-/// Where [`Renderer::draw_fixed`] draws the fixed layer: into `target`, cleared to `background`, with
-/// the first `lines` line instances.
-struct FixedDraw<'a> {
-    target: &'a wgpu::TextureView,
-    background: wgpu::Color,
-    lines: u32,
-}
-
 /// The fixed layer's pixels and what they were drawn from.
 struct FixedLayer {
     texture: wgpu::Texture,
@@ -306,20 +298,23 @@ impl Renderer {
             && texture.sample_count() == 1
             && texture.depth_or_array_layers() == 1
             && (texture.width(), texture.height()) == camera.size_px;
+        let reuse = layer_fits
+            && self.fixed_layer.as_ref().is_some_and(|l| {
+                l.texture.size() == texture.size() && l.content.as_ref().is_some_and(|c| c.matches(scene, camera))
+            });
+        if !reuse {
+            self.grid.prepare(device, queue, scene.grid.as_ref(), camera);
+            self.polygon.prepare(device, queue, &scene.polygons);
+        }
         let mut pass = if layer_fits {
             let layer = match self.fixed_layer.take() {
-                Some(layer) if layer.content.as_ref().is_some_and(|c| c.matches(scene, camera)) => layer,
+                Some(layer) if reuse => layer,
                 old => {
                     let layer = old
                         .filter(|l| l.texture.size() == texture.size())
                         .unwrap_or_else(|| FixedLayer::new(device, self.format, texture.size()))
                         .with(FixedContent::of(scene, camera));
-                    let fixed = FixedDraw {
-                        target: &layer.view,
-                        background,
-                        lines: fixed_lines,
-                    };
-                    drop(self.draw_fixed(device, queue, encoder, scene, camera, &fixed));
+                    drop(self.draw_fixed(encoder, &layer.view, background, fixed_lines));
                     layer
                 }
             };
@@ -327,12 +322,7 @@ impl Renderer {
             self.fixed_layer = Some(layer);
             begin_pass(encoder, target, wgpu::LoadOp::Load, "vrcsim scene")
         } else {
-            let fixed = FixedDraw {
-                target,
-                background,
-                lines: fixed_lines,
-            };
-            self.draw_fixed(device, queue, encoder, scene, camera, &fixed)
+            self.draw_fixed(encoder, target, background, fixed_lines)
         };
         pass.set_bind_group(0, &self.globals_bind_group, &[]);
         self.line.paint_range(&mut pass, fixed_lines..u32::MAX);
@@ -345,24 +335,20 @@ impl Renderer {
         self.text.finish();
     }
 
-    /// Starts a pass over `fixed.target` that clears it to the background and draws the fixed layer
-    /// (grid, polygons, the first `fixed.lines` line instances); returns the pass, for more to follow.
+    /// Starts a pass over `target` that clears it to `background` and draws the fixed layer (grid,
+    /// polygons, the first `lines` line instances; all prepared); returns the pass, for more to follow.
     fn draw_fixed(
-        &mut self,
-        device: &wgpu::Device,
-        queue: &wgpu::Queue,
+        &self,
         encoder: &mut wgpu::CommandEncoder,
-        scene: &Scene,
-        camera: &Camera,
-        fixed: &FixedDraw<'_>,
+        target: &wgpu::TextureView,
+        background: wgpu::Color,
+        lines: u32,
     ) -> wgpu::RenderPass<'static> {
-        self.grid.prepare(device, queue, scene.grid.as_ref(), camera);
-        self.polygon.prepare(device, queue, &scene.polygons);
-        let mut pass = begin_clear_pass(encoder, fixed.target, fixed.background, "vrcsim scene");
+        let mut pass = begin_clear_pass(encoder, target, background, "vrcsim scene");
         pass.set_bind_group(0, &self.globals_bind_group, &[]);
         self.grid.paint(&mut pass);
         self.polygon.paint(&mut pass);
-        self.line.paint_range(&mut pass, 0..fixed.lines);
+        self.line.paint_range(&mut pass, 0..lines);
         pass
     }
 
