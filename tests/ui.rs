@@ -382,6 +382,45 @@ fn a_toml_file_dropped_on_the_window_opens_as_the_scenario() {
     assert_eq!(h.state().scenario, h.state().world.scenario);
 }
 
+/// A whole sandbox frame of `paper-fig11` 3 s in, laid out at `w` x `h` pixels twice (so widgets that
+/// size themselves from the last frame settle), with `extra` drawn after the panels: its meshes, its
+/// pixels per point and the state (which knows where the map went). Every texture delta goes to
+/// `texture`.
+fn sandbox_frame(
+    (w, h): (u32, u32),
+    map: input::MapSource,
+    extra: impl Fn(&mut egui::Ui, &AppState),
+    mut texture: impl FnMut(egui::TextureId, &egui::epaint::ImageDelta),
+) -> (Vec<egui::ClippedPrimitive>, f32, AppState) {
+    let egui_ctx = egui::Context::default();
+    let mut s = state();
+    s.playing = true;
+    s.advance(3.0);
+    let mut kind = PlotKind::Errors;
+    let input = egui::RawInput {
+        screen_rect: Some(egui::Rect::from_min_size(
+            egui::Pos2::ZERO,
+            egui::vec2(w as f32, h as f32),
+        )),
+        ..Default::default()
+    };
+    let mut jobs = Vec::new();
+    for _ in 0..2 {
+        let mut out = egui_ctx.run_ui(input.clone(), |ui| {
+            panels::frame(ui, &mut s, &mut kind, map);
+            extra(ui, &s);
+        });
+        for (id, deltas) in &out.textures_delta.set {
+            for delta in deltas {
+                texture(*id, delta);
+            }
+        }
+        out.textures_delta.clear();
+        jobs = egui_ctx.tessellate(out.shapes, out.pixels_per_point);
+    }
+    (jobs, egui_ctx.pixels_per_point(), s)
+}
+
 /// The window's own egui painter paints a whole sandbox frame (panels, plots, text) as egui-wgpu does
 /// with dithering off: the same pixels, within one step of rounding.
 #[test]
@@ -402,41 +441,22 @@ fn the_window_painter_matches_egui_wgpu_on_a_whole_frame() {
         },
     );
     let (w, h) = (1280u32, 720u32);
-    let egui_ctx = egui::Context::default();
-    let mut s = state();
-    s.playing = true;
-    s.advance(3.0);
-    let mut kind = PlotKind::Errors;
-    let input = egui::RawInput {
-        screen_rect: Some(egui::Rect::from_min_size(
-            egui::Pos2::ZERO,
-            egui::vec2(w as f32, h as f32),
-        )),
-        ..Default::default()
-    };
-    let mut out = None;
-    for _ in 0..2 {
-        let mut o = egui_ctx.run_ui(input.clone(), |ui| {
-            panels::frame(ui, &mut s, &mut kind, input::MapSource::Placeholder)
-        });
-        for (id, deltas) in &o.textures_delta.set {
-            for delta in deltas {
-                ours.update_texture(&device, &queue, *id, delta);
-                theirs.update_texture(&device, &queue, *id, delta);
-            }
-        }
-        o.textures_delta.clear();
-        out = Some(o);
-    }
-    let out = out.expect("ran");
-    let jobs = egui_ctx.tessellate(out.shapes, out.pixels_per_point);
+    let (jobs, ppp, _) = sandbox_frame(
+        (w, h),
+        input::MapSource::Placeholder,
+        |_, _| {},
+        |id, delta| {
+            ours.update_texture(&device, &queue, id, delta);
+            theirs.update_texture(&device, &queue, id, delta);
+        },
+    );
     let screen = Screen {
         size_px: [w, h],
-        pixels_per_point: out.pixels_per_point,
+        pixels_per_point: ppp,
     };
     let descriptor = egui_wgpu::ScreenDescriptor {
         size_in_pixels: [w, h],
-        pixels_per_point: out.pixels_per_point,
+        pixels_per_point: ppp,
     };
     let clear = wgpu::Color {
         r: 0.1,
@@ -466,4 +486,139 @@ fn the_window_painter_matches_egui_wgpu_on_a_whole_frame() {
     let distinct: std::collections::HashSet<[u8; 4]> = a.pixels().map(|p| p.0).collect();
     assert!(distinct.len() > 50, "a real frame: {} colours", distinct.len());
     assert_eq!(differ, 0, "{differ} of {} pixels differ by more than 1", w * h);
+}
+
+/// The window painted from its kept panels ([`vrcsim::app::cache::PanelCache`]: the panels' pixels
+/// copied in, the map copied into its rectangle, the meshes reaching into the map painted over it)
+/// is pixel for pixel the single pass (clear, blit the map, paint egui), whether the panels are painted
+/// afresh or reused under a new map, with a window straddling the map's edge.
+#[test]
+fn the_window_from_kept_panels_matches_the_single_pass() {
+    use vrcsim::app::cache::{PanelCache, WindowFrame};
+    use vrcsim::offscreen::{FORMAT, Offscreen};
+    use vrcsim::render::blit::Blit;
+    use vrcsim::render::egui_paint::{EguiPainter, Screen};
+    let ctx = vrcsim::render::GpuContext::new_headless()
+        .unwrap_or_else(|e| panic!("this test needs a GPU adapter and must not skip: {e}"));
+    let (device, queue) = (ctx.device.clone(), ctx.queue.clone());
+    let mut off = Offscreen::with_context(ctx);
+    let mut painter = EguiPainter::new(&device, FORMAT);
+    let blit = Blit::new(&device, FORMAT);
+    let (w, h) = (1280u32, 720u32);
+    let (jobs, ppp, s) = sandbox_frame(
+        (w, h),
+        input::MapSource::Composited,
+        |ui, s| {
+            // Over the left edge of the map: part of it lies in the panels, part over the map.
+            let left = s.map_origin_px.0 as f32;
+            egui::Window::new("straddling")
+                .fixed_pos(egui::pos2(left - 60.0, 300.0))
+                .show(ui.ctx(), |ui| ui.label("half over the map, half over the controls"));
+        },
+        |id, delta| painter.update_texture(&device, &queue, id, delta),
+    );
+    let screen = Screen {
+        size_px: [w, h],
+        pixels_per_point: ppp,
+    };
+    painter.prepare(&device, &queue, &jobs, screen);
+    let (origin, map_size) = (s.map_origin_px, s.camera.size_px);
+    assert!(
+        origin.0 > 100 && map_size.0 > 300 && map_size.1 > 200,
+        "{origin:?} {map_size:?}"
+    );
+
+    // Two maps: a gradient and its reverse, each with every texel distinct in its row.
+    let map = |flip: bool| {
+        let texture = device.create_texture(&wgpu::TextureDescriptor {
+            label: Some("map"),
+            size: wgpu::Extent3d {
+                width: map_size.0,
+                height: map_size.1,
+                depth_or_array_layers: 1,
+            },
+            mip_level_count: 1,
+            sample_count: 1,
+            dimension: wgpu::TextureDimension::D2,
+            format: FORMAT,
+            usage: wgpu::TextureUsages::TEXTURE_BINDING | wgpu::TextureUsages::COPY_SRC | wgpu::TextureUsages::COPY_DST,
+            view_formats: &[],
+        });
+        let mut texels = Vec::with_capacity((map_size.0 * map_size.1 * 4) as usize);
+        for y in 0..map_size.1 {
+            for x in 0..map_size.0 {
+                let x = if flip { map_size.0 - 1 - x } else { x };
+                texels.extend_from_slice(&[(x % 256) as u8, (y % 256) as u8, ((x / 256) * 60) as u8, 255]);
+            }
+        }
+        queue.write_texture(
+            texture.as_image_copy(),
+            &texels,
+            wgpu::TexelCopyBufferLayout {
+                offset: 0,
+                bytes_per_row: Some(map_size.0 * 4),
+                rows_per_image: None,
+            },
+            texture.size(),
+        );
+        texture
+    };
+    let maps = [map(false), map(true)];
+    let panel = wgpu::Color {
+        r: 0.1,
+        g: 0.12,
+        b: 0.14,
+        a: 1.0,
+    };
+    let single_pass = |off: &mut Offscreen, map: &wgpu::Texture| {
+        let source = blit.source(&device, &map.create_view(&wgpu::TextureViewDescriptor::default()));
+        off.render_with((w, h), |encoder, view| {
+            let mut pass = vrcsim::render::begin_clear_pass(encoder, view, panel, "single pass");
+            blit.draw(&queue, &mut pass, &source, origin, (w, h));
+            painter.paint(&mut pass, &jobs, screen);
+        })
+        .expect("single pass")
+    };
+    let mut cache = PanelCache::default();
+    let kept = |off: &mut Offscreen, cache: &mut PanelCache, map: &wgpu::Texture, painted: bool| {
+        let frame = WindowFrame {
+            jobs: &jobs,
+            screen,
+            map,
+            map_origin: origin,
+            panel,
+        };
+        off.render_with((w, h), |encoder, view| {
+            let target = view.texture();
+            assert!(PanelCache::supports(target, map));
+            assert_eq!(cache.paint(&device, encoder, &painter, target, &frame), painted);
+        })
+        .expect("kept panels")
+    };
+    let differing =
+        |a: &image::RgbaImage, b: &image::RgbaImage| a.pixels().zip(b.pixels()).filter(|(p, q)| p != q).count();
+
+    let reference = [single_pass(&mut off, &maps[0]), single_pass(&mut off, &maps[1])];
+    assert!(
+        differing(&reference[0], &reference[1]) > (map_size.0 * map_size.1 / 2) as usize,
+        "the two maps show"
+    );
+    // The map shows 1:1 in its rectangle, and the straddling window is painted over its edge.
+    let texel = |x: u32, y: u32| image::Rgba([(x % 256) as u8, (y % 256) as u8, ((x / 256) * 60) as u8, 255]);
+    let (mx, my) = (map_size.0 / 2, map_size.1 - 10);
+    assert_eq!(*reference[0].get_pixel(origin.0 + mx, origin.1 + my), texel(mx, my));
+    let (ex, ey) = (4, 312 - origin.1);
+    assert_ne!(
+        *reference[0].get_pixel(origin.0 + ex, origin.1 + ey),
+        texel(ex, ey),
+        "window over the map"
+    );
+
+    let fresh = kept(&mut off, &mut cache, &maps[0], true);
+    assert_eq!(differing(&fresh, &reference[0]), 0, "panels painted afresh");
+    let reused = kept(&mut off, &mut cache, &maps[1], false);
+    assert_eq!(differing(&reused, &reference[1]), 0, "panels reused under another map");
+    cache.invalidate();
+    let repainted = kept(&mut off, &mut cache, &maps[0], true);
+    assert_eq!(differing(&repainted, &reference[0]), 0, "panels painted again");
 }

@@ -4,12 +4,16 @@
 //! How a frame goes: the elapsed real time times the playback speed is owed to the World, which takes
 //! a whole number of `step()`s of its fixed `dt` (the remainder carries over, so the simulation is
 //! independent of the frame rate: [`AppState::advance`]). egui then lays out the panels
-//! ([`panels::frame`]). The scene is rendered into an offscreen map texture of the surface's format,
-//! sized to the map area in physical pixels, by the same [`Renderer`] the offscreen path uses (so HUD
-//! and legend land in the map's corners, not under a panel). The window's pass then clears the surface
-//! to the panel colour, draws the map texture 1:1 into the map's rectangle ([`Blit`]) and paints egui's
-//! meshes over it with the window's own [`EguiPainter`], all in one command buffer; a screenshot reads
-//! back the same composition ([`capture`]).
+//! ([`panels::frame`]) if [`cache::UiSchedule`] says so (after input, when egui asks, and at 10 Hz while
+//! only the simulation changes them); otherwise the last frame's meshes stand. The scene is rendered
+//! every frame into an offscreen map texture of the surface's format, sized to the map area in physical
+//! pixels, by the same [`Renderer`] the offscreen path uses (so HUD and legend land in the map's
+//! corners, not under a panel). On a surface that takes copies the window is then the panels' kept
+//! pixels, the map copied into its rectangle and the meshes that reach into the map painted over it
+//! ([`cache::PanelCache`]); otherwise (GL) one pass clears the surface to the panel colour, draws the map
+//! texture 1:1 into the map's rectangle ([`Blit`]) and paints egui's meshes over it with the window's own
+//! [`EguiPainter`]. Both give the same pixels, in one command buffer; a screenshot reads back the same
+//! composition ([`capture`]).
 //!
 //! Why this way: on a software rasteriser (llvmpipe) the cost of a frame is the pixels each shader
 //! touches. The panels have no fill of their own (the clear provides it), egui paints no map image (the
@@ -22,6 +26,7 @@
 //! The instance is created with the event loop's display handle, which GL (EGL) needs for a window
 //! surface under X11 (PITFALLS.md).
 
+pub mod cache;
 pub mod capture;
 pub mod input;
 pub mod panels;
@@ -34,10 +39,11 @@ use crate::render::blit::{Blit, BlitSource};
 use crate::render::egui_paint::{EguiPainter, Screen};
 use crate::render::{GpuContext, GpuError, Renderer};
 use crate::sim::ScenarioError;
+use cache::{PanelCache, UiSchedule, WindowFrame};
 use plots::PlotKind;
 use std::path::PathBuf;
 use std::sync::Arc;
-use std::time::Instant;
+use std::time::{Duration, Instant};
 use winit::application::ApplicationHandler;
 use winit::event::WindowEvent;
 use winit::event_loop::{ActiveEventLoop, EventLoop};
@@ -113,6 +119,9 @@ pub struct RunReport {
     pub adapter: String,
     /// Simulated time reached, s.
     pub sim_time: f64,
+    /// Frames that laid the panels out (ran egui) and frames that painted them ([`cache`]).
+    pub ui_frames: u64,
+    pub panel_paints: u64,
 }
 
 impl RunReport {
@@ -159,6 +168,9 @@ pub fn run(opts: AppOptions) -> Result<RunReport, AppError> {
         first_frame: None,
         last_frame: None,
         exercise: opts_exercise,
+        ui: UiSchedule::default(),
+        jobs: Vec::new(),
+        prepared: None,
     };
     event_loop
         .run_app(&mut app)
@@ -183,6 +195,7 @@ struct Gfx {
     egui_state: egui_winit::State,
     map: MapTarget,
     blit: Blit,
+    panels: PanelCache,
     /// The last surface texture was suboptimal: reconfigure after presenting it.
     reconfigure_after_present: bool,
 }
@@ -207,10 +220,12 @@ impl MapTarget {
             dimension: wgpu::TextureDimension::D2,
             // The surface's: the blit passes texels through unchanged, so both must agree on sRGB.
             format,
-            // COPY_DST: the renderer copies the map's fixed layer in.
+            // COPY_DST: the renderer copies the map's fixed layer in; COPY_SRC: the window copies the
+            // map out ([`PanelCache`]).
             usage: wgpu::TextureUsages::RENDER_ATTACHMENT
                 | wgpu::TextureUsages::TEXTURE_BINDING
-                | wgpu::TextureUsages::COPY_DST,
+                | wgpu::TextureUsages::COPY_DST
+                | wgpu::TextureUsages::COPY_SRC,
             view_formats: &[],
         });
         let view = texture.create_view(&wgpu::TextureViewDescriptor::default());
@@ -259,6 +274,8 @@ impl Gfx {
         if surface_copy_src {
             usage |= wgpu::TextureUsages::COPY_SRC;
         }
+        // Copies in let the window reuse the panels' pixels ([`PanelCache`]); a GL surface has none.
+        usage |= caps.usages & wgpu::TextureUsages::COPY_DST;
         let config = wgpu::SurfaceConfiguration {
             usage,
             format,
@@ -283,7 +300,7 @@ impl Gfx {
         }
         let info = ctx.adapter_info();
         log::info!(
-            "window surface {}x{} {format:?} on {} ({:?}), copy_src {surface_copy_src}",
+            "window surface {}x{} {format:?} on {} ({:?}), usage {usage:?}",
             size.width,
             size.height,
             info.name,
@@ -313,6 +330,7 @@ impl Gfx {
             egui_state,
             map,
             blit,
+            panels: PanelCache::default(),
             reconfigure_after_present: false,
         })
     }
@@ -349,6 +367,11 @@ struct App {
     first_frame: Option<Instant>,
     last_frame: Option<Instant>,
     exercise: Option<Exercise>,
+    /// When egui runs, and what it last gave to paint ([`cache`]).
+    ui: UiSchedule,
+    jobs: Vec<egui::ClippedPrimitive>,
+    /// The screen `jobs` were prepared in the painter for.
+    prepared: Option<Screen>,
 }
 
 /// The window exercise of `--exercise-window`: after presented frame 10 the window is resized to
@@ -429,25 +452,45 @@ impl App {
         self.state.advance(real_dt);
         let t_sim = t0.elapsed();
 
-        let raw = gfx.egui_state.take_egui_input(&gfx.window);
-        let (state, kind) = (&mut self.state, &mut self.plot_kind);
-        let out = self
-            .egui_ctx
-            .run_ui(raw, |ui| panels::frame(ui, state, kind, input::MapSource::Composited));
-        gfx.egui_state.handle_platform_output(&gfx.window, out.platform_output);
-        let ppp = out.pixels_per_point;
-        let t_ui = t0.elapsed();
-        let jobs = self.egui_ctx.tessellate(out.shapes, ppp);
-        let t_tess = t0.elapsed();
-        // Texture updates are applied whether or not this frame is presented: egui sends each once.
-        let mut textures = out.textures_delta;
-        for (id, deltas) in textures.set.drain() {
-            for delta in deltas {
-                gfx.egui_painter
-                    .update_texture(&gfx.ctx.device, &gfx.ctx.queue, id, &delta);
+        // egui runs when the schedule says; otherwise the last frame's meshes are painted again.
+        let run_ui = cli_capture || self.ui.due(now, self.state.world.time);
+        let mut free: Vec<egui::TextureId> = Vec::new();
+        if run_ui {
+            let raw = gfx.egui_state.take_egui_input(&gfx.window);
+            let shown = self.state.world.time;
+            let (state, kind) = (&mut self.state, &mut self.plot_kind);
+            let out = self
+                .egui_ctx
+                .run_ui(raw, |ui| panels::frame(ui, state, kind, input::MapSource::Composited));
+            gfx.egui_state.handle_platform_output(&gfx.window, out.platform_output);
+            let delay = out
+                .viewport_output
+                .get(&egui::ViewportId::ROOT)
+                .map_or(Duration::MAX, |v| v.repaint_delay);
+            self.ui.ran(now, shown, delay);
+            if self.state.world.time.to_bits() != shown.to_bits() {
+                // The panels changed the World (a reset, a step) after showing it: show it again.
+                self.ui.touch();
             }
+            let jobs = self.egui_ctx.tessellate(out.shapes, out.pixels_per_point);
+            // Texture updates are applied whether or not this frame is presented: egui sends each once.
+            let mut textures = out.textures_delta;
+            let textures_changed = !textures.set.is_empty();
+            for (id, deltas) in textures.set.drain() {
+                for delta in deltas {
+                    gfx.egui_painter
+                        .update_texture(&gfx.ctx.device, &gfx.ctx.queue, id, &delta);
+                }
+            }
+            free = textures.free.drain().collect();
+            if textures_changed || !cache::same_jobs(&self.jobs, &jobs) {
+                // Prepared again below, which repaints the panels.
+                self.prepared = None;
+            }
+            self.jobs = jobs;
+            self.report.ui_frames += 1;
         }
-        let free: Vec<egui::TextureId> = textures.free.drain().collect();
+        let t_ui = t0.elapsed();
         let frame = acquire(gfx);
         // Freed after this frame's submission (or now, if it is skipped).
         let free_textures = |gfx: &mut Gfx| {
@@ -474,16 +517,31 @@ impl App {
 
         let screen = Screen {
             size_px: [size.0, size.1],
-            pixels_per_point: ppp,
+            pixels_per_point: self.egui_ctx.pixels_per_point(),
         };
-        gfx.egui_painter.prepare(device, queue, &jobs, screen);
-        let window = WindowPaint {
-            jobs: &jobs,
+        if self.prepared != Some(screen) {
+            gfx.egui_painter.prepare(device, queue, &self.jobs, screen);
+            gfx.panels.invalidate();
+            self.prepared = Some(screen);
+        }
+        let window = WindowFrame {
+            jobs: &self.jobs,
             screen,
+            map: gfx.map.view.texture(),
             map_origin: self.state.map_origin_px,
             panel: panel_colour(&self.egui_ctx, gfx.config.format.is_srgb()),
         };
-        paint_window(gfx, &mut encoder, &frame.texture, &window);
+        if PanelCache::supports(&frame.texture, window.map) {
+            if gfx
+                .panels
+                .paint(device, &mut encoder, &gfx.egui_painter, &frame.texture, &window)
+            {
+                self.report.panel_paints += 1;
+            }
+        } else {
+            paint_window(gfx, &mut encoder, &frame.texture, &window);
+            self.report.panel_paints += 1;
+        }
 
         let want_capture = cli_capture || self.state.screenshot_requested;
         let mut pending = None;
@@ -549,12 +607,14 @@ impl App {
                     Ok(()) => self.state.info(format!("screenshot {}", path.display())),
                     Err(e) => self.state.fail(format!("screenshot {}: {e}", path.display())),
                 }
+                // The status line says so on the next frame.
+                self.ui.touch();
             }
         }
         self.report.frames += 1;
         self.exercise_step(index);
         log::debug!(
-            "frame {index}: sim {t_sim:?} ui {t_ui:?} tess {t_tess:?} submit {t_sub:?} present {t_present:?} all {:?}",
+            "frame {index}: sim {t_sim:?} ui {t_ui:?} (ran: {run_ui}) submit {t_sub:?} present {t_present:?} all {:?}",
             t0.elapsed()
         );
         self.report.size = size;
@@ -602,19 +662,10 @@ fn acquire(gfx: &mut Gfx) -> Result<Option<wgpu::SurfaceTexture>, AppError> {
     })
 }
 
-/// What [`paint_window`] paints.
-struct WindowPaint<'a> {
-    jobs: &'a [egui::ClippedPrimitive],
-    screen: Screen,
-    /// Top-left of the map's rectangle, physical pixels.
-    map_origin: (u32, u32),
-    /// The panels' background (they are painted without a fill of their own).
-    panel: wgpu::Color,
-}
-
-/// Paints the window into `target`: clears it to the panel colour, blits the map texture into the
-/// map's rectangle (clipped to the target) and lets egui paint over that, in one pass.
-fn paint_window(gfx: &Gfx, encoder: &mut wgpu::CommandEncoder, target: &wgpu::Texture, paint: &WindowPaint) {
+/// Paints the window into `target` in one pass: clears it to the panel colour, blits the map texture
+/// into the map's rectangle (clipped to the target) and lets egui paint over that. The panels are
+/// painted without a fill of their own: the clear provides it.
+fn paint_window(gfx: &Gfx, encoder: &mut wgpu::CommandEncoder, target: &wgpu::Texture, paint: &WindowFrame) {
     let view = target.create_view(&wgpu::TextureViewDescriptor::default());
     let mut pass = crate::render::begin_clear_pass(encoder, &view, paint.panel, "vrcsim window");
     let target_size = (target.width(), target.height());
@@ -663,6 +714,9 @@ impl ApplicationHandler for App {
             return;
         };
         let response = gfx.egui_state.on_window_event(&gfx.window, &event);
+        if response.repaint && !matches!(event, WindowEvent::RedrawRequested) {
+            self.ui.touch();
+        }
         match event {
             WindowEvent::CloseRequested => event_loop.exit(),
             WindowEvent::Resized(size) => gfx.resize(size),

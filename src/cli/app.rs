@@ -65,14 +65,16 @@ pub fn run(args: &AppArgs) -> CliResult {
         other => CliError::failure(other),
     })?;
     eprintln!(
-        "frames: {} in {:.2} s, {:.1} fps at {}x{} on {}; sim time {:.2} s",
+        "frames: {} in {:.2} s, {:.1} fps at {}x{} on {}; sim time {:.2} s; panels laid out in {} frames, painted in {}",
         report.frames,
         report.seconds,
         report.fps(),
         report.size.0,
         report.size.1,
         report.adapter,
-        report.sim_time
+        report.sim_time,
+        report.ui_frames,
+        report.panel_paints
     );
     Ok(())
 }

@@ -302,6 +302,18 @@ impl EguiPainter {
 
     /// Paints the prepared frame into `pass`, each mesh scissored to its clip rectangle.
     pub fn paint(&self, pass: &mut wgpu::RenderPass<'_>, jobs: &[ClippedPrimitive], screen: Screen) {
+        self.paint_within(pass, jobs, screen, None);
+    }
+
+    /// [`EguiPainter::paint`] with every scissor also cut to `within` (x, y, width, height in the
+    /// target's pixels) when given: the pixels inside it are exactly those a whole paint gives there.
+    pub fn paint_within(
+        &self,
+        pass: &mut wgpu::RenderPass<'_>,
+        jobs: &[ClippedPrimitive],
+        screen: Screen,
+        within: Option<PixelRect>,
+    ) {
         if self.indices.is_empty() {
             return;
         }
@@ -320,7 +332,7 @@ impl EguiPainter {
                 log::warn!("egui drew with texture {:?}, which was never set", mesh.texture_id);
                 continue;
             };
-            let Some((x, y, sw, sh)) = scissor(job.clip_rect, screen) else {
+            let Some((x, y, sw, sh)) = scissor_within(job.clip_rect, screen, within) else {
                 continue;
             };
             pass.set_scissor_rect(x, y, sw, sh);
@@ -331,9 +343,28 @@ impl EguiPainter {
     }
 }
 
+/// A rectangle in a target's pixels: x, y (top-left), width, height.
+pub type PixelRect = (u32, u32, u32, u32);
+
+/// The scissor of a mesh clipped to `clip` (points), cut to `within` when given; `None` when it
+/// leaves nothing of the target.
+pub fn scissor_within(clip: egui::Rect, screen: Screen, within: Option<PixelRect>) -> Option<PixelRect> {
+    let (x, y, w, h) = scissor(clip, screen)?;
+    let Some((wx, wy, ww, wh)) = within else {
+        return Some((x, y, w, h));
+    };
+    let (x0, y0) = (x.max(wx), y.max(wy));
+    let (x1, y1) = ((x + w).min(wx.saturating_add(ww)), (y + h).min(wy.saturating_add(wh)));
+    if x1 > x0 && y1 > y0 {
+        Some((x0, y0, x1 - x0, y1 - y0))
+    } else {
+        None
+    }
+}
+
 /// `clip` (points) as a scissor rectangle in the target's pixels, rounded to the nearest pixel as egui-wgpu does and
 /// clamped to the target; `None` when nothing of it is on the target.
-fn scissor(clip: egui::Rect, screen: Screen) -> Option<(u32, u32, u32, u32)> {
+fn scissor(clip: egui::Rect, screen: Screen) -> Option<PixelRect> {
     let ppp = screen.pixels_per_point;
     let [w, h] = screen.size_px;
     let x0 = (clip.min.x * ppp).round().clamp(0.0, w as f32) as u32;

@@ -392,7 +392,7 @@ pub fn begin_clear_pass(
 }
 
 /// A render pass over `target` that starts by `load`ing it (clearing, or keeping what it holds).
-fn begin_pass(
+pub fn begin_pass(
     encoder: &mut wgpu::CommandEncoder,
     target: &wgpu::TextureView,
     load: wgpu::LoadOp<wgpu::Color>,
