@@ -491,7 +491,8 @@ fn the_window_painter_matches_egui_wgpu_on_a_whole_frame() {
 /// The window painted from its kept panels ([`vrcsim::app::cache::PanelCache`]: the panels' pixels
 /// copied in, the map copied into its rectangle, the meshes reaching into the map painted over it)
 /// is pixel for pixel the single pass (clear, blit the map, paint egui), whether the panels are painted
-/// afresh or reused under a new map, with a window straddling the map's edge.
+/// afresh, reused under a new map or painted again for new meshes, with a half-transparent window
+/// straddling the map's edge. Each target is first cleared to magenta, so a part left unpainted shows.
 #[test]
 fn the_window_from_kept_panels_matches_the_single_pass() {
     use vrcsim::app::cache::{PanelCache, WindowFrame};
@@ -505,30 +506,35 @@ fn the_window_from_kept_panels_matches_the_single_pass() {
     let mut painter = EguiPainter::new(&device, FORMAT);
     let blit = Blit::new(&device, FORMAT);
     let (w, h) = (1280u32, 720u32);
-    let (jobs, ppp, s) = sandbox_frame(
-        (w, h),
-        input::MapSource::Composited,
-        |ui, s| {
-            // Over the left edge of the map: part of it lies in the panels, part over the map.
-            let left = s.map_origin_px.0 as f32;
-            egui::Window::new("straddling")
-                .fixed_pos(egui::pos2(left - 60.0, 300.0))
-                .show(ui.ctx(), |ui| ui.label("half over the map, half over the controls"));
-        },
-        |id, delta| painter.update_texture(&device, &queue, id, delta),
-    );
+    // A sandbox frame with a window over the left edge of the map, `y` points down: part of it lies
+    // in the panels, part over the map.
+    let mut frame_at = |y: f32| {
+        sandbox_frame(
+            (w, h),
+            input::MapSource::Composited,
+            |ui, s| {
+                let left = s.map_origin_px.0 as f32;
+                egui::Window::new("straddling")
+                    .fixed_pos(egui::pos2(left - 60.0, y))
+                    .show(ui.ctx(), |ui| ui.label("half over the map, half over the controls"));
+            },
+            |id, delta| painter.update_texture(&device, &queue, id, delta),
+        )
+    };
+    let (jobs, ppp, s) = frame_at(300.0);
+    let (moved, _, _) = frame_at(420.0);
     let screen = Screen {
         size_px: [w, h],
         pixels_per_point: ppp,
     };
-    painter.prepare(&device, &queue, &jobs, screen);
     let (origin, map_size) = (s.map_origin_px, s.camera.size_px);
     assert!(
-        origin.0 > 100 && map_size.0 > 300 && map_size.1 > 200,
+        origin.0 > 100 && origin.1 < 300 && map_size.0 > 300 && map_size.1 > 200,
         "{origin:?} {map_size:?}"
     );
 
     // Two maps: a gradient and its reverse, each with every texel distinct in its row.
+    let texel = |x: u32, y: u32| image::Rgba([(x % 256) as u8, (y % 256) as u8, ((x / 256) * 60) as u8, 255]);
     let map = |flip: bool| {
         let texture = device.create_texture(&wgpu::TextureDescriptor {
             label: Some("map"),
@@ -548,7 +554,7 @@ fn the_window_from_kept_panels_matches_the_single_pass() {
         for y in 0..map_size.1 {
             for x in 0..map_size.0 {
                 let x = if flip { map_size.0 - 1 - x } else { x };
-                texels.extend_from_slice(&[(x % 256) as u8, (y % 256) as u8, ((x / 256) * 60) as u8, 255]);
+                texels.extend_from_slice(&texel(x, y).0);
             }
         }
         queue.write_texture(
@@ -570,41 +576,66 @@ fn the_window_from_kept_panels_matches_the_single_pass() {
         b: 0.14,
         a: 1.0,
     };
-    let single_pass = |off: &mut Offscreen, map: &wgpu::Texture| {
-        let source = blit.source(&device, &map.create_view(&wgpu::TextureViewDescriptor::default()));
-        off.render_with((w, h), |encoder, view| {
-            let mut pass = vrcsim::render::begin_clear_pass(encoder, view, panel, "single pass");
-            blit.draw(&queue, &mut pass, &source, origin, (w, h));
-            painter.paint(&mut pass, &jobs, screen);
-        })
-        .expect("single pass")
+    let magenta = |encoder: &mut wgpu::CommandEncoder, view: &wgpu::TextureView| {
+        drop(vrcsim::render::begin_clear_pass(
+            encoder,
+            view,
+            wgpu::Color {
+                r: 1.0,
+                g: 0.0,
+                b: 1.0,
+                a: 1.0,
+            },
+            "magenta",
+        ));
     };
-    let mut cache = PanelCache::default();
-    let kept = |off: &mut Offscreen, cache: &mut PanelCache, map: &wgpu::Texture, painted: bool| {
+    let single_pass =
+        |off: &mut Offscreen, painter: &EguiPainter, jobs: &[egui::ClippedPrimitive], map: &wgpu::Texture| {
+            let source = blit.source(&device, &map.create_view(&wgpu::TextureViewDescriptor::default()));
+            off.render_with((w, h), |encoder, view| {
+                magenta(encoder, view);
+                let mut pass = vrcsim::render::begin_clear_pass(encoder, view, panel, "single pass");
+                blit.draw(&queue, &mut pass, &source, origin, (w, h));
+                painter.paint(&mut pass, jobs, screen);
+            })
+            .expect("single pass")
+        };
+    let kept = |off: &mut Offscreen,
+                cache: &mut PanelCache,
+                painter: &EguiPainter,
+                jobs: &[egui::ClippedPrimitive],
+                map: &wgpu::Texture| {
         let frame = WindowFrame {
-            jobs: &jobs,
+            jobs,
             screen,
             map,
             map_origin: origin,
             panel,
         };
-        off.render_with((w, h), |encoder, view| {
-            let target = view.texture();
-            assert!(PanelCache::supports(target, map));
-            assert_eq!(cache.paint(&device, encoder, &painter, target, &frame), painted);
-        })
-        .expect("kept panels")
+        let mut painted = false;
+        let image = off
+            .render_with((w, h), |encoder, view| {
+                magenta(encoder, view);
+                let target = view.texture();
+                assert!(PanelCache::supports(target, map));
+                painted = cache.paint(&device, encoder, painter, target, &frame);
+            })
+            .expect("kept panels");
+        (image, painted)
     };
     let differing =
         |a: &image::RgbaImage, b: &image::RgbaImage| a.pixels().zip(b.pixels()).filter(|(p, q)| p != q).count();
 
-    let reference = [single_pass(&mut off, &maps[0]), single_pass(&mut off, &maps[1])];
+    painter.prepare(&device, &queue, &jobs, screen);
+    let reference = [
+        single_pass(&mut off, &painter, &jobs, &maps[0]),
+        single_pass(&mut off, &painter, &jobs, &maps[1]),
+    ];
     assert!(
         differing(&reference[0], &reference[1]) > (map_size.0 * map_size.1 / 2) as usize,
         "the two maps show"
     );
     // The map shows 1:1 in its rectangle, and the straddling window is painted over its edge.
-    let texel = |x: u32, y: u32| image::Rgba([(x % 256) as u8, (y % 256) as u8, ((x / 256) * 60) as u8, 255]);
     let (mx, my) = (map_size.0 / 2, map_size.1 - 10);
     assert_eq!(*reference[0].get_pixel(origin.0 + mx, origin.1 + my), texel(mx, my));
     let (ex, ey) = (4, 312 - origin.1);
@@ -614,11 +645,25 @@ fn the_window_from_kept_panels_matches_the_single_pass() {
         "window over the map"
     );
 
-    let fresh = kept(&mut off, &mut cache, &maps[0], true);
+    let mut cache = PanelCache::default();
+    let (fresh, painted) = kept(&mut off, &mut cache, &painter, &jobs, &maps[0]);
+    assert!(painted);
     assert_eq!(differing(&fresh, &reference[0]), 0, "panels painted afresh");
-    let reused = kept(&mut off, &mut cache, &maps[1], false);
+    let (reused, painted) = kept(&mut off, &mut cache, &painter, &jobs, &maps[1]);
+    assert!(!painted);
     assert_eq!(differing(&reused, &reference[1]), 0, "panels reused under another map");
+
+    // New meshes (the window moved): kept panels would be stale until invalidated.
+    painter.prepare(&device, &queue, &moved, screen);
+    let moved_reference = single_pass(&mut off, &painter, &moved, &maps[0]);
+    let (stale, painted) = kept(&mut off, &mut cache, &painter, &moved, &maps[0]);
+    assert!(!painted);
+    assert!(
+        differing(&stale, &moved_reference) > 1000,
+        "the window moved in the panels"
+    );
     cache.invalidate();
-    let repainted = kept(&mut off, &mut cache, &maps[0], true);
-    assert_eq!(differing(&repainted, &reference[0]), 0, "panels painted again");
+    let (repainted, painted) = kept(&mut off, &mut cache, &painter, &moved, &maps[0]);
+    assert!(painted);
+    assert_eq!(differing(&repainted, &moved_reference), 0, "panels painted again");
 }

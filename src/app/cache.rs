@@ -13,7 +13,7 @@
 //! - [`PanelCache`] keeps the panels' pixels: the window's frame is the panels' texture copied in, the
 //!   map texture copied into its rectangle, and the few meshes that reach into the map painted over it
 //!   (scissored to it). The panels are painted again only when egui's meshes, the screen or egui's
-//!   textures changed. Every pixel equals the single pass ([`super::paint_window`]: clear, blit the
+//!   textures changed. Every pixel equals the single pass (the window's `paint_window`: clear, blit the
 //!   map, paint egui over it), since each part of the window gets the same draws in the same order,
 //!   and `tests/ui.rs` checks it.
 //!
@@ -88,12 +88,14 @@ pub struct WindowFrame<'a> {
     pub panel: wgpu::Color,
 }
 
-/// The panels' pixels, kept between frames (see the module documentation).
+/// The panels' pixels, kept between frames (see the module documentation). It notices a change of the
+/// screen, the target or the panels' colour itself; a change of egui's meshes or textures the caller
+/// reports ([`PanelCache::invalidate`]), having compared them when egui ran ([`same_jobs`]).
 #[derive(Default)]
 pub struct PanelCache {
     texture: Option<wgpu::Texture>,
-    /// The texture holds the panels as last painted; cleared by [`PanelCache::invalidate`].
-    valid: bool,
+    /// What the texture holds the panels for, if it holds them: cleared by [`PanelCache::invalidate`].
+    painted: Option<(Screen, [u64; 4])>,
 }
 
 impl PanelCache {
@@ -106,7 +108,7 @@ impl PanelCache {
 
     /// The panels changed (egui's meshes or textures): the next paint paints them again.
     pub fn invalidate(&mut self) {
-        self.valid = false;
+        self.painted = None;
     }
 
     /// Paints `frame` into `target` (which [`PanelCache::supports`]); the painter must hold
@@ -134,19 +136,21 @@ impl PanelCache {
                 usage: wgpu::TextureUsages::RENDER_ATTACHMENT | wgpu::TextureUsages::COPY_SRC,
                 view_formats: &[],
             }));
-            self.valid = false;
+            self.painted = None;
         }
         let Some(panels) = self.texture.as_ref() else {
             unreachable!("made above");
         };
-        let repaint = !self.valid;
+        let c = frame.panel;
+        let key = (frame.screen, [c.r, c.g, c.b, c.a].map(f64::to_bits));
+        let repaint = self.painted != Some(key);
         if repaint {
             // The whole of egui, as the single pass paints it, minus the map under it: only the pixels
             // outside the map's rectangle are used.
             let view = panels.create_view(&wgpu::TextureViewDescriptor::default());
             let mut pass = crate::render::begin_clear_pass(encoder, &view, frame.panel, "vrcsim panels");
             painter.paint(&mut pass, frame.jobs, frame.screen);
-            self.valid = true;
+            self.painted = Some(key);
         }
         encoder.copy_texture_to_texture(panels.as_image_copy(), target.as_image_copy(), target.size());
         let Some(map) = map_rect(frame.map, frame.map_origin, target) else {

@@ -452,8 +452,11 @@ impl App {
         self.state.advance(real_dt);
         let t_sim = t0.elapsed();
 
-        // egui runs when the schedule says; otherwise the last frame's meshes are painted again.
-        let run_ui = cli_capture || self.ui.due(now, self.state.world.time);
+        // egui runs when the schedule says; otherwise the last frame's meshes are painted again. A
+        // surface resized without a `Resized` event (reconfigured after `Outdated`, say) is laid out too.
+        let surface = [gfx.config.width, gfx.config.height];
+        let resized = self.prepared.is_some_and(|p| p.size_px != surface);
+        let run_ui = cli_capture || resized || self.ui.due(now, self.state.world.time);
         let mut free: Vec<egui::TextureId> = Vec::new();
         if run_ui {
             let raw = gfx.egui_state.take_egui_input(&gfx.window);
