@@ -421,17 +421,28 @@ fn sandbox_frame(
     (jobs, egui_ctx.pixels_per_point(), s)
 }
 
+/// The headless GPU (these tests never skip without one), an offscreen target on it and the window's
+/// egui painter for [`vrcsim::offscreen::FORMAT`].
+fn headless_painter() -> (
+    wgpu::Device,
+    wgpu::Queue,
+    vrcsim::offscreen::Offscreen,
+    vrcsim::render::egui_paint::EguiPainter,
+) {
+    let ctx = vrcsim::render::GpuContext::new_headless()
+        .unwrap_or_else(|e| panic!("this test needs a GPU adapter and must not skip: {e}"));
+    let (device, queue) = (ctx.device.clone(), ctx.queue.clone());
+    let painter = vrcsim::render::egui_paint::EguiPainter::new(&device, vrcsim::offscreen::FORMAT);
+    (device, queue, vrcsim::offscreen::Offscreen::with_context(ctx), painter)
+}
+
 /// The window's own egui painter paints a whole sandbox frame (panels, plots, text) as egui-wgpu does
 /// with dithering off: the same pixels, within one step of rounding.
 #[test]
 fn the_window_painter_matches_egui_wgpu_on_a_whole_frame() {
-    use vrcsim::offscreen::{FORMAT, Offscreen};
-    use vrcsim::render::egui_paint::{EguiPainter, Screen};
-    let ctx = vrcsim::render::GpuContext::new_headless()
-        .unwrap_or_else(|e| panic!("this test needs a GPU adapter and must not skip: {e}"));
-    let (device, queue) = (ctx.device.clone(), ctx.queue.clone());
-    let mut off = Offscreen::with_context(ctx);
-    let mut ours = EguiPainter::new(&device, FORMAT);
+    use vrcsim::offscreen::FORMAT;
+    use vrcsim::render::egui_paint::Screen;
+    let (device, queue, mut off, mut ours) = headless_painter();
     let mut theirs = egui_wgpu::Renderer::new(
         &device,
         FORMAT,
@@ -499,11 +510,7 @@ fn the_window_from_kept_panels_matches_the_single_pass() {
     use vrcsim::offscreen::{FORMAT, Offscreen};
     use vrcsim::render::blit::Blit;
     use vrcsim::render::egui_paint::{EguiPainter, Screen};
-    let ctx = vrcsim::render::GpuContext::new_headless()
-        .unwrap_or_else(|e| panic!("this test needs a GPU adapter and must not skip: {e}"));
-    let (device, queue) = (ctx.device.clone(), ctx.queue.clone());
-    let mut off = Offscreen::with_context(ctx);
-    let mut painter = EguiPainter::new(&device, FORMAT);
+    let (device, queue, mut off, mut painter) = headless_painter();
     let blit = Blit::new(&device, FORMAT);
     let (w, h) = (1280u32, 720u32);
     // A sandbox frame with a window over the left edge of the map, `y` points down: part of it lies

@@ -121,12 +121,16 @@ impl PanelCache {
         target: &wgpu::Texture,
         frame: &WindowFrame,
     ) -> bool {
-        let fits = self
+        if self
             .texture
             .as_ref()
-            .is_some_and(|t| t.size() == target.size() && t.format() == target.format());
-        if !fits {
-            self.texture = Some(device.create_texture(&wgpu::TextureDescriptor {
+            .is_some_and(|t| t.size() != target.size() || t.format() != target.format())
+        {
+            self.texture = None;
+            self.painted = None;
+        }
+        let panels = self.texture.get_or_insert_with(|| {
+            device.create_texture(&wgpu::TextureDescriptor {
                 label: Some("vrcsim panels"),
                 size: target.size(),
                 mip_level_count: 1,
@@ -135,12 +139,8 @@ impl PanelCache {
                 format: target.format(),
                 usage: wgpu::TextureUsages::RENDER_ATTACHMENT | wgpu::TextureUsages::COPY_SRC,
                 view_formats: &[],
-            }));
-            self.painted = None;
-        }
-        let Some(panels) = self.texture.as_ref() else {
-            unreachable!("made above");
-        };
+            })
+        });
         let c = frame.panel;
         let key = (frame.screen, [c.r, c.g, c.b, c.a].map(f64::to_bits));
         let repaint = self.painted != Some(key);

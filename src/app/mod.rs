@@ -487,7 +487,8 @@ impl App {
             }
             free = textures.free.drain().collect();
             if textures_changed || !cache::same_jobs(&self.jobs, &jobs) {
-                // Prepared again below, which repaints the panels.
+                // The painter takes the new meshes below, and the panels are painted again.
+                gfx.panels.invalidate();
                 self.prepared = None;
             }
             self.jobs = jobs;
@@ -522,9 +523,9 @@ impl App {
             size_px: [size.0, size.1],
             pixels_per_point: self.egui_ctx.pixels_per_point(),
         };
+        // The kept panels notice a new screen themselves.
         if self.prepared != Some(screen) {
             gfx.egui_painter.prepare(device, queue, &self.jobs, screen);
-            gfx.panels.invalidate();
             self.prepared = Some(screen);
         }
         let window = WindowFrame {

@@ -195,21 +195,9 @@ fn simplify_run(points: &[[f64; 2]], scale: [f64; 2], tolerance: f64, out: &mut 
     let mut spans = vec![(0, n - 1)];
     while let Some((a, b)) = spans.pop() {
         let (pa, pb) = (px(&points[a]), px(&points[b]));
-        let d = [pb[0] - pa[0], pb[1] - pa[1]];
-        let len2 = d[0] * d[0] + d[1] * d[1];
-        // Distance from p to the segment a-b (to a itself when a and b coincide).
-        let distance = |p: [f64; 2]| {
-            let v = [p[0] - pa[0], p[1] - pa[1]];
-            let t = if len2 > 0.0 {
-                ((v[0] * d[0] + v[1] * d[1]) / len2).clamp(0.0, 1.0)
-            } else {
-                0.0
-            };
-            (v[0] - t * d[0]).hypot(v[1] - t * d[1])
-        };
         let (mut worst, mut at) = (tolerance, None);
         for (k, p) in points.iter().enumerate().take(b).skip(a + 1) {
-            let e = distance(px(p));
+            let e = segment_distance(px(p), pa, pb);
             if e > worst {
                 (worst, at) = (e, Some(k));
             }
@@ -221,6 +209,19 @@ fn simplify_run(points: &[[f64; 2]], scale: [f64; 2], tolerance: f64, out: &mut 
         }
     }
     out.extend(points.iter().zip(keep).filter_map(|(p, k)| k.then_some(*p)));
+}
+
+/// Distance from `p` to the segment `a`-`b` (to `a` itself when `a` and `b` coincide).
+fn segment_distance(p: [f64; 2], a: [f64; 2], b: [f64; 2]) -> f64 {
+    let d = [b[0] - a[0], b[1] - a[1]];
+    let len2 = d[0] * d[0] + d[1] * d[1];
+    let v = [p[0] - a[0], p[1] - a[1]];
+    let t = if len2 > 0.0 {
+        ((v[0] * d[0] + v[1] * d[1]) / len2).clamp(0.0, 1.0)
+    } else {
+        0.0
+    };
+    (v[0] - t * d[0]).hypot(v[1] - t * d[1])
 }
 
 /// Pixels a plot's simplified lines may stray from their samples: a quarter pixel, not to be seen.
@@ -416,20 +417,8 @@ mod tests {
     /// Distance from `p` to the polyline `line`, after scaling.
     fn distance_to_polyline(p: [f64; 2], line: &[[f64; 2]], scale: [f64; 2]) -> f64 {
         let sc = |q: [f64; 2]| [q[0] * scale[0], q[1] * scale[1]];
-        let p = sc(p);
         line.windows(2)
-            .map(|w| {
-                let (a, b) = (sc(w[0]), sc(w[1]));
-                let d = [b[0] - a[0], b[1] - a[1]];
-                let len2 = d[0] * d[0] + d[1] * d[1];
-                let v = [p[0] - a[0], p[1] - a[1]];
-                let t = if len2 > 0.0 {
-                    ((v[0] * d[0] + v[1] * d[1]) / len2).clamp(0.0, 1.0)
-                } else {
-                    0.0
-                };
-                (v[0] - t * d[0]).hypot(v[1] - t * d[1])
-            })
+            .map(|w| segment_distance(sc(p), sc(w[0]), sc(w[1])))
             .fold(f64::INFINITY, f64::min)
     }
 
@@ -472,11 +461,7 @@ mod tests {
         let straight: Vec<[f64; 2]> = (0..100).map(|k| [k as f64, 0.5 * k as f64]).collect();
         assert_eq!(simplify(&straight, scale, 0.25), vec![straight[0], straight[99]]);
         // A spike of one sample, 1 px tall at this scale: kept, with its neighbours.
-        let mut spiked = vec![[0.0, 0.0]; 50]
-            .into_iter()
-            .enumerate()
-            .map(|(k, _)| [k as f64, 0.0])
-            .collect::<Vec<_>>();
+        let mut spiked: Vec<[f64; 2]> = (0..50).map(|k| [k as f64, 0.0]).collect();
         spiked[20][1] = 0.1;
         assert_eq!(
             simplify(&spiked, scale, 0.25),
