@@ -176,6 +176,12 @@ pub struct Scene {
     /// once and copies while it stays the same (see [`crate::render::Renderer`]). Only a hint: any
     /// lines may be counted, at worst redrawing the layer each frame.
     pub fixed_lines: usize,
+    /// How many of `lines`, from the first, change only now and then (at least `fixed_lines`): after
+    /// the fixed ones, the trails' segments between recorded points, which change when the robots
+    /// record a point, every [`crate::sim::TRAIL_INTERVAL`] of simulated time. A renderer keeps them
+    /// drawn over the fixed layer as its steady layer (see [`crate::render::Renderer`]). A hint, like
+    /// `fixed_lines`.
+    pub steady_lines: usize,
     pub discs: Vec<Disc>,
     pub robots: Vec<RobotGlyph>,
     pub markers: Vec<Marker>,
@@ -194,6 +200,7 @@ impl Scene {
             polygons: Vec::new(),
             lines: Vec::new(),
             fixed_lines: 0,
+            steady_lines: 0,
             discs: Vec::new(),
             robots: Vec::new(),
             markers: Vec::new(),
@@ -486,32 +493,47 @@ pub fn build(world: &World, view: &ViewOptions) -> Scene {
         // thousands of tiny quads, each costing triangle setup on a software rasteriser.
         let points: usize = world.robots.iter().map(|r| r.trail.len()).sum();
         let stride = points.div_ceil(TRAIL_SEGMENTS).max(1);
+        // Fades from transparent (the oldest point, k = 0) to 180 (the newest, k = n - 1, and the robot).
+        let alpha = |k: usize, n: usize| (20.0 + 160.0 * k as f32 / n.max(1) as f32).min(180.0) as u8;
+        // First every trail's segments between recorded points: they change only when a point is
+        // recorded, so they end the steady lines.
         for r in &world.robots {
             let n = r.trail.len();
             let c = robot_color(r.role);
             let mut prev: Option<Vec2> = None;
-            let now = r.pose.pos();
             let kept = r
                 .trail
                 .iter()
                 .enumerate()
-                .filter(|(k, _)| (n - 1 - k).is_multiple_of(stride))
-                .chain(std::iter::once((n, &now)));
+                .filter(|(k, _)| (n - 1 - k).is_multiple_of(stride));
             for (k, p) in kept {
                 let p = v2(*p);
                 if let Some(a) = prev {
-                    // Fades from transparent (oldest) to 180 (newest).
-                    let alpha = (20.0 + 160.0 * k as f32 / n.max(1) as f32).min(180.0) as u8;
                     scene.lines.push(Line {
                         a,
                         b: p,
                         width_px: 1.5,
-                        color: palette::with_alpha(c, alpha),
+                        color: palette::with_alpha(c, alpha(k, n)),
                     });
                 }
                 prev = Some(p);
             }
         }
+        scene.steady_lines = scene.lines.len();
+        // Then, for every robot, the segment from its newest recorded point to where it is now, which
+        // changes with every step.
+        for r in &world.robots {
+            if let Some(last) = r.trail.back() {
+                scene.lines.push(Line {
+                    a: v2(*last),
+                    b: v2(r.pose.pos()),
+                    width_px: 1.5,
+                    color: palette::with_alpha(robot_color(r.role), alpha(r.trail.len(), r.trail.len())),
+                });
+            }
+        }
+    } else {
+        scene.steady_lines = scene.fixed_lines;
     }
     for t in &world.teams {
         let lead = &world.robots[t.leader];
@@ -721,6 +743,46 @@ mod tests {
         let inside = |p: Vec2| p.x > b.min.x && p.y > b.min.y && p.x < b.max.x && p.y < b.max.y;
         assert!(w.robots.iter().all(|r| inside(v2(r.pose.pos()))), "{b:?}");
         assert!(b.max.x - b.min.x < 200.0, "{b:?}");
+    }
+
+    #[test]
+    fn trails_between_recorded_points_are_steady_lines_that_change_only_when_a_point_is_recorded() {
+        // A team (every point kept) and a thinned swarm.
+        for (name, warmup) in [("paper-fig11", 1000), ("swarm-1000", 150)] {
+            let mut w = World::new(Scenario::load(name).unwrap()).unwrap();
+            for _ in 0..warmup {
+                w.step();
+            }
+            let view = ViewOptions::default();
+            let steady = |s: &Scene| s.lines[s.fixed_lines..s.steady_lines].to_vec();
+            let mut before = build(&w, &view);
+            // Steps seen without and with a trail point recorded.
+            let mut seen = [0, 0];
+            for _ in 0..12 {
+                let newest = w.robots[0].trail.back().copied();
+                w.step();
+                let after = build(&w, &view);
+                assert!(after.fixed_lines < after.steady_lines && after.steady_lines < after.lines.len());
+                // After the steady lines, each robot's segment from its newest point to where it is.
+                for (r, line) in w.robots.iter().zip(&after.lines[after.steady_lines..]) {
+                    assert_eq!((line.a, line.b), (v2(*r.trail.back().unwrap()), v2(r.pose.pos())));
+                }
+                let recorded = w.robots[0].trail.back().copied() != newest;
+                if recorded {
+                    assert_ne!(steady(&before), steady(&after), "{name}, step {}", w.steps);
+                } else {
+                    assert_eq!(steady(&before), steady(&after), "{name}, step {}", w.steps);
+                    assert_ne!(before.lines[before.steady_lines..], after.lines[after.steady_lines..]);
+                }
+                seen[usize::from(recorded)] += 1;
+                before = after;
+            }
+            assert!(seen[0] > 0 && seen[1] > 0, "{name}: {seen:?}");
+        }
+        // No trails: nothing is steady beyond the fixed lines.
+        let w = World::new(Scenario::load("paper-fig11").unwrap()).unwrap();
+        let scene = build(&w, &ViewOptions::minimal());
+        assert_eq!(scene.steady_lines, scene.fixed_lines);
     }
 
     #[test]

@@ -480,10 +480,12 @@ fn srgb_targets_store_the_scene_bytes_too() {
     ctx.check().expect("no GPU errors");
 }
 
-/// The fixed layer a renderer keeps between frames (background, grid, polygons, the scene's first
-/// `fixed_lines` lines) gives exactly the pixels of the same frame drawn in one pass: when the layer is
-/// first drawn, when it is reused under moving content, and after the camera, a polygon or the split
-/// changes (each of which a stale layer would get wrong); on Unorm and sRGB targets.
+/// The layers a renderer keeps between frames, the fixed one (background, grid, polygons, the scene's
+/// first `fixed_lines` lines) and the steady one (the lines up to `steady_lines` over it), give
+/// exactly the pixels of the same frame drawn in one pass: when first drawn, when reused under moving
+/// content, when only a steady line changed (the steady layer drawn again over the kept fixed one),
+/// and after the camera, a polygon or a split changes (each of which a stale layer would get wrong);
+/// on Unorm and sRGB targets.
 #[test]
 fn the_kept_fixed_layer_gives_the_pixels_of_one_pass() {
     use vrcsim::render::Renderer;
@@ -491,26 +493,42 @@ fn the_kept_fixed_layer_gives_the_pixels_of_one_pass() {
     let (w, h) = (160u32, 120u32);
     let base = world_scene();
     let camera = Camera::fit(base.bounds, (w, h));
-    // The trail's first 20 segments are fixed; its others are drawn over the copied layer.
+    // The trail's first 20 segments are fixed, the next 8 steady; its others are drawn over the
+    // copied layer.
     let split = Scene {
         fixed_lines: 20,
+        steady_lines: 28,
         ..base.clone()
     };
     let mut moved = split.clone();
     moved.robots[0].center += Vec2::new(-1.0, -0.5);
     moved.lines[30].b += Vec2::new(0.3, -0.4);
+    let mut steady_moved = moved.clone();
+    steady_moved.lines[24].b += Vec2::new(0.2, 0.5);
+    steady_moved.lines[25].a += Vec2::new(0.2, 0.5);
     let panned = Camera {
         center: camera.center + Vec2::new(0.4, 0.25),
         ..camera
     };
-    let mut reshaped = split.clone();
+    let mut reshaped = steady_moved.clone();
     reshaped.polygons[0].points[2] += Vec2::new(0.5, 0.5);
+    let no_steady = Scene {
+        steady_lines: 20,
+        ..reshaped.clone()
+    };
+    let more_steady = Scene {
+        steady_lines: 34,
+        ..reshaped.clone()
+    };
     let frames = [
         ("first frame", &split, camera),
         ("same frame again", &split, camera),
         ("robot and a dynamic line moved", &moved, camera),
-        ("camera moved", &moved, panned),
+        ("a steady line moved", &steady_moved, camera),
+        ("camera moved", &steady_moved, panned),
         ("polygon changed", &reshaped, panned),
+        ("no steady lines", &no_steady, panned),
+        ("more steady lines", &more_steady, panned),
         ("nothing fixed but the grid and polygons", &base, panned),
     ];
     for format in [wgpu::TextureFormat::Rgba8Unorm, wgpu::TextureFormat::Rgba8UnormSrgb] {
@@ -539,7 +557,7 @@ fn the_kept_fixed_layer_gives_the_pixels_of_one_pass() {
                 "{format:?}, {what}: {differing} pixels differ from one pass"
             );
             if let Some(p) = &previous
-                && *what != "same frame again"
+                && !matches!(*what, "same frame again" | "no steady lines" | "more steady lines")
             {
                 assert_ne!(
                     p, &want,

@@ -26,9 +26,16 @@ impl LineRenderer {
         ))
     }
 
-    /// Uploads the drawable `lines`; returns how many instances come from `lines[..split]` (they are
-    /// the first ones), so the two parts can be drawn apart ([`LineRenderer::paint_range`]).
-    pub fn prepare(&mut self, device: &wgpu::Device, queue: &wgpu::Queue, lines: &[Line], split: usize) -> u32 {
+    /// Uploads the drawable `lines`; returns, for each of the ascending `splits`, how many instances
+    /// come from `lines[..split]` (they are the first ones), so the parts can be drawn apart
+    /// ([`LineRenderer::paint_range`]).
+    pub fn prepare<const N: usize>(
+        &mut self,
+        device: &wgpu::Device,
+        queue: &wgpu::Queue,
+        lines: &[Line],
+        splits: [usize; N],
+    ) -> [u32; N] {
         let staging = &mut self.0.instances.staging;
         staging.clear();
         let instance = |l: &Line| {
@@ -39,12 +46,16 @@ impl LineRenderer {
                 color: l.color,
             })
         };
-        let split = split.min(lines.len());
-        staging.extend(lines[..split].iter().filter_map(instance));
-        let first = u32::try_from(staging.len()).unwrap_or(u32::MAX);
-        staging.extend(lines[split..].iter().filter_map(instance));
+        let mut from = 0;
+        let firsts = splits.map(|split| {
+            let split = split.clamp(from, lines.len());
+            staging.extend(lines[from..split].iter().filter_map(instance));
+            from = split;
+            u32::try_from(staging.len()).unwrap_or(u32::MAX)
+        });
+        staging.extend(lines[from..].iter().filter_map(instance));
         self.0.instances.upload(device, queue);
-        first
+        firsts
     }
 
     pub fn paint_range(&self, pass: &mut wgpu::RenderPass<'_>, range: std::ops::Range<u32>) {

@@ -8,7 +8,9 @@
 //! **one instanced draw per kind** in the scene's layer order (grid, polygons, lines, discs, robots,
 //! markers, arrows), then egui's text (labels, legend, grid numbers). The layers that stay put while
 //! the camera does (background, grid, polygons, the scene's fixed lines: obstacle outlines and paths)
-//! are drawn once into a texture the renderer keeps and copied in each frame (see [`Renderer::draw`]).
+//! are drawn once into a texture the renderer keeps and copied in each frame; the trails, which change
+//! only when the robots record a point (10 times per simulated second), are kept the same way in a
+//! second texture over a copy of the first (see [`Renderer::draw`]).
 //!
 //! Anti-aliasing is done without MSAA: every primitive is a screen-space quad one pixel larger than
 //! its shape, and the fragment shader computes the signed distance `d` (pixels) from the pixel centre
@@ -54,43 +56,57 @@ pub struct Renderer {
     arrow: arrow::ArrowRenderer,
     text: text::TextRenderer,
     fixed_layer_on: bool,
+    /// The fixed layer: background, grid, polygons, `lines[..fixed_lines]`.
     fixed_layer: Option<FixedLayer>,
+    /// The steady layer: the fixed layer with `lines[fixed_lines..steady_lines]` drawn over it.
+    steady_layer: Option<FixedLayer>,
 }
 
-/// What a scene's fixed layer is drawn from: kept with the layer's pixels and compared whole (not
-/// hashed), so a layer is reused only for exactly the same input.
+/// What a kept layer (the fixed or the steady one) is drawn from: kept with the layer's pixels and
+/// compared whole (not hashed), so a layer is reused only for exactly the same input.
 #[derive(Clone, Debug)]
 struct FixedContent {
     camera: Camera,
     background: crate::scene::Rgba,
     grid: Option<crate::scene::Grid>,
     polygons: Vec<crate::scene::FilledPolygon>,
+    /// The scene's `lines[..split]`.
     lines: Vec<crate::scene::Line>,
 }
 
 impl FixedContent {
-    fn of(scene: &Scene, camera: &Camera) -> Self {
+    fn of(scene: &Scene, camera: &Camera, split: usize) -> Self {
         Self {
             camera: *camera,
             background: scene.background,
             grid: scene.grid,
             polygons: scene.polygons.clone(),
-            lines: fixed_lines(scene).to_vec(),
+            lines: scene.lines[..split].to_vec(),
         }
     }
 
-    /// `self == FixedContent::of(scene, camera)`, without the copy.
-    fn matches(&self, scene: &Scene, camera: &Camera) -> bool {
+    /// `self == FixedContent::of(scene, camera, split)`, without the copy.
+    fn matches(&self, scene: &Scene, camera: &Camera, split: usize) -> bool {
         self.camera == *camera
             && self.background == scene.background
             && self.grid == scene.grid
             && self.polygons == scene.polygons
-            && self.lines == fixed_lines(scene)
+            && self.lines == scene.lines[..split]
     }
 }
 
-fn fixed_lines(scene: &Scene) -> &[crate::scene::Line] {
-    &scene.lines[..scene.fixed_lines.min(scene.lines.len())]
+/// A frame's kept layers: what they are drawn from, their size, and where they end in `scene.lines`
+/// and in the line renderer's instances.
+struct Layers<'a> {
+    scene: &'a Scene,
+    camera: &'a Camera,
+    size: wgpu::Extent3d,
+    /// `scene.fixed_lines` and `scene.steady_lines`, clamped to be in order and within the lines.
+    fixed: usize,
+    steady: usize,
+    /// The instances drawn from `lines[..fixed]` and `lines[..steady]`.
+    fixed_instances: u32,
+    steady_instances: u32,
 }
 
 /// The fixed layer's pixels and what they were drawn from.
@@ -110,7 +126,9 @@ impl FixedLayer {
             sample_count: 1,
             dimension: wgpu::TextureDimension::D2,
             format,
-            usage: wgpu::TextureUsages::RENDER_ATTACHMENT | wgpu::TextureUsages::COPY_SRC,
+            usage: wgpu::TextureUsages::RENDER_ATTACHMENT
+                | wgpu::TextureUsages::COPY_SRC
+                | wgpu::TextureUsages::COPY_DST,
             view_formats: &[],
         });
         let view = texture.create_view(&wgpu::TextureViewDescriptor::default());
@@ -119,6 +137,29 @@ impl FixedLayer {
             view,
             content: None,
         }
+    }
+
+    /// A layer for `layers`' content up to `split` (not drawn yet): `old`'s texture when it is of their
+    /// size, else a new one.
+    fn to_hold(
+        old: Option<Self>,
+        device: &wgpu::Device,
+        format: wgpu::TextureFormat,
+        layers: &Layers<'_>,
+        split: usize,
+    ) -> Self {
+        old.filter(|l| l.texture.size() == layers.size)
+            .unwrap_or_else(|| Self::new(device, format, layers.size))
+            .with(FixedContent::of(layers.scene, layers.camera, split))
+    }
+
+    /// Whether this layer is of `layers`' size and holds their content up to `split`.
+    fn holds(&self, layers: &Layers<'_>, split: usize) -> bool {
+        self.texture.size() == layers.size
+            && self
+                .content
+                .as_ref()
+                .is_some_and(|c| c.matches(layers.scene, layers.camera, split))
     }
 
     /// This layer's texture, to be drawn with `content`.
@@ -243,6 +284,7 @@ impl Renderer {
             text: text::TextRenderer::new(device, format),
             fixed_layer_on: true,
             fixed_layer: None,
+            steady_layer: None,
         }
     }
 
@@ -255,12 +297,15 @@ impl Renderer {
     /// draws every layer over the scene's background into `target`.
     ///
     /// When `target`'s texture can be copied into (`COPY_DST`), the scene's fixed layer (background,
-    /// grid, polygons and `lines[..fixed_lines]`) is drawn into a texture kept by the renderer, copied
-    /// into `target`, and the other layers drawn over it; a later frame with the same fixed layer and
-    /// camera only copies it. Otherwise, or with [`Renderer::set_fixed_layer`]`(false)`, everything is
+    /// grid, polygons and `lines[..fixed_lines]`) is drawn into a texture kept by the renderer, and
+    /// its steady layer (the fixed layer with `lines[fixed_lines..steady_lines]` over it: trails) into
+    /// a second one, made from a copy of the first. The newest of the two is copied into `target` and
+    /// the other layers drawn over it. A later frame with the same layer content and camera only
+    /// copies the kept pixels; when only the steady lines changed, the fixed layer is copied and they
+    /// are drawn over it. Otherwise, or with [`Renderer::set_fixed_layer`]`(false)`, everything is
     /// drawn in one pass. Both give the same pixels: each pixel sees the same primitives blended in
-    /// the same order, and a pass boundary only stores the target's values, which blending reads
-    /// from the target's format anyway.
+    /// the same order, and a pass boundary or a copy only stores the target's values, which blending
+    /// reads from the target's format anyway.
     ///
     /// `target` must be a view of a texture of this renderer's format and of `camera.size_px`. The
     /// per-frame buffers are reused, so **submit `encoder` before calling `draw` again**; uploads made
@@ -283,7 +328,9 @@ impl Renderer {
         };
         queue.write_buffer(&self.globals, 0, bytemuck::bytes_of(&globals));
         let background = clear_color(scene.background, srgb);
-        let fixed_lines = self.line.prepare(device, queue, &scene.lines, scene.fixed_lines);
+        let fixed = scene.fixed_lines.min(scene.lines.len());
+        let steady = scene.steady_lines.clamp(fixed, scene.lines.len());
+        let [fixed_instances, steady_instances] = self.line.prepare(device, queue, &scene.lines, [fixed, steady]);
         self.disc.prepare(device, queue, &scene.discs);
         self.robot.prepare(device, queue, &scene.robots);
         self.marker.prepare(device, queue, &scene.markers);
@@ -291,41 +338,42 @@ impl Renderer {
         self.text.prepare(device, queue, scene, camera);
 
         let texture = target.texture();
-        let layer_fits = self.fixed_layer_on
+        let layers_fit = self.fixed_layer_on
             && texture.usage().contains(wgpu::TextureUsages::COPY_DST)
             && texture.format() == self.format
             && texture.mip_level_count() == 1
             && texture.sample_count() == 1
             && texture.depth_or_array_layers() == 1
             && (texture.width(), texture.height()) == camera.size_px;
-        let reuse = layer_fits
-            && self.fixed_layer.as_ref().is_some_and(|l| {
-                l.texture.size() == texture.size() && l.content.as_ref().is_some_and(|c| c.matches(scene, camera))
-            });
-        if !reuse {
+        let (mut pass, drawn) = if layers_fit {
+            let size = texture.size();
+            let layers = Layers {
+                scene,
+                camera,
+                size,
+                fixed,
+                steady,
+                fixed_instances,
+                steady_instances,
+            };
+            let layer = if steady > fixed {
+                self.steady_layer(device, queue, encoder, &layers)
+            } else {
+                self.fixed_layer(device, queue, encoder, &layers)
+            };
+            encoder.copy_texture_to_texture(layer.as_image_copy(), texture.as_image_copy(), size);
+            let pass = begin_pass(encoder, target, wgpu::LoadOp::Load, "vrcsim scene");
+            (pass, steady_instances)
+        } else {
             self.grid.prepare(device, queue, scene.grid.as_ref(), camera);
             self.polygon.prepare(device, queue, &scene.polygons);
-        }
-        let mut pass = if layer_fits {
-            let layer = match self.fixed_layer.take() {
-                Some(layer) if reuse => layer,
-                old => {
-                    let layer = old
-                        .filter(|l| l.texture.size() == texture.size())
-                        .unwrap_or_else(|| FixedLayer::new(device, self.format, texture.size()))
-                        .with(FixedContent::of(scene, camera));
-                    drop(self.draw_fixed(encoder, &layer.view, background, fixed_lines));
-                    layer
-                }
-            };
-            encoder.copy_texture_to_texture(layer.texture.as_image_copy(), texture.as_image_copy(), texture.size());
-            self.fixed_layer = Some(layer);
-            begin_pass(encoder, target, wgpu::LoadOp::Load, "vrcsim scene")
-        } else {
-            self.draw_fixed(encoder, target, background, fixed_lines)
+            (
+                self.draw_fixed(encoder, target, background, fixed_instances),
+                fixed_instances,
+            )
         };
         pass.set_bind_group(0, &self.globals_bind_group, &[]);
-        self.line.paint_range(&mut pass, fixed_lines..u32::MAX);
+        self.line.paint_range(&mut pass, drawn..u32::MAX);
         self.disc.paint(&mut pass);
         self.robot.paint(&mut pass);
         self.marker.paint(&mut pass);
@@ -333,6 +381,56 @@ impl Renderer {
         self.text.paint(&mut pass);
         drop(pass);
         self.text.finish();
+    }
+
+    /// The kept fixed layer's texture, drawn first when it holds other content than `scene`'s (the
+    /// grid's and polygons' buffers are prepared only then).
+    fn fixed_layer(
+        &mut self,
+        device: &wgpu::Device,
+        queue: &wgpu::Queue,
+        encoder: &mut wgpu::CommandEncoder,
+        layers: &Layers<'_>,
+    ) -> &wgpu::Texture {
+        let Layers { scene, camera, .. } = *layers;
+        let layer = match self.fixed_layer.take() {
+            Some(layer) if layer.holds(layers, layers.fixed) => layer,
+            old => {
+                self.grid.prepare(device, queue, scene.grid.as_ref(), camera);
+                self.polygon.prepare(device, queue, &scene.polygons);
+                let layer = FixedLayer::to_hold(old, device, self.format, layers, layers.fixed);
+                let background = clear_color(scene.background, self.format.is_srgb());
+                drop(self.draw_fixed(encoder, &layer.view, background, layers.fixed_instances));
+                layer
+            }
+        };
+        &self.fixed_layer.insert(layer).texture
+    }
+
+    /// The kept steady layer's texture; when it holds other content than `scene`'s, the fixed layer
+    /// ([`Renderer::fixed_layer`]) is copied into it first and the steady lines drawn over it.
+    fn steady_layer(
+        &mut self,
+        device: &wgpu::Device,
+        queue: &wgpu::Queue,
+        encoder: &mut wgpu::CommandEncoder,
+        layers: &Layers<'_>,
+    ) -> &wgpu::Texture {
+        let layer = match self.steady_layer.take() {
+            Some(layer) if layer.holds(layers, layers.steady) => layer,
+            old => {
+                let layer = FixedLayer::to_hold(old, device, self.format, layers, layers.steady);
+                let fixed = self.fixed_layer(device, queue, encoder, layers);
+                encoder.copy_texture_to_texture(fixed.as_image_copy(), layer.texture.as_image_copy(), layers.size);
+                let mut pass = begin_pass(encoder, &layer.view, wgpu::LoadOp::Load, "vrcsim steady layer");
+                pass.set_bind_group(0, &self.globals_bind_group, &[]);
+                self.line
+                    .paint_range(&mut pass, layers.fixed_instances..layers.steady_instances);
+                drop(pass);
+                layer
+            }
+        };
+        &self.steady_layer.insert(layer).texture
     }
 
     /// Starts a pass over `target` that clears it to `background` and draws the fixed layer (grid,
@@ -358,6 +456,7 @@ impl Renderer {
         self.fixed_layer_on = on;
         if !on {
             self.fixed_layer = None;
+            self.steady_layer = None;
         }
     }
 
