@@ -13,9 +13,11 @@
 //! - [`PanelCache`] keeps the panels' pixels: the window's frame is the panels' texture copied in, the
 //!   map texture copied into its rectangle, and the few meshes that reach into the map painted over it
 //!   (scissored to it). The panels are painted again only when egui's meshes, the screen or egui's
-//!   textures changed. Every pixel equals the single pass (the window's `paint_window`: clear, blit the
-//!   map, paint egui over it), since each part of the window gets the same draws in the same order,
-//!   and `tests/ui.rs` checks it.
+//!   textures changed, and when only some meshes changed (the numbers and plots the simulation moves),
+//!   only where they did ([`changes`]): there the panels' colour is copied back in and every mesh
+//!   painted again, scissored to those rectangles. Every pixel equals the single pass (the window's
+//!   `paint_window`: clear, blit the map, paint egui over it), since each part of the window gets the
+//!   same draws in the same order, and `tests/ui.rs` checks it.
 //!
 //! A target that cannot be copied into (a GL window surface) is painted in the single pass every frame.
 
@@ -63,17 +65,104 @@ impl UiSchedule {
     }
 }
 
-/// Are two frames' meshes the same, clip rectangles and textures included? (`ClippedPrimitive` has no
-/// `PartialEq`; a paint callback never compares equal.)
-pub fn same_jobs(a: &[ClippedPrimitive], b: &[ClippedPrimitive]) -> bool {
-    a.len() == b.len()
-        && a.iter().zip(b).all(|(x, y)| {
-            x.clip_rect == y.clip_rect
-                && match (&x.primitive, &y.primitive) {
-                    (Primitive::Mesh(m), Primitive::Mesh(n)) => m == n,
-                    _ => false,
+/// How two frames' meshes differ, for the kept panels ([`PanelCache::changed`]).
+#[derive(Clone, Debug, PartialEq)]
+pub enum Changes {
+    /// Not comparable piece by piece (a different number of meshes, a paint callback): anything may
+    /// have changed.
+    All,
+    /// Rectangles (points) outside which both frames' meshes paint the same pixels; none when the
+    /// meshes are the same.
+    Within(Vec<egui::Rect>),
+}
+
+/// Where `new`'s meshes paint other pixels than `old`'s, clip rectangles and textures' ids included
+/// (not the textures' content: a texture update changes every pixel that samples it).
+///
+/// Meshes are compared in order. Of a pair with the same clip rectangle and texture, the triangles
+/// are compared in order too, each by its three vertices, and the bounds of every differing triangle
+/// (both frames' versions, cut to the clip rectangle) are where the pair paints differently: a pixel
+/// outside them is covered by the same triangles in the same order in both frames. A text that grows
+/// by a glyph shifts every triangle after it, so its bounds run to the end of its mesh. A pair whose
+/// clip rectangle or texture changed differs anywhere within both clip rectangles.
+pub fn changes(old: &[ClippedPrimitive], new: &[ClippedPrimitive]) -> Changes {
+    if old.len() != new.len() {
+        return Changes::All;
+    }
+    let mut within = Vec::new();
+    for (x, y) in old.iter().zip(new) {
+        let (Primitive::Mesh(m), Primitive::Mesh(n)) = (&x.primitive, &y.primitive) else {
+            return Changes::All;
+        };
+        if x.clip_rect != y.clip_rect || m.texture_id != n.texture_id {
+            within.extend([x.clip_rect, y.clip_rect]);
+        } else if m != n
+            && let Some(bounds) = differing_triangles(m, n)
+        {
+            within.push(bounds.intersect(x.clip_rect));
+        }
+    }
+    within.retain(|r| r.is_positive());
+    Changes::Within(within)
+}
+
+/// The bounds (points) of the triangles that differ between `m` and `n`, compared in order; `None`
+/// when none does.
+fn differing_triangles(m: &egui::Mesh, n: &egui::Mesh) -> Option<egui::Rect> {
+    let triangle = |mesh: &egui::Mesh, t: usize| {
+        let [a, b, c] = mesh.indices.get(3 * t..3 * t + 3)? else {
+            return None;
+        };
+        let vertex = |i: &u32| mesh.vertices.get(*i as usize).copied();
+        Some([vertex(a), vertex(b), vertex(c)])
+    };
+    let mut bounds = egui::Rect::NOTHING;
+    for t in 0..m.indices.len().max(n.indices.len()).div_ceil(3) {
+        let (a, b) = (triangle(m, t), triangle(n, t));
+        if a != b {
+            for v in a.into_iter().chain(b).flatten().flatten() {
+                bounds.extend_with(v.pos);
+            }
+        }
+    }
+    bounds.is_positive().then_some(bounds)
+}
+
+/// `r` (points) as the pixels it reaches into, with a pixel to spare on every side (a triangle covers
+/// the pixels whose centre it holds, all within its vertices' bounds), cut to the screen.
+fn pixels_around(r: egui::Rect, screen: Screen) -> Option<PixelRect> {
+    let ppp = screen.pixels_per_point;
+    let [w, h] = screen.size_px.map(|v| v as f32);
+    let x0 = ((r.min.x * ppp).floor() - 1.0).clamp(0.0, w);
+    let y0 = ((r.min.y * ppp).floor() - 1.0).clamp(0.0, h);
+    let x1 = ((r.max.x * ppp).ceil() + 1.0).clamp(x0, w);
+    let y1 = ((r.max.y * ppp).ceil() + 1.0).clamp(y0, h);
+    (x1 > x0 && y1 > y0).then_some((x0 as u32, y0 as u32, (x1 - x0) as u32, (y1 - y0) as u32))
+}
+
+/// `rects` merged until no two overlap: each overlapping pair becomes its bounds.
+fn disjoint(mut rects: Vec<PixelRect>) -> Vec<PixelRect> {
+    let overlap = |a: PixelRect, b: PixelRect| a.0 < b.0 + b.2 && b.0 < a.0 + a.2 && a.1 < b.1 + b.3 && b.1 < a.1 + a.3;
+    let bounds = |a: PixelRect, b: PixelRect| {
+        let (x0, y0) = (a.0.min(b.0), a.1.min(b.1));
+        let (x1, y1) = ((a.0 + a.2).max(b.0 + b.2), (a.1 + a.3).max(b.1 + b.3));
+        (x0, y0, x1 - x0, y1 - y0)
+    };
+    let mut merged = true;
+    while merged {
+        merged = false;
+        'pairs: for i in 0..rects.len() {
+            for j in i + 1..rects.len() {
+                if overlap(rects[i], rects[j]) {
+                    rects[i] = bounds(rects[i], rects[j]);
+                    rects.swap_remove(j);
+                    merged = true;
+                    break 'pairs;
                 }
-        })
+            }
+        }
+    }
+    rects
 }
 
 /// What the window shows in one frame, for [`PanelCache::paint`].
@@ -90,12 +179,33 @@ pub struct WindowFrame<'a> {
 
 /// The panels' pixels, kept between frames (see the module documentation). It notices a change of the
 /// screen, the target or the panels' colour itself; a change of egui's meshes or textures the caller
-/// reports ([`PanelCache::invalidate`]), having compared them when egui ran ([`same_jobs`]).
+/// reports ([`PanelCache::changed`], [`PanelCache::invalidate`]), having compared them when egui ran
+/// ([`changes`]).
 #[derive(Default)]
 pub struct PanelCache {
     texture: Option<wgpu::Texture>,
     /// What the texture holds the panels for, if it holds them: cleared by [`PanelCache::invalidate`].
-    painted: Option<(Screen, [u64; 4])>,
+    painted: Option<PanelKey>,
+    /// Where the texture's panels are out of date though `painted` holds (points): painted again by
+    /// the next [`PanelCache::paint`].
+    stale: Vec<egui::Rect>,
+    /// A texture like `texture` cleared to the panels' colour, and what for: copied in where the
+    /// panels are painted again in part, as the clear that starts a whole paint.
+    blank: Option<(wgpu::Texture, PanelKey)>,
+}
+
+/// The screen and the panels' colour (as bits) the panels are painted for.
+type PanelKey = (Screen, [u64; 4]);
+
+/// What [`PanelCache::paint`] did with the panels.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum PanelPaint {
+    /// Their kept pixels were copied in as they were.
+    Reused,
+    /// They were painted again where they changed, and the rest kept.
+    InPart,
+    /// They were painted whole.
+    Whole,
 }
 
 impl PanelCache {
@@ -106,13 +216,24 @@ impl PanelCache {
             && target.format() == map.format()
     }
 
-    /// The panels changed (egui's meshes or textures): the next paint paints them again.
+    /// The panels changed (egui's textures, say) in ways not told in rectangles: the next paint paints
+    /// them whole.
     pub fn invalidate(&mut self) {
         self.painted = None;
+        self.stale.clear();
+    }
+
+    /// egui's meshes changed as `changes` says (from the meshes painted last to those the next paint
+    /// is given): the next paint paints the panels again there, or whole.
+    pub fn changed(&mut self, changes: Changes) {
+        match changes {
+            Changes::All => self.invalidate(),
+            Changes::Within(rects) => self.stale.extend(rects),
+        }
     }
 
     /// Paints `frame` into `target` (which [`PanelCache::supports`]); the painter must hold
-    /// `frame.jobs` prepared. Returns whether the panels were painted (false: their pixels were reused).
+    /// `frame.jobs` prepared. Returns what became of the panels' pixels.
     pub fn paint(
         &mut self,
         device: &wgpu::Device,
@@ -120,41 +241,97 @@ impl PanelCache {
         painter: &EguiPainter,
         target: &wgpu::Texture,
         frame: &WindowFrame,
-    ) -> bool {
+    ) -> PanelPaint {
         if self
             .texture
             .as_ref()
             .is_some_and(|t| t.size() != target.size() || t.format() != target.format())
         {
             self.texture = None;
-            self.painted = None;
+            self.invalidate();
         }
-        let panels = self.texture.get_or_insert_with(|| {
+        let texture = |label| {
             device.create_texture(&wgpu::TextureDescriptor {
-                label: Some("vrcsim panels"),
+                label: Some(label),
                 size: target.size(),
                 mip_level_count: 1,
                 sample_count: 1,
                 dimension: wgpu::TextureDimension::D2,
                 format: target.format(),
-                usage: wgpu::TextureUsages::RENDER_ATTACHMENT | wgpu::TextureUsages::COPY_SRC,
+                usage: wgpu::TextureUsages::RENDER_ATTACHMENT
+                    | wgpu::TextureUsages::COPY_SRC
+                    | wgpu::TextureUsages::COPY_DST,
                 view_formats: &[],
             })
-        });
+        };
+        let panels = self.texture.get_or_insert_with(|| texture("vrcsim panels"));
         let c = frame.panel;
         let key = (frame.screen, [c.r, c.g, c.b, c.a].map(f64::to_bits));
-        let repaint = self.painted != Some(key);
-        if repaint {
+        let view = panels.create_view(&wgpu::TextureViewDescriptor::default());
+        let painted = if self.painted != Some(key) {
             // The whole of egui, as the single pass paints it, minus the map under it: only the pixels
             // outside the map's rectangle are used.
-            let view = panels.create_view(&wgpu::TextureViewDescriptor::default());
             let mut pass = crate::render::begin_clear_pass(encoder, &view, frame.panel, "vrcsim panels");
             painter.paint(&mut pass, frame.jobs, frame.screen);
             self.painted = Some(key);
-        }
+            self.stale.clear();
+            PanelPaint::Whole
+        } else if self.stale.is_empty() {
+            PanelPaint::Reused
+        } else {
+            // Within each stale rectangle, what a whole paint gives there: the clear (copied from the
+            // blank texture), then every mesh, scissored to the rectangle too.
+            let rects = disjoint(
+                self.stale
+                    .drain(..)
+                    .filter_map(|r| pixels_around(r, frame.screen))
+                    .collect(),
+            );
+            if self
+                .blank
+                .as_ref()
+                .is_none_or(|(t, k)| *k != key || t.size() != target.size())
+            {
+                let blank = texture("vrcsim panels' background");
+                let blank_view = blank.create_view(&wgpu::TextureViewDescriptor::default());
+                drop(crate::render::begin_clear_pass(
+                    encoder,
+                    &blank_view,
+                    frame.panel,
+                    "vrcsim panels' background",
+                ));
+                self.blank = Some((blank, key));
+            }
+            if let Some((blank, _)) = &self.blank {
+                for &(x, y, width, height) in &rects {
+                    let origin = wgpu::Origin3d { x, y, z: 0 };
+                    let size = wgpu::Extent3d {
+                        width,
+                        height,
+                        depth_or_array_layers: 1,
+                    };
+                    encoder.copy_texture_to_texture(
+                        wgpu::TexelCopyTextureInfo {
+                            origin,
+                            ..blank.as_image_copy()
+                        },
+                        wgpu::TexelCopyTextureInfo {
+                            origin,
+                            ..panels.as_image_copy()
+                        },
+                        size,
+                    );
+                }
+            }
+            let mut pass = crate::render::begin_pass(encoder, &view, wgpu::LoadOp::Load, "vrcsim panels, in part");
+            for &rect in &rects {
+                painter.paint_within(&mut pass, frame.jobs, frame.screen, Some(rect));
+            }
+            PanelPaint::InPart
+        };
         encoder.copy_texture_to_texture(panels.as_image_copy(), target.as_image_copy(), target.size());
         let Some(map) = map_rect(frame.map, frame.map_origin, target) else {
-            return repaint;
+            return painted;
         };
         let (x, y, w, h) = map;
         encoder.copy_texture_to_texture(
@@ -179,7 +356,7 @@ impl PanelCache {
             let mut pass = crate::render::begin_pass(encoder, &view, wgpu::LoadOp::Load, "vrcsim over the map");
             painter.paint_within(&mut pass, frame.jobs, frame.screen, Some(map));
         }
-        repaint
+        painted
     }
 }
 
@@ -221,22 +398,76 @@ mod tests {
     }
 
     #[test]
-    fn meshes_compare_by_clip_rect_and_content() {
-        let mesh = |x: f32| {
+    fn meshes_differ_within_the_bounds_of_their_differing_triangles_or_clip_rectangles() {
+        use egui::{Color32, Rect, pos2};
+        // Two triangles: one at x..x+1, one at 5..6 (y from 0 to 1).
+        let mesh = |x: f32, more: bool| {
             let mut m = egui::Mesh::default();
-            m.colored_vertex(egui::pos2(x, 0.0), egui::Color32::RED);
-            m.colored_vertex(egui::pos2(x, 1.0), egui::Color32::RED);
-            m.colored_vertex(egui::pos2(x + 1.0, 0.0), egui::Color32::RED);
-            m.add_triangle(0, 1, 2);
+            for (x, c) in [(x, Color32::RED), (5.0, Color32::BLUE)] {
+                let i = m.vertices.len() as u32;
+                m.colored_vertex(pos2(x, 0.0), c);
+                m.colored_vertex(pos2(x, 1.0), c);
+                m.colored_vertex(pos2(x + 1.0, 0.0), c);
+                m.add_triangle(i, i + 1, i + 2);
+            }
+            if more {
+                m.colored_vertex(pos2(8.0, 2.0), Color32::RED);
+                m.add_triangle(0, 1, 6);
+            }
             m
         };
-        let job = |clip: f32, x: f32| ClippedPrimitive {
-            clip_rect: egui::Rect::from_min_max(egui::Pos2::ZERO, egui::pos2(clip, clip)),
-            primitive: Primitive::Mesh(mesh(x)),
+        let clip = |c: f32| Rect::from_min_max(pos2(0.0, 0.0), pos2(c, c));
+        let job = |c: f32, x: f32, more: bool| ClippedPrimitive {
+            clip_rect: clip(c),
+            primitive: Primitive::Mesh(mesh(x, more)),
         };
-        assert!(same_jobs(&[job(10.0, 1.0)], &[job(10.0, 1.0)]));
-        assert!(!same_jobs(&[job(10.0, 1.0)], &[job(11.0, 1.0)]));
-        assert!(!same_jobs(&[job(10.0, 1.0)], &[job(10.0, 2.0)]));
-        assert!(!same_jobs(&[job(10.0, 1.0)], &[job(10.0, 1.0), job(10.0, 1.0)]));
+        let within = |a: &[ClippedPrimitive], b: &[ClippedPrimitive]| match changes(a, b) {
+            Changes::Within(r) => r,
+            Changes::All => panic!("not comparable"),
+        };
+        let same = [job(10.0, 1.0, false)];
+        assert_eq!(within(&same, &same), vec![], "the same meshes");
+        // The first triangle moved from x = 1 to x = 2: both its places, not the second triangle.
+        let moved = within(&same, &[job(10.0, 2.0, false)]);
+        assert_eq!(moved, vec![Rect::from_min_max(pos2(1.0, 0.0), pos2(3.0, 1.0))]);
+        // A triangle more: its bounds, whatever its vertices' order.
+        let grown = within(&same, &[job(10.0, 1.0, true)]);
+        assert_eq!(grown, vec![Rect::from_min_max(pos2(1.0, 0.0), pos2(8.0, 2.0))]);
+        // Bounds are cut to the clip rectangle: none of the change shows in a 1.5-point clip.
+        assert_eq!(
+            within(&[job(1.5, 1.0, false)], &[job(1.5, 2.0, false)]),
+            vec![Rect::from_min_max(pos2(1.0, 0.0), pos2(1.5, 1.0))]
+        );
+        // Another clip rectangle: anywhere in either.
+        assert_eq!(within(&same, &[job(11.0, 1.0, false)]), vec![clip(10.0), clip(11.0)]);
+        // Another number of meshes: anything.
+        assert_eq!(
+            changes(&same, &[job(10.0, 1.0, false), job(10.0, 1.0, false)]),
+            Changes::All
+        );
+    }
+
+    #[test]
+    fn stale_rectangles_become_disjoint_pixels_with_a_pixel_to_spare() {
+        let screen = Screen {
+            size_px: [100, 50],
+            pixels_per_point: 2.0,
+        };
+        let r = |x0, y0, x1, y1| egui::Rect::from_min_max(egui::pos2(x0, y0), egui::pos2(x1, y1));
+        // (1.2, 1.2)-(2.6, 3.0) points are (2.4, 2.4)-(5.2, 6) pixels: 1..7 by 1..7 with the spare.
+        assert_eq!(pixels_around(r(1.2, 1.2, 2.6, 3.0), screen), Some((1, 1, 6, 6)));
+        // Cut to the screen; nothing when off it.
+        assert_eq!(pixels_around(r(-5.0, 20.0, 60.0, 40.0), screen), Some((0, 39, 100, 11)));
+        assert_eq!(pixels_around(r(70.0, 0.0, 80.0, 5.0), screen), None);
+        // Overlapping rectangles merge, transitively; touching or apart ones stay.
+        let mut merged = disjoint(vec![
+            (0, 0, 10, 10),
+            (20, 0, 10, 10),
+            (5, 5, 20, 2),
+            (30, 0, 5, 5),
+            (0, 40, 5, 5),
+        ]);
+        merged.sort_unstable();
+        assert_eq!(merged, vec![(0, 0, 30, 10), (0, 40, 5, 5), (30, 0, 5, 5)]);
     }
 }

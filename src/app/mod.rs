@@ -39,7 +39,7 @@ use crate::render::blit::{Blit, BlitSource};
 use crate::render::egui_paint::{EguiPainter, Screen};
 use crate::render::{GpuContext, GpuError, Renderer};
 use crate::sim::ScenarioError;
-use cache::{PanelCache, UiSchedule, WindowFrame};
+use cache::{PanelCache, PanelPaint, UiSchedule, WindowFrame};
 use plots::PlotKind;
 use std::path::PathBuf;
 use std::sync::Arc;
@@ -119,9 +119,11 @@ pub struct RunReport {
     pub adapter: String,
     /// Simulated time reached, s.
     pub sim_time: f64,
-    /// Frames that laid the panels out (ran egui) and frames that painted them ([`cache`]).
+    /// Frames that laid the panels out (ran egui), that painted them whole, and that painted them
+    /// again only where they changed ([`cache`]).
     pub ui_frames: u64,
     pub panel_paints: u64,
+    pub panel_part_paints: u64,
 }
 
 impl RunReport {
@@ -486,9 +488,15 @@ impl App {
                 }
             }
             free = textures.free.drain().collect();
-            if textures_changed || !cache::same_jobs(&self.jobs, &jobs) {
-                // The painter takes the new meshes below, and the panels are painted again.
-                gfx.panels.invalidate();
+            let changes = if textures_changed {
+                cache::Changes::All
+            } else {
+                cache::changes(&self.jobs, &jobs)
+            };
+            if changes != cache::Changes::Within(Vec::new()) {
+                // The painter takes the new meshes below, and the panels are painted again where
+                // they changed.
+                gfx.panels.changed(changes);
                 self.prepared = None;
             }
             self.jobs = jobs;
@@ -536,11 +544,13 @@ impl App {
             panel: panel_colour(&self.egui_ctx, gfx.config.format.is_srgb()),
         };
         if PanelCache::supports(&frame.texture, window.map) {
-            if gfx
+            match gfx
                 .panels
                 .paint(device, &mut encoder, &gfx.egui_painter, &frame.texture, &window)
             {
-                self.report.panel_paints += 1;
+                PanelPaint::Reused => {}
+                PanelPaint::InPart => self.report.panel_part_paints += 1,
+                PanelPaint::Whole => self.report.panel_paints += 1,
             }
         } else {
             paint_window(gfx, &mut encoder, &frame.texture, &window);

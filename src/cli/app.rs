@@ -65,7 +65,7 @@ pub fn run(args: &AppArgs) -> CliResult {
         other => CliError::failure(other),
     })?;
     eprintln!(
-        "frames: {} in {:.2} s, {:.1} fps at {}x{} on {}; sim time {:.2} s; panels laid out in {} frames, painted in {}",
+        "frames: {} in {:.2} s, {:.1} fps at {}x{} on {}; sim time {:.2} s; panels laid out in {} frames, painted whole in {}, in part in {}",
         report.frames,
         report.seconds,
         report.fps(),
@@ -74,7 +74,8 @@ pub fn run(args: &AppArgs) -> CliResult {
         report.adapter,
         report.sim_time,
         report.ui_frames,
-        report.panel_paints
+        report.panel_paints,
+        report.panel_part_paints
     );
     Ok(())
 }
