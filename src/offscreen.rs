@@ -118,7 +118,7 @@ impl Slot {
             sample_count: 1,
             dimension: wgpu::TextureDimension::D2,
             format: FORMAT,
-            // COPY_DST: the renderer copies the scene's fixed layer in.
+            // COPY_DST: the renderer copies the scene's kept layers in.
             usage: wgpu::TextureUsages::RENDER_ATTACHMENT
                 | wgpu::TextureUsages::COPY_SRC
                 | wgpu::TextureUsages::COPY_DST,

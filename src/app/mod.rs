@@ -222,7 +222,7 @@ impl MapTarget {
             dimension: wgpu::TextureDimension::D2,
             // The surface's: the blit passes texels through unchanged, so both must agree on sRGB.
             format,
-            // COPY_DST: the renderer copies the map's fixed layer in; COPY_SRC: the window copies the
+            // COPY_DST: the renderer copies the map's kept layers in; COPY_SRC: the window copies the
             // map out ([`PanelCache`]).
             usage: wgpu::TextureUsages::RENDER_ATTACHMENT
                 | wgpu::TextureUsages::TEXTURE_BINDING
