@@ -102,7 +102,9 @@ pub fn changes(old: &[ClippedPrimitive], new: &[ClippedPrimitive]) -> Changes {
             within.push(bounds.intersect(x.clip_rect));
         }
     }
-    within.retain(|r| r.is_positive());
+    // A rectangle of no width or height still counts: a scissor rounded to the nearest pixel may take
+    // in the pixel an edge of it touches.
+    within.retain(|r| spans(*r));
     Changes::Within(within)
 }
 
@@ -125,7 +127,13 @@ fn differing_triangles(m: &egui::Mesh, n: &egui::Mesh) -> Option<egui::Rect> {
             }
         }
     }
-    bounds.is_positive().then_some(bounds)
+    spans(bounds).then_some(bounds)
+}
+
+/// Whether `r` holds a point at least (its edges included): not `Rect::NOTHING`, not an empty
+/// intersection.
+fn spans(r: egui::Rect) -> bool {
+    r.min.x <= r.max.x && r.min.y <= r.max.y
 }
 
 /// `r` (points) as the pixels it reaches into, with a pixel to spare on every side (a triangle covers
@@ -194,6 +202,9 @@ pub struct PanelCache {
     blank: Option<(wgpu::Texture, PanelKey)>,
 }
 
+/// The most stale rectangles [`PanelCache`] keeps before it paints the panels whole instead.
+const MAX_STALE: usize = 256;
+
 /// The screen and the panels' colour (as bits) the panels are painted for.
 type PanelKey = (Screen, [u64; 4]);
 
@@ -228,6 +239,10 @@ impl PanelCache {
     pub fn changed(&mut self, changes: Changes) {
         match changes {
             Changes::All => self.invalidate(),
+            // Nothing to note while the panels are to be painted whole anyway; past a few hundred
+            // rectangles (frames skipped for long, say), painting them whole is cheaper too.
+            Changes::Within(_) if self.painted.is_none() => {}
+            Changes::Within(rects) if self.stale.len() + rects.len() > MAX_STALE => self.invalidate(),
             Changes::Within(rects) => self.stale.extend(rects),
         }
     }
@@ -242,11 +257,8 @@ impl PanelCache {
         target: &wgpu::Texture,
         frame: &WindowFrame,
     ) -> PanelPaint {
-        if self
-            .texture
-            .as_ref()
-            .is_some_and(|t| t.size() != target.size() || t.format() != target.format())
-        {
+        let fits = |t: &wgpu::Texture| t.size() == target.size() && t.format() == target.format();
+        if self.texture.as_ref().is_some_and(|t| !fits(t)) {
             self.texture = None;
             self.invalidate();
         }
@@ -264,70 +276,70 @@ impl PanelCache {
                 view_formats: &[],
             })
         };
-        let panels = self.texture.get_or_insert_with(|| texture("vrcsim panels"));
         let c = frame.panel;
         let key = (frame.screen, [c.r, c.g, c.b, c.a].map(f64::to_bits));
+        let whole = self.painted != Some(key);
+        // Where the kept panels are stale (pixels; none when they are painted whole).
+        let rects = if whole {
+            self.stale.clear();
+            Vec::new()
+        } else {
+            disjoint(
+                self.stale
+                    .drain(..)
+                    .filter_map(|r| pixels_around(r, frame.screen))
+                    .collect(),
+            )
+        };
+        if !rects.is_empty() && self.blank.as_ref().is_none_or(|(t, k)| *k != key || !fits(t)) {
+            let blank = texture("vrcsim panels' background");
+            let view = blank.create_view(&wgpu::TextureViewDescriptor::default());
+            drop(crate::render::begin_clear_pass(
+                encoder,
+                &view,
+                frame.panel,
+                "vrcsim panels' background",
+            ));
+            self.blank = Some((blank, key));
+        }
+        let panels = self.texture.get_or_insert_with(|| texture("vrcsim panels"));
         let view = panels.create_view(&wgpu::TextureViewDescriptor::default());
-        let painted = if self.painted != Some(key) {
+        let painted = if whole {
             // The whole of egui, as the single pass paints it, minus the map under it: only the pixels
             // outside the map's rectangle are used.
             let mut pass = crate::render::begin_clear_pass(encoder, &view, frame.panel, "vrcsim panels");
             painter.paint(&mut pass, frame.jobs, frame.screen);
             self.painted = Some(key);
-            self.stale.clear();
             PanelPaint::Whole
-        } else if self.stale.is_empty() {
-            PanelPaint::Reused
-        } else {
+        } else if let (false, Some((blank, _))) = (rects.is_empty(), &self.blank) {
             // Within each stale rectangle, what a whole paint gives there: the clear (copied from the
             // blank texture), then every mesh, scissored to the rectangle too.
-            let rects = disjoint(
-                self.stale
-                    .drain(..)
-                    .filter_map(|r| pixels_around(r, frame.screen))
-                    .collect(),
-            );
-            if self
-                .blank
-                .as_ref()
-                .is_none_or(|(t, k)| *k != key || t.size() != target.size())
-            {
-                let blank = texture("vrcsim panels' background");
-                let blank_view = blank.create_view(&wgpu::TextureViewDescriptor::default());
-                drop(crate::render::begin_clear_pass(
-                    encoder,
-                    &blank_view,
-                    frame.panel,
-                    "vrcsim panels' background",
-                ));
-                self.blank = Some((blank, key));
-            }
-            if let Some((blank, _)) = &self.blank {
-                for &(x, y, width, height) in &rects {
-                    let origin = wgpu::Origin3d { x, y, z: 0 };
-                    let size = wgpu::Extent3d {
-                        width,
-                        height,
-                        depth_or_array_layers: 1,
-                    };
-                    encoder.copy_texture_to_texture(
-                        wgpu::TexelCopyTextureInfo {
-                            origin,
-                            ..blank.as_image_copy()
-                        },
-                        wgpu::TexelCopyTextureInfo {
-                            origin,
-                            ..panels.as_image_copy()
-                        },
-                        size,
-                    );
-                }
+            for &(x, y, width, height) in &rects {
+                let origin = wgpu::Origin3d { x, y, z: 0 };
+                let size = wgpu::Extent3d {
+                    width,
+                    height,
+                    depth_or_array_layers: 1,
+                };
+                encoder.copy_texture_to_texture(
+                    wgpu::TexelCopyTextureInfo {
+                        origin,
+                        ..blank.as_image_copy()
+                    },
+                    wgpu::TexelCopyTextureInfo {
+                        origin,
+                        ..panels.as_image_copy()
+                    },
+                    size,
+                );
             }
             let mut pass = crate::render::begin_pass(encoder, &view, wgpu::LoadOp::Load, "vrcsim panels, in part");
             for &rect in &rects {
                 painter.paint_within(&mut pass, frame.jobs, frame.screen, Some(rect));
             }
             PanelPaint::InPart
+        } else {
+            PanelPaint::Reused
         };
         encoder.copy_texture_to_texture(panels.as_image_copy(), target.as_image_copy(), target.size());
         let Some(map) = map_rect(frame.map, frame.map_origin, target) else {
@@ -438,12 +450,47 @@ mod tests {
             within(&[job(1.5, 1.0, false)], &[job(1.5, 2.0, false)]),
             vec![Rect::from_min_max(pos2(1.0, 0.0), pos2(1.5, 1.0))]
         );
+        // A change just outside the clip is left out; one touching its edge is kept, with no width:
+        // a scissor rounded to the nearest pixel may take in the pixel that edge falls in.
+        assert_eq!(within(&[job(0.5, 1.0, false)], &[job(0.5, 2.0, false)]), vec![]);
+        assert_eq!(
+            within(&[job(1.0, 1.0, false)], &[job(1.0, 2.0, false)]),
+            vec![Rect::from_min_max(pos2(1.0, 0.0), pos2(1.0, 1.0))]
+        );
         // Another clip rectangle: anywhere in either.
         assert_eq!(within(&same, &[job(11.0, 1.0, false)]), vec![clip(10.0), clip(11.0)]);
         // Another number of meshes: anything.
         assert_eq!(
             changes(&same, &[job(10.0, 1.0, false), job(10.0, 1.0, false)]),
             Changes::All
+        );
+    }
+
+    #[test]
+    fn the_cache_notes_stale_rectangles_only_for_panels_it_holds_and_only_so_many() {
+        let r = egui::Rect::from_min_max(egui::pos2(1.0, 1.0), egui::pos2(2.0, 2.0));
+        let mut cache = PanelCache::default();
+        cache.changed(Changes::Within(vec![r]));
+        assert!(
+            cache.stale.is_empty(),
+            "nothing painted yet: the next paint paints whole"
+        );
+        let screen = Screen {
+            size_px: [10, 10],
+            pixels_per_point: 1.0,
+        };
+        cache.painted = Some((screen, [0; 4]));
+        cache.changed(Changes::Within(vec![r, r]));
+        assert_eq!(cache.stale.len(), 2);
+        cache.changed(Changes::All);
+        assert!(cache.painted.is_none() && cache.stale.is_empty());
+        cache.painted = Some((screen, [0; 4]));
+        cache.changed(Changes::Within(vec![r; MAX_STALE]));
+        assert_eq!(cache.stale.len(), MAX_STALE);
+        cache.changed(Changes::Within(vec![r]));
+        assert!(
+            cache.painted.is_none() && cache.stale.is_empty(),
+            "too many: painted whole"
         );
     }
 
