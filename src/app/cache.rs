@@ -262,102 +262,62 @@ impl PanelCache {
             self.texture = None;
             self.invalidate();
         }
-        let texture = |label| {
-            device.create_texture(&wgpu::TextureDescriptor {
-                label: Some(label),
-                size: target.size(),
-                mip_level_count: 1,
-                sample_count: 1,
-                dimension: wgpu::TextureDimension::D2,
-                format: target.format(),
-                usage: wgpu::TextureUsages::RENDER_ATTACHMENT
-                    | wgpu::TextureUsages::COPY_SRC
-                    | wgpu::TextureUsages::COPY_DST,
-                view_formats: &[],
-            })
-        };
+        let texture = |label| crate::render::kept_texture(device, label, target.format(), target.size());
         let c = frame.panel;
         let key = (frame.screen, [c.r, c.g, c.b, c.a].map(f64::to_bits));
-        let whole = self.painted != Some(key);
-        // Where the kept panels are stale (pixels; none when they are painted whole).
-        let rects = if whole {
-            self.stale.clear();
-            Vec::new()
-        } else {
-            disjoint(
-                self.stale
-                    .drain(..)
-                    .filter_map(|r| pixels_around(r, frame.screen))
-                    .collect(),
-            )
-        };
-        if !rects.is_empty() && self.blank.as_ref().is_none_or(|(t, k)| *k != key || !fits(t)) {
-            let blank = texture("vrcsim panels' background");
-            let view = blank.create_view(&wgpu::TextureViewDescriptor::default());
-            drop(crate::render::begin_clear_pass(
-                encoder,
-                &view,
-                frame.panel,
-                "vrcsim panels' background",
-            ));
-            self.blank = Some((blank, key));
-        }
         let panels = self.texture.get_or_insert_with(|| texture("vrcsim panels"));
         let view = panels.create_view(&wgpu::TextureViewDescriptor::default());
-        let painted = if whole {
+        let painted = if self.painted != Some(key) {
             // The whole of egui, as the single pass paints it, minus the map under it: only the pixels
             // outside the map's rectangle are used.
             let mut pass = crate::render::begin_clear_pass(encoder, &view, frame.panel, "vrcsim panels");
             painter.paint(&mut pass, frame.jobs, frame.screen);
             self.painted = Some(key);
+            self.stale.clear();
             PanelPaint::Whole
-        } else if let (false, Some((blank, _))) = (rects.is_empty(), &self.blank) {
-            // Within each stale rectangle, what a whole paint gives there: the clear (copied from the
-            // blank texture), then every mesh, scissored to the rectangle too.
-            for &(x, y, width, height) in &rects {
-                let origin = wgpu::Origin3d { x, y, z: 0 };
-                let size = wgpu::Extent3d {
-                    width,
-                    height,
-                    depth_or_array_layers: 1,
-                };
-                encoder.copy_texture_to_texture(
-                    wgpu::TexelCopyTextureInfo {
-                        origin,
-                        ..blank.as_image_copy()
-                    },
-                    wgpu::TexelCopyTextureInfo {
-                        origin,
-                        ..panels.as_image_copy()
-                    },
-                    size,
-                );
-            }
-            let mut pass = crate::render::begin_pass(encoder, &view, wgpu::LoadOp::Load, "vrcsim panels, in part");
-            for &rect in &rects {
-                painter.paint_within(&mut pass, frame.jobs, frame.screen, Some(rect));
-            }
-            PanelPaint::InPart
         } else {
-            PanelPaint::Reused
+            // Where the kept panels are stale, in pixels.
+            let rects = disjoint(
+                self.stale
+                    .drain(..)
+                    .filter_map(|r| pixels_around(r, frame.screen))
+                    .collect(),
+            );
+            if rects.is_empty() {
+                PanelPaint::Reused
+            } else {
+                let blank = match &self.blank {
+                    Some((blank, k)) if *k == key && fits(blank) => blank,
+                    _ => {
+                        let blank = texture("vrcsim panels' background");
+                        let view = blank.create_view(&wgpu::TextureViewDescriptor::default());
+                        drop(crate::render::begin_clear_pass(
+                            encoder,
+                            &view,
+                            frame.panel,
+                            "vrcsim panels' background",
+                        ));
+                        &self.blank.insert((blank, key)).0
+                    }
+                };
+                // Within each stale rectangle, what a whole paint gives there: the clear (copied from
+                // the blank texture), then every mesh, scissored to the rectangle too.
+                for &(x, y, w, h) in &rects {
+                    copy_rect(encoder, (blank, (x, y)), (panels, (x, y)), (w, h));
+                }
+                let mut pass = crate::render::begin_pass(encoder, &view, wgpu::LoadOp::Load, "vrcsim panels, in part");
+                for &rect in &rects {
+                    painter.paint_within(&mut pass, frame.jobs, frame.screen, Some(rect));
+                }
+                PanelPaint::InPart
+            }
         };
         encoder.copy_texture_to_texture(panels.as_image_copy(), target.as_image_copy(), target.size());
         let Some(map) = map_rect(frame.map, frame.map_origin, target) else {
             return painted;
         };
         let (x, y, w, h) = map;
-        encoder.copy_texture_to_texture(
-            frame.map.as_image_copy(),
-            wgpu::TexelCopyTextureInfo {
-                origin: wgpu::Origin3d { x, y, z: 0 },
-                ..target.as_image_copy()
-            },
-            wgpu::Extent3d {
-                width: w,
-                height: h,
-                depth_or_array_layers: 1,
-            },
-        );
+        copy_rect(encoder, (frame.map, (0, 0)), (target, (x, y)), (w, h));
         // The meshes over the map, if any, painted over it again within its rectangle.
         let over_map = frame
             .jobs
@@ -370,6 +330,27 @@ impl PanelCache {
         }
         painted
     }
+}
+
+/// Copies the `size` (pixels) at `from`'s point into `to`'s point.
+fn copy_rect(
+    encoder: &mut wgpu::CommandEncoder,
+    from: (&wgpu::Texture, (u32, u32)),
+    to: (&wgpu::Texture, (u32, u32)),
+    (width, height): (u32, u32),
+) {
+    fn at<'a>((texture, (x, y)): (&'a wgpu::Texture, (u32, u32))) -> wgpu::TexelCopyTextureInfo<'a> {
+        wgpu::TexelCopyTextureInfo {
+            origin: wgpu::Origin3d { x, y, z: 0 },
+            ..texture.as_image_copy()
+        }
+    }
+    let size = wgpu::Extent3d {
+        width,
+        height,
+        depth_or_array_layers: 1,
+    };
+    encoder.copy_texture_to_texture(at(from), at(to), size);
 }
 
 /// The map's rectangle in `target`: the map texture at `origin`, cut to the target; `None` when none of

@@ -119,18 +119,7 @@ struct FixedLayer {
 impl FixedLayer {
     /// A layer texture of `size`, yet to be drawn.
     fn new(device: &wgpu::Device, format: wgpu::TextureFormat, size: wgpu::Extent3d) -> Self {
-        let texture = device.create_texture(&wgpu::TextureDescriptor {
-            label: Some("vrcsim fixed layer"),
-            size,
-            mip_level_count: 1,
-            sample_count: 1,
-            dimension: wgpu::TextureDimension::D2,
-            format,
-            usage: wgpu::TextureUsages::RENDER_ATTACHMENT
-                | wgpu::TextureUsages::COPY_SRC
-                | wgpu::TextureUsages::COPY_DST,
-            view_formats: &[],
-        });
+        let texture = kept_texture(device, "vrcsim kept layer", format, size);
         let view = texture.create_view(&wgpu::TextureViewDescriptor::default());
         Self {
             texture,
@@ -169,6 +158,25 @@ impl FixedLayer {
             ..self
         }
     }
+}
+
+/// A texture to keep pixels in between frames: drawn into, copied from and copied into.
+pub fn kept_texture(
+    device: &wgpu::Device,
+    label: &str,
+    format: wgpu::TextureFormat,
+    size: wgpu::Extent3d,
+) -> wgpu::Texture {
+    device.create_texture(&wgpu::TextureDescriptor {
+        label: Some(label),
+        size,
+        mip_level_count: 1,
+        sample_count: 1,
+        dimension: wgpu::TextureDimension::D2,
+        format,
+        usage: wgpu::TextureUsages::RENDER_ATTACHMENT | wgpu::TextureUsages::COPY_SRC | wgpu::TextureUsages::COPY_DST,
+        view_formats: &[],
+    })
 }
 
 /// What each primitive renderer needs to build its pipeline.
@@ -319,7 +327,6 @@ impl Renderer {
         camera: &Camera,
         target: &wgpu::TextureView,
     ) {
-        let srgb = self.format.is_srgb();
         let globals = Globals {
             center: camera.center.to_array(),
             size_px: camera.size_f32().to_array(),
@@ -327,7 +334,6 @@ impl Renderer {
             _pad: [0; 3],
         };
         queue.write_buffer(&self.globals, 0, bytemuck::bytes_of(&globals));
-        let background = clear_color(scene.background, srgb);
         let fixed = scene.fixed_lines.min(scene.lines.len());
         let steady = scene.steady_lines.clamp(fixed, scene.lines.len());
         let [fixed_instances, steady_instances] = self.line.prepare(device, queue, &scene.lines, [fixed, steady]);
@@ -368,7 +374,7 @@ impl Renderer {
             self.grid.prepare(device, queue, scene.grid.as_ref(), camera);
             self.polygon.prepare(device, queue, &scene.polygons);
             (
-                self.draw_fixed(encoder, target, background, fixed_instances),
+                self.draw_fixed(encoder, target, scene, fixed_instances),
                 fixed_instances,
             )
         };
@@ -399,8 +405,7 @@ impl Renderer {
                 self.grid.prepare(device, queue, scene.grid.as_ref(), camera);
                 self.polygon.prepare(device, queue, &scene.polygons);
                 let layer = FixedLayer::to_hold(old, device, self.format, layers, layers.fixed);
-                let background = clear_color(scene.background, self.format.is_srgb());
-                drop(self.draw_fixed(encoder, &layer.view, background, layers.fixed_instances));
+                drop(self.draw_fixed(encoder, &layer.view, scene, layers.fixed_instances));
                 layer
             }
         };
@@ -433,15 +438,16 @@ impl Renderer {
         &self.steady_layer.insert(layer).texture
     }
 
-    /// Starts a pass over `target` that clears it to `background` and draws the fixed layer (grid,
+    /// Starts a pass over `target` that clears it to `scene`'s background and draws the fixed layer (grid,
     /// polygons, the first `lines` line instances; all prepared); returns the pass, for more to follow.
     fn draw_fixed(
         &self,
         encoder: &mut wgpu::CommandEncoder,
         target: &wgpu::TextureView,
-        background: wgpu::Color,
+        scene: &Scene,
         lines: u32,
     ) -> wgpu::RenderPass<'static> {
+        let background = clear_color(scene.background, self.format.is_srgb());
         let mut pass = begin_clear_pass(encoder, target, background, "vrcsim scene");
         pass.set_bind_group(0, &self.globals_bind_group, &[]);
         self.grid.paint(&mut pass);
