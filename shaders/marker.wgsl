@@ -65,9 +65,12 @@ fn finish(c: vec4<f32>) -> vec4<f32> {
 struct VsOut {
     @builtin(position) position: vec4<f32>,
     @location(0) @interpolate(flat) center: vec2<f32>,
-    @location(1) @interpolate(flat) half_size: f32,
-    @location(2) @interpolate(flat) kind: u32,
-    @location(3) @interpolate(flat) color: vec4<f32>,
+    // The shape as a rounded box in a frame folded by its symmetry (see fs_main): the box's half
+    // extent, its rounding radius, and whether the frame is turned by 45 degrees (1) or not (0).
+    @location(1) @interpolate(flat) extent: vec2<f32>,
+    @location(2) @interpolate(flat) rounding: f32,
+    @location(3) @interpolate(flat) turned: u32,
+    @location(4) @interpolate(flat) color: vec4<f32>,
 };
 
 @vertex
@@ -79,48 +82,65 @@ fn vs_main(
     @location(3) color: vec4<f32>,
 ) -> VsOut {
     let c = world_to_px(pos);
-    let half_size = size_px * 0.5;
+    let h = size_px * 0.5;
+    // The cross: an X of two capsules along the diagonals, stroke size/5 (at least 1.5 px) wide,
+    // their ends' centres at (+-k, +-k), k = (h - stroke) / sqrt(2), so the whole X lies inside the
+    // circle of radius h. In the frame turned by 45 degrees each capsule lies along an axis and
+    // reaches |h - stroke| from the centre.
+    let stroke = max(1.5, 0.4 * h) * 0.5;
     var out: VsOut;
-    out.position = px_to_clip(c + quad_corner(vi) * (half_size + 2.0));
+    switch kind {
+        case 1u: {
+            out.extent = vec2<f32>(abs(h - stroke), 0.0);
+            out.rounding = stroke;
+            out.turned = 1u;
+        }
+        case 2u: {
+            // The diamond (an L1 ball): a half-plane h / sqrt(2) from the centre in the turned
+            // frame; the box's second extent is out of any quad's reach.
+            out.extent = vec2<f32>(h * 0.70710678, 1e6);
+            out.rounding = 0.0;
+            out.turned = 1u;
+        }
+        case 3u: {
+            out.extent = vec2<f32>(0.8 * h);
+            out.rounding = 0.0;
+            out.turned = 0u;
+        }
+        default: {
+            // The dot: a box of no extent rounded by h.
+            out.extent = vec2<f32>(0.0);
+            out.rounding = h;
+            out.turned = 0u;
+        }
+    }
+    // How far along an axis the shape reaches from its centre: `h` for every kind but the cross,
+    // whose capsules reach |k| + stroke, more than `h` only for markers under about 2 px. Shaded
+    // pixels lie within half a pixel of that (0.71 px for the diamond: its edge's distance is scaled
+    // by 1/sqrt(2)); the quad spans one pixel more. Every pixel outside the quad would have been
+    // discarded: the pixels are the same as with a wider quad, and a software rasteriser shades a
+    // quarter fewer of them for a 10 px marker.
+    let cross_reach = abs(h - stroke) * 0.70710678 + stroke;
+    let reach = select(h, max(h, cross_reach), kind == 1u);
+    out.position = px_to_clip(c + quad_corner(vi) * (reach + 1.0));
     out.center = c;
-    out.half_size = half_size;
-    out.kind = kind;
     out.color = color;
     return out;
 }
 
-fn sd_segment(p: vec2<f32>, a: vec2<f32>, b: vec2<f32>) -> f32 {
-    let ab = b - a;
-    let h = clamp(dot(p - a, ab) / max(dot(ab, ab), 1e-12), 0.0, 1.0);
-    return length(p - a - ab * h);
-}
-
+// One SDF for every kind, without branches: a software rasteriser (llvmpipe) runs every arm of a
+// branch on a varying for every pixel, and the four separate SDFs (two segment distances for the
+// cross) cost it more than the rest of the shader. All four shapes are symmetric about both axes, so
+// the pixel is folded into the first quadrant; the cross and the diamond are also symmetric about
+// the diagonals and are measured in the frame turned by 45 degrees, folded again (u >= v there), where
+// the cross's nearer capsule lies along u and the diamond's nearer edge is the line u = h / sqrt(2).
 @fragment
 fn fs_main(in: VsOut) -> @location(0) vec4<f32> {
-    let q = in.position.xy - in.center;
-    let h = in.half_size;
-    var d: f32;
-    switch in.kind {
-        case 1u: {
-            // X: two diagonals inside the circle of radius h, stroke size/5 (at least 1.5 px).
-            let stroke = max(1.5, 0.4 * h) * 0.5;
-            let k = (h - stroke) * 0.70710678;
-            d = min(
-                sd_segment(q, vec2<f32>(-k, -k), vec2<f32>(k, k)),
-                sd_segment(q, vec2<f32>(-k, k), vec2<f32>(k, -k)),
-            ) - stroke;
-        }
-        case 2u: {
-            d = (abs(q.x) + abs(q.y) - h) * 0.70710678;
-        }
-        case 3u: {
-            let b = abs(q) - vec2<f32>(h * 0.8);
-            d = length(max(b, vec2<f32>(0.0))) + min(max(b.x, b.y), 0.0);
-        }
-        default: {
-            d = length(q) - h;
-        }
-    }
+    let r = abs(in.position.xy - in.center);
+    let t = vec2<f32>((r.x + r.y) * 0.70710678, abs(r.x - r.y) * 0.70710678);
+    let p = select(r, t, in.turned != 0u);
+    let b = p - in.extent;
+    let d = length(max(b, vec2<f32>(0.0))) + min(max(b.x, b.y), 0.0) - in.rounding;
     let cov = coverage(d);
     if cov <= 0.0 {
         discard;

@@ -377,6 +377,94 @@ fn every_primitive_matches_the_reference_snapshot() {
     egui_kittest::image_snapshot_options(&img, "render_all_primitives", &options);
 }
 
+/// The shader's signed distance of `kind` at `q` pixels from a marker's centre (`marker.wgsl`'s
+/// `fs_main`, for this test's CPU check).
+fn marker_distance(kind: MarkerKind, q: Vec2, h: f32) -> f32 {
+    let segment = |a: Vec2, b: Vec2| {
+        let ab = b - a;
+        let t = ((q - a).dot(ab) / ab.dot(ab).max(1e-12)).clamp(0.0, 1.0);
+        (q - a - ab * t).length()
+    };
+    match kind {
+        MarkerKind::Dot => q.length() - h,
+        MarkerKind::Cross => {
+            let stroke = (0.4 * h).max(1.5) * 0.5;
+            let k = (h - stroke) * std::f32::consts::FRAC_1_SQRT_2;
+            segment(Vec2::new(-k, -k), Vec2::new(k, k)).min(segment(Vec2::new(-k, k), Vec2::new(k, -k))) - stroke
+        }
+        MarkerKind::Diamond => (q.x.abs() + q.y.abs() - h) * std::f32::consts::FRAC_1_SQRT_2,
+        MarkerKind::Square => {
+            let b = q.abs() - Vec2::splat(0.8 * h);
+            b.max(Vec2::ZERO).length() + b.x.max(b.y).min(0.0)
+        }
+    }
+}
+
+/// The quad a marker is drawn on holds its whole shape: at every size (the cross's strokes reach
+/// past its size below 2 px) and sub-pixel position, each pixel the shape covers is shaded and no
+/// other pixel is touched. Fails if the quad is cut tighter than the shape.
+#[test]
+fn markers_are_shaded_wherever_their_shape_reaches_at_every_size() {
+    let mut off = offscreen();
+    let size = (360u32, 200u32);
+    // One pixel per metre, the origin at the image's centre: a marker at (x, y) m is at
+    // (180 + x, 100 - y) px.
+    let camera = Camera::new(Vec2::ZERO, 1.0, size);
+    let mut scene = Scene::empty([255, 255, 255, 255], bounds((-180.0, -100.0), (180.0, 100.0)));
+    scene.grid = None;
+    let kinds = [
+        MarkerKind::Dot,
+        MarkerKind::Cross,
+        MarkerKind::Diamond,
+        MarkerKind::Square,
+    ];
+    let sizes = [0.6_f32, 1.0, 1.5, 2.2, 3.0, 4.5, 7.0, 10.0, 12.0, 17.3];
+    let mut placed = Vec::new();
+    for (row, kind) in kinds.into_iter().enumerate() {
+        for (col, size_px) in sizes.into_iter().enumerate() {
+            // Columns 32 px apart, rows 40 px apart, each at another fraction of a pixel.
+            let pos = Vec2::new(
+                -160.0 + 34.0 * col as f32 + 0.13 * col as f32,
+                70.0 - 44.0 * row as f32 - 0.29 * (col % 4) as f32,
+            );
+            scene.markers.push(Marker {
+                pos,
+                kind,
+                size_px,
+                color: [0, 0, 0, 255],
+            });
+            placed.push((kind, size_px, camera.world_to_pixel(pos)));
+        }
+    }
+    let img = off.render(&scene, &camera).expect("render");
+    let mut checked = 0;
+    for (x, y, p) in img.enumerate_pixels() {
+        let centre = Vec2::new(x as f32 + 0.5, y as f32 + 0.5);
+        let (kind, size_px, at) = placed
+            .iter()
+            .copied()
+            .min_by(|a, b| a.2.distance(centre).total_cmp(&b.2.distance(centre)))
+            .expect("markers");
+        let d = marker_distance(kind, centre - at, size_px * 0.5);
+        // Coverage is clamp(0.5 - d): well inside the edge's ramp the pixel is darkened, well
+        // outside it is the background. The band in between is left to rounding.
+        if d < 0.48 {
+            checked += 1;
+            assert!(
+                p.0[0] < 255,
+                "{kind:?} of {size_px} px at {at:?}: pixel ({x}, {y}) at distance {d} was not shaded"
+            );
+        } else if d > 0.52 {
+            assert_eq!(
+                p.0,
+                [255, 255, 255, 255],
+                "{kind:?} of {size_px} px at {at:?}: pixel ({x}, {y}) at distance {d} was touched"
+            );
+        }
+    }
+    assert!(checked > 1000, "only {checked} covered pixels checked");
+}
+
 #[test]
 fn frame_writer_writes_numbered_frames_of_the_right_size() {
     let dir = tempfile::tempdir().expect("temp dir");

@@ -1,10 +1,12 @@
 //! Fixed-size symbols at world points (VRc, formation slots, waypoints, goals), one instance each.
 //!
 //! How it works: each [`Marker`] becomes a [`MarkerInstance`] carrying its [`MarkerKind`] as a
-//! number; the vertex shader spans a square of the marker's pixel size plus a pixel of margin around
-//! the projected point, and the fragment shader picks the SDF by kind: dot (circle of diameter
-//! `size_px`), cross (an X of two capsules, stroke `size_px / 5`, at least 1.5 px), diamond (an L1
-//! ball) or square (a box), and shades `clamp(0.5 - d, 0, 1)`. Markers keep their size at any zoom.
+//! number; the vertex shader spans a square around the projected point one pixel larger than the
+//! shape reaches (the shaded pixels reach half a pixel past it) and turns the kind into the
+//! parameters of one rounded-box SDF, which the fragment shader evaluates without branches (see
+//! `marker.wgsl`): dot (circle of diameter `size_px`), cross (an X of two capsules, stroke
+//! `size_px / 5`, at least 1.5 px), diamond (an L1 ball) or square (a box), shaded
+//! `clamp(0.5 - d, 0, 1)`. Markers keep their size at any zoom.
 
 use super::PipelineShared;
 use super::buffer::Instanced;
