@@ -465,6 +465,77 @@ fn markers_are_shaded_wherever_their_shape_reaches_at_every_size() {
     assert!(checked > 1000, "only {checked} covered pixels checked");
 }
 
+/// The map's text, sampled nearest ([`vrcsim::render::egui_paint::EguiPainter::texel_aligned`]), has
+/// the pixels of the same text sampled as egui asks (linear): labels of several sizes at fractional
+/// positions, as the map places them, and a rounded box, at 1 pixel per point.
+#[test]
+fn text_sampled_nearest_has_the_pixels_of_text_sampled_linear() {
+    use vrcsim::render::egui_paint::{EguiPainter, Screen};
+    let ctx = context();
+    let (device, queue) = (ctx.device.clone(), ctx.queue.clone());
+    let mut off = Offscreen::with_context(ctx);
+    let format = vrcsim::offscreen::FORMAT;
+    let mut linear = EguiPainter::new(&device, format);
+    let mut nearest = EguiPainter::new(&device, format).texel_aligned();
+    let (w, h) = (300u32, 200u32);
+    let egui_ctx = egui::Context::default();
+    let input = egui::RawInput {
+        screen_rect: Some(egui::Rect::from_min_size(
+            egui::Pos2::ZERO,
+            egui::vec2(w as f32, h as f32),
+        )),
+        ..Default::default()
+    };
+    let mut out = egui_ctx.run_ui(input, |ui| {
+        let painter = ui.ctx().layer_painter(egui::LayerId::background());
+        for i in 0..24 {
+            let at = egui::pos2(7.3 + 47.9 * (i % 6) as f32, 11.6 + 43.7 * (i / 6) as f32);
+            painter.text(
+                at,
+                egui::Align2::LEFT_TOP,
+                format!("L.{} F{}.2", 100 + 7 * i, i),
+                egui::FontId::proportional(9.5 + 0.75 * i as f32),
+                egui::Color32::from_rgb(20 + 9 * i as u8, 40, 200 - 5 * i as u8),
+            );
+        }
+        painter.rect(
+            egui::Rect::from_min_size(egui::pos2(180.4, 150.2), egui::vec2(90.0, 30.0)),
+            3.0,
+            egui::Color32::from_rgba_unmultiplied(250, 250, 250, 230),
+            egui::Stroke::new(1.0, egui::Color32::GRAY),
+            egui::StrokeKind::Inside,
+        );
+    });
+    for (id, deltas) in &out.textures_delta.set {
+        for delta in deltas {
+            linear.update_texture(&device, &queue, *id, delta);
+            nearest.update_texture(&device, &queue, *id, delta);
+        }
+    }
+    out.textures_delta.clear();
+    let jobs = egui_ctx.tessellate(out.shapes, out.pixels_per_point);
+    assert_eq!(out.pixels_per_point, 1.0);
+    let screen = Screen {
+        size_px: [w, h],
+        pixels_per_point: 1.0,
+    };
+    let clear = wgpu::Color::WHITE;
+    let mut paint = |painter: &mut EguiPainter| {
+        off.render_with((w, h), |encoder, view| {
+            painter.prepare(&device, &queue, &jobs, screen);
+            let mut pass = vrcsim::render::begin_clear_pass(encoder, view, clear, "text");
+            painter.paint(&mut pass, &jobs, screen);
+        })
+        .expect("render")
+    };
+    let a = paint(&mut linear);
+    let b = paint(&mut nearest);
+    let inked = a.pixels().filter(|p| p.0 != [255, 255, 255, 255]).count();
+    assert!(inked > 3000, "text was drawn: {inked} pixels");
+    let differ = a.pixels().zip(b.pixels()).filter(|(p, q)| p != q).count();
+    assert_eq!(differ, 0, "{differ} of {inked} inked pixels differ");
+}
+
 #[test]
 fn frame_writer_writes_numbered_frames_of_the_right_size() {
     let dir = tempfile::tempdir().expect("temp dir");

@@ -4,8 +4,9 @@
 //! filtering, dithering) around the texture sample. A software rasteriser cannot treat those branches as
 //! uniform, and on llvmpipe a window-sized egui quad cost 37 ms there against 16 ms for the same
 //! sample-multiply-blend in straight-line code (`shaders/egui_paint.wgsl`, measured on this project's
-//! CI-class machine). egui-wgpu stays where pixels must repeat across adapters: the map's text
-//! (`RendererOptions::PREDICTABLE`) and the offscreen figures.
+//! CI-class machine). The map's text goes through it too ([`crate::render`]'s text layer, sampled
+//! nearest: [`EguiPainter::texel_aligned`]). egui-wgpu stays for the offscreen figures' plots
+//! (`RendererOptions::PREDICTABLE`).
 //!
 //! How it works: egui's texture deltas become `Rgba8Unorm` textures (sRGB bytes, premultiplied, as
 //! egui makes them), each with a sampler for its `TextureOptions`; a frame's meshes go into one vertex
@@ -42,6 +43,8 @@ pub struct EguiPainter {
     screen_bind_group: wgpu::BindGroup,
     texture_layout: wgpu::BindGroupLayout,
     samplers: HashMap<TextureOptions, wgpu::Sampler>,
+    /// Every texture sampled nearest, whatever its options ([`EguiPainter::texel_aligned`]).
+    nearest: bool,
     textures: HashMap<TextureId, PaintTexture>,
     vertex_buffer: wgpu::Buffer,
     index_buffer: wgpu::Buffer,
@@ -157,6 +160,7 @@ impl EguiPainter {
             screen_bind_group,
             texture_layout,
             samplers: HashMap::new(),
+            nearest: false,
             textures: HashMap::new(),
             vertex_buffer: buffer(device, "vrcsim egui vertices", wgpu::BufferUsages::VERTEX, 1 << 16),
             index_buffer: buffer(device, "vrcsim egui indices", wgpu::BufferUsages::INDEX, 1 << 16),
@@ -164,6 +168,17 @@ impl EguiPainter {
             indices: Vec::new(),
             draws: Vec::new(),
         }
+    }
+
+    /// This painter samples every texture nearest, for meshes whose texels land on pixels one to one:
+    /// egui's text at 1 pixel per point (glyph quads snapped to whole pixels, texels the atlas's at
+    /// its own scale), with solid shapes on the atlas's white texel. There each pixel's centre falls on
+    /// a texel's centre, where a linear filter reads that texel alone: the pixels are the same, and a
+    /// software rasteriser reads one texel a pixel instead of four (the map's labels cost a quarter
+    /// less to shade). Call before any texture is uploaded.
+    pub fn texel_aligned(mut self) -> Self {
+        self.nearest = true;
+        self
     }
 
     /// Applies one of egui's texture deltas: a whole (new) texture, or a patch of an existing one.
@@ -206,10 +221,16 @@ impl EguiPainter {
                     usage: wgpu::TextureUsages::TEXTURE_BINDING | wgpu::TextureUsages::COPY_DST,
                     view_formats: &[],
                 });
-                let sampler = self
-                    .samplers
-                    .entry(delta.options)
-                    .or_insert_with(|| sampler(device, delta.options));
+                let options = if self.nearest {
+                    TextureOptions {
+                        magnification: TextureFilter::Nearest,
+                        minification: TextureFilter::Nearest,
+                        ..delta.options
+                    }
+                } else {
+                    delta.options
+                };
+                let sampler = self.samplers.entry(options).or_insert_with(|| sampler(device, options));
                 let view = texture.create_view(&wgpu::TextureViewDescriptor::default());
                 let bind_group = device.create_bind_group(&wgpu::BindGroupDescriptor {
                     label: Some("vrcsim egui texture"),

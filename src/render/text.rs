@@ -2,7 +2,7 @@
 //!
 //! How it works: this is the one layer without its own WGSL; glyph rasterisation and the font atlas
 //! are egui's (`default_fonts`), drawn by the project's [`EguiPainter`] (no dithering, one texture
-//! sample at the texel centre: egui snaps text to pixels at 1 pixel per point, so any adapter reads
+//! sample at the texel centre, nearest ([`EguiPainter::texel_aligned`]): egui snaps text to pixels at 1 pixel per point, so any adapter reads
 //! the atlas's texels as they are, as egui-wgpu's software filtering would, at a fraction of its cost
 //! on a software rasteriser). Each frame that has
 //! any text runs one egui pass with a background-layer painter (no widgets, 1 pixel per point),
@@ -42,7 +42,7 @@ impl TextRenderer {
     pub fn new(device: &wgpu::Device, format: wgpu::TextureFormat) -> Self {
         Self {
             ctx: egui::Context::default(),
-            painter: EguiPainter::new(device, format),
+            painter: EguiPainter::new(device, format).texel_aligned(),
             grid_labels: Vec::new(),
             primitives: Vec::new(),
             placed: Vec::new(),
