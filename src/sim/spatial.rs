@@ -25,8 +25,6 @@ pub struct Grid {
     entries: Vec<(u64, u32)>,
     /// Each point's cell, kept between the passes of a rebuild.
     cells: Vec<(i64, i64)>,
-    /// Dense: each cell's next free place in `items` during a rebuild.
-    cursor: Vec<u32>,
 }
 
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
@@ -116,19 +114,23 @@ impl Grid {
         self.starts.clear();
         self.starts.resize(count + 1, 0);
         for &c in &self.cells {
-            self.starts[index(c) + 1] += 1;
+            self.starts[index(c)] += 1;
         }
-        for i in 0..count {
-            self.starts[i + 1] += self.starts[i];
+        // Running totals: `starts[k]` is now where cell k's points end. (An iterator: the loop over
+        // every cell of the box is most of a rebuild's work, and indexing it checked bounds twice.)
+        let mut total = 0;
+        for s in &mut self.starts[..count] {
+            total += *s;
+            *s = total;
         }
-        // Counting sort, filling each cell in index order.
+        self.starts[count] = total;
+        // Counting sort: the points, last first, each into the last free place of its cell, which
+        // leaves every cell's points in index order and `starts[k]` where cell k's points begin.
         self.items.resize(points.len(), 0);
-        self.cursor.clear();
-        self.cursor.extend_from_slice(&self.starts[..count]);
-        for (i, &c) in self.cells.iter().enumerate() {
-            let cursor = &mut self.cursor[index(c)];
-            self.items[*cursor as usize] = i as u32;
-            *cursor += 1;
+        for (i, &c) in self.cells.iter().enumerate().rev() {
+            let end = &mut self.starts[index(c)];
+            *end -= 1;
+            self.items[*end as usize] = i as u32;
         }
     }
 
