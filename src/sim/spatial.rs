@@ -38,6 +38,17 @@ enum Layout {
     Sparse,
 }
 
+/// `x.floor() as i64`, for every `x`, without `floor`: on the x86-64 baseline (no SSE4.1 rounding
+/// instruction) `f64::floor` is a library call, and a grid rebuild and every query take two. The cast
+/// truncates toward zero and saturates (NaN gives 0), so one step down where it rounded a negative
+/// value up is the floor; at the saturated bottom there is no step to take, as the floor's cast
+/// saturates there too.
+#[inline]
+fn floor_to_i64(x: f64) -> i64 {
+    let t = x as i64;
+    if (t as f64) > x { t.saturating_sub(1) } else { t }
+}
+
 fn key(cx: i64, cy: i64) -> u64 {
     // Interleave-free packing: 32 bits each is plenty for any map this sim can hold.
     ((cx as u32 as u64) << 32) | (cy as u32 as u64)
@@ -62,7 +73,7 @@ impl Grid {
     }
 
     fn coords(&self, p: DVec2) -> (i64, i64) {
-        ((p.x / self.cell).floor() as i64, (p.y / self.cell).floor() as i64)
+        (floor_to_i64(p.x / self.cell), floor_to_i64(p.y / self.cell))
     }
 
     /// Replaces the grid's content with `points`.
@@ -187,6 +198,38 @@ impl Grid {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn floor_to_i64_is_the_floors_cast() {
+        let mut xs = vec![
+            0.0,
+            -0.0,
+            0.5,
+            -0.5,
+            1.0,
+            -1.0,
+            -1.0 - f64::EPSILON,
+            1.0 - f64::EPSILON / 2.0,
+            -(1.0 - f64::EPSILON / 2.0),
+            4503599627370495.5,
+            -4503599627370495.5,
+            9.3e18,
+            -9.3e18,
+            9.223372036854775e18,
+            -9.223372036854775e18,
+            f64::MAX,
+            f64::MIN,
+            f64::INFINITY,
+            f64::NEG_INFINITY,
+            f64::NAN,
+            f64::MIN_POSITIVE,
+            -f64::MIN_POSITIVE,
+        ];
+        xs.extend((-2000..2000).map(|i| f64::from(i) * 0.0173));
+        for x in xs {
+            assert_eq!(floor_to_i64(x), x.floor() as i64, "{x}");
+        }
+    }
 
     #[test]
     fn finds_all_points_within_radius_in_every_layout() {
