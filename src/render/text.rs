@@ -14,10 +14,14 @@ use super::egui_paint::{EguiPainter, Screen};
 use super::grid;
 use crate::scene::{Align, Anchor, Label, LegendEntry, Rgba, Scene};
 use egui::{Align2, Color32, FontId, Pos2, Rect, Stroke, StrokeKind, Vec2 as EVec2};
+use std::collections::HashMap;
 
 /// Scenes with more world-anchored labels than this are decluttered ([`paint_label`]); a few robots'
 /// names are always all shown, even where they overlap.
 const DECLUTTER_ABOVE: usize = 12;
+
+/// Label sizes [`Declutter`] keeps before it starts afresh (a swarm's names are a few thousand).
+const MAX_KEPT_SIZES: usize = 20_000;
 
 /// Legend layout, pixels.
 const LEGEND_MARGIN: f32 = 8.0;
@@ -32,8 +36,9 @@ pub(super) struct TextRenderer {
     /// Grid numbers this frame (scratch).
     grid_labels: Vec<Label>,
     primitives: Vec<egui::ClippedPrimitive>,
-    /// Where this frame's world-anchored labels went, pixels (scratch; see [`paint_label`]).
-    placed: Vec<Rect>,
+    /// Where this frame's world-anchored labels went, and the sizes of the texts laid out so far
+    /// (see [`paint_label`]).
+    declutter: Declutter,
     screen: Screen,
     to_free: Vec<egui::TextureId>,
 }
@@ -45,7 +50,7 @@ impl TextRenderer {
             painter: EguiPainter::new(device, format).texel_aligned(),
             grid_labels: Vec::new(),
             primitives: Vec::new(),
-            placed: Vec::new(),
+            declutter: Declutter::default(),
             screen: Screen {
                 size_px: [1, 1],
                 pixels_per_point: 1.0,
@@ -69,8 +74,8 @@ impl TextRenderer {
             ..egui::RawInput::default()
         };
         let grid_labels = &self.grid_labels;
-        let placed = &mut self.placed;
-        placed.clear();
+        let declutter_state = &mut self.declutter;
+        declutter_state.begin_frame(EVec2::new(size.x, size.y));
         let world_labels = scene
             .labels
             .iter()
@@ -80,7 +85,7 @@ impl TextRenderer {
         let mut output = self.ctx.run_pass(input, |ctx| {
             let painter = ctx.layer_painter(egui::LayerId::background());
             for label in grid_labels.iter().chain(&scene.labels) {
-                paint_label(&painter, label, camera, declutter.then_some(&mut *placed));
+                paint_label(&painter, label, camera, declutter.then_some(&mut *declutter_state));
             }
             paint_legend(&painter, &scene.legend, scene.background, size.x);
         });
@@ -130,11 +135,71 @@ fn align2(a: Align) -> Align2 {
     }
 }
 
-/// Paints `label`. When decluttering (`placed` given), a world-anchored label (a robot's name, say)
+/// What decluttering keeps: where this frame's world-anchored labels went, pixels, and the size of
+/// each text laid out so far, by font size, so that a label left out is not laid out at all (egui's
+/// layout, even from its cache, cost about 3,000 instructions a label, and a zoomed-out swarm leaves
+/// out most of its names). A size is the galley's own, and egui lays the same text in the same font
+/// out the same way (this context's fonts and scale never change).
+/// The placed rectangles are also listed by the [`DECLUTTER_CELL`]-pixel cells of the map they touch,
+/// so a new label is checked against the labels near it, not every one placed (a zoomed-out swarm of
+/// 10,000 robots places about a thousand).
+#[derive(Debug, Default)]
+struct Declutter {
+    placed: Vec<Rect>,
+    /// Indices into `placed` by cell, row-major, `columns` cells a row.
+    cells: Vec<Vec<u32>>,
+    columns: usize,
+    rows: usize,
+    sizes: HashMap<u32, HashMap<String, EVec2>>,
+}
+
+/// Side of a [`Declutter`] cell, pixels: about a short label's width.
+const DECLUTTER_CELL: f32 = 32.0;
+
+impl Declutter {
+    /// Starts a frame on a map of `size` pixels.
+    fn begin_frame(&mut self, size: EVec2) {
+        self.placed.clear();
+        let count = |px: f32| ((px / DECLUTTER_CELL).ceil() as usize).max(1);
+        (self.columns, self.rows) = (count(size.x), count(size.y));
+        let cells = self.columns * self.rows;
+        self.cells.truncate(cells);
+        self.cells.iter_mut().for_each(Vec::clear);
+        self.cells.resize_with(cells, Vec::new);
+        if self.sizes.values().map(HashMap::len).sum::<usize>() > MAX_KEPT_SIZES {
+            self.sizes.clear();
+        }
+    }
+
+    /// The cells `rect` touches, edges included, clamped to the map's (two rectangles that
+    /// intersect, edges included, share one).
+    fn cells_of(&self, rect: Rect) -> impl Iterator<Item = usize> + use<> {
+        let cell = |v: f32, n: usize| ((v / DECLUTTER_CELL).floor().max(0.0) as usize).min(n - 1);
+        let columns = cell(rect.min.x, self.columns)..=cell(rect.max.x, self.columns);
+        let rows = cell(rect.min.y, self.rows)..=cell(rect.max.y, self.rows);
+        let width = self.columns;
+        rows.flat_map(move |r| columns.clone().map(move |c| r * width + c))
+    }
+
+    fn overlaps_placed(&self, rect: Rect) -> bool {
+        self.cells_of(rect)
+            .any(|c| self.cells[c].iter().any(|&i| self.placed[i as usize].intersects(rect)))
+    }
+
+    fn place(&mut self, rect: Rect) {
+        let index = self.placed.len() as u32;
+        self.placed.push(rect);
+        for c in self.cells_of(rect) {
+            self.cells[c].push(index);
+        }
+    }
+}
+
+/// Paints `label`. When decluttering (`declutter` given), a world-anchored label (a robot's name, say)
 /// that would fall off the map or overlap one painted before it this frame (kept in `placed`) is left
 /// out, so a zoomed-out swarm shows a readable subset instead of a smear of overlapping names; zooming in
 /// brings them back. Screen-anchored text (HUD, pointer readout) is always painted.
-fn paint_label(painter: &egui::Painter, label: &Label, camera: &Camera, placed: Option<&mut Vec<Rect>>) {
+fn paint_label(painter: &egui::Painter, label: &Label, camera: &Camera, declutter: Option<&mut Declutter>) {
     let (at, world) = match label.anchor {
         Anchor::World(p) => (camera.world_to_pixel(p), true),
         Anchor::Screen(p) => (p, false),
@@ -143,17 +208,35 @@ fn paint_label(painter: &egui::Painter, label: &Label, camera: &Camera, placed: 
         return;
     }
     let color = color32(label.color);
-    let galley = painter.layout_no_wrap(label.text.clone(), FontId::proportional(label.size_px), color);
-    let rect = align2(label.align).anchor_size(Pos2::new(at.x, at.y), galley.size());
-    if world && let Some(placed) = placed {
+    let font = FontId::proportional(label.size_px);
+    let place = |size: EVec2| align2(label.align).anchor_size(Pos2::new(at.x, at.y), size);
+    let mut galley = None;
+    if world && let Some(d) = declutter {
+        let known = d
+            .sizes
+            .get(&label.size_px.to_bits())
+            .and_then(|sizes| sizes.get(label.text.as_str()))
+            .copied();
+        let size = known.unwrap_or_else(|| {
+            let laid_out = painter.layout_no_wrap(label.text.clone(), font.clone(), color);
+            let size = laid_out.size();
+            d.sizes
+                .entry(label.size_px.to_bits())
+                .or_default()
+                .insert(label.text.clone(), size);
+            galley = Some(laid_out);
+            size
+        });
+        let rect = place(size);
         let size = camera.size_f32();
         let map = Rect::from_min_size(Pos2::ZERO, EVec2::new(size.x, size.y));
-        if !map.intersects(rect) || placed.iter().any(|r| r.intersects(rect)) {
+        if !map.intersects(rect) || d.overlaps_placed(rect) {
             return;
         }
-        placed.push(rect);
+        d.place(rect);
     }
-    painter.galley(rect.min, galley, color);
+    let galley = galley.unwrap_or_else(|| painter.layout_no_wrap(label.text.clone(), font, color));
+    painter.galley(place(galley.size()).min, galley, color);
 }
 
 /// The legend: a box in the top-right corner, one row per entry (swatch, text), its colours chosen
@@ -208,6 +291,43 @@ mod tests {
     use super::*;
     use crate::scene::Vec2;
 
+    /// The cells find the same overlaps as checking every placed rectangle: labels placed greedily,
+    /// as the map does, at random, on edges and across the map's border.
+    #[test]
+    fn declutter_cells_place_what_checking_every_label_places() {
+        use rand::{Rng, SeedableRng};
+        let mut rng = rand::rngs::StdRng::seed_from_u64(7);
+        let map = EVec2::new(300.0, 200.0);
+        let mut d = Declutter::default();
+        for frame in 0..3 {
+            d.begin_frame(map);
+            let mut every: Vec<Rect> = Vec::new();
+            for i in 0..800 {
+                let min = if i % 5 == 0 {
+                    // On a cell's edge, or past the map's.
+                    Pos2::new(
+                        32.0 * rng.random_range(-1..10) as f32,
+                        32.0 * rng.random_range(-1..7) as f32,
+                    )
+                } else {
+                    Pos2::new(rng.random_range(-40.0..320.0), rng.random_range(-20.0..210.0))
+                };
+                let rect = Rect::from_min_size(
+                    min,
+                    EVec2::new(rng.random_range(0.0..70.0), rng.random_range(0.0..20.0)),
+                );
+                let brute = every.iter().any(|r| r.intersects(rect));
+                assert_eq!(d.overlaps_placed(rect), brute, "frame {frame}, label {i}: {rect:?}");
+                if !brute {
+                    every.push(rect);
+                    d.place(rect);
+                }
+            }
+            assert_eq!(d.placed, every);
+            assert!(every.len() > 50, "{} placed", every.len());
+        }
+    }
+
     #[test]
     fn overlapping_or_off_map_world_labels_are_left_out_and_screen_labels_kept() {
         let ctx = egui::Context::default();
@@ -220,25 +340,35 @@ mod tests {
             size_px: 12.0,
             color: [0, 0, 0, 255],
         };
-        let mut placed = Vec::new();
+        let mut declutter = Declutter::default();
         let input = egui::RawInput {
             screen_rect: Some(Rect::from_min_size(Pos2::ZERO, EVec2::new(200.0, 100.0))),
             ..egui::RawInput::default()
         };
-        let mut out = ctx.run_pass(input, |ctx| {
-            let p = ctx.layer_painter(egui::LayerId::background());
-            // Painted; 1 px away: overlaps it, left out; 50 px away: painted; off the map: left out.
-            for x in [0.0, 0.01, 0.5, 5.0] {
-                paint_label(&p, &label(Anchor::World(Vec2::new(x, 0.0))), &camera, Some(&mut placed));
-            }
-            // Screen text on top of the first: always painted.
-            let at = camera.world_to_pixel(Vec2::ZERO);
-            paint_label(&p, &label(Anchor::Screen(at)), &camera, Some(&mut placed));
-            // Not decluttering: painted, overlap or not.
-            paint_label(&p, &label(Anchor::World(Vec2::new(0.01, 0.0))), &camera, None);
-        });
-        out.textures_delta.clear(); // the font atlas: no GPU here to upload it to
-        assert_eq!(placed.len(), 2, "{placed:?}");
-        assert_eq!(out.shapes.len(), 4);
+        // Twice: the second frame places the labels from the sizes the first laid out.
+        for frame in 0..2 {
+            declutter.begin_frame(EVec2::new(200.0, 100.0));
+            let mut out = ctx.run_pass(input.clone(), |ctx| {
+                let p = ctx.layer_painter(egui::LayerId::background());
+                // Painted; 1 px away: overlaps it, left out; 50 px away: painted; off the map: left out.
+                for x in [0.0, 0.01, 0.5, 5.0] {
+                    paint_label(
+                        &p,
+                        &label(Anchor::World(Vec2::new(x, 0.0))),
+                        &camera,
+                        Some(&mut declutter),
+                    );
+                }
+                // Screen text on top of the first: always painted.
+                let at = camera.world_to_pixel(Vec2::ZERO);
+                paint_label(&p, &label(Anchor::Screen(at)), &camera, Some(&mut declutter));
+                // Not decluttering: painted, overlap or not.
+                paint_label(&p, &label(Anchor::World(Vec2::new(0.01, 0.0))), &camera, None);
+            });
+            out.textures_delta.clear(); // the font atlas: no GPU here to upload it to
+            assert_eq!(declutter.placed.len(), 2, "frame {frame}: {:?}", declutter.placed);
+            assert_eq!(out.shapes.len(), 4, "frame {frame}");
+            assert_eq!(declutter.sizes.len(), 1, "one font size");
+        }
     }
 }
