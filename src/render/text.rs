@@ -2,10 +2,10 @@
 //!
 //! How it works: this is the one layer without its own WGSL; glyph rasterisation and the font atlas
 //! are egui's (`default_fonts`), drawn by the project's [`EguiPainter`] (no dithering, one texture
-//! sample at the texel centre, nearest ([`EguiPainter::texel_aligned`]): egui snaps text to pixels at 1 pixel per point, so any adapter reads
-//! the atlas's texels as they are, as egui-wgpu's software filtering would, at a fraction of its cost
-//! on a software rasteriser). Each frame that has
-//! any text runs one egui pass with a background-layer painter (no widgets, 1 pixel per point),
+//! sample at the texel centre, nearest: [`EguiPainter::texel_aligned`]; egui snaps text to pixels at
+//! 1 pixel per point, so any adapter reads the atlas's texels as they are, as egui-wgpu's software
+//! filtering would, at a fraction of its cost on a software rasteriser). Each frame that has any text
+//! runs one egui pass with a background-layer painter (no widgets, 1 pixel per point),
 //! tessellates it, uploads font-atlas changes and vertices, and paints after the SDF layers. Frames
 //! without text skip egui entirely. The `egui::Context` kept here is only the font and layout cache.
 
@@ -140,6 +140,7 @@ fn align2(a: Align) -> Align2 {
 /// layout, even from its cache, cost about 3,000 instructions a label, and a zoomed-out swarm leaves
 /// out most of its names). A size is the galley's own, and egui lays the same text in the same font
 /// out the same way (this context's fonts and scale never change).
+///
 /// The placed rectangles are also listed by the [`DECLUTTER_CELL`]-pixel cells of the map they touch,
 /// so a new label is checked against the labels near it, not every one placed (a zoomed-out swarm of
 /// 10,000 robots places about a thousand).
