@@ -88,12 +88,20 @@ fn vs_main(
     // circle of radius h. In the frame turned by 45 degrees each capsule lies along an axis and
     // reaches |h - stroke| from the centre.
     let stroke = max(1.5, 0.4 * h) * 0.5;
+    // How far along an axis the shape reaches from its centre: `h` for every kind but the cross,
+    // whose capsules reach |k| + stroke, more than `h` only for markers under about 2 px. Shaded
+    // pixels lie within half a pixel of that (0.71 px for the diamond: its edge's distance is scaled
+    // by 1/sqrt(2)); the quad spans one pixel more. Every pixel outside the quad would have been
+    // discarded: the pixels are the same as with a wider quad, and a software rasteriser shades a
+    // quarter fewer of them for a 10 px marker.
+    var reach = h;
     var out: VsOut;
     switch kind {
         case 1u: {
             out.extent = vec2<f32>(abs(h - stroke), 0.0);
             out.rounding = stroke;
             out.turned = 1u;
+            reach = max(h, abs(h - stroke) * 0.70710678 + stroke);
         }
         case 2u: {
             // The diamond (an L1 ball): a half-plane h / sqrt(2) from the centre in the turned
@@ -114,14 +122,6 @@ fn vs_main(
             out.turned = 0u;
         }
     }
-    // How far along an axis the shape reaches from its centre: `h` for every kind but the cross,
-    // whose capsules reach |k| + stroke, more than `h` only for markers under about 2 px. Shaded
-    // pixels lie within half a pixel of that (0.71 px for the diamond: its edge's distance is scaled
-    // by 1/sqrt(2)); the quad spans one pixel more. Every pixel outside the quad would have been
-    // discarded: the pixels are the same as with a wider quad, and a software rasteriser shades a
-    // quarter fewer of them for a 10 px marker.
-    let cross_reach = abs(h - stroke) * 0.70710678 + stroke;
-    let reach = select(h, max(h, cross_reach), kind == 1u);
     out.position = px_to_clip(c + quad_corner(vi) * (reach + 1.0));
     out.center = c;
     out.color = color;

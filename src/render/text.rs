@@ -146,6 +146,8 @@ fn align2(a: Align) -> Align2 {
 /// 10,000 robots places about a thousand).
 #[derive(Debug, Default)]
 struct Declutter {
+    /// This frame's map size, pixels: a label must reach into the map.
+    map: EVec2,
     placed: Vec<Rect>,
     /// Indices into `placed` by cell, row-major, `columns` cells a row.
     cells: Vec<Vec<u32>>,
@@ -160,6 +162,7 @@ const DECLUTTER_CELL: f32 = 32.0;
 impl Declutter {
     /// Starts a frame on a map of `size` pixels.
     fn begin_frame(&mut self, size: EVec2) {
+        self.map = size;
         self.placed.clear();
         let count = |px: f32| ((px / DECLUTTER_CELL).ceil() as usize).max(1);
         (self.columns, self.rows) = (count(size.x), count(size.y));
@@ -180,6 +183,11 @@ impl Declutter {
         let rows = cell(rect.min.y, self.rows)..=cell(rect.max.y, self.rows);
         let width = self.columns;
         rows.flat_map(move |r| columns.clone().map(move |c| r * width + c))
+    }
+
+    /// Whether a label at `rect` may be painted: on the map and clear of every label placed.
+    fn fits(&self, rect: Rect) -> bool {
+        Rect::from_min_size(Pos2::ZERO, self.map).intersects(rect) && !self.overlaps_placed(rect)
     }
 
     fn overlaps_placed(&self, rect: Rect) -> bool {
@@ -229,9 +237,7 @@ fn paint_label(painter: &egui::Painter, label: &Label, camera: &Camera, declutte
             size
         });
         let rect = place(size);
-        let size = camera.size_f32();
-        let map = Rect::from_min_size(Pos2::ZERO, EVec2::new(size.x, size.y));
-        if !map.intersects(rect) || d.overlaps_placed(rect) {
+        if !d.fits(rect) {
             return;
         }
         d.place(rect);
