@@ -89,6 +89,7 @@ fn bench_scene(frame: usize) -> Scene {
             text: format!("R{}", i + 1),
             size_px: 12.0,
             color: [20, 20, 20, 255],
+            hide_in_crowd: false,
         });
         scene.legend.push(LegendEntry {
             color,
@@ -107,6 +108,7 @@ fn bench_scene(frame: usize) -> Scene {
         text: format!("t = {t:.2} s"),
         size_px: 14.0,
         color: [20, 20, 20, 255],
+        hide_in_crowd: false,
     });
     scene
 }

@@ -318,6 +318,7 @@ pub fn trajectory_scene(rec: &Recording, title: &str, dead_reckoned: bool) -> Sc
             text: format!("{:.0} s", s.time),
             size_px: 11.0,
             color: palette::TEXT,
+            hide_in_crowd: false,
         });
     }
     let elapsed = rec
@@ -330,6 +331,7 @@ pub fn trajectory_scene(rec: &Recording, title: &str, dead_reckoned: bool) -> Sc
         text: format!("{title}   ({elapsed}; x, y in m)"),
         size_px: 13.0,
         color: palette::TEXT,
+        hide_in_crowd: false,
     });
     scene.legend.push(LegendEntry {
         color: palette::PATH,

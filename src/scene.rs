@@ -152,7 +152,16 @@ pub struct Label {
     pub text: String,
     pub size_px: f32,
     pub color: Rgba,
+    /// One of many like it (a robot's name): the map leaves out every such label while more than
+    /// [`CROWD_LABELS`] of them are anchored in view, as a map leaves out street names zoomed out.
+    pub hide_in_crowd: bool,
 }
+
+/// The most [`Label::hide_in_crowd`] labels anchored in view for them to be drawn. Up to a few
+/// hundred robots every one is named (where its name does not overlap another, `render::text`); a
+/// view of `swarm-1000` whole would be rows of names, each several times the size of the robot it
+/// names (1.5 pixels in radius), and cost a fifth of the map's frame: it shows them once zoomed in.
+pub const CROWD_LABELS: usize = 300;
 
 /// One legend entry: a colour swatch and its meaning, listed in a box in a view corner.
 #[derive(Clone, Debug, PartialEq)]
@@ -656,6 +665,7 @@ pub fn build(world: &World, view: &ViewOptions) -> Scene {
                 text: robot_name(world, i),
                 size_px: 12.0,
                 color: palette::TEXT,
+                hide_in_crowd: true,
             });
         }
     }
@@ -667,6 +677,7 @@ pub fn build(world: &World, view: &ViewOptions) -> Scene {
             text: format!("{name}   t = {:.2} s   a = {}", world.time, sizes_text(world, 2)),
             size_px: 14.0,
             color: palette::TEXT,
+            hide_in_crowd: false,
         });
     }
     if view.legend {
@@ -716,6 +727,19 @@ mod tests {
         );
         assert!(none.grid.is_none() && none.polygons.is_empty() && none.lines.is_empty() && none.discs.is_empty());
         assert!(none.robots.is_empty() && none.markers.is_empty() && none.arrows.is_empty() && none.labels.is_empty());
+    }
+
+    #[test]
+    fn robot_names_stand_back_in_a_crowd_and_the_hud_does_not() {
+        let w = World::new(Scenario::load("swarm-1000").unwrap()).unwrap();
+        let scene = build(&w, &ViewOptions::default());
+        let (names, others): (Vec<&Label>, Vec<&Label>) = scene.labels.iter().partition(|l| l.hide_in_crowd);
+        assert_eq!(names.len(), w.robots.len());
+        assert!(names.iter().all(|l| matches!(l.anchor, Anchor::World(_))));
+        assert_eq!(others.len(), 1, "the HUD");
+        assert!(matches!(others[0].anchor, Anchor::Screen(_)));
+        // swarm-1000's view holds more names than are drawn, swarm-100's fewer.
+        assert!(names.len() > CROWD_LABELS && 100 <= CROWD_LABELS);
     }
 
     #[test]

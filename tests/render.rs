@@ -6,8 +6,8 @@ use image::RgbaImage;
 use vrcsim::offscreen::{FrameWriter, Offscreen, frame_file_name, padded_bytes_per_row};
 use vrcsim::render::{Camera, GpuContext};
 use vrcsim::scene::{
-    Align, Anchor, Arrow, Bounds, Disc, FilledPolygon, Grid, Label, LegendEntry, Marker, MarkerKind, RobotGlyph, Scene,
-    Vec2,
+    Align, Anchor, Arrow, Bounds, CROWD_LABELS, Disc, FilledPolygon, Grid, Label, LegendEntry, Marker, MarkerKind,
+    RobotGlyph, Scene, Vec2,
 };
 
 const BG: [u8; 4] = [245, 243, 238, 255];
@@ -224,6 +224,7 @@ fn world_scene() -> Scene {
         text: "obstacle".to_owned(),
         size_px: 12.0,
         color: [0, 0, 0, 255],
+        hide_in_crowd: false,
     });
     scene
 }
@@ -348,6 +349,7 @@ fn everything_scene() -> Scene {
         text: "t = 12.3 s".to_owned(),
         size_px: 13.0,
         color: [10, 10, 10, 255],
+        hide_in_crowd: false,
     });
     scene.legend = vec![
         LegendEntry {
@@ -534,6 +536,59 @@ fn text_sampled_nearest_has_the_pixels_of_text_sampled_linear() {
     assert!(inked > 3000, "text was drawn: {inked} pixels");
     let differ = a.pixels().zip(b.pixels()).filter(|(p, q)| p != q).count();
     assert_eq!(differ, 0, "{differ} of {inked} inked pixels differ");
+}
+
+/// Labels that stand back in a crowd (robots' names) are drawn while at most `CROWD_LABELS` of them
+/// are anchored in view and all left out past that, whatever else is drawn; the others always are.
+/// Those anchored outside the view do not count. Fails if the limit is off by one, or if labels out
+/// of view are counted.
+#[test]
+fn labels_of_a_crowd_are_left_out_only_while_more_than_the_limit_are_in_view() {
+    let mut off = offscreen();
+    let size = (400u32, 300u32);
+    // One pixel per metre, the origin at the image's centre.
+    let camera = Camera::new(Vec2::ZERO, 1.0, size);
+    let base = || {
+        let mut scene = Scene::empty([255, 255, 255, 255], bounds((-200.0, -150.0), (200.0, 150.0)));
+        scene.grid = None;
+        scene.labels.push(Label {
+            anchor: Anchor::Screen(Vec2::new(4.0, 4.0)),
+            align: Align::TopLeft,
+            text: "HUD".to_owned(),
+            size_px: 12.0,
+            color: [0, 0, 0, 255],
+            hide_in_crowd: false,
+        });
+        scene
+    };
+    // `in_view` names on a lattice of 20 columns (19 px apart) and up to 16 rows (18 px) in view, then 40 far outside it.
+    let names = |in_view: usize, hide_in_crowd: bool| {
+        let mut scene = base();
+        let lattice = (0..in_view).map(|k| Vec2::new(-190.0 + (k % 20) as f32 * 19.0, 140.0 - (k / 20) as f32 * 18.0));
+        let outside = (0..40).map(|k| Vec2::new(1000.0 + k as f32 * 30.0, 0.0));
+        for (k, p) in lattice.chain(outside).enumerate() {
+            scene.labels.push(Label {
+                anchor: Anchor::World(p),
+                align: Align::BottomLeft,
+                text: format!("L.{k}"),
+                size_px: 12.0,
+                color: [0, 0, 0, 255],
+                hide_in_crowd,
+            });
+        }
+        scene
+    };
+    // The lattice holds more than the limit, all in view.
+    const { assert!(CROWD_LABELS < 20 * 16) };
+    let mut render = |scene: &Scene| off.render(scene, &camera).expect("render");
+    let hud_only = render(&base());
+    // At the limit the names are drawn, as labels that never stand back are.
+    let at_limit = render(&names(CROWD_LABELS, true));
+    assert_eq!(at_limit, render(&names(CROWD_LABELS, false)));
+    assert_ne!(at_limit, hud_only, "the names at the limit are drawn");
+    // One more in view and none is; labels that do not stand back still are.
+    assert_eq!(render(&names(CROWD_LABELS + 1, true)), hud_only);
+    assert_ne!(render(&names(CROWD_LABELS + 1, false)), hud_only);
 }
 
 #[test]

@@ -343,7 +343,13 @@ pub fn view(ui: &mut Ui, state: &mut AppState) {
     ];
     egui::Grid::new("view_layers").num_columns(2).show(ui, |ui| {
         for (k, (flag, name)) in layers.into_iter().enumerate() {
-            ui.checkbox(flag, name);
+            let checkbox = ui.checkbox(flag, name);
+            if name == "robot labels" {
+                checkbox.on_hover_text(format!(
+                    "Names that would overlap another are left out, and all of them while more than {} robots are in view",
+                    crate::scene::CROWD_LABELS
+                ));
+            }
             if k % 2 == 1 {
                 ui.end_row();
             }

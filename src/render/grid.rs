@@ -142,6 +142,7 @@ pub(super) fn number_labels(grid: &Grid, camera: &Camera, out: &mut Vec<Label>) 
             text: format!("{value:.decimals$}"),
             size_px: LABEL_SIZE_PX,
             color: grid.axis,
+            hide_in_crowd: false,
         });
     };
     let first = (view.min.x / step).ceil() as i64;

@@ -8,11 +8,13 @@
 //! runs one egui pass with a background-layer painter (no widgets, 1 pixel per point),
 //! tessellates it, uploads font-atlas changes and vertices, and paints after the SDF layers. Frames
 //! without text skip egui entirely. The `egui::Context` kept here is only the font and layout cache.
+//! Labels that stand back in a crowd ([`Label::hide_in_crowd`], robots' names) are all left out while
+//! more than [`CROWD_LABELS`] of them are anchored in view; the others are decluttered (below).
 
 use super::camera::Camera;
 use super::egui_paint::{EguiPainter, Screen};
 use super::grid;
-use crate::scene::{Align, Anchor, Label, LegendEntry, Rgba, Scene};
+use crate::scene::{Align, Anchor, CROWD_LABELS, Label, LegendEntry, Rgba, Scene};
 use egui::{Align2, Color32, FontId, Pos2, Rect, Stroke, StrokeKind, Vec2 as EVec2};
 use std::collections::HashMap;
 
@@ -76,15 +78,23 @@ impl TextRenderer {
         let grid_labels = &self.grid_labels;
         let declutter_state = &mut self.declutter;
         declutter_state.begin_frame(EVec2::new(size.x, size.y));
-        let world_labels = scene
-            .labels
-            .iter()
-            .filter(|l| matches!(l.anchor, Anchor::World(_)))
-            .count();
+        // Labels that stand back in a crowd are drawn only while few of them are in view.
+        let map = Rect::from_min_size(Pos2::ZERO, EVec2::new(size.x, size.y));
+        let in_view = |l: &&Label| match l.anchor {
+            Anchor::World(p) => {
+                let q = camera.world_to_pixel(p);
+                map.contains(Pos2::new(q.x, q.y))
+            }
+            Anchor::Screen(_) => true,
+        };
+        let crowd = scene.labels.iter().filter(|l| l.hide_in_crowd).filter(in_view).count();
+        let crowded = crowd > CROWD_LABELS;
+        let shown = || scene.labels.iter().filter(move |l| !(crowded && l.hide_in_crowd));
+        let world_labels = shown().filter(|l| matches!(l.anchor, Anchor::World(_))).count();
         let declutter = world_labels > DECLUTTER_ABOVE;
         let mut output = self.ctx.run_pass(input, |ctx| {
             let painter = ctx.layer_painter(egui::LayerId::background());
-            for label in grid_labels.iter().chain(&scene.labels) {
+            for label in grid_labels.iter().chain(shown()) {
                 paint_label(&painter, label, camera, declutter.then_some(&mut *declutter_state));
             }
             paint_legend(&painter, &scene.legend, scene.background, size.x);
@@ -346,6 +356,7 @@ mod tests {
             text: "F1".to_owned(),
             size_px: 12.0,
             color: [0, 0, 0, 255],
+            hide_in_crowd: false,
         };
         let mut declutter = Declutter::default();
         let input = egui::RawInput {
