@@ -377,18 +377,21 @@ pub fn robot_color(role: Role) -> Rgba {
     }
 }
 
-/// A robot's display name: "L", "F1", ... (with the team's number when there are several teams).
+/// A robot's display name: "L", "F1", ... (with the team's number when there are several teams),
+/// written into one string: the scene names every robot every frame.
 pub fn robot_name(world: &World, i: usize) -> String {
+    use std::fmt::Write;
     let r = &world.robots[i];
-    let base = match r.role {
-        Role::Leader => "L".to_owned(),
-        Role::Follower(k) => format!("F{}", k + 1),
+    let mut name = String::with_capacity(12);
+    // Writing into a String cannot fail.
+    let _ = match r.role {
+        Role::Leader => write!(name, "L"),
+        Role::Follower(k) => write!(name, "F{}", k + 1),
     };
     if world.teams.len() > 1 {
-        format!("{base}.{}", r.team + 1)
-    } else {
-        base
+        let _ = write!(name, ".{}", r.team + 1);
     }
+    name
 }
 
 /// What the camera fits by default: the scenario's map, or everything in it plus 1 m.
@@ -735,6 +738,15 @@ mod tests {
         let scene = build(&w, &ViewOptions::default());
         let (names, others): (Vec<&Label>, Vec<&Label>) = scene.labels.iter().partition(|l| l.hide_in_crowd);
         assert_eq!(names.len(), w.robots.len());
+        assert_eq!(
+            names[..4].iter().map(|l| l.text.as_str()).collect::<Vec<_>>(),
+            ["L.1", "F1.1", "F2.1", "L.2"]
+        );
+        let fig11 = World::new(Scenario::load("paper-fig11").unwrap()).unwrap();
+        assert_eq!(
+            (0..3).map(|i| robot_name(&fig11, i)).collect::<Vec<_>>(),
+            ["L", "F1", "F2"]
+        );
         assert!(names.iter().all(|l| matches!(l.anchor, Anchor::World(_))));
         assert_eq!(others.len(), 1, "the HUD");
         assert!(matches!(others[0].anchor, Anchor::Screen(_)));
