@@ -160,7 +160,7 @@ pub struct Label {
 /// The most [`Label::hide_in_crowd`] labels anchored in view for them to be drawn. Up to a few
 /// hundred robots every one is named (where its name does not overlap another, `render::text`); a
 /// view of `swarm-1000` whole would be rows of names, each several times the size of the robot it
-/// names (1.5 pixels in radius), and cost a fifth of the map's frame: it shows them once zoomed in.
+/// names (0.6 pixels in radius), and cost a fifth of the map's frame: it shows them once zoomed in.
 pub const CROWD_LABELS: usize = 300;
 
 /// One legend entry: a colour swatch and its meaning, listed in a box in a view corner.
