@@ -383,13 +383,13 @@ pub fn robot_name(world: &World, i: usize) -> String {
     use std::fmt::Write;
     let r = &world.robots[i];
     let mut name = String::with_capacity(12);
-    // Writing into a String cannot fail.
-    let _ = match r.role {
-        Role::Leader => write!(name, "L"),
-        Role::Follower(k) => write!(name, "F{}", k + 1),
-    };
+    // (Writing into a String cannot fail.)
+    match r.role {
+        Role::Leader => name.push('L'),
+        Role::Follower(k) => _ = write!(name, "F{}", k + 1),
+    }
     if world.teams.len() > 1 {
-        let _ = write!(name, ".{}", r.team + 1);
+        _ = write!(name, ".{}", r.team + 1);
     }
     name
 }

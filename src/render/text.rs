@@ -79,7 +79,7 @@ impl TextRenderer {
         let declutter_state = &mut self.declutter;
         declutter_state.begin_frame(EVec2::new(size.x, size.y));
         // Labels that stand back in a crowd are drawn only while few of them are in view.
-        let map = Rect::from_min_size(Pos2::ZERO, EVec2::new(size.x, size.y));
+        let map = declutter_state.map_rect();
         let in_view = |l: &&Label| match l.anchor {
             Anchor::World(p) => {
                 let q = camera.world_to_pixel(p);
@@ -195,9 +195,14 @@ impl Declutter {
         rows.flat_map(move |r| columns.clone().map(move |c| r * width + c))
     }
 
+    /// This frame's map, pixels (origin top-left).
+    fn map_rect(&self) -> Rect {
+        Rect::from_min_size(Pos2::ZERO, self.map)
+    }
+
     /// Whether a label at `rect` may be painted: on the map and clear of every label placed.
     fn fits(&self, rect: Rect) -> bool {
-        Rect::from_min_size(Pos2::ZERO, self.map).intersects(rect) && !self.overlaps_placed(rect)
+        self.map_rect().intersects(rect) && !self.overlaps_placed(rect)
     }
 
     fn overlaps_placed(&self, rect: Rect) -> bool {
