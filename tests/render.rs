@@ -58,6 +58,18 @@ fn test_texture(
     })
 }
 
+/// A target a renderer can keep its layers for (drawn into, copied into and read back), and its view.
+fn layered_target(
+    ctx: &GpuContext,
+    size: (u32, u32),
+    format: wgpu::TextureFormat,
+) -> (wgpu::Texture, wgpu::TextureView) {
+    let usage = wgpu::TextureUsages::RENDER_ATTACHMENT | wgpu::TextureUsages::COPY_SRC | wgpu::TextureUsages::COPY_DST;
+    let texture = test_texture(ctx, size, format, usage);
+    let view = texture.create_view(&wgpu::TextureViewDescriptor::default());
+    (texture, view)
+}
+
 /// Submits `encoder` with a copy of `texture` (4 bytes a texel) appended and returns its bytes, rows
 /// padded to `padded_bytes_per_row`, and that row stride.
 fn read_back(ctx: &GpuContext, mut encoder: wgpu::CommandEncoder, texture: &wgpu::Texture) -> (Vec<u8>, u32) {
@@ -746,13 +758,7 @@ fn the_kept_fixed_layer_gives_the_pixels_of_one_pass() {
         ("nothing fixed but the grid and polygons", &base, panned),
     ];
     for format in [wgpu::TextureFormat::Rgba8Unorm, wgpu::TextureFormat::Rgba8UnormSrgb] {
-        let texture = test_texture(
-            &ctx,
-            (w, h),
-            format,
-            wgpu::TextureUsages::RENDER_ATTACHMENT | wgpu::TextureUsages::COPY_SRC | wgpu::TextureUsages::COPY_DST,
-        );
-        let view = texture.create_view(&wgpu::TextureViewDescriptor::default());
+        let (texture, view) = layered_target(&ctx, (w, h), format);
         let mut kept = Renderer::new(&ctx.device, format);
         let mut plain = Renderer::new(&ctx.device, format);
         plain.set_fixed_layer(false);
@@ -770,6 +776,16 @@ fn the_kept_fixed_layer_gives_the_pixels_of_one_pass() {
                 differing, 0,
                 "{format:?}, {what}: {differing} pixels differ from one pass"
             );
+            // The split only says what may be kept: without it, one pass draws the same.
+            let unsplit = Scene {
+                fixed_lines: 0,
+                steady_lines: 0,
+                ..(*scene).clone()
+            };
+            assert!(
+                draw(&mut plain, &unsplit, camera) == want,
+                "{format:?}, {what}: one pass differs with the scene's lines not split"
+            );
             if let Some(p) = &previous
                 && !matches!(*what, "same frame again" | "no steady lines" | "more steady lines")
             {
@@ -779,6 +795,65 @@ fn the_kept_fixed_layer_gives_the_pixels_of_one_pass() {
                 );
             }
             previous = Some(want);
+        }
+    }
+    ctx.check().expect("no GPU errors");
+}
+
+/// The two ways of drawing quads give the same pixels: every primitive kind; a swarm frame from the
+/// simulation (every layer on, more items of each kind than the first index buffer holds, drawn after
+/// a smaller frame so the buffers grow); and a scene whose lines are drawn in parts (the kept layers'
+/// split), on Unorm and sRGB targets. On llvmpipe a renderer draws them expanded unless told.
+#[test]
+fn quads_drawn_expanded_give_the_pixels_of_quads_drawn_instanced() {
+    use vrcsim::render::{QuadDraw, Renderer};
+    use vrcsim::scene::ViewOptions;
+    use vrcsim::sim::{Scenario, World};
+    let ctx = context();
+    assert_eq!(
+        QuadDraw::for_adapter(&ctx.adapter_info()),
+        QuadDraw::Expanded,
+        "llvmpipe is a CPU adapter"
+    );
+    let mut world = World::new(Scenario::load("swarm-100").expect("built-in")).expect("valid");
+    while world.time < 6.0 {
+        world.step();
+    }
+    let swarm = vrcsim::scene::build(&world, &ViewOptions::all());
+    assert!(swarm.robots.len() >= 100 && swarm.markers.len() > 64 && swarm.lines.len() > 64);
+    let split = Scene {
+        fixed_lines: 20,
+        steady_lines: 28,
+        ..world_scene()
+    };
+    let scenes = [
+        ("every primitive", everything_scene()),
+        ("swarm-100 at 6 s", swarm),
+        ("lines drawn in parts", split),
+    ];
+    let (w, h) = (320u32, 240u32);
+    for format in [wgpu::TextureFormat::Rgba8Unorm, wgpu::TextureFormat::Rgba8UnormSrgb] {
+        let (texture, view) = layered_target(&ctx, (w, h), format);
+        let mut expanded = Renderer::new(&ctx.device, format);
+        assert_eq!(expanded.quad_draw(), QuadDraw::Expanded);
+        let mut instanced = Renderer::with_quad_draw(&ctx.device, format, QuadDraw::Instanced);
+        assert_eq!(instanced.quad_draw(), QuadDraw::Instanced);
+        let draw = |r: &mut Renderer, scene: &Scene| {
+            let camera = Camera::fit(scene.bounds, (w, h));
+            let mut encoder = ctx.device.create_command_encoder(&Default::default());
+            r.draw(&ctx.device, &ctx.queue, &mut encoder, scene, &camera, &view);
+            read_back(&ctx, encoder, &texture).0
+        };
+        for (what, scene) in &scenes {
+            let got = draw(&mut expanded, scene);
+            let want = draw(&mut instanced, scene);
+            let background = want.chunks(4).filter(|p| p[..3] == BG[..3]).count();
+            assert!(
+                background < (w * h) as usize * 19 / 20,
+                "{format:?}, {what}: the frame is almost blank ({background} background pixels)"
+            );
+            let differing = got.chunks(4).zip(want.chunks(4)).filter(|(a, b)| a != b).count();
+            assert_eq!(differing, 0, "{format:?}, {what}: {differing} pixels differ");
         }
     }
     ctx.check().expect("no GPU errors");

@@ -40,7 +40,7 @@ impl ArrowRenderer {
                     color: a.color,
                 }),
         );
-        self.0.instances.upload(device, queue);
+        self.0.upload(device, queue);
     }
 
     pub fn paint(&self, pass: &mut wgpu::RenderPass<'_>) {

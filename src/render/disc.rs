@@ -41,7 +41,7 @@ impl DiscRenderer {
                     outline: d.outline,
                 }),
         );
-        self.0.instances.upload(device, queue);
+        self.0.upload(device, queue);
     }
 
     pub fn paint(&self, pass: &mut wgpu::RenderPass<'_>) {

@@ -50,7 +50,7 @@ impl GridRenderer {
         if let Some(grid) = grid {
             grid_lines(grid, camera, staging);
         }
-        self.0.instances.upload(device, queue);
+        self.0.upload(device, queue);
     }
 
     pub fn paint(&self, pass: &mut wgpu::RenderPass<'_>) {

@@ -54,7 +54,7 @@ impl LineRenderer {
             u32::try_from(staging.len()).unwrap_or(u32::MAX)
         });
         staging.extend(lines[from..].iter().filter_map(instance));
-        self.0.instances.upload(device, queue);
+        self.0.upload(device, queue);
         firsts
     }
 

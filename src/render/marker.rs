@@ -52,7 +52,7 @@ impl MarkerRenderer {
                     color: m.color,
                 }),
         );
-        self.0.instances.upload(device, queue);
+        self.0.upload(device, queue);
     }
 
     pub fn paint(&self, pass: &mut wgpu::RenderPass<'_>) {

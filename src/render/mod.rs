@@ -5,8 +5,10 @@
 //! `include_wgsl!`), one instance buffer per kind that grows on demand and is reused every frame, a
 //! single uniform buffer of [`gpu_types::Globals`] and the one bind group that points at it. A frame
 //! is: write the globals, copy each kind's instances into its buffer (`Queue::write_buffer`), then
-//! **one instanced draw per kind** in the scene's layer order (grid, polygons, lines, discs, robots,
-//! markers, arrows), then egui's text (labels, legend, grid numbers). The layers that stay put while
+//! **one draw per kind** in the scene's layer order (grid, polygons, lines, discs, robots, markers,
+//! arrows), then egui's text (labels, legend, grid numbers). A quad kind's draw is instanced on a GPU
+//! and, on a software rasteriser, one indexed triangle list of every item's four corners, which it
+//! processes much faster than as many instances ([`QuadDraw`]). The layers that stay put while
 //! the camera does (background, grid, polygons, the scene's fixed lines: obstacle outlines and paths)
 //! are drawn once into a texture the renderer keeps and copied in each frame; the trails, which change
 //! only when the robots record a point (10 times per simulated second), are kept the same way in a
@@ -36,6 +38,7 @@ mod polygon;
 mod robot;
 mod text;
 
+pub use buffer::QuadDraw;
 pub use camera::Camera;
 pub use context::{ContextError, GpuContext, GpuError};
 
@@ -45,6 +48,7 @@ use gpu_types::Globals;
 /// Draws scenes. Build once per device and target format, then call [`Renderer::draw`] every frame.
 pub struct Renderer {
     format: wgpu::TextureFormat,
+    quads: QuadDraw,
     globals: wgpu::Buffer,
     globals_bind_group: wgpu::BindGroup,
     grid: grid::GridRenderer,
@@ -95,8 +99,8 @@ impl FixedContent {
     }
 }
 
-/// A frame's kept layers: what they are drawn from, their size, and where they end in `scene.lines`
-/// and in the line renderer's instances.
+/// A frame's kept layers: what they are drawn from, their size, where they end in `scene.lines` and
+/// in the line renderer's instances, and whether the renderer's layers already hold them.
 struct Layers<'a> {
     scene: &'a Scene,
     camera: &'a Camera,
@@ -104,9 +108,28 @@ struct Layers<'a> {
     /// `scene.fixed_lines` and `scene.steady_lines`, clamped to be in order and within the lines.
     fixed: usize,
     steady: usize,
-    /// The instances drawn from `lines[..fixed]` and `lines[..steady]`.
+    /// Where the instances drawn from `lines[..fixed]` and `lines[..steady]` end among those
+    /// uploaded (which start at `lines[first_line]`: see [`Layers::first_line`]).
     fixed_instances: u32,
     steady_instances: u32,
+    /// The kept fixed layer holds `lines[..fixed]` (and the rest of this frame's fixed content);
+    /// the kept steady layer holds `lines[..steady]`.
+    fixed_kept: bool,
+    steady_kept: bool,
+}
+
+impl Layers<'_> {
+    /// The first line this frame draws: the layers kept as they are need none of theirs uploaded,
+    /// and a swarm's trails are thousands of steady lines drawn only when a point is recorded.
+    fn first_line(&self) -> usize {
+        if self.steady > self.fixed && self.steady_kept {
+            self.steady
+        } else if self.fixed_kept {
+            self.fixed
+        } else {
+            0
+        }
+    }
 }
 
 /// The fixed layer's pixels and what they were drawn from.
@@ -184,6 +207,7 @@ struct PipelineShared<'a> {
     device: &'a wgpu::Device,
     layout: &'a wgpu::PipelineLayout,
     format: wgpu::TextureFormat,
+    quads: QuadDraw,
 }
 
 /// How a pipeline's one vertex buffer is read.
@@ -239,8 +263,14 @@ impl PipelineShared<'_> {
 
 impl Renderer {
     /// Builds every pipeline for targets of `format` (the offscreen path uses `Rgba8Unorm`; a window
-    /// may use its surface's format, `*Srgb` ones included).
+    /// may use its surface's format, `*Srgb` ones included), drawing quads as is faster on `device`'s
+    /// adapter ([`QuadDraw::for_adapter`]).
     pub fn new(device: &wgpu::Device, format: wgpu::TextureFormat) -> Self {
+        Self::with_quad_draw(device, format, QuadDraw::for_adapter(&device.adapter_info()))
+    }
+
+    /// [`Renderer::new`], drawing quads as `quads` says whatever the adapter.
+    pub fn with_quad_draw(device: &wgpu::Device, format: wgpu::TextureFormat, quads: QuadDraw) -> Self {
         let globals = device.create_buffer(&wgpu::BufferDescriptor {
             label: Some("vrcsim globals"),
             size: size_of::<Globals>() as u64,
@@ -277,9 +307,11 @@ impl Renderer {
             device,
             layout: &layout,
             format,
+            quads,
         };
         Self {
             format,
+            quads,
             globals,
             globals_bind_group,
             grid: grid::GridRenderer::new(&shared),
@@ -301,6 +333,11 @@ impl Renderer {
         self.format
     }
 
+    /// How this renderer draws its quads.
+    pub fn quad_draw(&self) -> QuadDraw {
+        self.quads
+    }
+
     /// Records the whole frame into `encoder`: uploads this frame's data (through `queue`), then
     /// draws every layer over the scene's background into `target`.
     ///
@@ -310,7 +347,7 @@ impl Renderer {
     /// a second one, made from a copy of the first. The newest of the two is copied into `target` and
     /// the other layers drawn over it. A later frame with the same layer content and camera only
     /// copies the kept pixels; when only the steady lines changed, the fixed layer is copied and they
-    /// are drawn over it. Otherwise, or with [`Renderer::set_fixed_layer`]`(false)`, everything is
+    /// are drawn over it. The lines of a kept layer are not uploaded either. Otherwise, or with [`Renderer::set_fixed_layer`]`(false)`, everything is
     /// drawn in one pass. Both give the same pixels: each pixel sees the same primitives blended in
     /// the same order, and a pass boundary or a copy only stores the target's values, which blending
     /// reads from the target's format anyway.
@@ -336,13 +373,6 @@ impl Renderer {
         queue.write_buffer(&self.globals, 0, bytemuck::bytes_of(&globals));
         let fixed = scene.fixed_lines.min(scene.lines.len());
         let steady = scene.steady_lines.clamp(fixed, scene.lines.len());
-        let [fixed_instances, steady_instances] = self.line.prepare(device, queue, &scene.lines, [fixed, steady]);
-        self.disc.prepare(device, queue, &scene.discs);
-        self.robot.prepare(device, queue, &scene.robots);
-        self.marker.prepare(device, queue, &scene.markers);
-        self.arrow.prepare(device, queue, &scene.arrows);
-        self.text.prepare(device, queue, scene, camera);
-
         let texture = target.texture();
         let layers_fit = self.fixed_layer_on
             && texture.usage().contains(wgpu::TextureUsages::COPY_DST)
@@ -351,17 +381,40 @@ impl Renderer {
             && texture.sample_count() == 1
             && texture.depth_or_array_layers() == 1
             && (texture.width(), texture.height()) == camera.size_px;
+        let size = texture.size();
+        let mut layers = Layers {
+            scene,
+            camera,
+            size,
+            fixed,
+            steady,
+            fixed_instances: 0,
+            steady_instances: 0,
+            fixed_kept: false,
+            steady_kept: false,
+        };
+        if layers_fit {
+            // A layer's content is the whole of what it is drawn from: the steady layer's includes
+            // the fixed content, so it may be kept while the fixed layer holds another frame's.
+            let kept = |layer: &Option<FixedLayer>, split| layer.as_ref().is_some_and(|l| l.holds(&layers, split));
+            let fixed_kept = kept(&self.fixed_layer, fixed);
+            let steady_kept = steady > fixed && kept(&self.steady_layer, steady);
+            layers.fixed_kept = fixed_kept;
+            layers.steady_kept = steady_kept;
+        }
+        // Only the lines this frame draws are uploaded; the instance counts are of those.
+        let first = layers.first_line();
+        let splits = [fixed.saturating_sub(first), steady.saturating_sub(first)];
+        [layers.fixed_instances, layers.steady_instances] =
+            self.line.prepare(device, queue, &scene.lines[first..], splits);
+        self.disc.prepare(device, queue, &scene.discs);
+        self.robot.prepare(device, queue, &scene.robots);
+        self.marker.prepare(device, queue, &scene.markers);
+        self.arrow.prepare(device, queue, &scene.arrows);
+        self.text.prepare(device, queue, scene, camera);
+
         let (mut pass, drawn) = if layers_fit {
-            let size = texture.size();
-            let layers = Layers {
-                scene,
-                camera,
-                size,
-                fixed,
-                steady,
-                fixed_instances,
-                steady_instances,
-            };
+            let drawn = layers.steady_instances;
             let layer = if steady > fixed {
                 self.steady_layer(device, queue, encoder, &layers)
             } else {
@@ -369,13 +422,13 @@ impl Renderer {
             };
             encoder.copy_texture_to_texture(layer.as_image_copy(), texture.as_image_copy(), size);
             let pass = begin_pass(encoder, target, wgpu::LoadOp::Load, "vrcsim scene");
-            (pass, steady_instances)
+            (pass, drawn)
         } else {
             self.grid.prepare(device, queue, scene.grid.as_ref(), camera);
             self.polygon.prepare(device, queue, &scene.polygons);
             (
-                self.draw_fixed(encoder, target, scene, fixed_instances),
-                fixed_instances,
+                self.draw_fixed(encoder, target, scene, layers.fixed_instances),
+                layers.fixed_instances,
             )
         };
         pass.set_bind_group(0, &self.globals_bind_group, &[]);
@@ -400,7 +453,7 @@ impl Renderer {
     ) -> &wgpu::Texture {
         let Layers { scene, camera, .. } = *layers;
         let layer = match self.fixed_layer.take() {
-            Some(layer) if layer.holds(layers, layers.fixed) => layer,
+            Some(layer) if layers.fixed_kept => layer,
             old => {
                 self.grid.prepare(device, queue, scene.grid.as_ref(), camera);
                 self.polygon.prepare(device, queue, &scene.polygons);
@@ -422,7 +475,7 @@ impl Renderer {
         layers: &Layers<'_>,
     ) -> &wgpu::Texture {
         let layer = match self.steady_layer.take() {
-            Some(layer) if layer.holds(layers, layers.steady) => layer,
+            Some(layer) if layers.steady_kept => layer,
             old => {
                 let layer = FixedLayer::to_hold(old, device, self.format, layers, layers.steady);
                 let fixed = self.fixed_layer(device, queue, encoder, layers);

@@ -44,7 +44,7 @@ impl RobotRenderer {
                     detail: r.detail,
                 }),
         );
-        self.0.instances.upload(device, queue);
+        self.0.upload(device, queue);
     }
 
     pub fn paint(&self, pass: &mut wgpu::RenderPass<'_>) {
