@@ -168,7 +168,7 @@ pub fn run(opts: AppOptions) -> Result<RunReport, AppError> {
         error: None,
         report: RunReport::default(),
         first_frame: None,
-        last_frame: None,
+        last_advance: None,
         exercise: opts_exercise,
         ui: UiSchedule::default(),
         jobs: Vec::new(),
@@ -367,7 +367,8 @@ struct App {
     error: Option<AppError>,
     report: RunReport,
     first_frame: Option<Instant>,
-    last_frame: Option<Instant>,
+    /// When the simulation last advanced ([`advance_dt`]).
+    last_advance: Option<Instant>,
     exercise: Option<Exercise>,
     /// When egui runs, and what it last gave to paint ([`cache`]).
     ui: UiSchedule,
@@ -428,8 +429,6 @@ impl App {
 
     fn redraw(&mut self, event_loop: &ActiveEventLoop) -> Result<(), AppError> {
         let now = Instant::now();
-        let real_dt = self.last_frame.map_or(0.0, |t| (now - t).as_secs_f64());
-        self.last_frame = Some(now);
         let index = self.report.frames;
         let cli_capture = self.capture_cli_frame(index);
         let Some(gfx) = self.gfx.as_mut() else {
@@ -448,11 +447,11 @@ impl App {
                     gfx.resize(size);
                 }
             }
+            // The simulation waits while the window is minimised: this time is not owed to it.
+            self.last_advance = Some(now);
             return Ok(());
         }
         let t0 = Instant::now();
-        self.state.advance(real_dt);
-        let t_sim = t0.elapsed();
 
         // egui runs when the schedule says; otherwise the last frame's meshes are painted again. A
         // surface resized without a `Resized` event (reconfigured after `Outdated`, say) is laid out too.
@@ -512,6 +511,9 @@ impl App {
         };
         let Some(frame) = frame? else {
             free_textures(gfx);
+            // No frame to present this time: the simulation moves on all the same.
+            let real_dt = advance_dt(&mut self.last_advance);
+            self.state.advance(real_dt);
             return Ok(());
         };
 
@@ -589,7 +591,34 @@ impl App {
         let submission = queue.submit([encoder.finish()]);
         let t_sub = t0.elapsed();
         gfx.window.pre_present_notify();
-        queue.present(frame);
+        // The simulation advances for the next frame while this one is presented. A software
+        // presenter (lavapipe under X) waits on this thread for the frame to be rasterised, then
+        // copies it to the X server, while a core idles; the World is not read again until the next
+        // frame, whose panels and map both show it as advanced here.
+        let real_dt = advance_dt(&mut self.last_advance);
+        let state = &mut self.state;
+        let stepped_ahead = std::thread::scope(|scope| {
+            let ahead = std::thread::Builder::new()
+                .name("vrcsim step".into())
+                .spawn_scoped(scope, move || {
+                    let t = Instant::now();
+                    state.advance(real_dt);
+                    t.elapsed()
+                });
+            queue.present(frame);
+            match ahead {
+                Ok(ahead) => Some(ahead.join().unwrap_or_else(|panic| std::panic::resume_unwind(panic))),
+                Err(e) => {
+                    log::debug!("no thread to step in ({e}): stepping after the present");
+                    None
+                }
+            }
+        });
+        let t_sim = stepped_ahead.unwrap_or_else(|| {
+            let t = Instant::now();
+            self.state.advance(real_dt);
+            t.elapsed()
+        });
         if std::mem::take(&mut gfx.reconfigure_after_present) {
             let size = gfx.window.inner_size();
             gfx.resize(size);
@@ -639,6 +668,14 @@ impl App {
         }
         Ok(())
     }
+}
+
+/// Real time since the simulation last advanced (0 the first time), s; `last` becomes now.
+fn advance_dt(last: &mut Option<Instant>) -> f64 {
+    let now = Instant::now();
+    let dt = last.map_or(0.0, |t| (now - t).as_secs_f64());
+    *last = Some(now);
+    dt
 }
 
 /// The next surface texture, or `None` when this frame is to be skipped (timeout, occluded, or a
