@@ -15,6 +15,11 @@ struct Globals {
 // three `pow`s of the sRGB decode, where a constant's branch is compiled away.
 override SRGB_TARGET: bool = false;
 
+// How far a quad reaches past the pixels its shape can shade: coverage is 0 from half a pixel past the
+// shape's edge on, and llvmpipe snaps vertices to 1/256 px, so 1/64 px more keeps every shaded pixel
+// centre inside. The pixels are those of any wider quad; a software rasteriser shades fewer of them.
+const QUAD_MARGIN: f32 = 0.515625;
+
 // World metres (y up) to pixels (origin top-left, y down); same formula as Camera::world_to_pixel.
 fn world_to_px(p: vec2<f32>) -> vec2<f32> {
     return vec2<f32>(
@@ -83,7 +88,7 @@ fn vs_main(
     let c = world_to_px(center);
     let r = radius_m * globals.pixels_per_metre;
     var out: VsOut;
-    out.position = px_to_clip(c + quad_corner(vi) * (r + 1.0));
+    out.position = px_to_clip(c + quad_corner(vi) * (r + QUAD_MARGIN));
     out.center = c;
     out.radius = r;
     out.outline_px = outline_px;

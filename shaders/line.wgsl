@@ -15,6 +15,11 @@ struct Globals {
 // three `pow`s of the sRGB decode, where a constant's branch is compiled away.
 override SRGB_TARGET: bool = false;
 
+// How far a quad reaches past the pixels its shape can shade: coverage is 0 from half a pixel past the
+// shape's edge on, and llvmpipe snaps vertices to 1/256 px, so 1/64 px more keeps every shaded pixel
+// centre inside. The pixels are those of any wider quad; a software rasteriser shades fewer of them.
+const QUAD_MARGIN: f32 = 0.515625;
+
 // World metres (y up) to pixels (origin top-left, y down); same formula as Camera::world_to_pixel.
 fn world_to_px(p: vec2<f32>) -> vec2<f32> {
     return vec2<f32>(
@@ -89,7 +94,7 @@ fn vs_main(
         dir = (pb - pa) / len;
     }
     let normal = vec2<f32>(-dir.y, dir.x);
-    let ext = half_width + 1.0;
+    let ext = half_width + QUAD_MARGIN;
     let corner = quad_corner(vi);
     let along = select(-ext, len + ext, corner.x > 0.0);
     let p = pa + dir * along + normal * (corner.y * ext);

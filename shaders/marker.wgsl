@@ -15,6 +15,11 @@ struct Globals {
 // three `pow`s of the sRGB decode, where a constant's branch is compiled away.
 override SRGB_TARGET: bool = false;
 
+// How far the quad reaches past `reach` (see vs_main): shaded pixels lie within 0.71 px of it, and
+// llvmpipe snaps vertices to 1/256 px, so 0.75 px keeps every shaded pixel centre inside. The pixels are
+// those of any wider quad; a software rasteriser shades fewer of them.
+const QUAD_MARGIN: f32 = 0.75;
+
 // World metres (y up) to pixels (origin top-left, y down); same formula as Camera::world_to_pixel.
 fn world_to_px(p: vec2<f32>) -> vec2<f32> {
     return vec2<f32>(
@@ -91,9 +96,9 @@ fn vs_main(
     // How far along an axis the shape reaches from its centre: `h` for every kind but the cross,
     // whose capsules reach |k| + stroke, more than `h` only for markers under about 2 px. Shaded
     // pixels lie within half a pixel of that (0.71 px for the diamond: its edge's distance is scaled
-    // by 1/sqrt(2)); the quad spans one pixel more. Every pixel outside the quad would have been
-    // discarded: the pixels are the same as with a wider quad, and a software rasteriser shades a
-    // quarter fewer of them for a 10 px marker.
+    // by 1/sqrt(2)); the quad spans QUAD_MARGIN more. Every pixel outside the quad would have been
+    // discarded: the pixels are the same as with a wider quad, and a software rasteriser shades
+    // fewer of them (11.5 px across for a 10 px marker, against 12 with a pixel of margin).
     var reach = h;
     var out: VsOut;
     switch kind {
@@ -122,7 +127,7 @@ fn vs_main(
             out.turned = 0u;
         }
     }
-    out.position = px_to_clip(c + quad_corner(vi) * (reach + 1.0));
+    out.position = px_to_clip(c + quad_corner(vi) * (reach + QUAD_MARGIN));
     out.center = c;
     out.color = color;
     return out;

@@ -414,6 +414,22 @@ fn marker_distance(kind: MarkerKind, q: Vec2, h: f32) -> f32 {
     }
 }
 
+/// Checks a pixel of a black shape on white against the distance `d` (pixels) from its centre to the
+/// shape's edge: coverage is clamp(0.5 - d), so well inside the edge's ramp the pixel is darkened and
+/// well outside it is the background; the band in between is left to rounding. Returns whether the
+/// pixel was inside (and so checked as shaded).
+fn shaded_as_its_distance_says(p: [u8; 4], d: f32, what: &dyn Fn() -> String) -> bool {
+    if d < 0.48 {
+        assert!(p[0] < 255, "{} at distance {d} was not shaded", what());
+        true
+    } else {
+        if d > 0.52 {
+            assert_eq!(p, [255, 255, 255, 255], "{} at distance {d} was touched", what());
+        }
+        false
+    }
+}
+
 /// The quad a marker is drawn on holds its whole shape: at every size (the cross's strokes reach
 /// past its size below 2 px) and sub-pixel position, each pixel the shape covers is shaded and no
 /// other pixel is touched. Fails if the quad is cut tighter than the shape.
@@ -460,23 +476,123 @@ fn markers_are_shaded_wherever_their_shape_reaches_at_every_size() {
             .min_by(|a, b| a.2.distance(centre).total_cmp(&b.2.distance(centre)))
             .expect("markers");
         let d = marker_distance(kind, centre - at, size_px * 0.5);
-        // Coverage is clamp(0.5 - d): well inside the edge's ramp the pixel is darkened, well
-        // outside it is the background. The band in between is left to rounding.
-        if d < 0.48 {
+        if shaded_as_its_distance_says(p.0, d, &|| {
+            format!("{kind:?} of {size_px} px at {at:?}: pixel ({x}, {y})")
+        }) {
             checked += 1;
-            assert!(
-                p.0[0] < 255,
-                "{kind:?} of {size_px} px at {at:?}: pixel ({x}, {y}) at distance {d} was not shaded"
-            );
-        } else if d > 0.52 {
-            assert_eq!(
-                p.0,
-                [255, 255, 255, 255],
-                "{kind:?} of {size_px} px at {at:?}: pixel ({x}, {y}) at distance {d} was touched"
-            );
         }
     }
     assert!(checked > 1000, "only {checked} covered pixels checked");
+}
+
+/// The quads lines, discs, robots and markers are drawn on hold every pixel their shapes shade: at
+/// several widths, radii and sizes (sub-pixel ones included), angles, and many sub-pixel positions
+/// (a square quad around a round shape is tight only where the shape touches its sides), each pixel
+/// within the shape's edge ramp is shaded and no pixel beyond it is touched. Fails if a quad is cut
+/// tighter than the pixels its shape shades.
+#[test]
+fn lines_discs_robots_and_markers_are_shaded_wherever_their_shapes_reach() {
+    use vrcsim::scene::Line;
+    let mut off = offscreen();
+    let (w, h) = (640u32, 400u32);
+    // One pixel per metre, the origin at the image's centre, as in the markers' test.
+    let camera = Camera::new(Vec2::ZERO, 1.0, (w, h));
+    let mut scene = Scene::empty([255, 255, 255, 255], bounds((-320.0, -200.0), (320.0, 200.0)));
+    scene.grid = None;
+    let black = [0, 0, 0, 255];
+    // The nearest shape's signed distance (pixels) from each pixel centre to its shaded edge, filled
+    // in around each shape.
+    let mut nearest = vec![f32::INFINITY; (w * h) as usize];
+    let mut note = |at: Vec2, reach: f32, d: &dyn Fn(Vec2) -> f32| {
+        let (x0, y0) = (
+            (at.x - reach - 2.0).max(0.0) as u32,
+            (at.y - reach - 2.0).max(0.0) as u32,
+        );
+        let (x1, y1) = (
+            ((at.x + reach + 2.0) as u32).min(w - 1),
+            ((at.y + reach + 2.0) as u32).min(h - 1),
+        );
+        for y in y0..=y1 {
+            for x in x0..=x1 {
+                let i = (y * w + x) as usize;
+                nearest[i] = nearest[i].min(d(Vec2::new(x as f32 + 0.5, y as f32 + 0.5)));
+            }
+        }
+    };
+    let px = |p: Vec2| camera.world_to_pixel(p);
+    // Sub-pixel offsets that do not repeat over the rows.
+    let jitter = |k: usize| Vec2::new((k as f32 * 0.618_034).fract(), (k as f32 * 0.414_214).fract());
+    for (i, width_px) in [0.5_f32, 1.0, 1.5, 2.5, 4.0].into_iter().enumerate() {
+        for (j, angle) in [0.0_f32, 0.3, 0.785, 1.2, 1.571, 2.6, 3.3, 4.4].into_iter().enumerate() {
+            let a = Vec2::new(-310.0 + 36.0 * j as f32, 185.0 - 26.0 * i as f32) + jitter(8 * i + j);
+            let b = a + Vec2::new(angle.cos(), angle.sin()) * (3.0 + 2.7 * j as f32);
+            scene.lines.push(Line {
+                a,
+                b,
+                width_px,
+                color: black,
+            });
+            let (pa, pb) = (px(a), px(b));
+            let half = width_px.max(1.0) * 0.5;
+            note(pa, pa.distance(pb) + half, &|q| {
+                let ab = pb - pa;
+                let t = ((q - pa).dot(ab) / ab.dot(ab).max(1e-12)).clamp(0.0, 1.0);
+                (q - pa - ab * t).length() - half
+            });
+        }
+    }
+    let radii = [0.3_f32, 0.6, 1.0, 1.7, 3.0, 5.5];
+    let kinds = [
+        MarkerKind::Dot,
+        MarkerKind::Cross,
+        MarkerKind::Diamond,
+        MarkerKind::Square,
+    ];
+    for k in 0..16 {
+        for (i, radius) in radii.into_iter().enumerate() {
+            let cell = Vec2::new(-310.0 + 19.0 * k as f32, 50.0 - 19.0 * i as f32) + jitter(6 * k + i);
+            let disc = cell;
+            let robot = cell + Vec2::new(0.0, -120.0);
+            scene.discs.push(Disc {
+                center: disc,
+                radius_m: radius,
+                fill: black,
+                outline: black,
+                outline_px: 1.0,
+            });
+            scene.robots.push(RobotGlyph {
+                center: robot,
+                heading: 0.4 * k as f32,
+                radius_m: radius,
+                body: black,
+                detail: black,
+            });
+            for c in [px(disc), px(robot)] {
+                note(c, radius, &|q| q.distance(c) - radius);
+            }
+            // The markers right of the discs: sizes 1 to 16 px.
+            let kind = kinds[(k + i) % 4];
+            let size_px = 2.0 * radius + 1.0 + 0.5 * (k % 3) as f32;
+            let pos = cell + Vec2::new(320.0, 0.0);
+            scene.markers.push(Marker {
+                pos,
+                kind,
+                size_px,
+                color: black,
+            });
+            let at = px(pos);
+            note(at, size_px, &|q| marker_distance(kind, q - at, size_px * 0.5));
+        }
+    }
+    let img = off.render(&scene, &camera).expect("render");
+    let mut checked = 0;
+    for (x, y, p) in img.enumerate_pixels() {
+        let d = nearest[(y * w + x) as usize];
+        if shaded_as_its_distance_says(p.0, d, &|| format!("pixel ({x}, {y})")) {
+            checked += 1;
+        }
+    }
+    assert!(checked > 5000, "only {checked} covered pixels checked");
 }
 
 /// The map's text, sampled nearest ([`vrcsim::render::egui_paint::EguiPainter::texel_aligned`]), has

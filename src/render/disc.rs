@@ -1,7 +1,8 @@
 //! Discs and rings (obstacle circles, safety radii, formation circles), one instance each.
 //!
 //! How it works: each [`Disc`] becomes a [`DiscInstance`]; the vertex shader projects the centre and
-//! the world radius to pixels and spans a square one pixel larger than the disc. The fragment shader
+//! the world radius to pixels and spans a square just over half a pixel larger than the disc (no
+//! pixel further out is shaded). The fragment shader
 //! takes the distance to the circle `d = |p - c| - r` for the outer edge's coverage and `d +
 //! outline_px` for the edge between outline and fill, and composites fill under outline in
 //! premultiplied alpha. A ring is a disc whose fill is transparent.

@@ -1,8 +1,8 @@
 //! Fixed-size symbols at world points (VRc, formation slots, waypoints, goals), one instance each.
 //!
 //! How it works: each [`Marker`] becomes a [`MarkerInstance`] carrying its [`MarkerKind`] as a
-//! number; the vertex shader spans a square around the projected point one pixel larger than the
-//! shape reaches (the shaded pixels reach half a pixel past it) and turns the kind into the
+//! number; the vertex shader spans a square around the projected point 0.75 px larger than the
+//! shape reaches (the shaded pixels reach at most 0.71 px past it) and turns the kind into the
 //! parameters of one rounded-box SDF, which the fragment shader evaluates without branches (see
 //! `marker.wgsl`): dot (circle of diameter `size_px`), cross (an X of two capsules, stroke
 //! `size_px / 5`, at least 1.5 px), diamond (an L1 ball) or square (a box), shaded

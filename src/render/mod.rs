@@ -14,8 +14,9 @@
 //! only when the robots record a point (10 times per simulated second), are kept the same way in a
 //! second texture over a copy of the first (see [`Renderer::draw`]).
 //!
-//! Anti-aliasing is done without MSAA: every primitive is a screen-space quad one pixel larger than
-//! its shape, and the fragment shader computes the signed distance `d` (pixels) from the pixel centre
+//! Anti-aliasing is done without MSAA: every primitive is a screen-space quad just larger than the
+//! pixels its shape can shade (half a pixel past its edge, plus 1/64 px for vertex snapping; 0.75 px
+//! for markers), and the fragment shader computes the signed distance `d` (pixels) from the pixel centre
 //! to the shape's edge and uses `clamp(0.5 - d, 0, 1)` as coverage, a 1 px smooth edge. Polygons get
 //! the same ramp from a 1 px feather strip around their triangulated fill. Because the coverage is
 //! computed arithmetically, software rasterisers (llvmpipe, lavapipe) and GPUs agree on the picture.

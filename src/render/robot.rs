@@ -1,8 +1,8 @@
 //! Differential-drive robot glyphs, one instance each: body disc, outline, two wheels and a heading
 //! tick, all to scale with the body radius.
 //!
-//! How it works: each [`RobotGlyph`] becomes a [`RobotInstance`]; the vertex shader spans a square one
-//! pixel larger than the body. The fragment shader rotates the pixel centre into the robot's frame
+//! How it works: each [`RobotGlyph`] becomes a [`RobotInstance`]; the vertex shader spans a square just
+//! over half a pixel larger than the body (no pixel further out is shaded). The fragment shader rotates the pixel centre into the robot's frame
 //! (x forward, y left, in pixels) and evaluates SDFs there: the body disc, and the union of the
 //! outline ring, the two wheels (rounded boxes either side of the axle, inside the body) and the
 //! heading tick (a capsule from 0.3 r to 0.9 r along +x). The detail layer is composited over the
