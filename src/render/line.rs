@@ -2,9 +2,10 @@
 //!
 //! How it works: each [`Line`] becomes a [`LineInstance`]; the vertex shader projects both ends to
 //! pixels and spans a quad along the segment, widened by half the line width plus just over half a
-//! pixel on every side (no pixel further out is shaded). The fragment shader measures the pixel centre's distance to the segment (a capsule
-//! SDF) and shades `clamp(0.5 - d, 0, 1)`. Lines thinner than a pixel are drawn one pixel wide with
-//! their alpha scaled by the width, so they fade rather than break up.
+//! pixel on every side (no pixel further out is shaded). The fragment shader measures the pixel
+//! centre's distance to the segment (a capsule SDF) and shades `clamp(0.5 - d, 0, 1)`. Lines thinner
+//! than a pixel are drawn one pixel wide with their alpha scaled by the width, so they fade rather than
+//! break up.
 
 use super::PipelineShared;
 use super::buffer::Instanced;

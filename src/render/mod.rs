@@ -8,7 +8,7 @@
 //! **one draw per kind** in the scene's layer order (grid, polygons, lines, discs, robots, markers,
 //! arrows), then egui's text (labels, legend, grid numbers). A quad kind's draw is instanced on a GPU
 //! and, on a software rasteriser, one indexed triangle list of every item's four corners, which it
-//! processes much faster than as many instances ([`QuadDraw`]). The layers that stay put while
+//! processes faster than as many instances ([`QuadDraw`]). The layers that stay put while
 //! the camera does (background, grid, polygons, the scene's fixed lines: obstacle outlines and paths)
 //! are drawn once into a texture the renderer keeps and copied in each frame; the trails, which change
 //! only when the robots record a point (10 times per simulated second), are kept the same way in a
@@ -343,15 +343,15 @@ impl Renderer {
     /// draws every layer over the scene's background into `target`.
     ///
     /// When `target`'s texture can be copied into (`COPY_DST`), the scene's fixed layer (background,
-    /// grid, polygons and `lines[..fixed_lines]`) is drawn into a texture kept by the renderer, and
-    /// its steady layer (the fixed layer with `lines[fixed_lines..steady_lines]` over it: trails) into
-    /// a second one, made from a copy of the first. The newest of the two is copied into `target` and
-    /// the other layers drawn over it. A later frame with the same layer content and camera only
-    /// copies the kept pixels; when only the steady lines changed, the fixed layer is copied and they
-    /// are drawn over it. The lines of a kept layer are not uploaded either. Otherwise, or with [`Renderer::set_fixed_layer`]`(false)`, everything is
-    /// drawn in one pass. Both give the same pixels: each pixel sees the same primitives blended in
-    /// the same order, and a pass boundary or a copy only stores the target's values, which blending
-    /// reads from the target's format anyway.
+    /// grid, polygons and `lines[..fixed_lines]`) is drawn into a texture kept by the renderer, and its
+    /// steady layer (the fixed layer with `lines[fixed_lines..steady_lines]` over it: trails) into a
+    /// second one, made from a copy of the first. The newest of the two is copied into `target` and the
+    /// other layers drawn over it. A later frame with the same layer content and camera only copies the
+    /// kept pixels; when only the steady lines changed, the fixed layer is copied and they are drawn
+    /// over it; the lines of a layer kept as it is are not uploaded either. Otherwise, or with
+    /// [`Renderer::set_fixed_layer`]`(false)`, everything is drawn in one pass. Both give the same
+    /// pixels: each pixel sees the same primitives blended in the same order, and a pass boundary or a
+    /// copy only stores the target's values, which blending reads from the target's format anyway.
     ///
     /// `target` must be a view of a texture of this renderer's format and of `camera.size_px`. The
     /// per-frame buffers are reused, so **submit `encoder` before calling `draw` again**; uploads made

@@ -2,12 +2,13 @@
 //! tick, all to scale with the body radius.
 //!
 //! How it works: each [`RobotGlyph`] becomes a [`RobotInstance`]; the vertex shader spans a square just
-//! over half a pixel larger than the body (no pixel further out is shaded). The fragment shader rotates the pixel centre into the robot's frame
-//! (x forward, y left, in pixels) and evaluates SDFs there: the body disc, and the union of the
-//! outline ring, the two wheels (rounded boxes either side of the axle, inside the body) and the
-//! heading tick (a capsule from 0.3 r to 0.9 r along +x). The detail layer is composited over the
-//! body, so the robot's centre always shows the body colour. Proportions, in body radii: outline
-//! 0.08 (at least 1 px), wheels 0.76 long and 0.26 wide centred 0.72 off the axis, tick 0.12 wide.
+//! over half a pixel larger than the body (no pixel further out is shaded). The fragment shader rotates
+//! the pixel centre into the robot's frame (x forward, y left, in pixels) and evaluates SDFs there: the
+//! body disc, and the union of the outline ring, the two wheels (rounded boxes either side of the axle,
+//! inside the body) and the heading tick (a capsule from 0.3 r to 0.9 r along +x). The detail layer is
+//! composited over the body, so the robot's centre always shows the body colour. Proportions, in body
+//! radii: outline 0.08 (at least 1 px), wheels 0.76 long and 0.26 wide centred 0.72 off the axis, tick
+//! 0.12 wide.
 
 use super::PipelineShared;
 use super::buffer::Instanced;
