@@ -319,6 +319,9 @@ pub fn noise(ui: &mut Ui, state: &mut AppState) {
     }
 }
 
+/// The robots' names' checkbox, the one layer with a tooltip.
+const ROBOT_LABELS: &str = "robot labels";
+
 /// One checkbox per scene layer.
 pub fn view(ui: &mut Ui, state: &mut AppState) {
     let v = &mut state.view;
@@ -337,14 +340,14 @@ pub fn view(ui: &mut Ui, state: &mut AppState) {
         (&mut v.detection_radius, "detection radius"),
         (&mut v.d0_rings, "d0 rings"),
         (&mut v.forces, "forces"),
-        (&mut v.robot_labels, "robot labels"),
+        (&mut v.robot_labels, ROBOT_LABELS),
         (&mut v.hud, "HUD"),
         (&mut v.legend, "legend"),
     ];
     egui::Grid::new("view_layers").num_columns(2).show(ui, |ui| {
         for (k, (flag, name)) in layers.into_iter().enumerate() {
             let checkbox = ui.checkbox(flag, name);
-            if name == "robot labels" {
+            if name == ROBOT_LABELS {
                 checkbox.on_hover_text(format!(
                     "Names that would overlap another are left out, and all of them while more than {} robots are in view",
                     crate::scene::CROWD_LABELS

@@ -398,10 +398,10 @@ impl Renderer {
             // A layer's content is the whole of what it is drawn from: the steady layer's includes
             // the fixed content, so it may be kept while the fixed layer holds another frame's.
             let kept = |layer: &Option<FixedLayer>, split| layer.as_ref().is_some_and(|l| l.holds(&layers, split));
-            let fixed_kept = kept(&self.fixed_layer, fixed);
-            let steady_kept = steady > fixed && kept(&self.steady_layer, steady);
-            layers.fixed_kept = fixed_kept;
-            layers.steady_kept = steady_kept;
+            (layers.fixed_kept, layers.steady_kept) = (
+                kept(&self.fixed_layer, fixed),
+                steady > fixed && kept(&self.steady_layer, steady),
+            );
         }
         // Only the lines this frame draws are uploaded; the instance counts are of those.
         let first = layers.first_line();
