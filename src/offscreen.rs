@@ -77,6 +77,17 @@ pub fn padded_bytes_per_row(width: u32) -> u32 {
     (width * 4).div_ceil(align) * align
 }
 
+/// A buffer to read a frame of `size` (BGRA or RGBA, 8 bits a channel) back through, its rows padded to
+/// [`padded_bytes_per_row`].
+pub fn readback_buffer(device: &wgpu::Device, label: &str, size: (u32, u32)) -> wgpu::Buffer {
+    device.create_buffer(&wgpu::BufferDescriptor {
+        label: Some(label),
+        size: u64::from(padded_bytes_per_row(size.0)) * u64::from(size.1),
+        usage: wgpu::BufferUsages::COPY_DST | wgpu::BufferUsages::MAP_READ,
+        mapped_at_creation: false,
+    })
+}
+
 /// The file name of frame `index`: `frame_00000.png`.
 pub fn frame_file_name(index: usize) -> String {
     format!("frame_{index:05}.png")
@@ -107,30 +118,19 @@ struct Pending {
 
 impl Slot {
     fn new(device: &wgpu::Device, size: (u32, u32)) -> Self {
-        let texture = device.create_texture(&wgpu::TextureDescriptor {
-            label: Some("vrcsim offscreen frame"),
-            size: wgpu::Extent3d {
+        // COPY_DST: the renderer copies the scene's kept layers in; COPY_SRC: read back.
+        let texture = crate::render::kept_texture(
+            device,
+            "vrcsim offscreen frame",
+            FORMAT,
+            wgpu::Extent3d {
                 width: size.0,
                 height: size.1,
                 depth_or_array_layers: 1,
             },
-            mip_level_count: 1,
-            sample_count: 1,
-            dimension: wgpu::TextureDimension::D2,
-            format: FORMAT,
-            // COPY_DST: the renderer copies the scene's kept layers in.
-            usage: wgpu::TextureUsages::RENDER_ATTACHMENT
-                | wgpu::TextureUsages::COPY_SRC
-                | wgpu::TextureUsages::COPY_DST,
-            view_formats: &[],
-        });
+        );
         let view = texture.create_view(&wgpu::TextureViewDescriptor::default());
-        let buffer = device.create_buffer(&wgpu::BufferDescriptor {
-            label: Some("vrcsim offscreen readback"),
-            size: u64::from(padded_bytes_per_row(size.0)) * u64::from(size.1),
-            usage: wgpu::BufferUsages::COPY_DST | wgpu::BufferUsages::MAP_READ,
-            mapped_at_creation: false,
-        });
+        let buffer = readback_buffer(device, "vrcsim offscreen readback", size);
         Self {
             size,
             texture,

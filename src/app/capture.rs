@@ -6,7 +6,7 @@
 //! a second time into an offscreen texture of the surface's format and that is read. Either way the
 //! bytes are what the window showed; BGRA surfaces are swizzled to RGBA.
 
-use crate::offscreen::padded_bytes_per_row;
+use crate::offscreen::{padded_bytes_per_row, readback_buffer};
 use crate::render::{GpuContext, GpuError};
 use image::RgbaImage;
 use std::path::Path;
@@ -16,6 +16,28 @@ pub struct PendingCapture {
     buffer: wgpu::Buffer,
     size: (u32, u32),
     bgra: bool,
+}
+
+/// Maps all of `buffer` for reading once `submission` (which fills it) is done, and waits for both.
+pub fn map_when_done(
+    device: &wgpu::Device,
+    buffer: &wgpu::Buffer,
+    submission: wgpu::SubmissionIndex,
+) -> Result<(), String> {
+    let (tx, rx) = std::sync::mpsc::channel();
+    buffer.slice(..).map_async(wgpu::MapMode::Read, move |r| {
+        // The receiver waits below; if it is gone there is nobody to tell.
+        let _ = tx.send(r);
+    });
+    device
+        .poll(wgpu::PollType::Wait {
+            submission_index: Some(submission),
+            timeout: None,
+        })
+        .map_err(|e| e.to_string())?;
+    rx.recv()
+        .map_err(|_| "the buffer was never mapped".to_owned())?
+        .map_err(|e| e.to_string())
 }
 
 /// Whether `format` can be captured (8-bit RGBA or BGRA, linear or sRGB).
@@ -34,12 +56,7 @@ pub fn queue_copy(
     texture: &wgpu::Texture,
     size: (u32, u32),
 ) -> PendingCapture {
-    let buffer = device.create_buffer(&wgpu::BufferDescriptor {
-        label: Some("vrcsim screenshot readback"),
-        size: u64::from(padded_bytes_per_row(size.0)) * u64::from(size.1),
-        usage: wgpu::BufferUsages::COPY_DST | wgpu::BufferUsages::MAP_READ,
-        mapped_at_creation: false,
-    });
+    let buffer = readback_buffer(device, "vrcsim screenshot readback", size);
     encoder.copy_texture_to_buffer(
         wgpu::TexelCopyTextureInfo {
             texture,
@@ -71,20 +88,7 @@ pub fn queue_copy(
 impl PendingCapture {
     /// Waits for `submission` and returns the pixels, opaque RGBA, padding stripped.
     pub fn finish(self, ctx: &GpuContext, submission: wgpu::SubmissionIndex) -> Result<RgbaImage, GpuError> {
-        let (tx, rx) = std::sync::mpsc::channel();
-        self.buffer.slice(..).map_async(wgpu::MapMode::Read, move |r| {
-            // The receiver waits below; if it is gone there is nobody to tell.
-            let _ = tx.send(r);
-        });
-        ctx.device
-            .poll(wgpu::PollType::Wait {
-                submission_index: Some(submission),
-                timeout: None,
-            })
-            .map_err(|e| GpuError::Readback(e.to_string()))?;
-        rx.recv()
-            .map_err(|_| GpuError::Readback("the buffer was never mapped".to_owned()))?
-            .map_err(|e| GpuError::Readback(e.to_string()))?;
+        map_when_done(&ctx.device, &self.buffer, submission).map_err(GpuError::Readback)?;
         let (w, h) = self.size;
         let mut pixels = Vec::with_capacity(w as usize * h as usize * 4);
         {

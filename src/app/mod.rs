@@ -1,5 +1,6 @@
-//! The interactive sandbox window: a winit 0.30 [`ApplicationHandler`] event loop, a wgpu surface,
-//! egui (egui-winit for input, the project's [`EguiPainter`] for painting) and the shared scene [`Renderer`].
+//! The interactive sandbox window: a winit 0.30 [`ApplicationHandler`] event loop, a wgpu surface or
+//! the software presenter ([`present`]), egui (egui-winit for input, the project's [`EguiPainter`] for
+//! painting) and the shared scene [`Renderer`].
 //!
 //! How a frame goes: the elapsed real time times the playback speed is owed to the World, which takes
 //! a whole number of `step()`s of its fixed `dt` (the remainder carries over, so the simulation is
@@ -15,6 +16,11 @@
 //! [`EguiPainter`]. Both give the same pixels, in one command buffer; a screenshot reads back the same
 //! composition ([`capture`]).
 //!
+//! Once a frame is submitted, the World advances and the next frame's map is drawn and submitted
+//! before this frame is presented ([`NextMap`]), so the rasteriser has work while the frame goes to
+//! the window. On a software adapter the frame goes there read back, as an image in shared memory
+//! ([`present::SoftwarePresenter`]), rather than through a wgpu surface: see [`present`] for why.
+//!
 //! Why this way: on a software rasteriser (llvmpipe) the cost of a frame is the pixels each shader
 //! touches. The panels have no fill of their own (the clear provides it), egui paints no map image (the
 //! blit does, at a tenth of the cost), and egui's meshes go through a straight-line shader rather than
@@ -23,6 +29,7 @@
 //!
 //! Surfaces: resizes reconfigure, a 0 x 0 (minimised) window is not configured and not drawn,
 //! `Outdated`/`Lost` surfaces are reconfigured and the frame skipped, `Timeout`/`Occluded` skip it.
+//! The software presenter follows the window's size when it next draws, and does not draw at 0 x 0.
 //! The instance is created with the event loop's display handle, which GL (EGL) needs for a window
 //! surface under X11 (PITFALLS.md).
 
@@ -31,6 +38,7 @@ pub mod capture;
 pub mod input;
 pub mod panels;
 pub mod plots;
+pub mod present;
 pub mod state;
 
 pub use state::AppState;
@@ -41,6 +49,7 @@ use crate::render::{GpuContext, GpuError, Renderer};
 use crate::sim::ScenarioError;
 use cache::{PanelCache, PanelPaint, UiSchedule, WindowFrame};
 use plots::PlotKind;
+use present::{PresentError, PresentWith, SoftwarePresenter};
 use std::path::PathBuf;
 use std::sync::Arc;
 use std::time::{Duration, Instant};
@@ -65,6 +74,11 @@ pub struct AppOptions {
     pub size: (u32, u32),
     /// Wait for vertical blank when presenting (off measures the real frame rate).
     pub vsync: bool,
+    /// How frames reach the window ([`present`]).
+    pub present: PresentWith,
+    /// Fail (exit 1) unless the window shows the screenshot's pixels after the last frame (X11 only;
+    /// needs `screenshot`).
+    pub check_window: bool,
     /// Automation: resize the window, minimise it to 0 x 0 and restore it during the run
     /// (`Exercise`), so CI checks the surface handling in a real window.
     pub exercise_window: bool,
@@ -79,6 +93,8 @@ impl Default for AppOptions {
             check_not_blank: false,
             size: (1280, 720),
             vsync: true,
+            present: PresentWith::Auto,
+            check_window: false,
             exercise_window: false,
         }
     }
@@ -105,6 +121,10 @@ pub enum AppError {
     Screenshot { path: PathBuf, message: String },
     #[error("the screenshot {path} is blank: {message}")]
     Blank { path: PathBuf, message: String },
+    #[error(transparent)]
+    Present(#[from] PresentError),
+    #[error("the window does not show the frame presented: {0}")]
+    Window(String),
 }
 
 /// What a run of the window did (printed on exit).
@@ -124,6 +144,10 @@ pub struct RunReport {
     pub ui_frames: u64,
     pub panel_paints: u64,
     pub panel_part_paints: u64,
+    /// Frames whose map was the one drawn ahead while the frame before was presented ([`NextMap`]).
+    pub maps_drawn_ahead: u64,
+    /// How the frames reached the window: `"surface"` or `"software"` ([`present`]).
+    pub present: &'static str,
 }
 
 impl RunReport {
@@ -173,6 +197,7 @@ pub fn run(opts: AppOptions) -> Result<RunReport, AppError> {
         ui: UiSchedule::default(),
         jobs: Vec::new(),
         prepared: None,
+        next_map: None,
     };
     event_loop
         .run_app(&mut app)
@@ -200,6 +225,23 @@ struct Gfx {
     panels: PanelCache,
     /// The last surface texture was suboptimal: reconfigure after presenting it.
     reconfigure_after_present: bool,
+    /// Presents in software instead of through `surface`, which then is never configured.
+    software: Option<SoftwarePresenter>,
+}
+
+/// What a frame is drawn into: the surface's texture, or the software presenter's.
+enum FrameTarget {
+    Surface(wgpu::SurfaceTexture),
+    Software(wgpu::Texture),
+}
+
+impl FrameTarget {
+    fn texture(&self) -> &wgpu::Texture {
+        match self {
+            Self::Surface(f) => &f.texture,
+            Self::Software(t) => t,
+        }
+    }
 }
 
 /// The offscreen texture the scene is drawn into (`view`), bound for the blit into the map's rectangle.
@@ -261,17 +303,34 @@ impl Gfx {
         .map_err(|e| AppError::Adapter(e.to_string()))?;
         let ctx = GpuContext::from_adapter(instance, adapter)?;
         let size = window.inner_size();
+        let info = ctx.adapter_info();
+        let software = if opts.present.software_for(info.device_type) {
+            match SoftwarePresenter::new(&window, opts.vsync) {
+                Ok(p) => Some(p),
+                Err(e) if opts.present == PresentWith::Software => return Err(e.into()),
+                Err(e) => {
+                    log::warn!("{e}: presenting through the surface");
+                    None
+                }
+            }
+        } else {
+            None
+        };
         let caps = surface.get_capabilities(&ctx.adapter);
-        let format = caps
-            .formats
-            .iter()
-            .copied()
-            .filter(|f| capture::capturable(*f))
-            // egui blends in gamma space and prefers a non-sRGB target.
-            .min_by_key(|f| f.is_srgb())
-            .or_else(|| caps.formats.first().copied())
-            .ok_or_else(|| AppError::Adapter("the surface supports no format on this adapter".to_owned()))?;
-        let surface_copy_src = caps.usages.contains(wgpu::TextureUsages::COPY_SRC);
+        let format = if software.is_some() {
+            Ok(present::SOFTWARE_FORMAT)
+        } else {
+            caps.formats
+                .iter()
+                .copied()
+                .filter(|f| capture::capturable(*f))
+                // egui blends in gamma space and prefers a non-sRGB target.
+                .min_by_key(|f| f.is_srgb())
+                .or_else(|| caps.formats.first().copied())
+                .ok_or_else(|| AppError::Adapter("the surface supports no format on this adapter".to_owned()))
+        }?;
+        // The software presenter's texture is read back anyway, and screenshots read it too.
+        let surface_copy_src = software.is_some() || caps.usages.contains(wgpu::TextureUsages::COPY_SRC);
         let mut usage = wgpu::TextureUsages::RENDER_ATTACHMENT;
         if surface_copy_src {
             usage |= wgpu::TextureUsages::COPY_SRC;
@@ -297,16 +356,21 @@ impl Gfx {
             view_formats: vec![],
             color_space: wgpu::SurfaceColorSpace::Auto,
         };
-        if size.width > 0 && size.height > 0 {
+        if size.width > 0 && size.height > 0 && software.is_none() {
             surface.configure(&ctx.device, &config);
         }
-        let info = ctx.adapter_info();
         log::info!(
-            "window surface {}x{} {format:?} on {} ({:?}), usage {usage:?}",
+            "window {}x{} {format:?} on {} ({:?}, {:?}), presented {}",
             size.width,
             size.height,
             info.name,
-            info.backend
+            info.backend,
+            info.device_type,
+            if software.is_some() {
+                "in software".to_owned()
+            } else {
+                format!("through the surface, usage {usage:?}")
+            }
         );
         let scene_renderer = Renderer::new(&ctx.device, format);
         let egui_painter = EguiPainter::new(&ctx.device, format);
@@ -334,14 +398,16 @@ impl Gfx {
             blit,
             panels: PanelCache::default(),
             reconfigure_after_present: false,
+            software,
         })
     }
 
     fn resize(&mut self, size: winit::dpi::PhysicalSize<u32>) {
         self.config.width = size.width;
         self.config.height = size.height;
-        // A 0-sized configuration panics; a minimised window is simply not drawn.
-        if size.width > 0 && size.height > 0 {
+        // A 0-sized configuration panics; a minimised window is simply not drawn. The software
+        // presenter follows the size when it next draws.
+        if size.width > 0 && size.height > 0 && self.software.is_none() {
             self.surface.configure(&self.ctx.device, &self.config);
         }
     }
@@ -375,6 +441,28 @@ struct App {
     jobs: Vec<egui::ClippedPrimitive>,
     /// The screen `jobs` were prepared in the painter for.
     prepared: Option<Screen>,
+    /// The map drawn for the next frame before this one was presented ([`NextMap`]).
+    next_map: Option<NextMap>,
+}
+
+/// The map texture as drawn for the next frame, and what it was drawn from.
+///
+/// After a frame is submitted, the simulation advances and the next frame's map is drawn and
+/// submitted at once, before this frame is presented. The software presenter waits for the frame on
+/// the window's thread and then copies it to the window; with the next map already queued, the
+/// rasteriser works on it meanwhile (without, the frame period of `swarm-1000` under Xvfb on lavapipe
+/// is 1.16-1.18x longer). Through a wgpu surface on lavapipe it makes no difference, since wgpu lets
+/// no submission in while a surface presents and lavapipe's present waits for all the work queued.
+///
+/// The next frame uses the map as drawn when nothing it is drawn from has changed since: the world
+/// changes only in [`AppState::advance`] (after which the map is drawn again or forgotten) and in
+/// egui's pass (the panels, the map's own input), and the camera with it. So when egui did not run,
+/// the map stands; when it did, the scene is built again and the map stands if it and the camera are
+/// as they were. Otherwise the frame draws its map itself, as it does when there is no map drawn
+/// ahead (the first frame, one after a skipped frame).
+struct NextMap {
+    scene: crate::scene::Scene,
+    camera: crate::render::Camera,
 }
 
 /// The window exercise of `--exercise-window`: after presented frame 10 the window is resized to
@@ -502,7 +590,13 @@ impl App {
             self.report.ui_frames += 1;
         }
         let t_ui = t0.elapsed();
-        let frame = acquire(gfx);
+        let frame = match gfx.software.as_mut() {
+            Some(software) => software
+                .texture(&gfx.ctx.device, (gfx.config.width, gfx.config.height))
+                .map(|t| Some(FrameTarget::Software(t)))
+                .map_err(AppError::from),
+            None => acquire(gfx).map(|f| f.map(FrameTarget::Surface)),
+        };
         // Freed after this frame's submission (or now, if it is skipped).
         let free_textures = |gfx: &mut Gfx| {
             for id in &free {
@@ -511,13 +605,15 @@ impl App {
         };
         let Some(frame) = frame? else {
             free_textures(gfx);
-            // No frame to present this time: the simulation moves on all the same.
+            // No frame to present this time: the simulation moves on all the same, and a map drawn
+            // ahead no longer shows it.
             let real_dt = advance_dt(&mut self.last_advance);
             self.state.advance(real_dt);
+            self.next_map = None;
             return Ok(());
         };
 
-        let size = (frame.texture.width(), frame.texture.height());
+        let size = (frame.texture().width(), frame.texture().height());
 
         gfx.ensure_map(self.state.camera.size_px);
         let device = &gfx.ctx.device;
@@ -525,9 +621,23 @@ impl App {
         let mut encoder = device.create_command_encoder(&wgpu::CommandEncoderDescriptor {
             label: Some("vrcsim window"),
         });
-        let scene = crate::scene::build(&self.state.world, &self.state.view);
-        gfx.scene_renderer
-            .draw(device, queue, &mut encoder, &scene, &self.state.camera, &gfx.map.view);
+        let drawn_ahead = match self.next_map.take() {
+            Some(next) if next.camera == self.state.camera => {
+                if run_ui {
+                    let scene = crate::scene::build(&self.state.world, &self.state.view);
+                    if scene == next.scene { Ok(()) } else { Err(scene) }
+                } else {
+                    Ok(())
+                }
+            }
+            _ => Err(crate::scene::build(&self.state.world, &self.state.view)),
+        };
+        if let Err(scene) = drawn_ahead {
+            gfx.scene_renderer
+                .draw(device, queue, &mut encoder, &scene, &self.state.camera, &gfx.map.view);
+        } else {
+            self.report.maps_drawn_ahead += 1;
+        }
 
         let screen = Screen {
             size_px: [size.0, size.1],
@@ -545,17 +655,17 @@ impl App {
             map_origin: self.state.map_origin_px,
             panel: panel_colour(&self.egui_ctx, gfx.config.format.is_srgb()),
         };
-        if PanelCache::supports(&frame.texture, window.map) {
+        if PanelCache::supports(frame.texture(), window.map) {
             match gfx
                 .panels
-                .paint(device, &mut encoder, &gfx.egui_painter, &frame.texture, &window)
+                .paint(device, &mut encoder, &gfx.egui_painter, frame.texture(), &window)
             {
                 PanelPaint::Reused => {}
                 PanelPaint::InPart => self.report.panel_part_paints += 1,
                 PanelPaint::Whole => self.report.panel_paints += 1,
             }
         } else {
-            paint_window(gfx, &mut encoder, &frame.texture, &window);
+            paint_window(gfx, &mut encoder, frame.texture(), &window);
             self.report.panel_paints += 1;
         }
 
@@ -569,12 +679,12 @@ impl App {
                 });
             }
             if gfx.surface_copy_src {
-                pending = Some(capture::queue_copy(device, &mut encoder, &frame.texture, size));
+                pending = Some(capture::queue_copy(device, &mut encoder, frame.texture(), size));
             } else {
                 // Paint the same egui frame into a copyable texture of the surface's format.
                 let copy = device.create_texture(&wgpu::TextureDescriptor {
                     label: Some("vrcsim screenshot"),
-                    size: frame.texture.size(),
+                    size: frame.texture().size(),
                     mip_level_count: 1,
                     sample_count: 1,
                     dimension: wgpu::TextureDimension::D2,
@@ -588,37 +698,40 @@ impl App {
                 pending = Some(capture::queue_copy(device, &mut encoder, &copy, size));
             }
         }
+        if let Some(software) = &gfx.software {
+            software.copy_out(&mut encoder);
+        }
         let submission = queue.submit([encoder.finish()]);
         let t_sub = t0.elapsed();
         gfx.window.pre_present_notify();
-        // The simulation advances for the next frame while this one is presented. A software
-        // presenter (lavapipe under X) waits on this thread for the frame to be rasterised, then
-        // copies it to the X server, while a core idles; the World is not read again until the next
-        // frame, whose panels and map both show it as advanced here.
+        // The simulation advances for the next frame, whose map is drawn and submitted before this
+        // frame is presented ([`NextMap`]): the next frame's panels and map both show the world as
+        // advanced here.
         let real_dt = advance_dt(&mut self.last_advance);
-        let state = &mut self.state;
-        let stepped_ahead = std::thread::scope(|scope| {
-            let ahead = std::thread::Builder::new()
-                .name("vrcsim step".into())
-                .spawn_scoped(scope, move || {
-                    let t = Instant::now();
-                    state.advance(real_dt);
-                    t.elapsed()
-                });
-            queue.present(frame);
-            match ahead {
-                Ok(ahead) => Some(ahead.join().unwrap_or_else(|panic| std::panic::resume_unwind(panic))),
-                Err(e) => {
-                    log::debug!("no thread to step in ({e}): stepping after the present");
-                    None
+        let t = Instant::now();
+        self.state.advance(real_dt);
+        let t_sim = t.elapsed();
+        // The camera is as this frame's map had it (advancing leaves it be): the map texture fits.
+        let scene = crate::scene::build(&self.state.world, &self.state.view);
+        let mut encoder = device.create_command_encoder(&wgpu::CommandEncoderDescriptor {
+            label: Some("vrcsim next map"),
+        });
+        gfx.scene_renderer
+            .draw(device, queue, &mut encoder, &scene, &self.state.camera, &gfx.map.view);
+        queue.submit([encoder.finish()]);
+        self.next_map = Some(NextMap {
+            scene,
+            camera: self.state.camera,
+        });
+        let t_next = t0.elapsed();
+        match frame {
+            FrameTarget::Surface(frame) => queue.present(frame),
+            FrameTarget::Software(_) => {
+                if let Some(software) = gfx.software.as_mut() {
+                    software.present(device, submission.clone())?;
                 }
             }
-        });
-        let t_sim = stepped_ahead.unwrap_or_else(|| {
-            let t = Instant::now();
-            self.state.advance(real_dt);
-            t.elapsed()
-        });
+        }
         if std::mem::take(&mut gfx.reconfigure_after_present) {
             let size = gfx.window.inner_size();
             gfx.resize(size);
@@ -639,6 +752,10 @@ impl App {
                 if self.opts.check_not_blank {
                     capture::check_not_blank(&img).map_err(|message| AppError::Blank { path, message })?;
                 }
+                if self.opts.check_window {
+                    present::check_window_shows(&gfx.window, &img).map_err(AppError::Window)?;
+                    eprintln!("window check: the X server shows the frame presented");
+                }
             }
             if self.state.screenshot_requested {
                 self.state.screenshot_requested = false;
@@ -657,7 +774,7 @@ impl App {
         self.report.frames += 1;
         self.exercise_step(index);
         log::debug!(
-            "frame {index}: sim {t_sim:?} ui {t_ui:?} (ran: {run_ui}) submit {t_sub:?} present {t_present:?} all {:?}",
+            "frame {index}: sim {t_sim:?} ui {t_ui:?} (ran: {run_ui}) submit {t_sub:?} next map {t_next:?} present {t_present:?} all {:?}",
             t0.elapsed()
         );
         self.report.size = size;
@@ -753,6 +870,7 @@ impl ApplicationHandler for App {
         match Gfx::new(event_loop, &self.opts, &self.egui_ctx) {
             Ok(g) => {
                 self.report.adapter = g.ctx.adapter_info().name;
+                self.report.present = if g.software.is_some() { "software" } else { "surface" };
                 g.window.request_redraw();
                 self.gfx = Some(g);
             }

@@ -3,6 +3,7 @@
 use super::{CliError, CliResult};
 use clap::Args;
 use std::path::PathBuf;
+use vrcsim::app::present::PresentWith;
 use vrcsim::app::{AppError, AppOptions};
 
 #[derive(Args, Debug)]
@@ -22,6 +23,14 @@ pub struct AppArgs {
     /// Present without waiting for vertical blank (to measure the real frame rate).
     #[arg(long)]
     pub no_vsync: bool,
+    /// How frames reach the window: `auto` presents in software on a software adapter (llvmpipe,
+    /// lavapipe) and through a wgpu surface otherwise; `surface` and `software` force one way.
+    #[arg(long, value_enum, default_value_t = PresentWith::Auto)]
+    pub present: PresentWith,
+    /// Exit 1 unless the window, read back from the X server after the last frame, shows the
+    /// --screenshot's pixels (CI check of the display path; X11 only).
+    #[arg(long, hide = true, requires = "screenshot")]
+    pub check_window: bool,
     /// Exit 1 if the --screenshot is blank (CI check).
     #[arg(long, hide = true, requires = "screenshot")]
     pub check_not_blank: bool,
@@ -41,6 +50,8 @@ impl AppArgs {
             screenshot: None,
             size: d.size,
             no_vsync: !d.vsync,
+            present: d.present,
+            check_window: false,
             check_not_blank: false,
             exercise_window: false,
         }
@@ -55,6 +66,8 @@ pub fn run(args: &AppArgs) -> CliResult {
         check_not_blank: args.check_not_blank,
         size: args.size,
         vsync: !args.no_vsync,
+        present: args.present,
+        check_window: args.check_window,
         exercise_window: args.exercise_window,
     };
     if let Some(path) = &opts.screenshot {
@@ -65,7 +78,7 @@ pub fn run(args: &AppArgs) -> CliResult {
         other => CliError::failure(other),
     })?;
     eprintln!(
-        "frames: {} in {:.2} s, {:.1} fps at {}x{} on {}; sim time {:.2} s; panels laid out in {} frames, painted whole in {}, in part in {}",
+        "frames: {} in {:.2} s, {:.1} fps at {}x{} on {}; sim time {:.2} s; panels laid out in {} frames, painted whole in {}, in part in {}; maps drawn ahead {}; presented {}",
         report.frames,
         report.seconds,
         report.fps(),
@@ -75,7 +88,13 @@ pub fn run(args: &AppArgs) -> CliResult {
         report.sim_time,
         report.ui_frames,
         report.panel_paints,
-        report.panel_part_paints
+        report.panel_part_paints,
+        report.maps_drawn_ahead,
+        if report.present == "software" {
+            "in software"
+        } else {
+            "through the surface"
+        }
     );
     Ok(())
 }
