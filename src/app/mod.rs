@@ -45,7 +45,7 @@ pub use state::AppState;
 
 use crate::render::blit::{Blit, BlitSource};
 use crate::render::egui_paint::{EguiPainter, Screen};
-use crate::render::{GpuContext, GpuError, Renderer};
+use crate::render::{GpuContext, GpuError, QuadDraw, Renderer};
 use crate::sim::ScenarioError;
 use cache::{PanelCache, PanelPaint, UiSchedule, WindowFrame};
 use plots::PlotKind;
@@ -372,7 +372,11 @@ impl Gfx {
                 format!("through the surface, usage {usage:?}")
             }
         );
-        let scene_renderer = Renderer::new(&ctx.device, format);
+        // Instanced quads, whatever the adapter: on lavapipe the offscreen path draws a software
+        // rasteriser's quads expanded ([`QuadDraw`]), but in the window, with the next map drawn while
+        // the frame is presented, the map's frame period is 0.93x instanced (one process, both ways
+        // in turn: docs/BENCHMARKS.md), and through a surface it was the same either way.
+        let scene_renderer = Renderer::with_quad_draw(&ctx.device, format, QuadDraw::Instanced);
         let egui_painter = EguiPainter::new(&ctx.device, format);
         let blit = Blit::new(&ctx.device, format);
         let map = MapTarget::new(&ctx.device, &blit, (1, 1), format);

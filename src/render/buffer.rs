@@ -178,7 +178,8 @@ pub enum QuadDraw {
     /// list. A software rasteriser (llvmpipe, lavapipe) runs its vertex pipeline (fetch, shading,
     /// assembly) once per instance, so 1000 instances of a quad cost it more than one draw of 1000
     /// quads: `swarm-1000`'s map frame, 77.0 M instructions instanced, is 70.5 M expanded, and an
-    /// offscreen render of it 0.935 of the time (docs/BENCHMARKS.md).
+    /// offscreen render of it 0.935 of the time (docs/BENCHMARKS.md). The sandbox's window draws
+    /// instanced all the same, which measured faster there.
     Expanded,
 }
 
