@@ -504,7 +504,9 @@ fn the_window_painter_matches_egui_wgpu_on_a_whole_frame() {
 /// is pixel for pixel the single pass (clear, blit the map, paint egui), whether the panels are painted
 /// afresh, reused under a new map, painted again for new meshes, or painted again only where the meshes
 /// changed, with a half-transparent window straddling the map's edge. Each target is first cleared to
-/// magenta, so a part left unpainted shows.
+/// magenta, so a part left unpainted shows. All of it twice: into a new target each frame (a surface's
+/// texture), and into one target kept from frame to frame (the software presenter's), into which only
+/// the panels painted again are copied.
 #[test]
 fn the_window_from_kept_panels_matches_the_single_pass() {
     use vrcsim::app::cache::{Changes, PanelCache, PanelPaint, WindowFrame, changes};
@@ -608,29 +610,54 @@ fn the_window_from_kept_panels_matches_the_single_pass() {
             })
             .expect("single pass")
         };
-    let kept = |off: &mut Offscreen,
-                cache: &mut PanelCache,
-                painter: &EguiPainter,
-                jobs: &[egui::ClippedPrimitive],
-                map: &wgpu::Texture| {
+    // Painted into the offscreen target, cleared to magenta first; or, with `kept_target`, into that
+    // texture, which keeps what each paint left in it (as the software presenter's does), then copied
+    // to the offscreen target to be read.
+    let kept_in = |kept_target: Option<&wgpu::Texture>,
+                   off: &mut Offscreen,
+                   cache: &mut PanelCache,
+                   painter: &EguiPainter,
+                   jobs: &[egui::ClippedPrimitive],
+                   map: &wgpu::Texture| {
         let frame = WindowFrame {
             jobs,
             screen,
             map,
             map_origin: origin,
             panel,
+            target_kept: kept_target.is_some(),
         };
         let mut painted = PanelPaint::Reused;
         let image = off
             .render_with((w, h), |encoder, view| {
                 magenta(encoder, view);
-                let target = view.texture();
+                let target = kept_target.unwrap_or(view.texture());
                 assert!(PanelCache::supports(target, map));
                 painted = cache.paint(&device, encoder, painter, target, &frame);
+                if let Some(t) = kept_target {
+                    encoder.copy_texture_to_texture(t.as_image_copy(), view.texture().as_image_copy(), t.size());
+                }
             })
             .expect("kept panels");
         (image, painted)
     };
+    // The window's own texture, magenta until painted.
+    let window_texture = vrcsim::render::kept_texture(
+        &device,
+        "window",
+        FORMAT,
+        wgpu::Extent3d {
+            width: w,
+            height: h,
+            depth_or_array_layers: 1,
+        },
+    );
+    let mut encoder = device.create_command_encoder(&wgpu::CommandEncoderDescriptor::default());
+    magenta(
+        &mut encoder,
+        &window_texture.create_view(&wgpu::TextureViewDescriptor::default()),
+    );
+    queue.submit([encoder.finish()]);
     let differing =
         |a: &image::RgbaImage, b: &image::RgbaImage| a.pixels().zip(b.pixels()).filter(|(p, q)| p != q).count();
 
@@ -653,83 +680,91 @@ fn the_window_from_kept_panels_matches_the_single_pass() {
         "window over the map"
     );
 
-    let mut cache = PanelCache::default();
-    let (fresh, painted) = kept(&mut off, &mut cache, &painter, &jobs, &maps[0]);
-    assert_eq!(painted, PanelPaint::Whole);
-    assert_eq!(differing(&fresh, &reference[0]), 0, "panels painted afresh");
-    let (reused, painted) = kept(&mut off, &mut cache, &painter, &jobs, &maps[1]);
-    assert_eq!(painted, PanelPaint::Reused);
-    assert_eq!(differing(&reused, &reference[1]), 0, "panels reused under another map");
+    for kept_target in [None, Some(&window_texture)] {
+        let kept = |off: &mut Offscreen,
+                    cache: &mut PanelCache,
+                    painter: &EguiPainter,
+                    jobs: &[egui::ClippedPrimitive],
+                    map: &wgpu::Texture| kept_in(kept_target, off, cache, painter, jobs, map);
+        painter.prepare(&device, &queue, &jobs, screen);
+        let mut cache = PanelCache::default();
+        let (fresh, painted) = kept(&mut off, &mut cache, &painter, &jobs, &maps[0]);
+        assert_eq!(painted, PanelPaint::Whole);
+        assert_eq!(differing(&fresh, &reference[0]), 0, "panels painted afresh");
+        let (reused, painted) = kept(&mut off, &mut cache, &painter, &jobs, &maps[1]);
+        assert_eq!(painted, PanelPaint::Reused);
+        assert_eq!(differing(&reused, &reference[1]), 0, "panels reused under another map");
 
-    // New meshes (the window moved): kept panels would be stale until invalidated.
-    painter.prepare(&device, &queue, &moved, screen);
-    let moved_reference = single_pass(&mut off, &painter, &moved, &maps[0]);
-    let (stale, painted) = kept(&mut off, &mut cache, &painter, &moved, &maps[0]);
-    assert_eq!(painted, PanelPaint::Reused);
-    assert!(
-        differing(&stale, &moved_reference) > 1000,
-        "the window moved in the panels"
-    );
-    cache.invalidate();
-    let (repainted, painted) = kept(&mut off, &mut cache, &painter, &moved, &maps[0]);
-    assert_eq!(painted, PanelPaint::Whole);
-    assert_eq!(differing(&repainted, &moved_reference), 0, "panels painted again");
-
-    // Told where the meshes changed, the panels are painted again there only, to the same pixels:
-    // the window moved back (its clip rectangle changed), then one glyph's colour (within a mesh).
-    let mut recoloured = jobs.clone();
-    let egui::epaint::Primitive::Mesh(mesh) = &mut recoloured[0].primitive else {
-        panic!("a mesh first");
-    };
-    let first = mesh.indices[..3].to_vec();
-    for i in first {
-        mesh.vertices[i as usize].color = egui::Color32::from_rgb(255, 128, 0);
-    }
-    // And a half-transparent square with nothing under it but the panels' colour, moved: the
-    // colour must be put back under it (the panels themselves cover everything outside the map).
-    let square = |x: f32| {
-        let mut mesh = egui::Mesh::default();
-        let r = egui::Rect::from_min_size(egui::pos2(x, 400.0), egui::vec2(60.0, 60.0));
-        mesh.add_colored_rect(r, egui::Color32::from_rgba_premultiplied(90, 40, 0, 128));
-        vec![egui::ClippedPrimitive {
-            clip_rect: egui::Rect::from_min_size(egui::Pos2::ZERO, egui::vec2(w as f32, h as f32)),
-            primitive: egui::epaint::Primitive::Mesh(mesh),
-        }]
-    };
-    let (square_here, square_there) = (square(10.0), square(40.0));
-    painter.prepare(&device, &queue, &square_here, screen);
-    cache.invalidate();
-    kept(&mut off, &mut cache, &painter, &square_here, &maps[1]);
-    for (what, old, new) in [
-        ("a square moved", &square_here, &square_there),
-        ("back to the sandbox (not comparable)", &square_there, &jobs),
-        ("the window moved", &jobs, &moved),
-        ("the window moved back", &moved, &jobs),
-        ("a triangle recoloured", &jobs, &recoloured),
-    ] {
-        let change = changes(old, new);
-        let expected = match &change {
-            Changes::All => PanelPaint::Whole,
-            Changes::Within(rects) => {
-                let area: f32 = rects.iter().map(|r| r.area()).sum();
-                assert!(area > 0.0 && area < (w * h / 2) as f32, "{what}: {rects:?}");
-                PanelPaint::InPart
-            }
-        };
-        painter.prepare(&device, &queue, new, screen);
-        let reference = single_pass(&mut off, &painter, new, &maps[1]);
-        let (stale, _) = kept(&mut off, &mut cache, &painter, new, &maps[1]);
-        assert!(differing(&stale, &reference) > 0, "{what}: the change shows");
-        cache.changed(change);
-        let (partly, painted) = kept(&mut off, &mut cache, &painter, new, &maps[1]);
-        assert_eq!(painted, expected, "{what}");
-        assert_eq!(differing(&partly, &reference), 0, "{what}: panels painted again");
-        let (reused, painted) = kept(&mut off, &mut cache, &painter, new, &maps[0]);
-        assert_eq!(painted, PanelPaint::Reused, "{what}");
-        assert_eq!(
-            differing(&reused, &single_pass(&mut off, &painter, new, &maps[0])),
-            0,
-            "{what}: then kept"
+        // New meshes (the window moved): kept panels would be stale until invalidated.
+        painter.prepare(&device, &queue, &moved, screen);
+        let moved_reference = single_pass(&mut off, &painter, &moved, &maps[0]);
+        let (stale, painted) = kept(&mut off, &mut cache, &painter, &moved, &maps[0]);
+        assert_eq!(painted, PanelPaint::Reused);
+        assert!(
+            differing(&stale, &moved_reference) > 1000,
+            "the window moved in the panels"
         );
+        cache.invalidate();
+        let (repainted, painted) = kept(&mut off, &mut cache, &painter, &moved, &maps[0]);
+        assert_eq!(painted, PanelPaint::Whole);
+        assert_eq!(differing(&repainted, &moved_reference), 0, "panels painted again");
+
+        // Told where the meshes changed, the panels are painted again there only, to the same pixels:
+        // the window moved back (its clip rectangle changed), then one glyph's colour (within a mesh).
+        let mut recoloured = jobs.clone();
+        let egui::epaint::Primitive::Mesh(mesh) = &mut recoloured[0].primitive else {
+            panic!("a mesh first");
+        };
+        let first = mesh.indices[..3].to_vec();
+        for i in first {
+            mesh.vertices[i as usize].color = egui::Color32::from_rgb(255, 128, 0);
+        }
+        // And a half-transparent square with nothing under it but the panels' colour, moved: the
+        // colour must be put back under it (the panels themselves cover everything outside the map).
+        let square = |x: f32| {
+            let mut mesh = egui::Mesh::default();
+            let r = egui::Rect::from_min_size(egui::pos2(x, 400.0), egui::vec2(60.0, 60.0));
+            mesh.add_colored_rect(r, egui::Color32::from_rgba_premultiplied(90, 40, 0, 128));
+            vec![egui::ClippedPrimitive {
+                clip_rect: egui::Rect::from_min_size(egui::Pos2::ZERO, egui::vec2(w as f32, h as f32)),
+                primitive: egui::epaint::Primitive::Mesh(mesh),
+            }]
+        };
+        let (square_here, square_there) = (square(10.0), square(40.0));
+        painter.prepare(&device, &queue, &square_here, screen);
+        cache.invalidate();
+        kept(&mut off, &mut cache, &painter, &square_here, &maps[1]);
+        for (what, old, new) in [
+            ("a square moved", &square_here, &square_there),
+            ("back to the sandbox (not comparable)", &square_there, &jobs),
+            ("the window moved", &jobs, &moved),
+            ("the window moved back", &moved, &jobs),
+            ("a triangle recoloured", &jobs, &recoloured),
+        ] {
+            let change = changes(old, new);
+            let expected = match &change {
+                Changes::All => PanelPaint::Whole,
+                Changes::Within(rects) => {
+                    let area: f32 = rects.iter().map(|r| r.area()).sum();
+                    assert!(area > 0.0 && area < (w * h / 2) as f32, "{what}: {rects:?}");
+                    PanelPaint::InPart
+                }
+            };
+            painter.prepare(&device, &queue, new, screen);
+            let reference = single_pass(&mut off, &painter, new, &maps[1]);
+            let (stale, _) = kept(&mut off, &mut cache, &painter, new, &maps[1]);
+            assert!(differing(&stale, &reference) > 0, "{what}: the change shows");
+            cache.changed(change);
+            let (partly, painted) = kept(&mut off, &mut cache, &painter, new, &maps[1]);
+            assert_eq!(painted, expected, "{what}");
+            assert_eq!(differing(&partly, &reference), 0, "{what}: panels painted again");
+            let (reused, painted) = kept(&mut off, &mut cache, &painter, new, &maps[0]);
+            assert_eq!(painted, PanelPaint::Reused, "{what}");
+            assert_eq!(
+                differing(&reused, &single_pass(&mut off, &painter, new, &maps[0])),
+                0,
+                "{what}: then kept"
+            );
+        }
     }
 }

@@ -15,7 +15,10 @@
 //!   (scissored to it). The panels are painted again only when egui's meshes, the screen or egui's
 //!   textures changed, and when only some meshes changed (the numbers and plots the simulation moves),
 //!   only where they did ([`changes`]): there the panels' colour is copied back in and every mesh
-//!   painted again, scissored to those rectangles. Every pixel equals the single pass (the window's
+//!   painted again, scissored to those rectangles. Into a target the window keeps from frame to frame
+//!   (the software presenter's texture, [`WindowFrame::target_kept`]) the panels are not copied in
+//!   whole: it holds them already outside the map, so only the rectangles painted again are copied
+//!   (a whole window's copy saved on most frames). Every pixel equals the single pass (the window's
 //!   `paint_window`: clear, blit the map, paint egui over it), since each part of the window gets the
 //!   same draws in the same order, and `tests/ui.rs` checks it.
 //!
@@ -183,6 +186,10 @@ pub struct WindowFrame<'a> {
     pub map_origin: (u32, u32),
     /// The panels' background.
     pub panel: wgpu::Color,
+    /// The target holds what the last [`PanelCache::paint`] into it left there: a texture the window
+    /// keeps from frame to frame (the software presenter's), not a new surface texture. The panels'
+    /// pixels then stand in it outside the map, and only those painted again are copied in.
+    pub target_kept: bool,
 }
 
 /// The panels' pixels, kept between frames (see the module documentation). It notices a change of the
@@ -200,6 +207,9 @@ pub struct PanelCache {
     /// A texture like `texture` cleared to the panels' colour, and what for: copied in where the
     /// panels are painted again in part, as the clear that starts a whole paint.
     blank: Option<(wgpu::Texture, PanelKey)>,
+    /// The target of the last paint and the map's rectangle in it: outside the rectangle the target
+    /// holds the kept panels' pixels (if [`WindowFrame::target_kept`] says it kept them).
+    last_target: Option<(wgpu::Texture, PixelRect)>,
 }
 
 /// The most stale rectangles [`PanelCache`] keeps before it paints the panels whole instead.
@@ -267,6 +277,16 @@ impl PanelCache {
         let key = (frame.screen, [c.r, c.g, c.b, c.a].map(f64::to_bits));
         let panels = self.texture.get_or_insert_with(|| texture("vrcsim panels"));
         let view = panels.create_view(&wgpu::TextureViewDescriptor::default());
+        let map = map_rect(frame.map, frame.map_origin, target);
+        // The target already holds the panels outside the map as they were when last copied in.
+        let holds_panels = frame.target_kept
+            && map.is_some()
+            && self
+                .last_target
+                .as_ref()
+                .is_some_and(|(t, m)| t == target && Some(*m) == map);
+        self.last_target = None;
+        let mut repainted = Vec::new();
         let painted = if self.painted != Some(key) {
             // The whole of egui, as the single pass paints it, minus the map under it: only the pixels
             // outside the map's rectangle are used.
@@ -309,13 +329,25 @@ impl PanelCache {
                 for &rect in &rects {
                     painter.paint_within(&mut pass, frame.jobs, frame.screen, Some(rect));
                 }
+                repainted = rects;
                 PanelPaint::InPart
             }
         };
-        encoder.copy_texture_to_texture(panels.as_image_copy(), target.as_image_copy(), target.size());
-        let Some(map) = map_rect(frame.map, frame.map_origin, target) else {
+        match painted {
+            // Outside the map the target holds the panels' pixels but where they were painted again.
+            PanelPaint::Reused | PanelPaint::InPart if holds_panels => {
+                for &(x, y, w, h) in &repainted {
+                    copy_rect(encoder, (panels, (x, y)), (target, (x, y)), (w, h));
+                }
+            }
+            _ => encoder.copy_texture_to_texture(panels.as_image_copy(), target.as_image_copy(), target.size()),
+        }
+        let Some(map) = map else {
             return painted;
         };
+        if frame.target_kept {
+            self.last_target = Some((target.clone(), map));
+        }
         let (x, y, w, h) = map;
         copy_rect(encoder, (frame.map, (0, 0)), (target, (x, y)), (w, h));
         // The meshes over the map, if any, painted over it again within its rectangle.

@@ -658,6 +658,8 @@ impl App {
             map: gfx.map.view.texture(),
             map_origin: self.state.map_origin_px,
             panel: panel_colour(&self.egui_ctx, gfx.config.format.is_srgb()),
+            // The software presenter draws every frame into the one texture it keeps.
+            target_kept: gfx.software.is_some(),
         };
         if PanelCache::supports(frame.texture(), window.map) {
             match gfx
