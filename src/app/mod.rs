@@ -17,8 +17,8 @@
 //! composition ([`capture`]).
 //!
 //! Once a frame is submitted, the World advances and the next frame's map is drawn and submitted
-//! before this frame is presented ([`NextMap`]), so the rasteriser has work while the frame goes to
-//! the window. On a software adapter the frame goes there read back, as an image in shared memory
+//! ([`NextMap`]); in software before this frame is presented, so the rasteriser has work while the
+//! frame goes to the window. On a software adapter the frame goes there read back, as an image in shared memory
 //! ([`present::SoftwarePresenter`]), rather than through a wgpu surface: see [`present`] for why.
 //!
 //! Why this way: on a software rasteriser (llvmpipe) the cost of a frame is the pixels each shader
@@ -418,12 +418,12 @@ impl Gfx {
 
     /// Makes the map texture `size` (physical pixels).
     fn ensure_map(&mut self, size: (u32, u32)) {
+        let limit = self.ctx.device.limits().max_texture_dimension_2d;
+        let size = (size.0.clamp(1, limit), size.1.clamp(1, limit));
         let cur = self.map.view.texture().size();
         if (cur.width, cur.height) == size {
             return;
         }
-        let limit = self.ctx.device.limits().max_texture_dimension_2d;
-        let size = (size.0.clamp(1, limit), size.1.clamp(1, limit));
         self.map = MapTarget::new(&self.ctx.device, &self.blit, size, self.scene_renderer.format());
     }
 }
@@ -452,18 +452,20 @@ struct App {
 /// The map texture as drawn for the next frame, and what it was drawn from.
 ///
 /// After a frame is submitted, the simulation advances and the next frame's map is drawn and
-/// submitted at once, before this frame is presented. The software presenter waits for the frame on
-/// the window's thread and then copies it to the window; with the next map already queued, the
-/// rasteriser works on it meanwhile (without, the frame period of `swarm-1000` under Xvfb on lavapipe
-/// is 1.16-1.18x longer). Through a wgpu surface on lavapipe it makes no difference, since wgpu lets
-/// no submission in while a surface presents and lavapipe's present waits for all the work queued.
+/// submitted at once. With the software presenter that comes before this frame is presented: the
+/// presenter waits for the frame on the window's thread and then copies it to the window, and with
+/// the next map already queued the rasteriser works on it meanwhile (without, the frame period of
+/// `swarm-1000` under Xvfb on lavapipe is 1.16-1.18x longer). Through a wgpu surface it comes after
+/// the present: wgpu lets no submission in while a surface presents, and lavapipe's present waits for
+/// all the work queued, so drawn first the next map would only delay this frame.
 ///
 /// The next frame uses the map as drawn when nothing it is drawn from has changed since: the world
 /// changes only in [`AppState::advance`] (after which the map is drawn again or forgotten) and in
 /// egui's pass (the panels, the map's own input), and the camera with it. So when egui did not run,
 /// the map stands; when it did, the scene is built again and the map stands if it and the camera are
 /// as they were. Otherwise the frame draws its map itself, as it does when there is no map drawn
-/// ahead (the first frame, one after a skipped frame).
+/// ahead (the first frame, one after a skipped frame), and then draws none ahead if egui ran: while
+/// the user pans, zooms or drags, egui runs every frame, and a map drawn ahead would be thrown away.
 struct NextMap {
     scene: crate::scene::Scene,
     camera: crate::render::Camera,
@@ -636,6 +638,9 @@ impl App {
             }
             _ => Err(crate::scene::build(&self.state.world, &self.state.view)),
         };
+        // While the user pans, zooms or drags, egui runs every frame and the map drawn ahead is
+        // thrown away: none is drawn ahead for the next frame then.
+        let draw_ahead = drawn_ahead.is_ok() || !run_ui;
         if let Err(scene) = drawn_ahead {
             gfx.scene_renderer
                 .draw(device, queue, &mut encoder, &scene, &self.state.camera, &gfx.map.view);
@@ -710,37 +715,43 @@ impl App {
         let submission = queue.submit([encoder.finish()]);
         let t_sub = t0.elapsed();
         gfx.window.pre_present_notify();
-        // The simulation advances for the next frame, whose map is drawn and submitted before this
-        // frame is presented ([`NextMap`]): the next frame's panels and map both show the world as
-        // advanced here.
+        // The simulation advances for the next frame, and its map is drawn and submitted ([`NextMap`]):
+        // before this frame is presented in software, after it is presented through a surface. The
+        // next frame's panels and map both show the world as advanced here.
+        let software = match frame {
+            FrameTarget::Surface(frame) => {
+                queue.present(frame);
+                if std::mem::take(&mut gfx.reconfigure_after_present) {
+                    let size = gfx.window.inner_size();
+                    gfx.resize(size);
+                }
+                false
+            }
+            FrameTarget::Software(_) => true,
+        };
+        let device = &gfx.ctx.device;
+        let queue = &gfx.ctx.queue;
         let real_dt = advance_dt(&mut self.last_advance);
         let t = Instant::now();
         self.state.advance(real_dt);
         let t_sim = t.elapsed();
-        // The camera is as this frame's map had it (advancing leaves it be): the map texture fits.
-        let scene = crate::scene::build(&self.state.world, &self.state.view);
-        let mut encoder = device.create_command_encoder(&wgpu::CommandEncoderDescriptor {
-            label: Some("vrcsim next map"),
-        });
-        gfx.scene_renderer
-            .draw(device, queue, &mut encoder, &scene, &self.state.camera, &gfx.map.view);
-        queue.submit([encoder.finish()]);
-        self.next_map = Some(NextMap {
-            scene,
-            camera: self.state.camera,
-        });
-        let t_next = t0.elapsed();
-        match frame {
-            FrameTarget::Surface(frame) => queue.present(frame),
-            FrameTarget::Software(_) => {
-                if let Some(software) = gfx.software.as_mut() {
-                    software.present(device, submission.clone())?;
-                }
-            }
+        if draw_ahead {
+            // The camera is as this frame's map had it (advancing leaves it be): the map texture fits.
+            let scene = crate::scene::build(&self.state.world, &self.state.view);
+            let mut encoder = device.create_command_encoder(&wgpu::CommandEncoderDescriptor {
+                label: Some("vrcsim next map"),
+            });
+            gfx.scene_renderer
+                .draw(device, queue, &mut encoder, &scene, &self.state.camera, &gfx.map.view);
+            queue.submit([encoder.finish()]);
+            self.next_map = Some(NextMap {
+                scene,
+                camera: self.state.camera,
+            });
         }
-        if std::mem::take(&mut gfx.reconfigure_after_present) {
-            let size = gfx.window.inner_size();
-            gfx.resize(size);
+        let t_next = t0.elapsed();
+        if software && let Some(presenter) = gfx.software.as_mut() {
+            presenter.present(device, submission.clone())?;
         }
         let t_present = t0.elapsed();
         free_textures(gfx);

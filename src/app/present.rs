@@ -83,11 +83,17 @@ pub struct SoftwarePresenter {
     /// With vsync: the time from one present to the next, and when the next one is due.
     interval: Option<Duration>,
     due: Option<Instant>,
+    /// An X11 window: see [`SoftwarePresenter::present`].
+    x11: bool,
 }
 
 impl SoftwarePresenter {
     /// A presenter for `window`; `vsync` paces presents to its monitor's refresh rate.
     pub fn new(window: &Arc<Window>, vsync: bool) -> Result<Self, PresentError> {
+        use winit::raw_window_handle::{HasWindowHandle as _, RawWindowHandle};
+        let x11 = window
+            .window_handle()
+            .is_ok_and(|h| matches!(h.as_raw(), RawWindowHandle::Xlib(_) | RawWindowHandle::Xcb(_)));
         let context = softbuffer::Context::new(Arc::clone(window))?;
         let surface = softbuffer::Surface::new(&context, Arc::clone(window))?;
         let interval = vsync.then(|| {
@@ -103,6 +109,7 @@ impl SoftwarePresenter {
             frame: None,
             interval,
             due: None,
+            x11,
         })
     }
 
@@ -168,7 +175,11 @@ impl SoftwarePresenter {
             return Err(PresentError::Readback("no frame was drawn".to_owned()));
         };
         let (w, h) = (f.texture.width() as usize, f.texture.height() as usize);
-        super::capture::map_when_done(device, &f.buffer, submission).map_err(PresentError::Readback)?;
+        if let Err(e) = super::capture::map_when_done(device, &f.buffer, submission) {
+            // A map still pending is cancelled, so the buffer can be copied into again.
+            f.buffer.unmap();
+            return Err(PresentError::Readback(e));
+        }
         let slice = f.buffer.slice(..);
         let copied = (|| {
             let data = slice
@@ -191,11 +202,15 @@ impl SoftwarePresenter {
                 Some(due) if shown < due + i => due + i,
                 _ => shown + i,
             });
-            // softbuffer queues the X11 `ShmPutImage` without sending it: it is sent, and waited
-            // for, when its image is next asked for. Asking now sends it at once, and returns
-            // when the server has drawn it, so the window shows this frame when `present` returns
-            // (and the image is free for the next frame), rather than when the next one comes.
-            self.surface.buffer_mut()?;
+            // On X11 softbuffer queues the `ShmPutImage` without sending it: it is sent, and waited
+            // for, when its image is next asked for. Asking now sends it at once, and returns when
+            // the server has drawn it, so the window shows this frame when `present` returns (and
+            // the image is free for the next frame), rather than when the next one comes. (Under
+            // Wayland the compositor takes the buffer at once, and asking again would wait for it
+            // to give the last one back.)
+            if self.x11 {
+                self.surface.buffer_mut()?;
+            }
             Ok(())
         })();
         f.buffer.unmap();
@@ -221,6 +236,17 @@ pub fn check_window_shows(window: &Window, frame: &image::RgbaImage) -> Result<(
     let (Ok(w16), Ok(h16)) = (u16::try_from(w), u16::try_from(h)) else {
         return Err(format!("a {w}x{h} frame is larger than X11 allows"));
     };
+    let geometry = conn
+        .get_geometry(id)
+        .map_err(|e| e.to_string())?
+        .reply()
+        .map_err(|e| format!("cannot ask the window's size: {e}"))?;
+    if (geometry.width, geometry.height) != (w16, h16) {
+        return Err(format!(
+            "the window is {}x{} and the frame {w}x{h}",
+            geometry.width, geometry.height
+        ));
+    }
     let mut differing = 0;
     for attempt in 0..40 {
         if attempt > 0 {
