@@ -296,10 +296,15 @@ pub fn differing_pixels(x_pixels: &[u8], frame: &image::RgbaImage) -> usize {
         .count()
 }
 
-/// One row of BGRA8 bytes as softbuffer's pixels: `0x00RRGGBB` each, the alpha byte dropped.
+/// One row of BGRA8 bytes (`4 * out.len()` of them) as softbuffer's pixels: `0x00RRGGBB` each, the
+/// alpha byte dropped. A copy of the bytes, then a mask over the words: fast in a debug build too,
+/// where a loop over each pixel's bytes cost a debug sandbox 20 ms a frame at 1280x720.
 pub fn bgra_to_0rgb(bgra: &[u8], out: &mut [u32]) {
-    for (px, o) in bgra.chunks_exact(4).zip(out) {
-        *o = u32::from_le_bytes([px[0], px[1], px[2], 0]);
+    let bytes = 4 * out.len();
+    bytemuck::cast_slice_mut::<u32, u8>(out).copy_from_slice(&bgra[..bytes]);
+    for px in out {
+        // Blue is the lowest byte of a little-endian word.
+        *px = u32::from_le(*px) & 0x00ff_ffff;
     }
 }
 
