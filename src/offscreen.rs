@@ -88,6 +88,32 @@ pub fn readback_buffer(device: &wgpu::Device, label: &str, size: (u32, u32)) -> 
     })
 }
 
+/// Records a copy of the top-left `size` of `texture` into `buffer` (a [`readback_buffer`] of that
+/// size), its rows padded to [`padded_bytes_per_row`].
+pub fn copy_to_readback(
+    encoder: &mut wgpu::CommandEncoder,
+    texture: &wgpu::Texture,
+    buffer: &wgpu::Buffer,
+    size: (u32, u32),
+) {
+    encoder.copy_texture_to_buffer(
+        texture.as_image_copy(),
+        wgpu::TexelCopyBufferInfo {
+            buffer,
+            layout: wgpu::TexelCopyBufferLayout {
+                offset: 0,
+                bytes_per_row: Some(padded_bytes_per_row(size.0)),
+                rows_per_image: Some(size.1),
+            },
+        },
+        wgpu::Extent3d {
+            width: size.0,
+            height: size.1,
+            depth_or_array_layers: 1,
+        },
+    );
+}
+
 /// The file name of frame `index`: `frame_00000.png`.
 pub fn frame_file_name(index: usize) -> String {
     format!("frame_{index:05}.png")
@@ -167,27 +193,7 @@ impl Slot {
             label: Some("vrcsim offscreen frame"),
         });
         draw(&mut encoder, &self.view);
-        encoder.copy_texture_to_buffer(
-            wgpu::TexelCopyTextureInfo {
-                texture: &self.texture,
-                mip_level: 0,
-                origin: wgpu::Origin3d::ZERO,
-                aspect: wgpu::TextureAspect::All,
-            },
-            wgpu::TexelCopyBufferInfo {
-                buffer: &self.buffer,
-                layout: wgpu::TexelCopyBufferLayout {
-                    offset: 0,
-                    bytes_per_row: Some(padded_bytes_per_row(self.size.0)),
-                    rows_per_image: Some(self.size.1),
-                },
-            },
-            wgpu::Extent3d {
-                width: self.size.0,
-                height: self.size.1,
-                depth_or_array_layers: 1,
-            },
-        );
+        copy_to_readback(&mut encoder, &self.texture, &self.buffer, self.size);
         let submission = ctx.queue.submit([encoder.finish()]);
         let (tx, rx) = mpsc::channel();
         self.buffer.slice(..).map_async(wgpu::MapMode::Read, move |r| {

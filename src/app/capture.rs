@@ -6,7 +6,7 @@
 //! a second time into an offscreen texture of the surface's format and that is read. Either way the
 //! bytes are what the window showed; BGRA surfaces are swizzled to RGBA.
 
-use crate::offscreen::{padded_bytes_per_row, readback_buffer};
+use crate::offscreen::{copy_to_readback, padded_bytes_per_row, readback_buffer};
 use crate::render::{GpuContext, GpuError};
 use image::RgbaImage;
 use std::path::Path;
@@ -57,27 +57,7 @@ pub fn queue_copy(
     size: (u32, u32),
 ) -> PendingCapture {
     let buffer = readback_buffer(device, "vrcsim screenshot readback", size);
-    encoder.copy_texture_to_buffer(
-        wgpu::TexelCopyTextureInfo {
-            texture,
-            mip_level: 0,
-            origin: wgpu::Origin3d::ZERO,
-            aspect: wgpu::TextureAspect::All,
-        },
-        wgpu::TexelCopyBufferInfo {
-            buffer: &buffer,
-            layout: wgpu::TexelCopyBufferLayout {
-                offset: 0,
-                bytes_per_row: Some(padded_bytes_per_row(size.0)),
-                rows_per_image: Some(size.1),
-            },
-        },
-        wgpu::Extent3d {
-            width: size.0,
-            height: size.1,
-            depth_or_array_layers: 1,
-        },
-    );
+    copy_to_readback(encoder, texture, &buffer, size);
     let bgra = matches!(
         texture.format(),
         wgpu::TextureFormat::Bgra8Unorm | wgpu::TextureFormat::Bgra8UnormSrgb

@@ -146,8 +146,8 @@ pub struct RunReport {
     pub panel_part_paints: u64,
     /// Frames whose map was the one drawn ahead while the frame before was presented ([`NextMap`]).
     pub maps_drawn_ahead: u64,
-    /// How the frames reached the window: `"surface"` or `"software"` ([`present`]).
-    pub present: &'static str,
+    /// The frames reached the window through the software presenter, not a surface ([`present`]).
+    pub presented_in_software: bool,
 }
 
 impl RunReport {
@@ -718,17 +718,13 @@ impl App {
         // The simulation advances for the next frame, and its map is drawn and submitted ([`NextMap`]):
         // before this frame is presented in software, after it is presented through a surface. The
         // next frame's panels and map both show the world as advanced here.
-        let software = match frame {
-            FrameTarget::Surface(frame) => {
-                queue.present(frame);
-                if std::mem::take(&mut gfx.reconfigure_after_present) {
-                    let size = gfx.window.inner_size();
-                    gfx.resize(size);
-                }
-                false
+        if let FrameTarget::Surface(frame) = frame {
+            queue.present(frame);
+            if std::mem::take(&mut gfx.reconfigure_after_present) {
+                let size = gfx.window.inner_size();
+                gfx.resize(size);
             }
-            FrameTarget::Software(_) => true,
-        };
+        }
         let device = &gfx.ctx.device;
         let queue = &gfx.ctx.queue;
         let real_dt = advance_dt(&mut self.last_advance);
@@ -750,7 +746,8 @@ impl App {
             });
         }
         let t_next = t0.elapsed();
-        if software && let Some(presenter) = gfx.software.as_mut() {
+        // A frame drawn into the software presenter's texture (the only kind while it is there).
+        if let Some(presenter) = gfx.software.as_mut() {
             presenter.present(device, submission.clone())?;
         }
         let t_present = t0.elapsed();
@@ -887,7 +884,7 @@ impl ApplicationHandler for App {
         match Gfx::new(event_loop, &self.opts, &self.egui_ctx) {
             Ok(g) => {
                 self.report.adapter = g.ctx.adapter_info().name;
-                self.report.present = if g.software.is_some() { "software" } else { "surface" };
+                self.report.presented_in_software = g.software.is_some();
                 g.window.request_redraw();
                 self.gfx = Some(g);
             }

@@ -25,7 +25,7 @@ use std::sync::Arc;
 use std::time::{Duration, Instant};
 use winit::window::Window;
 
-use crate::offscreen::{padded_bytes_per_row, readback_buffer};
+use crate::offscreen::{copy_to_readback, padded_bytes_per_row, readback_buffer};
 
 /// The texture format of the software way's frames: what softbuffer's pixels are, byte for byte on a
 /// little-endian machine (blue, green, red, then a byte it wants 0), and not sRGB, as egui prefers.
@@ -154,18 +154,8 @@ impl SoftwarePresenter {
         let Some(f) = &self.frame else {
             return;
         };
-        encoder.copy_texture_to_buffer(
-            f.texture.as_image_copy(),
-            wgpu::TexelCopyBufferInfo {
-                buffer: &f.buffer,
-                layout: wgpu::TexelCopyBufferLayout {
-                    offset: 0,
-                    bytes_per_row: Some(padded_bytes_per_row(f.texture.width())),
-                    rows_per_image: Some(f.texture.height()),
-                },
-            },
-            f.texture.size(),
-        );
+        let size = (f.texture.width(), f.texture.height());
+        copy_to_readback(encoder, &f.texture, &f.buffer, size);
     }
 
     /// Waits for `submission` (the frame's, with [`SoftwarePresenter::copy_out`] in it), then hands

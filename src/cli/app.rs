@@ -90,7 +90,7 @@ pub fn run(args: &AppArgs) -> CliResult {
         report.panel_paints,
         report.panel_part_paints,
         report.maps_drawn_ahead,
-        if report.present == "software" {
+        if report.presented_in_software {
             "in software"
         } else {
             "through the surface"
