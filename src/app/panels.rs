@@ -240,7 +240,7 @@ pub fn formation(ui: &mut Ui, state: &mut AppState) {
     egui::ComboBox::from_label("switching")
         .selected_text(f.switching.to_string())
         .show_ui(ui, |ui| {
-            for s in [Switching::Off, Switching::Paper, Switching::Optimal] {
+            for s in Switching::ALL {
                 tuned |= ui.selectable_value(&mut f.switching, s, s.to_string()).changed();
             }
         });
@@ -295,6 +295,7 @@ pub fn potential(ui: &mut Ui, state: &mut AppState) {
     tuned |= slider(ui, &mut p.k_a, 0.0..=100.0, "K_a", "");
     tuned |= log_slider(ui, &mut p.k_r, 0.0..=10.0, "K_r", " m³");
     tuned |= slider(ui, &mut p.d0, 0.01..=10.0, "d0", " m");
+    tuned |= slider(ui, &mut p.lead_time, 0.0..=2.0, "obstacle lead", " s");
     if tuned {
         state.retune();
     }

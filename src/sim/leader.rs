@@ -107,6 +107,37 @@ impl Path {
         self.segments[i].tangent
     }
 
+    /// The next turn of the path after arc length `s`: its first corner within `window` of `s`, merged
+    /// with the corners that follow it in the same direction, each less than `merge` after the one before
+    /// (a hairpin's two corners are one turn). `None` when no corner lies in `(s, s + window]`.
+    pub fn turn_ahead(&self, s: f64, window: f64, merge: f64) -> Option<Turn> {
+        let corners = 1..self.points.len().saturating_sub(1);
+        let first = corners.clone().find(|&i| self.cumulative[i] > s)?;
+        if self.cumulative[first] > s + window {
+            return None;
+        }
+        let turn_at = |i: usize| {
+            let (t0, t1) = (self.segments[i - 1].tangent?, self.segments[i].tangent?);
+            Some(t0.angle_to(t1))
+        };
+        let mut angle = turn_at(first)?;
+        let mut last = first;
+        for i in first + 1..corners.end {
+            let Some(next) = turn_at(i) else { break };
+            if self.cumulative[i] - self.cumulative[last] >= merge || next * angle <= 0.0 {
+                break;
+            }
+            angle += next;
+            last = i;
+        }
+        Some(Turn {
+            s_start: self.cumulative[first],
+            s_end: self.cumulative[last],
+            angle,
+            heading_after: self.segments[last].tangent?,
+        })
+    }
+
     /// Arc length of the point of the path nearest to `p`, searched from `s_hint - window` to
     /// `s_hint + window` so a path that crosses itself is followed in order. Of equally near points the
     /// farthest along wins: where the path doubles back on itself (out and back along one line) the
@@ -132,6 +163,18 @@ impl Path {
     }
 }
 
+/// A turn of the path: one corner, or several close together in the same direction.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Turn {
+    /// Arc length of its first and its last corner, m.
+    pub s_start: f64,
+    pub s_end: f64,
+    /// The signed change of direction, rad (counter-clockwise positive; a hairpin is about +-pi).
+    pub angle: f64,
+    /// Unit direction of the path after the last corner.
+    pub heading_after: DVec2,
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -149,6 +192,27 @@ mod tests {
             assert_eq!(p.point_and_tangent_at(s), (p.point_at(s), p.tangent_at(s)));
         }
         assert!((p.project(DVec2::new(2.0, 2.5), 3.0, 10.0) - 4.0).abs() < 1e-12);
+    }
+
+    #[test]
+    fn turns_ahead_merge_close_corners_of_one_direction() {
+        // A hairpin (two left corners 2 m apart), then a right corner 10 m on.
+        let p = Path::new(DVec2::ZERO, &[[6.0, 0.0], [6.0, 2.0], [-4.0, 2.0], [-4.0, 5.0]]);
+        let t = p.turn_ahead(1.0, 6.0, 3.0).expect("a turn within 6 m");
+        assert!(
+            (t.s_start - 6.0).abs() < 1e-12 && (t.s_end - 8.0).abs() < 1e-12,
+            "{t:?}"
+        );
+        assert!((t.angle - std::f64::consts::PI).abs() < 1e-12, "{t:?}");
+        assert!((t.heading_after - DVec2::NEG_X).length() < 1e-12);
+        assert_eq!(p.turn_ahead(1.0, 4.0, 3.0), None, "the corner is 5 m ahead");
+        // Merged only while close: with merge 1 m the hairpin is two turns.
+        let t = p.turn_ahead(1.0, 6.0, 1.0).unwrap();
+        assert!((t.angle - std::f64::consts::FRAC_PI_2).abs() < 1e-12);
+        // The right corner after the hairpin is a turn of its own, clockwise.
+        let t = p.turn_ahead(9.0, 20.0, 3.0).unwrap();
+        assert!((t.s_start - 18.0).abs() < 1e-12 && (t.angle + std::f64::consts::FRAC_PI_2).abs() < 1e-12);
+        assert_eq!(p.turn_ahead(18.5, 20.0, 3.0), None, "no corner after the last");
     }
 
     #[test]

@@ -55,6 +55,11 @@ pub const TRAIL_LENGTH: usize = 600;
 /// After the last leader arrives, the run waits at most this long for the formation to settle, s.
 pub const SETTLE_TIMEOUT: f64 = 20.0;
 
+/// A follower's target moves towards its slot at no more than this many times `robot.max_v`.
+pub const TARGET_SPEED_FACTOR: f64 = 2.0;
+/// A robot's safe waypoint moves at no more than this many times `robot.max_v`.
+pub const WAYPOINT_SPEED_FACTOR: f64 = 2.0;
+
 /// Clearance at which the speed governor stops a robot heading straight at an object, m.
 pub const GOVERNOR_STOP: f64 = 0.02;
 
@@ -95,6 +100,8 @@ pub struct Robot {
     pub target: DVec2,
     /// The safe waypoint it tracks.
     pub waypoint: DVec2,
+    /// How far the safe waypoint moved in the last step, m.
+    pub waypoint_step: f64,
     pub force_attractive: DVec2,
     pub force_repulsive: DVec2,
     /// Tracking error (x_E, y_E, theta_E) to the waypoint, m, m, rad.
@@ -169,6 +176,9 @@ pub struct Team {
     pub a_floor: f64,
     /// Leader heading reference phi_L, rad.
     pub phi: f64,
+    /// The heading a follower holds on a still slot, rad: phi_L, or the path's heading after a turn the
+    /// followers anticipate (`switching::Assignment::plan_turn`).
+    pub hold_phi: f64,
     pub vrc: DVec2,
     /// Slot positions, `slots[k-1]` for slot k (seen frame).
     pub slots: Vec<DVec2>,
@@ -258,6 +268,10 @@ pub struct Stats {
     pub formation_error_sq_sum: f64,
     pub formation_error_samples: usize,
     pub formation_error_max: f64,
+    /// Largest one-step move of any follower's safe waypoint, and largest |theta_E| of any follower,
+    /// since the formation first formed (m, rad).
+    pub waypoint_jump_max: f64,
+    pub heading_error_max: f64,
     pub a_min_reached: f64,
     contacts_rr: Vec<(u32, u32)>,
     contacts_ro: Vec<(u32, u32)>,
@@ -356,6 +370,7 @@ impl World {
                 torque: [0.0; 2],
                 target: pose.pos(),
                 waypoint: pose.pos(),
+                waypoint_step: 0.0,
                 force_attractive: DVec2::ZERO,
                 force_repulsive: DVec2::ZERO,
                 error: [0.0; 3],
@@ -408,6 +423,7 @@ impl World {
                 a_target: f.a,
                 a_floor: f.a_min.max(formation::a_no_overlap(n, rp.radius, f.margin)),
                 phi,
+                hold_phi: phi,
                 vrc: formation::vrc(start, phi, f.a),
                 slots: (1..=n).map(|k| formation::slot(start, phi, f.a, k, n)).collect(),
                 slot_offsets: formation::slot_offsets(n),
@@ -450,6 +466,8 @@ impl World {
                 formation_error_sq_sum: 0.0,
                 formation_error_samples: 0,
                 formation_error_max: 0.0,
+                waypoint_jump_max: 0.0,
+                heading_error_max: 0.0,
                 a_min_reached: f64::INFINITY,
                 contacts_rr: Vec::new(),
                 contacts_ro: Vec::new(),
@@ -781,44 +799,78 @@ impl World {
         }
         let followers = &mut self.followers_scratch;
         followers.clear();
-        // Only the optimal assignment reads the followers' poses.
-        if f.switching == Switching::Optimal {
+        // Only the optimal and predictive assignments read the followers' poses.
+        if matches!(f.switching, Switching::Optimal | Switching::Predictive) {
             followers.extend(team.followers.iter().map(|&i| (seen[i].pos(), seen[i].theta)));
         }
-        if team.column_blend == 0.0
-            && team
-                .assignment
+        let positions = &mut self.points_scratch;
+        positions.clear();
+        positions.extend(followers.iter().map(|&(p, _)| p));
+        let ahead = switching::Ahead {
+            path: &team.path,
+            s: team.s_projection,
+            heading,
+            a: team.a,
+            offsets: &team.slot_offsets,
+            followers: positions,
+            window: s.leader.lookahead,
+            follower_clear: 2.0 * (rp.radius + 2.0 * f.margin),
+            leader_speed: s.leader.speed,
+            follower_speed: rp.max_v,
+        };
+        let switched = if team.column_blend > 0.0 {
+            team.assignment.phi_at_assign = team.phi;
+            team.assignment.plan = None;
+            false
+        } else if f.switching == Switching::Predictive {
+            team.assignment.plan_turn(f, &ahead)
+        } else {
+            team.assignment
                 .update(f, team.phi, self.time, followers, &team.slots, team.phi)
-        {
+        };
+        if switched {
             self.switch_events.push(SwitchEvent {
                 time: self.time,
                 team: ti,
                 slots: team.assignment.slot_of.clone(),
             });
-            for &i in &team.followers {
-                // A switch moves the target by a jump: that is no motion to feed forward.
-                self.robots[i].prev_target = None;
-            }
-        } else if team.column_blend > 0.0 {
-            team.assignment.phi_at_assign = team.phi;
         }
         for (fi, &ri) in team.followers.iter().enumerate() {
             self.robots[ri].slot = team.assignment.slot_of[fi];
         }
+        team.hold_phi = match team.assignment.plan {
+            Some(plan) if plan.anticipating => plan.turn.heading_after.to_angle(),
+            _ => team.phi,
+        };
+        // What each follower aims at moves continuously: towards its goal (its slot or, in a planned
+        // turn, its slot after the turn) at no more than `TARGET_SPEED_FACTOR` times the robots' top
+        // speed, so a switch, a size change or a column blend never moves it by a jump. The leader waits
+        // for the follower farthest from its goal.
+        let glide = TARGET_SPEED_FACTOR * rp.max_v * dt;
+        let clear_of_leader = switching::leader_clearance(team.a, &team.slot_offsets);
+        let mut worst: f64 = 0.0;
+        for (fi, &ri) in team.followers.iter().enumerate() {
+            let k = team.assignment.slot_of[fi];
+            let slot = team.slots[k - 1];
+            let goal = team.assignment.goal(k, slot, &ahead);
+            let r = &mut self.robots[ri];
+            let mut next = r.target + (goal - r.target).clamp_length_max(glide);
+            if team.assignment.anticipating() {
+                // On its way to the slot after a turn the target goes round the leader, not through it.
+                next = switching::clear_of(next, lp.pos(), clear_of_leader);
+            }
+            r.target += (next - r.target).clamp_length_max(glide);
+            r.slot_error_seen = seen[ri].pos().distance(slot);
+            // In an anticipated turn a follower lags only by what it could not cover before the leader
+            // reaches the meeting point.
+            let ahead_of_leader = team.assignment.meeting().map_or(0.0, |s_meet| {
+                (s_meet - team.s_projection).max(0.0) * rp.max_v / s.leader.speed
+            });
+            worst = worst.max(seen[ri].pos().distance(goal) - ahead_of_leader);
+        }
 
         // 3. Leader carrot (SPEC 10).
         let l = &s.leader;
-        // A follower's distance to its slot is also its `slot_error_seen` (its target is that slot).
-        let robots = &mut self.robots;
-        let worst = team
-            .followers
-            .iter()
-            .map(|&i| {
-                let e = seen[i].pos().distance(team.slots[robots[i].slot - 1]);
-                robots[i].slot_error_seen = e;
-                e
-            })
-            .fold(0.0, f64::max);
         team.speed_fraction = if worst <= l.lag_slow {
             1.0
         } else {
@@ -846,10 +898,6 @@ impl World {
             (true, Some(tan)) => tan * l.speed * team.speed_fraction,
             _ => DVec2::ZERO,
         };
-        for (fi, &ri) in team.followers.iter().enumerate() {
-            let slot = team.assignment.slot_of[fi];
-            self.robots[ri].target = team.slots[slot - 1];
-        }
     }
 
     /// Steers robot `i`; `k_ref` is the reference filter's gain `dt / (reference_filter + dt)` (1 without).
@@ -870,6 +918,7 @@ impl World {
         let f_att = potential::attractive(p, target, pf.k_a, pf.eps);
         let mut f_rep = DVec2::ZERO;
         let reach = 2.0 * rp.radius + pf.d0;
+        let robot_keep = (2.0 * s.formation.margin - GOVERNOR_STOP).max(0.0);
         let positions = &self.positions;
         let robots = &self.robots;
         let truth = robots[i].pose;
@@ -887,7 +936,9 @@ impl World {
             let rho = q.distance(positions[j]) - 2.0 * rp.radius;
             if rho < pf.d0 {
                 // The governor counts every robot: a leader must not run its own follower over.
-                near.push((rho, (positions[j] - q).try_normalize().unwrap_or_else(h_true)));
+                // Robots are kept `2 margin` apart: the governor's stop is that much farther out for them.
+                let keep = robot_keep;
+                near.push((rho - keep, (positions[j] - q).try_normalize().unwrap_or_else(h_true)));
                 // A leader leaves room-keeping to its own followers; it still avoids other teams.
                 if !(role == Role::Leader && robots[j].team == team_idx) {
                     f_rep +=
@@ -895,18 +946,28 @@ impl World {
                 }
             }
         });
+        // Obstacles within `d0` repel the robot from where it will be `lead_time` ahead (SPEC 5 with a
+        // lead): a robot heading at a wall is pushed off earlier, one moving away from it later, which
+        // damps the wall-to-wall swing of a nonholonomic robot in a narrow passage. The governor still
+        // brakes on the clearance where the robot is.
         let range = pf.d0 + rp.radius;
-        self.obstacles
-            .for_each_within_probed(&mut self.robots[i].probe_field, q, range, |_, cl| {
+        let lead = robots[i].v * pf.lead_time;
+        let mut lead_point = None;
+        let obstacles = &self.obstacles;
+        obstacles.for_each_within_probed(&mut self.robots[i].probe_field, q, range + lead.abs(), |k, cl| {
+            if cl.signed_distance <= range {
                 let rho = cl.signed_distance - rp.radius;
-                let mut away = potential::away_from(q, cl.point);
-                if cl.signed_distance < 0.0 {
-                    away = -away;
-                }
-                f_rep += potential::repulsive(rho, away, pf.k_r, pf.d0, pf.rho_min);
                 let toward = (cl.point - q).try_normalize().unwrap_or_else(h_true);
                 near.push((rho, if cl.signed_distance < 0.0 { -toward } else { toward }));
-            });
+            }
+            let qp = *lead_point.get_or_insert_with(|| q + h_true() * lead);
+            let ahead = if lead == 0.0 { cl } else { obstacles.closest_of(k, qp) };
+            let mut away = potential::away_from(qp, ahead.point);
+            if ahead.signed_distance < 0.0 {
+                away = -away;
+            }
+            f_rep += potential::repulsive(ahead.signed_distance - rp.radius, away, pf.k_r, pf.d0, pf.rho_min);
+        });
         let (fwd, back) = if near.is_empty() {
             (1.0, 1.0)
         } else {
@@ -936,9 +997,14 @@ impl World {
                 .unwrap_or(DVec2::X);
             force += base.perp() * robot.escape_sign * f_att.length().max(pf.max_step * 0.5);
         }
-        let waypoint = potential::safe_waypoint(p, force, pf.max_step);
+        // The waypoint moves continuously: the field's can swing across a gap from one step to the next
+        // (its repulsion turns with the nearest point), and the tracked point follows it at a bounded speed.
+        let field_waypoint = potential::safe_waypoint(p, force, pf.max_step);
+        let reach = WAYPOINT_SPEED_FACTOR * rp.max_v * dt;
+        let waypoint = robot.waypoint + (field_waypoint - robot.waypoint).clamp_length_max(reach);
         robot.force_attractive = f_att;
         robot.force_repulsive = f_rep;
+        robot.waypoint_step = waypoint.distance(robot.waypoint);
         robot.waypoint = waypoint;
 
         // Reference motion of the waypoint (SPEC 6): the target's filtered velocity.
@@ -953,7 +1019,7 @@ impl World {
         let v_w = robot.ref_velocity.length().min(rp.max_v);
         let hold_heading = match role {
             Role::Leader => me.theta,
-            Role::Follower(_) => self.teams[team_idx].phi,
+            Role::Follower(_) => self.teams[team_idx].hold_phi,
         };
         let motion_heading = if v_w > c.still_speed {
             robot.motion_heading.angle(robot.ref_velocity)
@@ -1180,6 +1246,10 @@ impl World {
             st.formed_at = Some(self.time);
         }
         if st.formed_at.is_some() {
+            for r in self.robots.iter().filter(|r| r.role != Role::Leader) {
+                st.waypoint_jump_max = st.waypoint_jump_max.max(r.waypoint_step);
+                st.heading_error_max = st.heading_error_max.max(r.error[2].abs());
+            }
             st.formation_error_sq_sum += sq;
             st.formation_error_samples += count;
             st.formation_error_max = st.formation_error_max.max(worst);

@@ -324,6 +324,11 @@ impl ObstacleSet {
         }
     }
 
+    /// The point of obstacle `i` closest to `p`.
+    pub fn closest_of(&self, i: usize, p: DVec2) -> Closest {
+        self.shapes[i].closest(p)
+    }
+
     /// Whether `p` is inside any obstacle.
     pub fn contains(&self, p: DVec2) -> bool {
         self.shapes.iter().any(|s| s.box_distance(p) == 0.0 && s.contains(p))

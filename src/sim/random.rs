@@ -90,7 +90,7 @@ pub fn random_scenario(seed: u64, spread: Spread) -> Scenario {
     f.a_min = rng.random_range(0.05..f.a);
     f.resize_rate = rng.random_range(0.2..1.0);
     f.restore_rate = rng.random_range(0.05..0.3);
-    f.switching = [Switching::Off, Switching::Paper, Switching::Optimal][rng.random_range(0..3)];
+    f.switching = Switching::ALL[rng.random_range(0..Switching::ALL.len())];
     f.column_fallback = rng.random_bool(0.85);
     let margin = f.margin;
     let a_floor = f.a_min.max(a_floor);

@@ -202,6 +202,20 @@ pub enum Switching {
     Paper,
     /// Least total cost assignment (distance plus heading change), with hysteresis.
     Optimal,
+    /// Plans each turn of the leader's path before the heading turns: the assignment whose worst
+    /// transfer to the formation after the turn is least, with no crossing transfers, and the followers
+    /// aimed at their slots after the turn while it lasts.
+    Predictive,
+}
+
+impl Switching {
+    /// Every mode, in the order the panels, the random scenarios and the studies list them.
+    pub const ALL: [Switching; 4] = [
+        Switching::Off,
+        Switching::Paper,
+        Switching::Optimal,
+        Switching::Predictive,
+    ];
 }
 
 impl fmt::Display for Switching {
@@ -210,6 +224,7 @@ impl fmt::Display for Switching {
             Self::Off => "off",
             Self::Paper => "paper",
             Self::Optimal => "optimal",
+            Self::Predictive => "predictive",
         })
     }
 }
@@ -232,7 +247,7 @@ pub struct FormationParams {
     /// Clearance kept between a robot's body and an obstacle, and between robot bodies, when sizing, m.
     /// Default 0.05, range [0, 2].
     pub margin: f64,
-    /// Slot assignment policy: `off`, `paper` or `optimal`. Default `paper`.
+    /// Slot assignment policy: `off`, `paper`, `optimal` or `predictive`. Default `predictive`.
     pub switching: Switching,
     /// Leader heading change that triggers a `paper` switch, rad. Default pi/2, range (0, 2 pi].
     pub switch_threshold: f64,
@@ -259,7 +274,7 @@ impl Default for FormationParams {
             resize_rate: 0.4,
             restore_rate: 0.1,
             margin: 0.05,
-            switching: Switching::Paper,
+            switching: Switching::Predictive,
             switch_threshold: PI / 2.0,
             switch_hysteresis: 0.3,
             switch_heading_weight: 0.2,
@@ -318,6 +333,9 @@ pub struct PotentialParams {
     pub stuck_distance: f64,
     /// See `stuck_distance`, s. Default 1.5, range (0, 100].
     pub stuck_time: f64,
+    /// Obstacles repel a robot from where it will be this long ahead at its speed and heading, s: the
+    /// lead damps the swing from wall to wall in a narrow passage. Default 0.2, range [0, 2].
+    pub lead_time: f64,
 }
 
 impl Default for PotentialParams {
@@ -331,6 +349,7 @@ impl Default for PotentialParams {
             rho_min: 0.01,
             stuck_distance: 0.3,
             stuck_time: 1.5,
+            lead_time: 0.2,
         }
     }
 }
@@ -535,6 +554,10 @@ pub const BUILTINS: &[(&str, &str)] = &[
         "paper-experiment",
         include_str!("../../assets/scenarios/paper-experiment.toml"),
     ),
+    (
+        "paper-experiment-straight",
+        include_str!("../../assets/scenarios/paper-experiment-straight.toml"),
+    ),
     ("u-turn", include_str!("../../assets/scenarios/u-turn.toml")),
     ("narrow-gap", include_str!("../../assets/scenarios/narrow-gap.toml")),
     (
@@ -692,6 +715,7 @@ impl Scenario {
         v.range("potential.rho_min", pf.rho_min, Open(0.0), Closed(1.0))?;
         v.range("potential.stuck_distance", pf.stuck_distance, Open(0.0), Closed(100.0))?;
         v.range("potential.stuck_time", pf.stuck_time, Open(0.0), Closed(100.0))?;
+        v.range("potential.lead_time", pf.lead_time, Closed(0.0), Closed(2.0))?;
         let c = &self.control;
         v.range("control.k1", c.k1, Closed(0.0), Closed(100.0))?;
         v.range("control.k2", c.k2, Closed(0.0), Closed(1e4))?;

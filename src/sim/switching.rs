@@ -6,10 +6,55 @@
 //! every `switch_interval` seconds and only when the leader's heading or the formation changed) on the
 //! cost `distance + w * |heading change|`, and switches only when the new total beats the current one by
 //! `switch_hysteresis`, so it does not chatter.
+//!
+//! `predictive` decides from the leader's path instead of its heading: see [`Assignment::plan_turn`]
+//! and `docs/switching.md`.
 
+use super::formation::Frame;
+use super::leader::{Path, Turn};
 use super::robot::wrap;
 use super::scenario::{FormationParams, Switching};
 use glam::DVec2;
+
+/// Corners of one direction closer together than this many `a` count as one turn (a hairpin).
+pub const TURN_MERGE_A: f64 = 3.0;
+/// Two worst transfers within this many `a` of each other count as equal (the sum then decides).
+pub const BOTTLENECK_TIE_A: f64 = 0.05;
+/// The followers stop anticipating once the leader's heading is within this of the path's, rad.
+pub const ANTICIPATION_END_RAD: f64 = 0.15;
+
+/// What the `predictive` rule reads of the team: the leader's path ahead and the followers.
+#[derive(Clone, Copy, Debug)]
+pub struct Ahead<'a> {
+    pub path: &'a Path,
+    /// The leader's projection on its path, m.
+    pub s: f64,
+    /// Unit direction of the leader's heading.
+    pub heading: DVec2,
+    /// The formation's size now, m.
+    pub a: f64,
+    /// `formation::slot_offsets` of the team.
+    pub offsets: &'a [DVec2],
+    /// The followers' positions, in follower order.
+    pub followers: &'a [DVec2],
+    /// How far ahead of the leader's projection a corner is planned for: the carrot's lead, m.
+    pub window: f64,
+    /// The least centre-to-centre distance planned transfers may bring two followers to, m.
+    pub follower_clear: f64,
+    /// The leader's cruise speed and the followers' top speed, m/s.
+    pub leader_speed: f64,
+    pub follower_speed: f64,
+}
+
+/// A turn the `predictive` rule has planned for.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct TurnPlan {
+    pub turn: Turn,
+    /// Arc length of the leader where the formation is planned to stand again, m.
+    pub s_meet: f64,
+    /// Whether the followers aim at their slots of the formation as it stands after the turn.
+    pub anticipating: bool,
+}
 
 /// Slot assignment of one team and the bookkeeping of when it last changed.
 #[derive(Clone, Debug)]
@@ -20,6 +65,9 @@ pub struct Assignment {
     pub phi_at_assign: f64,
     /// Sim time of the last optimal check, s.
     pub last_check: f64,
+    /// `predictive`: the turn in progress, and the arc length of the last corner planned for.
+    pub plan: Option<TurnPlan>,
+    pub planned_to: f64,
 }
 
 impl Assignment {
@@ -29,7 +77,92 @@ impl Assignment {
             slot_of: (1..=n).collect(),
             phi_at_assign: phi,
             last_check: f64::NEG_INFINITY,
+            plan: None,
+            planned_to: f64::NEG_INFINITY,
         }
+    }
+
+    /// `predictive` (SPEC 9): plans each turn of the leader's path as the carrot reaches its first
+    /// corner, before the heading has turned; returns true when the assignment changed.
+    ///
+    /// For each follower and slot it counts the transfer, the distance from the follower to that slot
+    /// of the formation as it will stand after the turn (the leader on the turn's last corner, heading
+    /// along the path after it). It keeps the assignment unless another one makes the worst transfer
+    /// shorter (by more than [`BOTTLENECK_TIE_A`] `a`), or makes it no longer and the summed transfer
+    /// shorter by more than `switch_hysteresis`; and it takes none whose transfers cross. The worst
+    /// transfer, not the sum, is what the re-forming waits for: at a 90 deg corner the mirror halves one
+    /// follower's transfer and lengthens the other's, so a rule that minimises the sum re-forms later.
+    /// After a switch the followers aim at their new slots in the formation after the turn
+    /// ([`Self::goal`]) until the leader's heading has come round, so they go straight to the side
+    /// they end on instead of chasing slots that sweep across.
+    pub fn plan_turn(&mut self, p: &FormationParams, ahead: &Ahead) -> bool {
+        if let Some(plan) = self.plan {
+            let done =
+                ahead.s >= plan.s_meet && ahead.heading.angle_to(plan.turn.heading_after).abs() < ANTICIPATION_END_RAD;
+            if done || ahead.s >= plan.s_meet + 2.0 * ahead.a + ahead.window {
+                self.plan = None;
+            } else {
+                return false;
+            }
+        }
+        let merge = TURN_MERGE_A * ahead.a;
+        let Some(turn) = ahead.path.turn_ahead(ahead.s.max(self.planned_to), ahead.window, merge) else {
+            return false;
+        };
+        self.planned_to = turn.s_end;
+        let n = self.slot_of.len();
+        let tie = BOTTLENECK_TIE_A * ahead.a;
+        let s_meet = meeting_point(ahead, &turn, tie);
+        let slots = slots_at(ahead, s_meet);
+        let cost: Vec<f64> = (0..n)
+            .flat_map(|f| slots.iter().map(move |&q| ahead.followers[f].distance(q)))
+            .collect();
+        let current: Vec<usize> = self.slot_of.iter().map(|&k| k - 1).collect();
+        let transfers = Transfers {
+            cost: &cost,
+            from: ahead.followers,
+            to: &slots,
+            leader: ahead.path.point_at(turn.s_start),
+            leader_clear: leader_clearance(ahead.a, ahead.offsets),
+            follower_clear: ahead.follower_clear,
+        };
+        let best = best_transfers(&transfers, tie).unwrap_or_else(|| current.clone());
+        let worst = |col: &[usize]| transfers.score(col);
+        let (w_cur, s_cur) = worst(&current);
+        let (w_new, s_new) = worst(&best);
+        let better = w_new < w_cur - tie || (w_new <= w_cur + tie && s_new < s_cur - p.switch_hysteresis);
+        let switch = better && best != current;
+        if switch {
+            for (f, k) in best.into_iter().enumerate() {
+                self.slot_of[f] = k + 1;
+            }
+        }
+        self.plan = Some(TurnPlan {
+            turn,
+            s_meet,
+            anticipating: switch,
+        });
+        switch
+    }
+
+    /// Whether the followers are aiming at the formation after a planned turn.
+    pub fn anticipating(&self) -> bool {
+        self.plan.is_some_and(|p| p.anticipating)
+    }
+
+    /// Where follower slot `k` (1-based) is aimed at: the slot `now` of the formation as it stands,
+    /// or, while a switched turn is anticipated, that slot of the formation after the turn, the leader
+    /// placed on its path no earlier than the turn's last corner.
+    pub fn goal(&self, k: usize, now: DVec2, ahead: &Ahead) -> DVec2 {
+        match self.plan {
+            Some(plan) if plan.anticipating => slot_at(ahead, ahead.s.max(plan.s_meet), k),
+            _ => now,
+        }
+    }
+
+    /// While a turn is anticipated: the arc length the leader is planned to meet the formation at.
+    pub fn meeting(&self) -> Option<f64> {
+        self.plan.filter(|p| p.anticipating).map(|p| p.s_meet)
     }
 
     /// Mirror: slot k <-> N+1-k.
@@ -56,7 +189,7 @@ impl Assignment {
         slot_heading: f64,
     ) -> bool {
         match p.switching {
-            Switching::Off => false,
+            Switching::Off | Switching::Predictive => false,
             Switching::Paper => {
                 if wrap(phi - self.phi_at_assign).abs() >= p.switch_threshold - 1e-9 {
                     self.mirror();
@@ -95,6 +228,244 @@ impl Assignment {
             }
         }
     }
+}
+
+/// Slot `k` (1-based) of the formation with its leader on the path at arc length `s`, heading along it.
+pub fn slot_at(ahead: &Ahead, s: f64, k: usize) -> DVec2 {
+    let (at, tangent) = ahead.path.point_and_tangent_at(s);
+    Frame::along(at, tangent.unwrap_or(ahead.heading)).slot(ahead.a, ahead.offsets[k - 1])
+}
+
+/// Every slot of the formation with its leader at arc length `s`.
+fn slots_at(ahead: &Ahead, s: f64) -> Vec<DVec2> {
+    (1..=ahead.offsets.len()).map(|k| slot_at(ahead, s, k)).collect()
+}
+
+/// Steps of the search for the meeting point, per metre of `a`.
+const MEETING_STEPS_PER_A: f64 = 10.0;
+/// The meeting point is searched up to this many `a` past the turn's last corner.
+const MEETING_REACH_A: f64 = 4.0;
+
+/// Where on the path after `turn` the formation should stand again: the arc length `s_meet` that makes
+/// the re-forming soonest, the later of the worst follower's straight transfer (least over the
+/// assignments, at the followers' top speed) and the leader's drive to `s_meet` (at its cruise speed).
+/// A meeting point farther along the new heading shortens the transfers of a sharp turn (the followers
+/// meet the leader coming back) but makes the leader drive longer.
+pub fn meeting_point(ahead: &Ahead, turn: &Turn, tie: f64) -> f64 {
+    let n = ahead.offsets.len();
+    let reach = (MEETING_REACH_A * ahead.a).min((ahead.path.length() - turn.s_end).max(0.0));
+    let steps = (reach / ahead.a * MEETING_STEPS_PER_A).ceil().max(1.0) as usize;
+    let mut best = (f64::INFINITY, turn.s_end);
+    for j in 0..=steps {
+        let s_meet = turn.s_end + reach * j as f64 / steps as f64;
+        let slots = slots_at(ahead, s_meet);
+        let cost: Vec<f64> = (0..n)
+            .flat_map(|f| slots.iter().map(move |&q| ahead.followers[f].distance(q)))
+            .collect();
+        let col = bottleneck_then_sum(&cost, n, tie);
+        let worst = col
+            .iter()
+            .enumerate()
+            .map(|(f, &k)| cost[f * n + k])
+            .fold(0.0, f64::max);
+        let t = (worst / ahead.follower_speed).max((s_meet - ahead.s).max(0.0) / ahead.leader_speed);
+        if t < best.0 - 1e-9 {
+            best = (t, s_meet);
+        }
+    }
+    best.1
+}
+
+/// While anticipating a turn, a follower's target keeps this fraction of the formation's own closest
+/// leader-follower distance from the leader ([`leader_clearance`]).
+pub const LEADER_CLEARANCE: f64 = 0.75;
+
+/// How far from the leader a transferring follower's target stays, m: [`LEADER_CLEARANCE`] times the
+/// distance from the leader to its nearest slot at size `a`.
+pub fn leader_clearance(a: f64, offsets: &[DVec2]) -> f64 {
+    let nearest = offsets
+        .iter()
+        .map(|&u| (u - DVec2::X).length())
+        .fold(f64::INFINITY, f64::min);
+    LEADER_CLEARANCE * a * nearest
+}
+
+/// The least distance between two of the formation's robots (leader included) per metre of `a`.
+pub fn neighbour_spacing(offsets: &[DVec2]) -> f64 {
+    let mut pts = vec![DVec2::X];
+    pts.extend_from_slice(offsets);
+    let mut least = f64::INFINITY;
+    for (i, p) in pts.iter().enumerate() {
+        for q in &pts[i + 1..] {
+            least = least.min(p.distance(*q));
+        }
+    }
+    least
+}
+
+/// `p` pushed radially out of the disc of radius `r` around `centre` (unchanged outside it).
+pub fn clear_of(p: DVec2, centre: DVec2, r: f64) -> DVec2 {
+    let d = p - centre;
+    let len = d.length();
+    if len >= r || len == 0.0 {
+        p
+    } else {
+        centre + d * (r / len)
+    }
+}
+
+/// Most followers for which [`best_transfers`] tries every assignment (8! = 40,320).
+pub const EXHAUSTIVE_MAX: usize = 8;
+
+/// The straight transfers of a planned turn: followers at `from` to slots at `to` (`cost[f * n + k]`
+/// the length of follower f's to slot k), around the leader at `leader` by at least `leader_clear`.
+pub struct Transfers<'a> {
+    pub cost: &'a [f64],
+    pub from: &'a [DVec2],
+    pub to: &'a [DVec2],
+    pub leader: DVec2,
+    pub leader_clear: f64,
+    /// The least centre-to-centre distance two followers may come to while transferring, m.
+    pub follower_clear: f64,
+}
+
+impl Transfers<'_> {
+    /// (worst, total) cost of assignment `col`.
+    fn score(&self, col: &[usize]) -> (f64, f64) {
+        let n = self.from.len();
+        col.iter().enumerate().fold((0.0f64, 0.0), |(w, t), (f, &k)| {
+            let c = self.cost[f * n + k];
+            (w.max(c), t + c)
+        })
+    }
+
+    /// Whether the transfers of `col` neither cross nor bring two followers closer than
+    /// `follower_clear`, all moving at one speed along their segments (pushed out of the leader's disc)
+    /// and waiting at their ends.
+    pub fn feasible(&self, col: &[usize]) -> bool {
+        let n = self.from.len();
+        let segments: Vec<(DVec2, DVec2)> = (0..n).map(|f| (self.from[f], self.to[col[f]])).collect();
+        if any_crossing(&segments) {
+            return false;
+        }
+        let longest = segments.iter().map(|(a, b)| a.distance(*b)).fold(0.0, f64::max);
+        const SAMPLES: usize = 40;
+        let mut at = vec![DVec2::ZERO; n];
+        for j in 0..=SAMPLES {
+            let t = longest * j as f64 / SAMPLES as f64;
+            for (p, &(a, b)) in at.iter_mut().zip(&segments) {
+                let along = a + (b - a).clamp_length_max(t);
+                *p = clear_of(along, self.leader, self.leader_clear);
+            }
+            for f in 0..n {
+                for g in f + 1..n {
+                    // Followers that already start (or end) closer than the clearance are held to that.
+                    let allowed = self
+                        .follower_clear
+                        .min(segments[f].0.distance(segments[g].0))
+                        .min(segments[f].1.distance(segments[g].1));
+                    if at[f].distance(at[g]) < allowed - 1e-9 {
+                        return false;
+                    }
+                }
+            }
+        }
+        true
+    }
+}
+
+/// Of the assignments whose transfers are [`Transfers::feasible`], the one of least worst transfer
+/// (within `tie`), then of least total; `None` when none is feasible. Up to [`EXHAUSTIVE_MAX`]
+/// followers every assignment is tried; above, only the bottleneck assignment and the least-total one
+/// (whose straight transfers never cross: two that did could be swapped for a shorter total, by the
+/// triangle inequality).
+pub fn best_transfers(tr: &Transfers, tie: f64) -> Option<Vec<usize>> {
+    let n = tr.from.len();
+    let mut all: Vec<(f64, f64, Vec<usize>)> = Vec::new();
+    if n > EXHAUSTIVE_MAX {
+        for col in [bottleneck_then_sum(tr.cost, n, tie), hungarian(tr.cost, n)] {
+            let (w, t) = tr.score(&col);
+            all.push((w, t, col));
+        }
+    } else {
+        let mut perm: Vec<usize> = (0..n).collect();
+        permutations(&mut perm, 0, &mut |p| {
+            let (w, t) = tr.score(p);
+            all.push((w, t, p.to_vec()));
+        });
+    }
+    all.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.total_cmp(&b.1)));
+    let least = all.iter().find(|c| tr.feasible(&c.2))?.0;
+    all.retain(|c| c.0 <= least + tie);
+    all.sort_by(|a, b| a.1.total_cmp(&b.1));
+    all.into_iter().find(|c| tr.feasible(&c.2)).map(|c| c.2)
+}
+
+/// Calls `f` with every permutation of `p[k..]` (Heap's order is not needed: any order will do).
+fn permutations(p: &mut Vec<usize>, k: usize, f: &mut impl FnMut(&[usize])) {
+    if k == p.len() {
+        f(p);
+        return;
+    }
+    for i in k..p.len() {
+        p.swap(k, i);
+        permutations(p, k + 1, f);
+        p.swap(k, i);
+    }
+}
+
+/// The assignment whose largest cost is least (the bottleneck), and of those within `tie` of it the one
+/// of least total cost: `col_of[row]` of an n x n cost matrix (row-major).
+pub fn bottleneck_then_sum(cost: &[f64], n: usize, tie: f64) -> Vec<usize> {
+    let mut sorted: Vec<f64> = cost.to_vec();
+    sorted.sort_by(f64::total_cmp);
+    sorted.dedup();
+    // The least threshold at which a perfect matching exists, by bisection over the costs.
+    let (mut lo, mut hi) = (0, sorted.len() - 1);
+    while lo < hi {
+        let mid = (lo + hi) / 2;
+        if perfect_matching(cost, n, sorted[mid]) {
+            hi = mid;
+        } else {
+            lo = mid + 1;
+        }
+    }
+    let limit = sorted[lo] + tie;
+    // Costs above the limit are forbidden: large enough that no permitted assignment costs as much.
+    let forbidden = 1.0 + cost.iter().map(|c| c.abs()).sum::<f64>() * 2.0;
+    let capped: Vec<f64> = cost.iter().map(|&c| if c <= limit { c } else { forbidden }).collect();
+    hungarian(&capped, n)
+}
+
+/// Whether rows can all be matched to distinct columns using only costs at most `limit` (Kuhn's
+/// augmenting paths).
+fn perfect_matching(cost: &[f64], n: usize, limit: f64) -> bool {
+    fn augment(r: usize, cost: &[f64], n: usize, limit: f64, seen: &mut [bool], row_of: &mut [usize]) -> bool {
+        for c in 0..n {
+            if cost[r * n + c] <= limit && !seen[c] {
+                seen[c] = true;
+                if row_of[c] == usize::MAX || augment(row_of[c], cost, n, limit, seen, row_of) {
+                    row_of[c] = r;
+                    return true;
+                }
+            }
+        }
+        false
+    }
+    let mut row_of = vec![usize::MAX; n];
+    (0..n).all(|r| augment(r, cost, n, limit, &mut vec![false; n], &mut row_of))
+}
+
+/// Whether any two of the straight transfers `(from, to)` cross.
+pub fn any_crossing(segments: &[(DVec2, DVec2)]) -> bool {
+    let cross = |o: DVec2, a: DVec2, b: DVec2| (a - o).perp_dot(b - o);
+    segments.iter().enumerate().any(|(i, &(p1, p2))| {
+        segments[i + 1..].iter().any(|&(q1, q2)| {
+            let (d1, d2) = (cross(q1, q2, p1), cross(q1, q2, p2));
+            let (d3, d4) = (cross(p1, p2, q1), cross(p1, p2, q2));
+            d1 * d2 < 0.0 && d3 * d4 < 0.0
+        })
+    })
 }
 
 /// Minimum-cost perfect assignment of an n x n cost matrix (row-major): returns `col_of[row]`.
@@ -176,7 +547,10 @@ mod tests {
 
     #[test]
     fn paper_mode_switches_at_the_threshold_only() {
-        let p = FormationParams::default();
+        let p = FormationParams {
+            switching: Switching::Paper,
+            ..FormationParams::default()
+        };
         let mut a = Assignment::identity(2, PI / 2.0);
         let dummy = [(DVec2::ZERO, 0.0); 2];
         let slots = [DVec2::ZERO; 2];
@@ -189,36 +563,28 @@ mod tests {
         );
     }
 
-    #[test]
-    fn hungarian_matches_brute_force() {
-        // Deterministic pseudo-random matrices, checked against all permutations for n <= 6.
-        let mut seed = 12345u64;
+    /// Twenty deterministic pseudo-random n x n matrices for each n of 1 to 6, as (n, row-major).
+    fn random_matrices(mut seed: u64) -> Vec<(usize, Vec<f64>)> {
         let mut rnd = || {
             seed = seed.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
             (seed >> 33) as f64 / (1u64 << 31) as f64
         };
-        for n in 1..=6 {
-            for _ in 0..20 {
-                let m: Vec<f64> = (0..n * n).map(|_| rnd()).collect();
-                let got = hungarian(&m, n);
-                let total = |perm: &[usize]| perm.iter().enumerate().map(|(i, &j)| m[i * n + j]).sum::<f64>();
-                let mut perm: Vec<usize> = (0..n).collect();
-                let mut best = f64::INFINITY;
-                permute(&mut perm, 0, &mut |p| best = best.min(total(p)));
-                assert!((total(&got) - best).abs() < 1e-12, "n={n}");
-            }
-        }
+        (1..=6)
+            .flat_map(|n| std::iter::repeat_n(n, 20))
+            .map(|n| (n, (0..n * n).map(|_| rnd()).collect()))
+            .collect()
     }
 
-    fn permute(p: &mut Vec<usize>, k: usize, f: &mut impl FnMut(&[usize])) {
-        if k == p.len() {
-            f(p);
-            return;
-        }
-        for i in k..p.len() {
-            p.swap(k, i);
-            permute(p, k + 1, f);
-            p.swap(k, i);
+    #[test]
+    fn hungarian_matches_brute_force() {
+        // Checked against all permutations for n <= 6.
+        for (n, m) in random_matrices(12345) {
+            let got = hungarian(&m, n);
+            let total = |perm: &[usize]| perm.iter().enumerate().map(|(i, &j)| m[i * n + j]).sum::<f64>();
+            let mut perm: Vec<usize> = (0..n).collect();
+            let mut best = f64::INFINITY;
+            permutations(&mut perm, 0, &mut |p| best = best.min(total(p)));
+            assert!((total(&got) - best).abs() < 1e-12, "n={n}");
         }
     }
 
@@ -237,5 +603,172 @@ mod tests {
         // Nearly symmetric: a gain below the hysteresis does not switch back.
         let followers = [(DVec2::new(0.05, 0.0), 0.0), (DVec2::new(-0.05, 0.0), 0.0)];
         assert!(!a.update(&p, 0.0, 1.0, &followers, &slots, 0.0));
+    }
+
+    /// An `Ahead` for a team whose leader is at `leader` heading +x on `path`, its followers on their
+    /// slots of size 1.
+    fn ahead_on<'a>(path: &'a Path, offsets: &'a [DVec2], followers: &'a [DVec2], s: f64) -> Ahead<'a> {
+        Ahead {
+            path,
+            s,
+            heading: DVec2::X,
+            a: 1.0,
+            offsets,
+            followers,
+            window: 0.3,
+            follower_clear: 0.5,
+            leader_speed: 0.3,
+            follower_speed: 0.7,
+        }
+    }
+
+    /// Plans the corner of a path that drives 6 m along +x and turns by `deg` (left if positive),
+    /// 0.2 m before the corner, for `n` followers on their slots; returns the assignment and the plan.
+    fn plan_corner(deg: f64, n: usize) -> (Vec<usize>, Option<TurnPlan>, bool) {
+        let turn = deg.to_radians();
+        let path = if deg.abs() >= 180.0 {
+            let off = deg.signum() * 2.4;
+            Path::new(DVec2::ZERO, &[[6.0, 0.0], [6.0, off], [-2.0, off]])
+        } else {
+            let end = DVec2::new(6.0, 0.0) + 8.0 * DVec2::from_angle(turn);
+            Path::new(DVec2::ZERO, &[[6.0, 0.0], [end.x, end.y]])
+        };
+        let offsets = crate::sim::formation::slot_offsets(n);
+        let leader = DVec2::new(5.8, 0.0);
+        let frame = Frame::along(leader, DVec2::X);
+        let followers: Vec<DVec2> = offsets.iter().map(|&u| frame.slot(1.0, u)).collect();
+        let ahead = ahead_on(&path, &offsets, &followers, 5.8);
+        let mut a = Assignment::identity(n, 0.0);
+        let p = FormationParams::default();
+        let switched = a.plan_turn(&p, &ahead);
+        (a.slot_of, a.plan, switched)
+    }
+
+    #[test]
+    fn predictive_keeps_the_slots_at_a_right_angle_and_mirrors_at_a_hairpin() {
+        for side in [1.0, -1.0] {
+            // 90 deg: the mirror halves one transfer and lengthens the other, so the worst gets longer.
+            let (slots, plan, switched) = plan_corner(side * 90.0, 2);
+            assert!(!switched && slots == vec![1, 2], "{side}: {slots:?}");
+            assert!(
+                plan.is_some_and(|p| !p.anticipating),
+                "the turn is planned, not anticipated"
+            );
+            // 150 deg: equal worst transfers, the mirror's sum is shorter; 180 deg: the mirror's worst is shorter.
+            for deg in [150.0, 180.0] {
+                let (slots, plan, switched) = plan_corner(side * deg, 2);
+                assert!(switched && slots == vec![2, 1], "{side} {deg}: {slots:?}");
+                assert!(plan.is_some_and(|p| p.anticipating), "{deg}: the followers anticipate");
+            }
+        }
+    }
+
+    #[test]
+    fn predictive_plans_nothing_on_a_straight_path_or_past_the_window() {
+        let path = Path::new(DVec2::ZERO, &[[20.0, 0.0]]);
+        let offsets = crate::sim::formation::slot_offsets(3);
+        let followers: Vec<DVec2> = offsets
+            .iter()
+            .map(|&u| Frame::along(DVec2::ZERO, DVec2::X).slot(1.0, u))
+            .collect();
+        let mut a = Assignment::identity(3, 0.0);
+        assert!(!a.plan_turn(&FormationParams::default(), &ahead_on(&path, &offsets, &followers, 0.0)));
+        assert_eq!(a.plan, None);
+        // A corner 2 m ahead is beyond the carrot's 0.3 m: not planned yet.
+        let path = Path::new(DVec2::ZERO, &[[6.0, 0.0], [0.0, 1.0]]);
+        assert!(!a.plan_turn(&FormationParams::default(), &ahead_on(&path, &offsets, &followers, 4.0)));
+        assert_eq!(a.plan, None);
+    }
+
+    #[test]
+    fn predictive_chooses_for_one_to_eight_followers_without_crossing() {
+        for n in 1..=8 {
+            for deg in [60.0, 90.0, 135.0, 150.0, 180.0, -120.0, -180.0] {
+                let (slots, _, _) = plan_corner(deg, n);
+                let mut sorted = slots.clone();
+                sorted.sort_unstable();
+                assert_eq!(sorted, (1..=n).collect::<Vec<_>>(), "n={n} {deg}: a permutation");
+            }
+        }
+        // One follower has nothing to switch to.
+        assert_eq!(plan_corner(180.0, 1).0, vec![1]);
+    }
+
+    #[test]
+    fn the_goal_of_an_anticipated_turn_is_the_slot_after_it_and_moves_on_with_the_path() {
+        let path = Path::new(DVec2::ZERO, &[[6.0, 0.0], [6.0, 2.4], [-2.0, 2.4]]);
+        let offsets = crate::sim::formation::slot_offsets(2);
+        let followers = [DVec2::new(4.3, 0.87), DVec2::new(4.3, -0.87)];
+        let ahead = ahead_on(&path, &offsets, &followers, 5.8);
+        let mut a = Assignment::identity(2, 0.0);
+        assert!(a.plan_turn(&FormationParams::default(), &ahead));
+        let plan = a.plan.expect("planned");
+        assert!(plan.s_meet >= plan.turn.s_end, "{plan:?}");
+        for k in 1..=2 {
+            let g = a.goal(k, DVec2::ZERO, &ahead);
+            assert!((g - slot_at(&ahead, plan.s_meet, k)).length() < 1e-12);
+            // Past the meeting point the goal is the slot where the leader is.
+            let later = Ahead {
+                s: plan.s_meet + 1.0,
+                ..ahead
+            };
+            assert!((a.goal(k, DVec2::ZERO, &later) - slot_at(&later, plan.s_meet + 1.0, k)).length() < 1e-12);
+        }
+        // Both slots after the hairpin lie behind the leader's new heading (-x).
+        let lead = path.point_at(plan.s_meet);
+        assert!(slot_at(&ahead, plan.s_meet, 1).x > lead.x && slot_at(&ahead, plan.s_meet, 2).x > lead.x);
+    }
+
+    #[test]
+    fn bottleneck_then_sum_matches_brute_force() {
+        for (n, m) in random_matrices(99) {
+            let score = |p: &[usize]| {
+                p.iter()
+                    .enumerate()
+                    .fold((0.0f64, 0.0), |(w, t), (i, &j)| (w.max(m[i * n + j]), t + m[i * n + j]))
+            };
+            let mut perm: Vec<usize> = (0..n).collect();
+            let mut all = Vec::new();
+            permutations(&mut perm, 0, &mut |p| all.push(score(p)));
+            let least = all.iter().map(|s| s.0).fold(f64::INFINITY, f64::min);
+            let best_sum = all
+                .iter()
+                .filter(|s| s.0 <= least + 0.05)
+                .map(|s| s.1)
+                .fold(f64::INFINITY, f64::min);
+            let (w, t) = score(&bottleneck_then_sum(&m, n, 0.05));
+            assert!(w <= least + 0.05 + 1e-12 && (t - best_sum).abs() < 1e-12, "n={n}");
+        }
+    }
+
+    #[test]
+    fn crossing_transfers_are_found() {
+        let x = |a: [f64; 2], b: [f64; 2]| (DVec2::from(a), DVec2::from(b));
+        assert!(any_crossing(&[x([0.0, 0.0], [2.0, 2.0]), x([0.0, 2.0], [2.0, 0.0])]));
+        assert!(!any_crossing(&[x([0.0, 0.0], [2.0, 0.0]), x([0.0, 1.0], [2.0, 1.0])]));
+        // Touching ends are not a crossing.
+        assert!(!any_crossing(&[x([0.0, 0.0], [1.0, 1.0]), x([1.0, 1.0], [2.0, 0.0])]));
+    }
+
+    #[test]
+    fn transfers_that_bring_followers_together_are_not_feasible() {
+        // Two followers 2 m apart swap along one line: they would meet head on.
+        let from = [DVec2::new(0.0, 0.0), DVec2::new(2.0, 0.0)];
+        let to = [DVec2::new(0.0, 0.0), DVec2::new(2.0, 0.0)];
+        let cost: Vec<f64> = (0..2)
+            .flat_map(|f| to.iter().map(move |t| from[f].distance(*t)))
+            .collect();
+        let tr = Transfers {
+            cost: &cost,
+            from: &from,
+            to: &to,
+            leader: DVec2::new(1.0, 10.0),
+            leader_clear: 1.0,
+            follower_clear: 0.5,
+        };
+        assert!(tr.feasible(&[0, 1]));
+        assert!(!tr.feasible(&[1, 0]));
+        assert_eq!(best_transfers(&tr, 0.05), Some(vec![0, 1]));
+        assert_eq!(clear_of(DVec2::new(1.0, 9.5), tr.leader, 1.0), DVec2::new(1.0, 9.0));
     }
 }

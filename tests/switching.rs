@@ -1,0 +1,189 @@
+//! The `predictive` switching rule against `off` on the turn study's cases, and the bound on how fast
+//! what a follower tracks may move (a switch, a column blend and a size change never make it jump).
+
+use vrcsim::sim::scenario::{Scenario, Switching};
+use vrcsim::sim::telemetry::{Summary, csv_header};
+use vrcsim::sim::{Role, TARGET_SPEED_FACTOR, WAYPOINT_SPEED_FACTOR, World};
+use vrcsim::study::turns::{REFORM_RESOLUTION_S, REFORM_SLACK, Side, TurnCase, TurnRun, run_case};
+
+fn case(angle_deg: f64, side: Side, followers: usize) -> TurnCase {
+    TurnCase {
+        angle_deg,
+        side,
+        followers,
+        seed: 1,
+    }
+}
+
+fn both(c: &TurnCase) -> (TurnRun, TurnRun) {
+    let off = run_case(c, Switching::Off).unwrap();
+    let predictive = run_case(c, Switching::Predictive).unwrap();
+    (off, predictive)
+}
+
+fn reform(r: &TurnRun) -> f64 {
+    r.reform_s.unwrap_or_else(|| panic!("{:?} never re-formed", r.case))
+}
+
+/// `2 formation.margin` with the default margin.
+fn two_margins() -> f64 {
+    2.0 * vrcsim::sim::scenario::FormationParams::default().margin
+}
+
+#[test]
+fn at_a_right_angle_predictive_is_no_slower_than_off_and_keeps_its_distance() {
+    for side in Side::BOTH {
+        for n in [2, 5] {
+            let (off, pred) = both(&case(90.0, side, n));
+            assert_eq!(pred.collisions, 0);
+            assert!(
+                reform(&pred) <= reform(&off) * (1.0 + REFORM_SLACK) + REFORM_RESOLUTION_S,
+                "{side:?} {n}: re-form {} against off {}",
+                reform(&pred),
+                reform(&off)
+            );
+            assert!(
+                pred.min_separation_m >= two_margins(),
+                "{side:?} {n}: {}",
+                pred.min_separation_m
+            );
+            assert!(
+                pred.follower_path_m <= off.follower_path_m + 1e-9,
+                "{side:?} {n}: drives farther"
+            );
+            if n == 2 {
+                // The mirror would lengthen the worst transfer: two followers keep their slots.
+                assert_eq!(pred.switches, 0);
+                assert!(pred.min_separation_m >= off.min_separation_m - 1e-9);
+            }
+        }
+    }
+}
+
+#[test]
+fn at_150_degrees_two_followers_switch_re_form_faster_drive_less_and_keep_farther_apart() {
+    for side in Side::BOTH {
+        let (off, pred) = both(&case(150.0, side, 2));
+        assert_eq!(pred.switches, 1, "{side:?}");
+        assert_eq!(pred.collisions, 0);
+        assert!(
+            reform(&pred) < reform(&off),
+            "{side:?}: {} against {}",
+            reform(&pred),
+            reform(&off)
+        );
+        assert!(pred.follower_path_m < off.follower_path_m, "{side:?}");
+        assert!(pred.min_separation_m >= off.min_separation_m, "{side:?}");
+    }
+}
+
+#[test]
+fn at_150_degrees_five_followers_are_never_slower_nor_closer_than_2_margins() {
+    for side in Side::BOTH {
+        let (off, pred) = both(&case(150.0, side, 5));
+        assert_eq!(pred.collisions, 0);
+        assert!(reform(&pred) <= reform(&off) * (1.0 + REFORM_SLACK) + REFORM_RESOLUTION_S);
+        assert!(
+            pred.min_separation_m >= two_margins(),
+            "{side:?}: {}",
+            pred.min_separation_m
+        );
+    }
+}
+
+#[test]
+fn at_a_hairpin_predictive_re_forms_faster_and_drives_less() {
+    for side in Side::BOTH {
+        for n in [2, 5] {
+            let (off, pred) = both(&case(180.0, side, n));
+            assert_eq!(pred.collisions, 0);
+            assert!(pred.switches >= 1, "{side:?} {n}");
+            assert!(reform(&pred) < reform(&off), "{side:?} {n}");
+            assert!(pred.follower_path_m < off.follower_path_m, "{side:?} {n}");
+            assert!(
+                pred.min_separation_m >= two_margins(),
+                "{side:?} {n}: {}",
+                pred.min_separation_m
+            );
+        }
+    }
+}
+
+/// Steps `w` to its end; fails the first time a follower's target or any robot's safe waypoint moves
+/// farther in one step than its bound. Returns (switches seen, largest column blend seen).
+fn assert_continuous(mut w: World) -> (usize, f64) {
+    let dt = w.dt();
+    let max_v = w.scenario.robot.max_v;
+    let target_bound = TARGET_SPEED_FACTOR * max_v * dt + 1e-12;
+    let waypoint_bound = WAYPOINT_SPEED_FACTOR * max_v * dt + 1e-12;
+    let mut column: f64 = 0.0;
+    let mut targets: Vec<_> = w.robots.iter().map(|r| r.target).collect();
+    let mut step = 0;
+    while !w.finished() {
+        w.step();
+        step += 1;
+        for (i, r) in w.robots.iter().enumerate() {
+            if step > 1 && r.role != Role::Leader {
+                let moved = r.target.distance(targets[i]);
+                assert!(
+                    moved <= target_bound,
+                    "{}: robot {i}'s target moved {moved} m at t = {}",
+                    w.scenario.name,
+                    w.time
+                );
+            }
+            assert!(
+                r.waypoint_step <= waypoint_bound,
+                "{}: robot {i}'s waypoint moved {} m at t = {}",
+                w.scenario.name,
+                r.waypoint_step,
+                w.time
+            );
+            targets[i] = r.target;
+        }
+        column = column.max(w.teams[0].column_blend);
+    }
+    (w.switch_events.len(), column)
+}
+
+#[test]
+fn targets_and_waypoints_never_jump_at_a_switch_or_a_column_blend() {
+    // A hairpin the rule switches at.
+    let s = vrcsim::study::turns::turn_scenario(&case(180.0, Side::Left, 2), Switching::Predictive).unwrap();
+    let (switches, _) = assert_continuous(World::new(s).unwrap());
+    assert!(switches >= 1, "the hairpin must switch for the check to mean anything");
+    // The paper's literal rule switches by a jump of the slots: the target still glides.
+    let mut s = Scenario::load("u-turn").unwrap();
+    s.formation.switching = Switching::Paper;
+    let (switches, _) = assert_continuous(World::new(s).unwrap());
+    assert!(switches >= 1);
+    // A gap only a column passes, and the shrinking and growing around it.
+    let (_, column) = assert_continuous(World::new(Scenario::load("narrow-gap").unwrap()).unwrap());
+    assert!(column > 0.99, "narrow-gap must blend into a column");
+}
+
+#[test]
+fn the_summary_reports_the_smoothness_keys_and_the_csv_each_step_of_the_waypoint() {
+    let mut w = World::new(Scenario::load("paper-fig11").unwrap()).unwrap();
+    w.run_to_end();
+    let s = Summary::of(&w, 1.0);
+    let jump = s.waypoint_jump_max_m.expect("formed, so measured");
+    let heading = s.heading_error_max_rad.expect("formed, so measured");
+    assert!(jump > 0.0 && jump <= 0.02, "{jump}");
+    assert!(heading.is_finite() && heading > 0.0 && heading <= std::f64::consts::PI + 1e-9);
+    let json = serde_json::to_value(&s).unwrap();
+    assert!(json.get("waypoint_jump_max_m").is_some() && json.get("heading_error_max_rad").is_some());
+    assert!(csv_header(&w).contains(",r1_waypoint_step,"));
+}
+
+#[test]
+fn paper_experiment_with_the_turn_is_collision_free_and_keeps_30_cm() {
+    let mut w = World::new(Scenario::load("paper-experiment").unwrap()).unwrap();
+    w.run_to_end();
+    let s = Summary::of(&w, 1.0);
+    assert!(s.reached_goal, "{s:?}");
+    assert_eq!(s.collisions_robot_robot + s.collisions_robot_obstacle, 0);
+    assert!(s.min_separation_m.unwrap() >= 0.3, "{:?}", s.min_separation_m);
+    // It is the paper's experiment: shrunk to 0.55 m in the gap and restored.
+    assert!((s.a_min_reached_m - 0.55).abs() < 1e-3 && (s.a_final_m - 1.0).abs() < 1e-9);
+}
