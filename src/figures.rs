@@ -43,7 +43,7 @@ pub struct FigureSpec {
 pub const FIGURES: &[FigureSpec] = &[
     FigureSpec {
         file: "fig07_trajectories.png",
-        caption: "Fig 7/8: paper-fig7 with switching: forming, the turn at y = 4.5, shrinking through the gap",
+        caption: "Fig 7/8: paper-fig7 with predictive switching (which keeps the slots at its 90 deg turn): forming, the turn at y = 4.5, shrinking through the gap",
     },
     FigureSpec {
         file: "fig09_no_switching.png",
@@ -59,7 +59,7 @@ pub const FIGURES: &[FigureSpec] = &[
     },
     FigureSpec {
         file: "fig13_switching_vs_not.png",
-        caption: "Fig 13: paper-fig7 with switching (top) and without (bottom)",
+        caption: "Fig 13: the turn study's hairpin with predictive switching (top) and without (bottom)",
     },
     FigureSpec {
         file: "fig15_velocities.png",
@@ -135,7 +135,7 @@ pub fn summary_markdown(runs: &PaperRuns, study: &[StudyRun], (w, h): (u32, u32)
 
 fn draw(off: &mut Offscreen, runs: &PaperRuns, file: &str, size: (u32, u32)) -> Result<RgbaImage, FiguresError> {
     let image = match file {
-        "fig07_trajectories.png" => trajectory(off, &runs.fig7, "Fig 7/8: paper-fig7, switching = paper", size)?,
+        "fig07_trajectories.png" => trajectory(off, &runs.fig7, "Fig 7/8: paper-fig7, switching = predictive", size)?,
         "fig09_no_switching.png" => trajectory(off, &runs.fig7_off, "Fig 9: paper-fig7, switching = off", size)?,
         "fig11_trajectories.png" => trajectory(off, &runs.fig11, "Fig 11: paper-fig11", size)?,
         "fig13_switching_vs_not.png" => {
@@ -146,9 +146,13 @@ fn draw(off: &mut Offscreen, runs: &PaperRuns, file: &str, size: (u32, u32)) -> 
                 ..trajectory_scene(rec, title, false)
             };
             let top_h = (size.1 / 2).max(1);
-            let top = render_fit(off, &panel(&runs.fig7, "Fig 13: switching"), (size.0, top_h))?;
+            let top = render_fit(
+                off,
+                &panel(&runs.hairpin, "Fig 13: predictive switching at a hairpin"),
+                (size.0, top_h),
+            )?;
             let bottom_size = (size.0, (size.1 - top_h).max(1));
-            let bottom = render_fit(off, &panel(&runs.fig7_off, "no switching"), bottom_size)?;
+            let bottom = render_fit(off, &panel(&runs.hairpin_off, "no switching"), bottom_size)?;
             stack(&top, &bottom)
         }
         "dead_reckoning.png" => {
@@ -393,6 +397,17 @@ fn plot_figure(
     title: &str,
     plots: &[PlotSpec],
 ) -> Result<RgbaImage, FiguresError> {
+    plot_figure_against(off, size, title, "time (s)", plots)
+}
+
+/// A figure of stacked plots sharing the x axis `x_label`, with a title.
+fn plot_figure_against(
+    off: &mut Offscreen,
+    size: (u32, u32),
+    title: &str,
+    x_label: &str,
+    plots: &[PlotSpec],
+) -> Result<RgbaImage, FiguresError> {
     let image = off.render_ui(size, |ui| {
         egui::CentralPanel::default().show(ui, |ui| {
             ui.label(egui::RichText::new(title).size(14.0).strong());
@@ -402,7 +417,7 @@ fn plot_figure(
                 Plot::new(("figure_plot", k))
                     .height(height)
                     .legend(Legend::default().position(Corner::RightTop))
-                    .x_axis_label("time (s)")
+                    .x_axis_label(x_label)
                     .y_axis_label(p.y_label.as_str())
                     .allow_drag(false)
                     .allow_zoom(false)
@@ -430,4 +445,90 @@ fn plot_figure(
         });
     })?;
     Ok(image)
+}
+
+/// The turn study's figure (`vrcsim study turns --out DIR`): re-form time, largest slot error, closest
+/// approach and the followers' path against `off`'s, each against the corner angle, one line per
+/// switching mode. Each point is the mean over the follower counts (the closest approach: the least)
+/// of the rows' means over sides and seeds; a mode that never re-formed at an angle has no point there.
+pub fn turn_study_figure(
+    off: &mut Offscreen,
+    rows: &[crate::study::turns::TurnRow],
+    size: (u32, u32),
+) -> Result<RgbaImage, FiguresError> {
+    use crate::sim::scenario::Switching;
+    let colors = [
+        Color32::from_rgb(90, 90, 90),
+        Color32::from_rgb(200, 60, 50),
+        Color32::from_rgb(60, 110, 200),
+        Color32::from_rgb(40, 150, 70),
+    ];
+    let mut angles: Vec<f64> = rows.iter().map(|r| r.angle_deg).collect();
+    angles.sort_by(f64::total_cmp);
+    angles.dedup();
+    let path_of = |angle: f64, followers: usize, mode: Switching| {
+        rows.iter()
+            .find(|r| r.angle_deg == angle && r.followers == followers && r.mode == mode)
+            .map(|r| r.follower_path_m)
+    };
+    let series = |value: &dyn Fn(&[&crate::study::turns::TurnRow]) -> Option<f64>| {
+        Switching::ALL
+            .iter()
+            .zip(colors)
+            .filter(|(m, _)| rows.iter().any(|r| r.mode == **m))
+            .map(|(&mode, color)| {
+                let pts = angles
+                    .iter()
+                    .filter_map(|&a| {
+                        let these: Vec<_> = rows.iter().filter(|r| r.angle_deg == a && r.mode == mode).collect();
+                        value(&these).map(|v| [a, v])
+                    })
+                    .collect();
+                (mode.to_string(), color, pts)
+            })
+            .collect()
+    };
+    let mean = |v: Vec<f64>| (!v.is_empty()).then(|| v.iter().sum::<f64>() / v.len() as f64);
+    let plots = [
+        PlotSpec {
+            y_label: "re-form (s)".to_owned(),
+            series: series(&|rs| {
+                let v: Option<Vec<f64>> = rs.iter().map(|r| r.reform_s).collect();
+                v.and_then(mean)
+            }),
+            hlines: Vec::new(),
+        },
+        PlotSpec {
+            y_label: "max slot error (m)".to_owned(),
+            series: series(&|rs| mean(rs.iter().map(|r| r.slot_error_max_m).collect())),
+            hlines: Vec::new(),
+        },
+        PlotSpec {
+            y_label: "closest approach (m)".to_owned(),
+            series: series(&|rs| rs.iter().map(|r| r.min_separation_m).reduce(f64::min)),
+            hlines: vec![(
+                "2 margin".to_owned(),
+                2.0 * crate::sim::scenario::FormationParams::default().margin,
+                Color32::from_rgb(150, 150, 150),
+            )],
+        },
+        PlotSpec {
+            y_label: "path / off's".to_owned(),
+            series: series(&|rs| {
+                mean(
+                    rs.iter()
+                        .filter_map(|r| Some(r.follower_path_m / path_of(r.angle_deg, r.followers, Switching::Off)?))
+                        .collect(),
+                )
+            }),
+            hlines: Vec::new(),
+        },
+    ];
+    plot_figure_against(
+        off,
+        size,
+        "Turn study: each switching mode against the corner angle",
+        "corner angle (deg)",
+        &plots,
+    )
 }

@@ -36,6 +36,8 @@ enum Command {
     /// Regenerate the paper's figures and the numbers behind them (summary.md).
     #[cfg(feature = "gpu")]
     Figures(cli::figures::FiguresArgs),
+    /// The studies behind the docs' claims: `vrcsim study turns [--json] [--out DIR]`.
+    Study(cli::study::StudyArgs),
     /// List the built-in scenarios.
     Scenarios,
     /// Measure simulation steps/s (paper-fig11, 10 to 10000 robots) and offscreen frames/s.
@@ -64,6 +66,7 @@ fn main() -> ExitCode {
         Some(Command::Render(args)) => cli::render::run(&args),
         #[cfg(feature = "gpu")]
         Some(Command::Figures(args)) => cli::figures::run(&args),
+        Some(Command::Study(args)) => cli::study::run(&args),
         Some(Command::Scenarios) => cli::scenarios(),
         Some(Command::Bench(args)) => cli::bench::run(&args),
         Some(Command::Safety(args)) => cli::safety(&args),

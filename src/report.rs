@@ -21,7 +21,7 @@ pub const REFORM_HOLD_S: f64 = 1.0;
 pub const TURN_ONSET_RAD: f64 = std::f64::consts::FRAC_PI_4;
 
 /// The switching modes the study compares, as `formation.switching` values.
-pub const SWITCHING_MODES: [&str; 3] = ["off", "paper", "optimal"];
+pub const SWITCHING_MODES: [&str; 4] = ["off", "paper", "optimal", "predictive"];
 /// The scenarios the study runs.
 pub const STUDY_SCENARIOS: [&str; 2] = ["paper-fig7", "u-turn"];
 
@@ -240,26 +240,52 @@ pub struct Row {
 
 /// The runs the reproduction table and the figures are made from.
 pub struct PaperRuns {
-    /// paper-fig7 with switching = paper, and with switching = off.
+    /// paper-fig7 with its own switching (`predictive`), with `off` and with the paper's literal rule.
     pub fig7: Recording,
     pub fig7_off: Recording,
+    pub fig7_paper: Recording,
     pub fig11: Recording,
     pub experiment: Recording,
+    /// The turn study's hairpin (two followers, turning left), with `predictive` and with `off`: Fig 13.
+    pub hairpin: Recording,
+    pub hairpin_off: Recording,
 }
 
 impl PaperRuns {
-    /// Runs the four scenarios (a few seconds in a debug build).
+    /// Runs the seven scenarios (a few seconds in a debug build).
     pub fn run() -> Result<Self, ScenarioError> {
+        use crate::sim::scenario::Switching;
+        use crate::study::turns::{Side, TurnCase, turn_scenario};
+        let hairpin = TurnCase {
+            angle_deg: 180.0,
+            side: Side::Left,
+            followers: 2,
+            seed: 1,
+        };
         Ok(Self {
-            fig7: record_builtin("paper-fig7", &["formation.switching=paper"], "switching = paper")?,
+            fig7: record_builtin("paper-fig7", &[], "switching = predictive")?,
             fig7_off: record_builtin("paper-fig7", &["formation.switching=off"], "switching = off")?,
+            fig7_paper: record_builtin("paper-fig7", &["formation.switching=paper"], "switching = paper")?,
             fig11: record_builtin("paper-fig11", &[], "paper-fig11")?,
             experiment: record_builtin("paper-experiment", &[], "paper-experiment")?,
+            hairpin: record(
+                turn_scenario(&hairpin, Switching::Predictive)?,
+                "hairpin, switching = predictive",
+            )?,
+            hairpin_off: record(turn_scenario(&hairpin, Switching::Off)?, "hairpin, switching = off")?,
         })
     }
 
-    pub fn all(&self) -> [&Recording; 4] {
-        [&self.fig7, &self.fig7_off, &self.fig11, &self.experiment]
+    pub fn all(&self) -> [&Recording; 7] {
+        [
+            &self.fig7,
+            &self.fig7_off,
+            &self.fig7_paper,
+            &self.fig11,
+            &self.experiment,
+            &self.hairpin,
+            &self.hairpin_off,
+        ]
     }
 
     /// The reproduction table: every value measured from these runs.
@@ -315,7 +341,13 @@ impl PaperRuns {
             Row {
                 quantity: "elapsed time, switching (paper-fig7)".to_owned(),
                 paper: "29.888 s".to_owned(),
-                vrcsim: format!("{} s", num(self.fig7.summary.elapsed_s, 3)),
+                vrcsim: format!(
+                    "{} s with predictive ({} switches), {} s with the paper's rule ({} switch)",
+                    num(self.fig7.summary.elapsed_s, 3),
+                    self.fig7.summary.switch_events,
+                    num(self.fig7_paper.summary.elapsed_s, 3),
+                    self.fig7_paper.summary.switch_events
+                ),
             },
             Row {
                 quantity: "elapsed time, no switching (paper-fig7)".to_owned(),
@@ -336,7 +368,7 @@ impl PaperRuns {
                 vrcsim: finals.join("; "),
             },
             Row {
-                quantity: "collisions, robot-robot + robot-obstacle (all four runs)".to_owned(),
+                quantity: "collisions, robot-robot + robot-obstacle (all seven runs)".to_owned(),
                 paper: "0".to_owned(),
                 vrcsim: collisions.to_string(),
             },

@@ -522,3 +522,63 @@ fn oversized_inputs_are_refused_with_the_limit() {
         assert!(!err.contains("panicked"), "{what}: {err}");
     }
 }
+
+#[test]
+fn study_turns_small_prints_json_runs_rows_and_targets_and_checks_them() {
+    let out = vrcsim(&["study", "turns", "--small", "--json"]);
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).expect("one JSON value");
+    let runs = v["runs"].as_array().unwrap();
+    // 5 angles x 2 follower counts x 2 sides x 1 seed x 4 modes.
+    assert_eq!(runs.len(), 80);
+    for key in [
+        "angle_deg",
+        "side",
+        "followers",
+        "seed",
+        "mode",
+        "reform_s",
+        "slot_error_max_m",
+        "min_separation_m",
+        "follower_path_m",
+        "collisions",
+        "switches",
+        "reached_goal",
+    ] {
+        assert!(runs[0].get(key).is_some(), "runs lack {key}");
+    }
+    assert_eq!(v["rows"].as_array().unwrap().len(), 40);
+    let checks = v["targets"]["checks"].as_array().unwrap();
+    assert!(checks.len() >= 40, "{} checks", checks.len());
+    let passed = checks.iter().all(|c| c["passed"] == true);
+    // --check exits 1 exactly when a target is missed, and names each miss.
+    let out = vrcsim(&["study", "turns", "--small", "--check"]);
+    assert_eq!(out.status.code(), Some(if passed { 0 } else { 1 }));
+    let missed = checks.iter().filter(|c| c["passed"] == false).count();
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(stderr.matches("MISSED").count(), missed, "{stderr}");
+}
+
+#[test]
+fn study_turns_case_prints_a_scenario_run_takes_and_rejects_a_bad_case() {
+    let dir = tmp("study-case");
+    let out = vrcsim(&["study", "turns", "--case", "150,right,3,2"]);
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let path = write(&dir, "case.toml", &String::from_utf8(out.stdout).unwrap());
+    let run = vrcsim(&["run", "--scenario", &path, "--duration", "2", "--json"]);
+    assert!(run.status.success(), "{}", String::from_utf8_lossy(&run.stderr));
+    let v: serde_json::Value = serde_json::from_slice(&run.stdout).unwrap();
+    assert_eq!(v["robots"], 4);
+    assert_eq!(v["seed"], 2);
+    for (bad, says) in [
+        ("150,up,2,1", "neither left nor right"),
+        ("190,left,2,1", "outside (0, 180]"),
+        ("150,left,9,1", "outside 1-8"),
+        ("150,left,2", "ANGLE,SIDE,FOLLOWERS,SEED"),
+    ] {
+        let out = vrcsim(&["study", "turns", "--case", bad]);
+        assert_eq!(out.status.code(), Some(2), "{bad}");
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert!(err.contains(says) && err.contains("--case"), "{bad}: {err}");
+    }
+}

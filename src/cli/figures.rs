@@ -22,7 +22,7 @@ pub struct FiguresArgs {
     pub switching_study: bool,
 }
 
-fn figures_error(e: FiguresError) -> CliError {
+pub fn figures_error(e: FiguresError) -> CliError {
     match e {
         FiguresError::Scenario(e) => CliError::from(e),
         FiguresError::Offscreen(e) => offscreen_error(e),

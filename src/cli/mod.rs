@@ -8,6 +8,7 @@ pub mod figures;
 #[cfg(feature = "gpu")]
 pub mod render;
 pub mod run;
+pub mod study;
 pub mod sweep;
 
 use vrcsim::sim::scenario::{BUILTINS, Scenario, ScenarioError};

@@ -1,0 +1,126 @@
+//! `vrcsim study turns [--json] [--out DIR] [--small]`: the studies that back the docs' claims.
+
+use super::{CliError, CliResult};
+use clap::{Args, Subcommand};
+use std::path::PathBuf;
+use vrcsim::study::turns::{self, TurnGrid};
+
+#[derive(Args, Debug)]
+pub struct StudyArgs {
+    #[command(subcommand)]
+    pub study: Study,
+}
+
+#[derive(Subcommand, Debug)]
+pub enum Study {
+    /// Corner angles 30-180 deg, left and right, 1-5 followers, three seeds, every switching mode:
+    /// re-form time, largest slot error, closest approach, followers' path, collisions.
+    Turns(TurnsArgs),
+}
+
+#[derive(Args, Debug)]
+pub struct TurnsArgs {
+    /// Print one JSON object (every run and the table's rows) on stdout instead of the table.
+    #[arg(long)]
+    pub json: bool,
+    /// Write the table (turns.md), the runs (turns.json) and, with a GPU build, the figure
+    /// (turns.png) into this folder.
+    #[arg(long, value_name = "DIR")]
+    pub out: Option<PathBuf>,
+    /// The small grid CI runs (30, 90, 120, 150, 180 deg; 2 and 5 followers; one seed).
+    #[arg(long)]
+    pub small: bool,
+    /// Print the scenario TOML of one case instead, `ANGLE,SIDE,FOLLOWERS,SEED` (e.g. `150,left,2,1`),
+    /// with the default switching mode: `vrcsim run` takes the file.
+    #[arg(long, value_name = "ANGLE,SIDE,N,SEED")]
+    pub case: Option<String>,
+    /// Exit 1 unless the switching targets of docs/switching.md hold on the grid.
+    #[arg(long)]
+    pub check: bool,
+}
+
+pub fn run(args: &StudyArgs) -> CliResult {
+    match &args.study {
+        Study::Turns(a) => run_turns(a),
+    }
+}
+
+fn run_turns(args: &TurnsArgs) -> CliResult {
+    if let Some(spec) = &args.case {
+        let case = parse_case(spec).map_err(|e| CliError::input(anyhow::anyhow!("--case {spec:?}: {e}")))?;
+        let scenario = turns::turn_scenario(&case, vrcsim::sim::scenario::FormationParams::default().switching)?;
+        return super::print_stdout(&scenario.to_toml());
+    }
+    let grid = if args.small {
+        TurnGrid::small()
+    } else {
+        TurnGrid::full()
+    };
+    let runs = turns::run_grid(&grid)?;
+    let rows = turns::rows(&runs);
+    let table = turns::markdown(&rows);
+    let verdict = turns::check_targets(&rows);
+    if args.json {
+        let json = serde_json::json!({ "runs": runs, "rows": rows, "targets": verdict });
+        super::print_stdout(&format!("{json}\n"))?;
+    } else {
+        super::print_stdout(&format!("{table}\n{}", verdict.text()))?;
+    }
+    if let Some(dir) = &args.out {
+        std::fs::create_dir_all(dir).map_err(|e| CliError::input(anyhow::anyhow!("--out {}: {e}", dir.display())))?;
+        let write = |name: &str, bytes: &[u8]| {
+            vrcsim::atomic::write_atomically(&dir.join(name), bytes).map_err(CliError::failure)
+        };
+        write("turns.md", format!("{table}\n{}", verdict.text()).as_bytes())?;
+        let json = serde_json::to_string_pretty(&serde_json::json!({ "runs": runs, "rows": rows }))
+            .map_err(CliError::failure)?;
+        write("turns.json", json.as_bytes())?;
+        #[cfg(feature = "gpu")]
+        {
+            let mut off = vrcsim::offscreen::Offscreen::new().map_err(super::render::offscreen_error)?;
+            let image = vrcsim::figures::turn_study_figure(&mut off, &rows, (900, 900))
+                .map_err(super::figures::figures_error)?;
+            vrcsim::offscreen::write_png_atomic(&dir.join("turns.png"), &image)
+                .map_err(super::render::offscreen_error)?;
+        }
+    }
+    if args.check && !verdict.passed() {
+        return Err(CliError::failure(anyhow::anyhow!(
+            "switching targets missed:\n{}",
+            verdict.text()
+        )));
+    }
+    Ok(())
+}
+
+/// `ANGLE,SIDE,FOLLOWERS,SEED`, e.g. `150,left,2,1`.
+fn parse_case(spec: &str) -> Result<turns::TurnCase, String> {
+    let parts: Vec<&str> = spec.split(',').map(str::trim).collect();
+    let [angle, side, n, seed] = parts[..] else {
+        return Err("expected ANGLE,SIDE,FOLLOWERS,SEED, e.g. 150,left,2,1".to_owned());
+    };
+    let angle_deg: f64 = angle.parse().map_err(|_| format!("angle {angle:?} is not a number"))?;
+    if !(angle_deg > 0.0 && angle_deg <= 180.0) {
+        return Err(format!("angle {angle_deg} is outside (0, 180] deg"));
+    }
+    let side = match side {
+        "left" => turns::Side::Left,
+        "right" => turns::Side::Right,
+        _ => return Err(format!("side {side:?} is neither left nor right")),
+    };
+    let followers: usize = n
+        .parse()
+        .map_err(|_| format!("followers {n:?} is not a whole number"))?;
+    if !(1..=turns::MAX_FOLLOWERS).contains(&followers) {
+        return Err(format!("followers {followers} is outside 1-{}", turns::MAX_FOLLOWERS));
+    }
+    let seed: u64 = seed
+        .parse()
+        .map_err(|_| format!("seed {seed:?} is not a whole number"))?;
+    Ok(turns::TurnCase {
+        angle_deg,
+        side,
+        followers,
+        seed,
+    })
+}

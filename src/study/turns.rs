@@ -1,0 +1,525 @@
+//! The turn study (`vrcsim study turns`): one formed team drives [`STRAIGHT_M`] straight, turns at a
+//! path corner and drives [`AFTER_M`] on, for every corner angle, side, follower count, seed and
+//! switching mode, and the numbers switching is for are measured on each run: the time to re-form after
+//! the corner, the largest slot error, the closest approach between two robots, the followers' path and
+//! the collisions.
+//!
+//! A corner of 180 deg is a hairpin: the path goes [`STRAIGHT_M`] out, steps sideways by
+//! [`hairpin_offset`] and comes back, so the leader does not drive back through its own formation.
+//! Every case starts formed (followers on their slots) from `paper-fig11`'s robot, gains and noise, on an
+//! empty map.
+
+use crate::report::{REFORM_HOLD_S, Recording, SAMPLE_INTERVAL_S, record};
+use crate::sim::formation;
+use crate::sim::robot::wrap;
+use crate::sim::scenario::{Scenario, ScenarioError, Switching, Team};
+use glam::DVec2;
+use rayon::prelude::*;
+use serde::Serialize;
+
+/// The straight stretch before the corner, m.
+pub const STRAIGHT_M: f64 = 6.0;
+/// The stretch after the corner, m.
+pub const AFTER_M: f64 = 8.0;
+/// The most followers a case may have (the switching rules are specified for 1 to 8).
+pub const MAX_FOLLOWERS: usize = 8;
+/// The re-form clock starts once the leader's heading has turned by this fraction of the corner.
+pub const ONSET_FRACTION: f64 = 0.25;
+
+/// Which way the corner turns.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Side {
+    Left,
+    Right,
+}
+
+impl Side {
+    pub const BOTH: [Side; 2] = [Side::Left, Side::Right];
+
+    /// +1 for a left (counter-clockwise) turn, -1 for a right one.
+    pub fn sign(self) -> f64 {
+        match self {
+            Side::Left => 1.0,
+            Side::Right => -1.0,
+        }
+    }
+}
+
+/// One case of the grid: a corner and a team.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize)]
+pub struct TurnCase {
+    /// The path's change of direction at the corner, deg, in (0, 180].
+    pub angle_deg: f64,
+    pub side: Side,
+    pub followers: usize,
+    pub seed: u64,
+}
+
+/// The grid a study sweeps.
+#[derive(Clone, Debug, PartialEq)]
+pub struct TurnGrid {
+    pub angles_deg: Vec<f64>,
+    pub followers: Vec<usize>,
+    pub seeds: Vec<u64>,
+    pub modes: Vec<Switching>,
+}
+
+impl TurnGrid {
+    /// The full study: 30-180 deg in 15 deg steps, 1-5 followers, three seeds, every mode.
+    pub fn full() -> Self {
+        Self {
+            angles_deg: (2..=12).map(|k| 15.0 * k as f64).collect(),
+            followers: (1..=5).collect(),
+            seeds: vec![1, 2, 3],
+            modes: Switching::ALL.to_vec(),
+        }
+    }
+
+    /// A small grid for CI: the angles the targets name, 2 and 5 followers, one seed.
+    pub fn small() -> Self {
+        Self {
+            angles_deg: vec![30.0, 90.0, 120.0, 150.0, 180.0],
+            followers: vec![2, 5],
+            seeds: vec![1],
+            modes: Switching::ALL.to_vec(),
+        }
+    }
+
+    /// Every case, in a fixed order (angle, followers, side, seed).
+    pub fn cases(&self) -> Vec<TurnCase> {
+        let mut out = Vec::new();
+        for &angle_deg in &self.angles_deg {
+            for &followers in &self.followers {
+                for side in Side::BOTH {
+                    for &seed in &self.seeds {
+                        out.push(TurnCase {
+                            angle_deg,
+                            side,
+                            followers,
+                            seed,
+                        });
+                    }
+                }
+            }
+        }
+        out
+    }
+}
+
+/// The hairpin's sideways step for `a` and `n` followers, m: the formation's width across the heading
+/// plus two robot diameters, so the leader comes back clear of its followers.
+pub fn hairpin_offset(a: f64, n: usize, radius: f64) -> f64 {
+    let (left, right) = formation::lateral_extent(n);
+    a * (left + right).max(1.0) + 4.0 * radius
+}
+
+/// The scenario of `case` with switching `mode`.
+pub fn turn_scenario(case: &TurnCase, mode: Switching) -> Result<Scenario, ScenarioError> {
+    let mut s = Scenario::load("paper-fig11")?;
+    s.name = format!("turn-{}-{:?}-{}f", case.angle_deg, case.side, case.followers).to_lowercase();
+    s.description = "turn study: straight, a corner, straight".to_owned();
+    s.map = None;
+    s.obstacles.clear();
+    s.seed = case.seed;
+    s.duration = 150.0;
+    s.formation.switching = mode;
+    let a = s.formation.a;
+    let n = case.followers;
+    let sign = case.side.sign();
+    let corner = DVec2::new(STRAIGHT_M, 0.0);
+    let path = if case.angle_deg >= 180.0 - 1e-9 {
+        let off = sign * hairpin_offset(a, n, s.robot.radius);
+        vec![[STRAIGHT_M, 0.0], [STRAIGHT_M, off], [STRAIGHT_M - AFTER_M, off]]
+    } else {
+        let end = corner + AFTER_M * DVec2::from_angle(sign * case.angle_deg.to_radians());
+        vec![[STRAIGHT_M, 0.0], [end.x, end.y]]
+    };
+    s.teams = vec![Team {
+        name: String::new(),
+        leader: [0.0, 0.0, 0.0],
+        followers: (1..=n)
+            .map(|k| {
+                let p = formation::slot(DVec2::ZERO, 0.0, a, k, n);
+                [p.x, p.y, 0.0]
+            })
+            .collect(),
+        path,
+    }];
+    s.validate(&s.name.clone())?;
+    Ok(s)
+}
+
+/// What one run of the study measured.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct TurnRun {
+    #[serde(flatten)]
+    pub case: TurnCase,
+    pub mode: Switching,
+    /// Seconds from the turn's onset (the leader's heading [`ONSET_FRACTION`] of the way round) until
+    /// every follower has stayed within `formed_tolerance` of its slot for [`REFORM_HOLD_S`]; `None`
+    /// if it never does.
+    pub reform_s: Option<f64>,
+    /// Largest follower-to-slot distance after the formation first formed, m.
+    pub slot_error_max_m: f64,
+    /// Closest approach between two robots, surface to surface, m.
+    pub min_separation_m: f64,
+    /// The followers' summed path, m.
+    pub follower_path_m: f64,
+    pub collisions: usize,
+    pub switches: usize,
+    pub reached_goal: bool,
+}
+
+/// Seconds from the sample where the heading reference has first turned by `onset_rad` from its start
+/// until every follower has stayed within `formed_tolerance` of its slot for [`REFORM_HOLD_S`], the
+/// hold starting no earlier than the heading's coming within `onset_rad` of its end (`turn_rad` from
+/// its start): a hairpin re-forms once, after its second corner.
+pub fn reform_after(rec: &Recording, onset_rad: f64, turn_rad: f64) -> Option<f64> {
+    let phi0 = rec.samples.first()?.phi;
+    let turned = |s: &crate::report::Sample| wrap(s.phi - phi0).abs();
+    let onset = rec.samples.iter().position(|s| turned(s) >= onset_rad)?;
+    let round = onset
+        + rec.samples[onset..]
+            .iter()
+            .position(|s| turned(s) >= turn_rad.min(std::f64::consts::PI) - onset_rad - 1e-9)?;
+    let tol = rec.world.scenario.formation.formed_tolerance;
+    let t0 = rec.samples[onset].time;
+    let t_round = rec.samples[round].time;
+    let mut inside_since: Option<f64> = None;
+    for s in &rec.samples[onset..] {
+        if s.robots.iter().all(|r| r.slot_error < tol) {
+            let since = inside_since.get_or_insert(s.time).max(t_round);
+            if s.time - since >= REFORM_HOLD_S - 1e-9 {
+                return Some(since - t0);
+            }
+        } else {
+            inside_since = None;
+        }
+    }
+    None
+}
+
+/// Runs one case with one mode.
+pub fn run_case(case: &TurnCase, mode: Switching) -> Result<TurnRun, ScenarioError> {
+    let rec = record(turn_scenario(case, mode)?, "")?;
+    let onset = (ONSET_FRACTION * case.angle_deg.to_radians()).min(std::f64::consts::FRAC_PI_4);
+    let s = &rec.summary;
+    Ok(TurnRun {
+        case: *case,
+        mode,
+        reform_s: reform_after(&rec, onset, case.angle_deg.to_radians()),
+        slot_error_max_m: s.formation_error_max_m.unwrap_or(f64::NAN),
+        min_separation_m: s.min_separation_m.unwrap_or(f64::NAN),
+        follower_path_m: rec.follower_path_length(),
+        collisions: rec.collisions(),
+        switches: s.switch_events,
+        reached_goal: s.reached_goal,
+    })
+}
+
+/// Runs every case of `grid` with every mode, on all cores; in the grid's order, modes innermost.
+pub fn run_grid(grid: &TurnGrid) -> Result<Vec<TurnRun>, ScenarioError> {
+    let jobs: Vec<(TurnCase, Switching)> = grid
+        .cases()
+        .into_iter()
+        .flat_map(|c| grid.modes.iter().map(move |&m| (c, m)))
+        .collect();
+    jobs.par_iter().map(|(c, m)| run_case(c, *m)).collect()
+}
+
+/// The mean of each measure over the runs of one (angle, followers, mode): both sides, every seed.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct TurnRow {
+    pub angle_deg: f64,
+    pub followers: usize,
+    pub mode: Switching,
+    pub runs: usize,
+    /// Mean re-form time, s; `None` if any run never re-formed.
+    pub reform_s: Option<f64>,
+    pub slot_error_max_m: f64,
+    /// The closest approach of any of the runs, m.
+    pub min_separation_m: f64,
+    pub follower_path_m: f64,
+    pub collisions: usize,
+    pub switches: f64,
+}
+
+/// Averages `runs` by (angle, followers, mode), in the runs' order.
+pub fn rows(runs: &[TurnRun]) -> Vec<TurnRow> {
+    let mut out: Vec<TurnRow> = Vec::new();
+    for r in runs {
+        let key = (r.case.angle_deg, r.case.followers, r.mode);
+        if !out.iter().any(|o| (o.angle_deg, o.followers, o.mode) == key) {
+            let these: Vec<&TurnRun> = runs
+                .iter()
+                .filter(|x| (x.case.angle_deg, x.case.followers, x.mode) == key)
+                .collect();
+            let n = these.len() as f64;
+            let mean = |f: &dyn Fn(&TurnRun) -> f64| these.iter().map(|x| f(x)).sum::<f64>() / n;
+            let reform: Option<Vec<f64>> = these.iter().map(|x| x.reform_s).collect();
+            out.push(TurnRow {
+                angle_deg: key.0,
+                followers: key.1,
+                mode: key.2,
+                runs: these.len(),
+                reform_s: reform.map(|v| v.iter().sum::<f64>() / n),
+                slot_error_max_m: mean(&|x| x.slot_error_max_m),
+                min_separation_m: these.iter().map(|x| x.min_separation_m).fold(f64::INFINITY, f64::min),
+                follower_path_m: mean(&|x| x.follower_path_m),
+                collisions: these.iter().map(|x| x.collisions).sum(),
+                switches: mean(&|x| x.switches as f64),
+            });
+        }
+    }
+    out
+}
+
+/// The study's rows as a Markdown table.
+pub fn markdown(rows: &[TurnRow]) -> String {
+    let body: Vec<Vec<String>> = rows
+        .iter()
+        .map(|r| {
+            vec![
+                format!("{}", r.angle_deg),
+                r.followers.to_string(),
+                r.mode.to_string(),
+                r.reform_s.map_or_else(|| "never".to_owned(), |v| format!("{v:.2}")),
+                format!("{:.3}", r.slot_error_max_m),
+                format!("{:.3}", r.min_separation_m),
+                format!("{:.2}", r.follower_path_m),
+                r.collisions.to_string(),
+                format!("{:.1}", r.switches),
+            ]
+        })
+        .collect();
+    crate::report::markdown_table(
+        &[
+            "angle (deg)",
+            "followers",
+            "switching",
+            "re-form (s)",
+            "max slot error (m)",
+            "closest approach (m)",
+            "followers' path (m)",
+            "collisions",
+            "switches",
+        ],
+        &body,
+    )
+}
+
+/// The resolution of the re-form time: the recording's sampling interval, s.
+pub const REFORM_RESOLUTION_S: f64 = SAMPLE_INTERVAL_S;
+
+/// The mode the targets hold the others against, and the mode they are for.
+pub const BASELINE: Switching = Switching::Off;
+pub const CANDIDATE: Switching = Switching::Predictive;
+/// `predictive` may re-form at most this much slower than `off` (a fraction), plus one sample.
+pub const REFORM_SLACK: f64 = 0.05;
+
+/// One target at one (angle, followers): what it asks and whether it held.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct TargetCheck {
+    pub angle_deg: f64,
+    pub followers: usize,
+    pub target: String,
+    pub candidate: f64,
+    pub baseline: f64,
+    pub passed: bool,
+}
+
+/// Every target of `docs/switching.md` checked on the study's rows.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct Targets {
+    pub checks: Vec<TargetCheck>,
+}
+
+impl Targets {
+    pub fn passed(&self) -> bool {
+        self.checks.iter().all(|c| c.passed)
+    }
+
+    /// One line per missed target, then a count.
+    pub fn text(&self) -> String {
+        let mut s = String::new();
+        for c in self.checks.iter().filter(|c| !c.passed) {
+            s.push_str(&format!(
+                "MISSED {} deg, {} followers: {} ({} {:.3}, {} {:.3})\n",
+                c.angle_deg, c.followers, c.target, CANDIDATE, c.candidate, BASELINE, c.baseline
+            ));
+        }
+        let held = self.checks.iter().filter(|c| c.passed).count();
+        s.push_str(&format!("targets: {held} of {} held\n", self.checks.len()));
+        s
+    }
+}
+
+/// Checks `predictive` against `off` at every (angle, followers) of `rows`:
+/// - re-form time at most [`REFORM_SLACK`] longer (plus [`REFORM_RESOLUTION_S`]);
+/// - closest approach no smaller, and at least `2 * formation.margin`;
+/// - no collisions;
+/// - at 90-135 deg, the followers' path no longer;
+/// - at 150 deg and beyond, re-forming faster and the followers' path shorter.
+pub fn check_targets(rows: &[TurnRow]) -> Targets {
+    let margin = crate::sim::scenario::FormationParams::default().margin;
+    let mut checks = Vec::new();
+    for c in rows.iter().filter(|r| r.mode == CANDIDATE) {
+        let Some(b) = rows
+            .iter()
+            .find(|r| r.mode == BASELINE && r.angle_deg == c.angle_deg && r.followers == c.followers)
+        else {
+            continue;
+        };
+        let mut check = |target: &str, candidate: f64, baseline: f64, passed: bool| {
+            checks.push(TargetCheck {
+                angle_deg: c.angle_deg,
+                followers: c.followers,
+                target: target.to_owned(),
+                candidate,
+                baseline,
+                passed,
+            });
+        };
+        let (rc, rb) = (c.reform_s.unwrap_or(f64::INFINITY), b.reform_s.unwrap_or(f64::INFINITY));
+        check(
+            "re-form time at most 5% longer",
+            rc,
+            rb,
+            rc <= rb * (1.0 + REFORM_SLACK) + REFORM_RESOLUTION_S,
+        );
+        check(
+            "closest approach no smaller, and at least 2 margin",
+            c.min_separation_m,
+            b.min_separation_m,
+            c.min_separation_m >= b.min_separation_m - 1e-9 && c.min_separation_m >= 2.0 * margin,
+        );
+        check(
+            "no collisions",
+            c.collisions as f64,
+            b.collisions as f64,
+            c.collisions == 0,
+        );
+        if (90.0..=135.0).contains(&c.angle_deg) {
+            check(
+                "followers drive no farther",
+                c.follower_path_m,
+                b.follower_path_m,
+                c.follower_path_m <= b.follower_path_m + 1e-9,
+            );
+        }
+        if c.angle_deg >= 150.0 {
+            check("re-forms faster", rc, rb, rc < rb);
+            check(
+                "followers drive less",
+                c.follower_path_m,
+                b.follower_path_m,
+                c.follower_path_m < b.follower_path_m,
+            );
+        }
+    }
+    Targets { checks }
+}
+
+/// The static count of a corner of `theta` rad for two followers on their slots of size `a`, the leader
+/// on the corner: each follower's transfer to its own slot after the turn (the same for both), and the
+/// two transfers of the mirror (follower 1's, follower 2's). See `docs/switching.md`.
+pub fn static_count(theta: f64, a: f64) -> (f64, [f64; 2]) {
+    let before = formation::Frame::new(DVec2::ZERO, 0.0);
+    let after = formation::Frame::new(DVec2::ZERO, theta);
+    let offsets = formation::slot_offsets(2);
+    let (f1, f2) = (before.slot(a, offsets[0]), before.slot(a, offsets[1]));
+    let (s1, s2) = (after.slot(a, offsets[0]), after.slot(a, offsets[1]));
+    (f1.distance(s1), [f1.distance(s2), f2.distance(s1)])
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_static_count_of_docs_switching() {
+        // (deg, off's transfer, the mirror's two), rounded as docs/switching.md prints them.
+        let table = [
+            (90.0, 2.45, [3.35, 0.90]),
+            (120.0, 3.00, [3.46, 1.73]),
+            (135.0, 3.20, [3.43, 2.11]),
+            (150.0, 3.35, [3.35, 2.45]),
+            (165.0, 3.43, [3.20, 2.75]),
+            (180.0, 3.46, [3.00, 3.00]),
+        ];
+        let r = |x: f64| (x * 100.0).round() / 100.0;
+        for (deg, off, mirror) in table {
+            let (o, m) = static_count(f64::to_radians(deg), 1.0);
+            assert_eq!((r(o), [r(m[0]), r(m[1])]), (off, mirror), "{deg}");
+            // Off's transfer is the chord 2 a sqrt(3) sin(theta / 2).
+            assert!((o - 2.0 * 3f64.sqrt() * (f64::to_radians(deg) / 2.0).sin()).abs() < 1e-12);
+        }
+    }
+
+    #[test]
+    fn the_grids_cover_what_the_targets_name() {
+        let full = TurnGrid::full();
+        assert_eq!(full.angles_deg.first(), Some(&30.0));
+        assert_eq!(full.angles_deg.last(), Some(&180.0));
+        assert_eq!(full.followers, vec![1, 2, 3, 4, 5]);
+        assert_eq!(full.cases().len(), 11 * 5 * 2 * 3);
+        let small = TurnGrid::small();
+        for a in [90.0, 150.0, 180.0] {
+            assert!(small.angles_deg.contains(&a));
+        }
+    }
+
+    #[test]
+    fn a_hairpin_steps_aside_by_more_than_the_formation() {
+        let c = TurnCase {
+            angle_deg: 180.0,
+            side: Side::Right,
+            followers: 3,
+            seed: 1,
+        };
+        let s = turn_scenario(&c, Switching::Off).unwrap();
+        let path = &s.teams[0].path;
+        assert_eq!(path.len(), 3);
+        let off = path[1][1];
+        assert!(off < 0.0, "a right hairpin steps to -y");
+        let (l, r) = formation::lateral_extent(3);
+        assert!(off.abs() > s.formation.a * (l + r));
+    }
+
+    #[test]
+    fn the_targets_fail_when_the_candidate_is_slower_or_closer() {
+        let row = |mode, reform: f64, sep: f64, path: f64| TurnRow {
+            angle_deg: 150.0,
+            followers: 2,
+            mode,
+            runs: 1,
+            reform_s: Some(reform),
+            slot_error_max_m: 1.0,
+            min_separation_m: sep,
+            follower_path_m: path,
+            collisions: 0,
+            switches: 0.0,
+        };
+        let good = [
+            row(Switching::Off, 5.0, 0.3, 33.0),
+            row(Switching::Predictive, 3.0, 0.4, 31.0),
+        ];
+        assert!(check_targets(&good).passed());
+        let slow = [
+            row(Switching::Off, 5.0, 0.3, 33.0),
+            row(Switching::Predictive, 5.0, 0.4, 31.0),
+        ];
+        assert!(!check_targets(&slow).passed(), "at 150 deg it must be faster");
+        let close = [
+            row(Switching::Off, 5.0, 0.3, 33.0),
+            row(Switching::Predictive, 3.0, 0.2, 31.0),
+        ];
+        assert!(!check_targets(&close).passed());
+        let too_close = [
+            row(Switching::Off, 5.0, 0.05, 33.0),
+            row(Switching::Predictive, 3.0, 0.08, 31.0),
+        ];
+        assert!(!check_targets(&too_close).passed(), "below 2 margin");
+    }
+}
