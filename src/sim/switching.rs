@@ -85,16 +85,17 @@ impl Assignment {
     /// `predictive` (SPEC 9): plans each turn of the leader's path as the carrot reaches its first
     /// corner, before the heading has turned; returns true when the assignment changed.
     ///
-    /// For each follower and slot it counts the transfer, the distance from the follower to that slot
-    /// of the formation as it will stand after the turn (the leader on the turn's last corner, heading
-    /// along the path after it). It keeps the assignment unless another one makes the worst transfer
-    /// shorter (by more than [`BOTTLENECK_TIE_A`] `a`), or makes it no longer and the summed transfer
-    /// shorter by more than `switch_hysteresis`; and it takes none whose transfers cross. The worst
-    /// transfer, not the sum, is what the re-forming waits for: at a 90 deg corner the mirror halves one
-    /// follower's transfer and lengthens the other's, so a rule that minimises the sum re-forms later.
-    /// After a switch the followers aim at their new slots in the formation after the turn
-    /// ([`Self::goal`]) until the leader's heading has come round, so they go straight to the side
-    /// they end on instead of chasing slots that sweep across.
+    /// It places the formation where it will stand again ([`meeting_point`]: the leader on the path
+    /// after the turn, where re-forming is soonest) and counts, for each follower and slot, the
+    /// transfer: the straight distance from the follower to that slot there. It keeps the assignment
+    /// unless another one makes the worst transfer shorter (by more than [`BOTTLENECK_TIE_A`] `a`), or
+    /// makes it no longer and the summed transfer shorter by more than `switch_hysteresis`; and it
+    /// takes none whose transfers cross or crowd ([`Transfers::feasible`]). The worst transfer, not the
+    /// sum, is what the re-forming waits for: at a 90 deg corner the mirror halves one follower's
+    /// transfer and lengthens the other's, so a rule that minimises the sum re-forms later. After a
+    /// switch the followers aim at their new slots at the meeting point ([`Self::goal`]) until the
+    /// leader's heading has come round, so they go straight to the side they end on instead of chasing
+    /// slots that sweep across.
     pub fn plan_turn(&mut self, p: &FormationParams, ahead: &Ahead) -> bool {
         if let Some(plan) = self.plan {
             let done =
@@ -151,8 +152,8 @@ impl Assignment {
     }
 
     /// Where follower slot `k` (1-based) is aimed at: the slot `now` of the formation as it stands,
-    /// or, while a switched turn is anticipated, that slot of the formation after the turn, the leader
-    /// placed on its path no earlier than the turn's last corner.
+    /// or, while a switched turn is anticipated, that slot of the formation with the leader on its path
+    /// at the meeting point, or where it is once past it.
     pub fn goal(&self, k: usize, now: DVec2, ahead: &Ahead) -> DVec2 {
         match self.plan {
             Some(plan) if plan.anticipating => slot_at(ahead, ahead.s.max(plan.s_meet), k),
