@@ -187,3 +187,31 @@ fn paper_experiment_with_the_turn_is_collision_free_and_keeps_30_cm() {
     // It is the paper's experiment: shrunk to 0.55 m in the gap and restored.
     assert!((s.a_min_reached_m - 0.55).abs() < 1e-3 && (s.a_final_m - 1.0).abs() < 1e-9);
 }
+
+#[test]
+fn a_planned_turn_ends_when_another_rule_is_tuned_in_or_the_goal_moves() {
+    let s = vrcsim::study::turns::turn_scenario(&case(180.0, Side::Left, 2), Switching::Predictive).unwrap();
+    let start = World::new(s.clone()).unwrap();
+    let mut w = start.clone();
+    while !w.teams[0].assignment.anticipating() {
+        assert!(!w.finished(), "the hairpin is never anticipated");
+        w.step();
+    }
+    // Tuned to `off` in the middle of the turn: the followers aim at their slots again.
+    let mut w_off = w.clone();
+    let mut tuned = s.clone();
+    tuned.formation.switching = Switching::Off;
+    w_off.retune(&tuned).unwrap();
+    w_off.step();
+    assert!(!w_off.teams[0].assignment.anticipating());
+    assert_eq!(w_off.teams[0].assignment.plan, None);
+    // The goal dragged while the turn is anticipated: the plan, made for the old path, is dropped.
+    let mut w_goal = w.clone();
+    w_goal.set_goal(0, vrcsim::sim::DVec2::new(20.0, 0.0)).unwrap();
+    assert_eq!(w_goal.teams[0].assignment.plan, None);
+    w_goal.run_to_end();
+    assert_eq!(
+        w_goal.stats.collisions_robot_robot + w_goal.stats.collisions_robot_obstacle,
+        0
+    );
+}

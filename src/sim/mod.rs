@@ -574,6 +574,8 @@ impl World {
         t.s_projection = t.s_projection.min(t.path.length());
         t.arrived_at = None;
         t.forget_stations();
+        // The turns planned were on the old path.
+        t.assignment.forget_plan();
         if self.stop == Some(StopReason::GoalReached) {
             self.stop = None;
         }
@@ -825,6 +827,8 @@ impl World {
         } else if f.switching == Switching::Predictive {
             team.assignment.plan_turn(f, &ahead)
         } else {
+            // A plan of the predictive rule ends when another rule is tuned in.
+            team.assignment.forget_plan();
             team.assignment
                 .update(f, team.phi, self.time, followers, &team.slots, team.phi)
         };

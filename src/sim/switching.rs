@@ -146,6 +146,13 @@ impl Assignment {
         switch
     }
 
+    /// Drops the planned turn and what was planned so far (the path changed, or another rule took
+    /// over): the followers aim at their slots again, and the next corner ahead is planned afresh.
+    pub fn forget_plan(&mut self) {
+        self.plan = None;
+        self.planned_to = f64::NEG_INFINITY;
+    }
+
     /// Whether the followers are aiming at the formation after a planned turn.
     pub fn anticipating(&self) -> bool {
         self.plan.is_some_and(|p| p.anticipating)
