@@ -852,6 +852,11 @@ impl World {
         // for the follower farthest from its goal.
         let glide = TARGET_SPEED_FACTOR * rp.max_v * dt;
         let clear_of_leader = switching::leader_clearance(team.a, &team.slot_offsets);
+        // In an anticipated turn a follower lags only by what it could not cover before the leader
+        // reaches the meeting point.
+        let ahead_of_leader = team.assignment.meeting().map_or(0.0, |s_meet| {
+            (s_meet - team.s_projection).max(0.0) * rp.max_v / s.leader.speed
+        });
         let mut worst: f64 = 0.0;
         for (fi, &ri) in team.followers.iter().enumerate() {
             let k = team.assignment.slot_of[fi];
@@ -865,11 +870,6 @@ impl World {
             }
             r.target += (next - r.target).clamp_length_max(glide);
             r.slot_error_seen = seen[ri].pos().distance(slot);
-            // In an anticipated turn a follower lags only by what it could not cover before the leader
-            // reaches the meeting point.
-            let ahead_of_leader = team.assignment.meeting().map_or(0.0, |s_meet| {
-                (s_meet - team.s_projection).max(0.0) * rp.max_v / s.leader.speed
-            });
             worst = worst.max(seen[ri].pos().distance(goal) - ahead_of_leader);
         }
 
@@ -941,8 +941,10 @@ impl World {
             if rho < pf.d0 {
                 // The governor counts every robot: a leader must not run its own follower over.
                 // Robots are kept `2 margin` apart: the governor's stop is that much farther out for them.
-                let keep = robot_keep;
-                near.push((rho - keep, (positions[j] - q).try_normalize().unwrap_or_else(h_true)));
+                near.push((
+                    rho - robot_keep,
+                    (positions[j] - q).try_normalize().unwrap_or_else(h_true),
+                ));
                 // A leader leaves room-keeping to its own followers; it still avoids other teams.
                 if !(role == Role::Leader && robots[j].team == team_idx) {
                     f_rep +=
@@ -965,12 +967,12 @@ impl World {
                 near.push((rho, if cl.signed_distance < 0.0 { -toward } else { toward }));
             }
             let qp = *lead_point.get_or_insert_with(|| q + h_true() * lead);
-            let ahead = if lead == 0.0 { cl } else { obstacles.closest_of(k, qp) };
-            let mut away = potential::away_from(qp, ahead.point);
-            if ahead.signed_distance < 0.0 {
+            let at_lead = if lead == 0.0 { cl } else { obstacles.closest_of(k, qp) };
+            let mut away = potential::away_from(qp, at_lead.point);
+            if at_lead.signed_distance < 0.0 {
                 away = -away;
             }
-            f_rep += potential::repulsive(ahead.signed_distance - rp.radius, away, pf.k_r, pf.d0, pf.rho_min);
+            f_rep += potential::repulsive(at_lead.signed_distance - rp.radius, away, pf.k_r, pf.d0, pf.rho_min);
         });
         let (fwd, back) = if near.is_empty() {
             (1.0, 1.0)
