@@ -60,18 +60,19 @@ fn run_turns(args: &TurnsArgs) -> CliResult {
     let rows = turns::rows(&runs);
     let table = turns::markdown(&rows);
     let verdict = turns::check_targets(&rows);
+    let report = format!("{table}\n{}", verdict.text());
     if args.json {
         let json = serde_json::json!({ "runs": runs, "rows": rows, "targets": verdict });
         super::print_stdout(&format!("{json}\n"))?;
     } else {
-        super::print_stdout(&format!("{table}\n{}", verdict.text()))?;
+        super::print_stdout(&report)?;
     }
     if let Some(dir) = &args.out {
         std::fs::create_dir_all(dir).map_err(|e| CliError::input(anyhow::anyhow!("--out {}: {e}", dir.display())))?;
         let write = |name: &str, bytes: &[u8]| {
             vrcsim::atomic::write_atomically(&dir.join(name), bytes).map_err(CliError::failure)
         };
-        write("turns.md", format!("{table}\n{}", verdict.text()).as_bytes())?;
+        write("turns.md", report.as_bytes())?;
         let json = serde_json::to_string_pretty(&serde_json::json!({ "runs": runs, "rows": rows }))
             .map_err(CliError::failure)?;
         write("turns.json", json.as_bytes())?;

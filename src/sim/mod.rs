@@ -801,13 +801,15 @@ impl World {
         }
         let followers = &mut self.followers_scratch;
         followers.clear();
-        // Only the optimal and predictive assignments read the followers' poses.
-        if matches!(f.switching, Switching::Optimal | Switching::Predictive) {
+        // Only the optimal assignment reads the followers' poses, and the predictive one their positions.
+        if f.switching == Switching::Optimal {
             followers.extend(team.followers.iter().map(|&i| (seen[i].pos(), seen[i].theta)));
         }
         let positions = &mut self.points_scratch;
         positions.clear();
-        positions.extend(followers.iter().map(|&(p, _)| p));
+        if f.switching == Switching::Predictive {
+            positions.extend(team.followers.iter().map(|&i| seen[i].pos()));
+        }
         let ahead = switching::Ahead {
             path: &team.path,
             s: team.s_projection,

@@ -111,13 +111,10 @@ impl Assignment {
             return false;
         };
         self.planned_to = turn.s_end;
-        let n = self.slot_of.len();
         let tie = BOTTLENECK_TIE_A * ahead.a;
         let s_meet = meeting_point(ahead, &turn, tie);
         let slots = slots_at(ahead, s_meet);
-        let cost: Vec<f64> = (0..n)
-            .flat_map(|f| slots.iter().map(move |&q| ahead.followers[f].distance(q)))
-            .collect();
+        let cost = transfer_costs(ahead.followers, &slots);
         let current: Vec<usize> = self.slot_of.iter().map(|&k| k - 1).collect();
         let transfers = Transfers {
             cost: &cost,
@@ -128,9 +125,8 @@ impl Assignment {
             follower_clear: ahead.follower_clear,
         };
         let best = best_transfers(&transfers, tie).unwrap_or_else(|| current.clone());
-        let worst = |col: &[usize]| transfers.score(col);
-        let (w_cur, s_cur) = worst(&current);
-        let (w_new, s_new) = worst(&best);
+        let (w_cur, s_cur) = transfers.score(&current);
+        let (w_new, s_new) = transfers.score(&best);
         let better = w_new < w_cur - tie || (w_new <= w_cur + tie && s_new < s_cur - p.switch_hysteresis);
         let switch = better && best != current;
         if switch {
@@ -249,6 +245,13 @@ fn slots_at(ahead: &Ahead, s: f64) -> Vec<DVec2> {
     (1..=ahead.offsets.len()).map(|k| slot_at(ahead, s, k)).collect()
 }
 
+/// The straight transfer of each follower at `from` to each slot at `to`, row-major by follower.
+fn transfer_costs(from: &[DVec2], to: &[DVec2]) -> Vec<f64> {
+    from.iter()
+        .flat_map(|p| to.iter().map(move |q| p.distance(*q)))
+        .collect()
+}
+
 /// Steps of the search for the meeting point, per metre of `a`.
 const MEETING_STEPS_PER_A: f64 = 10.0;
 /// The meeting point is searched up to this many `a` past the turn's last corner.
@@ -266,10 +269,7 @@ pub fn meeting_point(ahead: &Ahead, turn: &Turn, tie: f64) -> f64 {
     let mut best = (f64::INFINITY, turn.s_end);
     for j in 0..=steps {
         let s_meet = turn.s_end + reach * j as f64 / steps as f64;
-        let slots = slots_at(ahead, s_meet);
-        let cost: Vec<f64> = (0..n)
-            .flat_map(|f| slots.iter().map(move |&q| ahead.followers[f].distance(q)))
-            .collect();
+        let cost = transfer_costs(ahead.followers, &slots_at(ahead, s_meet));
         let col = bottleneck_then_sum(&cost, n, tie);
         let worst = col
             .iter()
