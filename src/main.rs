@@ -43,7 +43,8 @@ enum Command {
     /// Measure simulation steps/s (paper-fig11, 10 to 10000 robots) and offscreen frames/s.
     Bench(cli::bench::BenchArgs),
     /// Run N seeded random scenarios and report collisions and closest approaches (docs/ROBUSTNESS.md);
-    /// exits 1 if any run collides. A check for CI, not a user command.
+    /// exits 1 if any run collides or ends short of its goal without a reason. A check for CI, not a
+    /// user command.
     #[command(hide = true)]
     Safety(cli::SafetyArgs),
 }

@@ -283,6 +283,26 @@ fn bad_usage_exits_2() {
     assert_eq!(out.status.code(), Some(2));
 }
 
+/// No frame is not a run to render: refused before anything is written.
+#[cfg(feature = "gpu")]
+#[test]
+fn render_refuses_zero_frames_before_writing_anything() {
+    let dir = tmp("frames0");
+    let frames = dir.join("frames");
+    let out = vrcsim(&[
+        "render",
+        "--scenario",
+        "u-turn",
+        "--frames",
+        "0",
+        "--out",
+        frames.to_str().unwrap(),
+    ]);
+    assert_eq!(out.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("--frames"));
+    assert!(!frames.exists(), "nothing written");
+}
+
 #[cfg(feature = "gpu")]
 #[test]
 fn render_writes_numbered_frames_and_refuses_a_file_as_output() {

@@ -128,3 +128,102 @@ fn non_finite_values_are_refused_naming_the_field() {
         assert!(e.contains(field) && e.contains("not a finite number"), "{set}: {e}");
     }
 }
+
+/// Every numeric leaf of a scenario as a `--set` path (`formation.a`, `teams.0.path.1.0`, ...).
+fn numeric_paths(value: &toml::Value, prefix: &str, out: &mut Vec<String>) {
+    let join = |k: &str| {
+        if prefix.is_empty() {
+            k.to_owned()
+        } else {
+            format!("{prefix}.{k}")
+        }
+    };
+    match value {
+        toml::Value::Float(_) | toml::Value::Integer(_) => out.push(prefix.to_owned()),
+        toml::Value::Table(t) => t.iter().for_each(|(k, v)| numeric_paths(v, &join(k), out)),
+        toml::Value::Array(a) => a
+            .iter()
+            .enumerate()
+            .for_each(|(i, v)| numeric_paths(v, &join(&i.to_string()), out)),
+        _ => {}
+    }
+}
+
+/// Finite values at and past the edges of what arithmetic on them survives.
+const EXTREMES: [&str; 10] = [
+    "1e300",
+    "-1e300",
+    "1e155",
+    "-1e155",
+    "1e7",
+    "1e-300",
+    "0",
+    "-0.0",
+    "4294967296",
+    "-9007199254740993",
+];
+
+/// Steps each accepted extreme scenario is run for: enough to build the world, sense, control and move.
+const EXTREME_STEPS: usize = 200;
+
+proptest! {
+    #![proptest_config(ProptestConfig { cases: 300, failure_persistence: None, ..ProptestConfig::default() })]
+
+    /// Extreme finite values in any numeric field of a built-in: refused with the field named, or a
+    /// world whose step count is bounded (`duration / dt <= MAX_STEPS`) and whose every pose stays finite.
+    #[test]
+    fn extreme_finite_values_are_refused_or_run_bounded(
+        builtin in 0..BUILTINS.len(),
+        picks in prop::collection::vec((any::<prop::sample::Index>(), 0..EXTREMES.len()), 1..3),
+    ) {
+        let (name, _) = BUILTINS[builtin];
+        let base = Scenario::load(name).expect("built-ins are valid");
+        let mut paths = Vec::new();
+        numeric_paths(&toml::Value::try_from(&base).unwrap(), "", &mut paths);
+        let sets: Vec<String> = picks
+            .iter()
+            .map(|(i, e)| format!("{}={}", paths[i.index(paths.len())], EXTREMES[*e]))
+            .collect();
+        let s = match apply_overrides(&base, &sets, name) {
+            Ok(s) => s,
+            Err(e) => return assert_named(&e, name),
+        };
+        if let Err(e) = s.validate(name) {
+            return assert_named(&e, name);
+        }
+        prop_assert!(s.duration / s.dt <= vrcsim::sim::scenario::MAX_STEPS, "{sets:?}");
+        let mut w = vrcsim::sim::World::new(s).expect("a validated scenario builds");
+        for _ in 0..EXTREME_STEPS {
+            w.step();
+        }
+        for r in &w.robots {
+            prop_assert!(r.pose.x.is_finite() && r.pose.y.is_finite() && r.pose.theta.is_finite(), "{sets:?}");
+        }
+    }
+}
+
+#[test]
+fn coordinates_and_step_counts_beyond_their_bounds_are_refused() {
+    let base = Scenario::load("paper-fig11").unwrap();
+    for (set, field, needle) in [
+        (
+            "teams.0.path.0=[1e155, 4.5]",
+            "teams[0].path[0]",
+            "within [-1e6, 1e6] m",
+        ),
+        ("teams.0.leader.0=-2e6", "teams[0].leader", "within [-1e6, 1e6] m"),
+        (
+            "obstacles.0.points.1.0=1e7",
+            "obstacles[0].points",
+            "within [-1e6, 1e6] m",
+        ),
+        ("dt=1e-9", "duration", "at most 1e8"),
+    ] {
+        let s = apply_overrides(&base, &[set.to_owned()], "t").unwrap();
+        let e = s.validate("t").unwrap_err().to_string();
+        assert!(e.contains(field) && e.contains(needle), "{set}: {e}");
+    }
+    // The bound itself is accepted.
+    let s = apply_overrides(&base, &["teams.0.path.0=[1e6, 4.5]".to_owned()], "t").unwrap();
+    s.validate("t").unwrap();
+}

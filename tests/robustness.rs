@@ -241,8 +241,8 @@ fn soak_u_turn_back_and_forth_stays_finite_bounded_and_formed() {
         w.switch_events.len()
     );
     assert_eq!(
-        w.stop,
-        Some(vrcsim::sim::StopReason::Duration),
+        w.stop.as_ref().map(|r| r.code()),
+        Some("duration"),
         "the path outlasts the soak"
     );
     assert_eq!(st.collisions_robot_robot + st.collisions_robot_obstacle, 0);

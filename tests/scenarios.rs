@@ -281,3 +281,68 @@ fn generated_scenarios_load_by_name() {
         assert!(e.to_string().contains(bad), "{bad}: {e}");
     }
 }
+
+/// Runs a built-in with overrides to its end, without sampling.
+fn run_plain(name: &str, sets: &[&str]) -> World {
+    let base = Scenario::load(name).unwrap();
+    let sets: Vec<String> = sets.iter().map(|s| (*s).to_owned()).collect();
+    let mut w = World::new(apply_overrides(&base, &sets, name).unwrap()).unwrap();
+    w.run_to_end();
+    w
+}
+
+#[test]
+fn a_wheel_radius_error_stalls_odometry_with_the_drift_named_and_fused_reaches_the_goal() {
+    let odometry = run_plain("paper-fig11", &["plant.wheel_radius_scale=0.9"]);
+    let Some(StopReason::Stalled(why)) = &odometry.stop else {
+        panic!("odometry should stall, stopped with {:?}", odometry.stop);
+    };
+    assert!(why.starts_with("team 1: no progress along its path for 30 s"), "{why}");
+    assert!(
+        why.contains("dead-reckoned position is") && why.contains("\"fused\" corrects"),
+        "{why}"
+    );
+    assert!(odometry.stats.drift_max > 1.0, "{}", odometry.stats.drift_max);
+
+    let fused = run_plain(
+        "paper-fig11",
+        &["plant.wheel_radius_scale=0.9", "noise.localization=\"fused\""],
+    );
+    assert_eq!(fused.stop, Some(StopReason::GoalReached));
+    assert_safe("paper-fig11 fused", &fused);
+    // The fixes hold the estimate within a few centimetres of the truth.
+    assert!(fused.stats.drift_max < 0.1, "{}", fused.stats.drift_max);
+    assert!(fused.elapsed().is_some_and(|t| t < 70.0), "{:?}", fused.elapsed());
+}
+
+#[test]
+fn a_team_held_in_a_local_minimum_stalls_naming_the_obstacles() {
+    // A generated map (seed 688) whose leader ends up held between obstacles short of its goal.
+    let s = vrcsim::sim::random::random_scenario(688, vrcsim::sim::random::Spread::Safe);
+    let stall = s.leader.stall_time;
+    let mut w = World::new(s).unwrap();
+    w.run_to_end();
+    let Some(StopReason::Stalled(why)) = &w.stop else {
+        panic!("expected a stall, stopped with {:?}", w.stop);
+    };
+    assert!(
+        why.contains("held between obstacles.") && why.contains("local minimum"),
+        "{why}"
+    );
+    assert!(why.contains("along its path"), "{why}");
+    let team = &w.teams[0];
+    assert!(w.time - team.progress_at >= stall - 1e-9 && team.arrived_at.is_none());
+}
+
+#[test]
+fn a_run_out_of_time_says_where_each_team_is() {
+    let w = run_plain("paper-fig11", &["duration=5"]);
+    let Some(StopReason::Duration(why)) = &w.stop else {
+        panic!("{:?}", w.stop);
+    };
+    assert!(why.starts_with("the duration (5.0 s) ran out: team 1:"), "{why}");
+    assert!(
+        why.contains("m short of its goal") && why.contains("along its path"),
+        "{why}"
+    );
+}

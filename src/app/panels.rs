@@ -217,6 +217,9 @@ pub fn playback(ui: &mut Ui, state: &mut AppState) {
     ));
     if let Some(stop) = &w.stop {
         ui.label(format!("run ended: {}", stop.code()));
+        if let Some(why) = stop.detail() {
+            ui.label(egui::RichText::new(why).small());
+        }
     }
     ui.label(
         egui::RichText::new("Space play/pause · S step · R reset · F fit · F12 screenshot")
@@ -308,13 +311,18 @@ pub fn noise(ui: &mut Ui, state: &mut AppState) {
     tuned |= slider(ui, &mut n.wheel_mean, -1.0..=1.0, "wheel noise mean", " m/s");
     tuned |= log_slider(ui, &mut n.wheel_sigma, 0.0..=1.0, "wheel noise σ", " m/s");
     ui.horizontal(|ui| {
-        tuned |= ui
-            .radio_value(&mut n.localization, Localization::Odometry, "odometry")
-            .changed();
-        tuned |= ui
-            .radio_value(&mut n.localization, Localization::GroundTruth, "ground truth")
-            .changed();
+        for mode in Localization::ALL {
+            tuned |= ui
+                .radio_value(&mut n.localization, mode, mode.to_string().replace('_', " "))
+                .changed();
+        }
     });
+    if n.localization == Localization::Fused {
+        tuned |= log_slider(ui, &mut n.fix_rate, 0.01..=1000.0, "fix rate", " Hz");
+        tuned |= log_slider(ui, &mut n.fix_sigma, 0.0..=1.0, "fix σ", " m");
+        tuned |= log_slider(ui, &mut n.fix_heading_sigma, 0.0..=1.0, "fix heading σ", " rad");
+        tuned |= slider(ui, &mut n.fix_gain, 0.01..=1.0, "fix gain", "");
+    }
     if tuned {
         state.retune();
     }
@@ -389,6 +397,14 @@ pub fn metrics(ui: &mut Ui, state: &AppState) {
         };
         row("formation error rms", metres(rms));
         row("formation error max", metres(st.formation_error_max));
+        let drift_now = w
+            .robots
+            .iter()
+            .map(|r| r.pose.pos().distance(r.estimate.pos()))
+            .fold(0.0, f64::max);
+        if w.scenario.noise.localization.dead_reckoned() {
+            row("drift now / max", format!("{drift_now:.3} / {:.3} m", st.drift_max));
+        }
         row(
             "formed at",
             st.formed_at.map_or("–".to_owned(), |t| format!("{t:.2} s")),

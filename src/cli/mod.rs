@@ -84,8 +84,9 @@ pub fn safety(args: &SafetyArgs) -> CliResult {
         Ok(())
     } else {
         Err(CliError::failure(anyhow::anyhow!(
-            "collisions in random scenarios {:?}",
-            tally.colliding_seeds
+            "collisions in random scenarios {:?}, {} runs short of the goal with no reason",
+            tally.colliding_seeds,
+            tally.silent
         )))
     }
 }

@@ -26,9 +26,9 @@ pub struct RenderArgs {
     /// Frame size in pixels.
     #[arg(long, value_name = "WxH", default_value = "800x600", value_parser = parse_size)]
     pub size: (u32, u32),
-    /// Stop after this many frames.
-    #[arg(long, value_name = "N", conflicts_with = "duration")]
-    pub frames: Option<usize>,
+    /// Stop after this many frames (at least 1).
+    #[arg(long, value_name = "N", conflicts_with = "duration", value_parser = clap::value_parser!(u64).range(1..))]
+    pub frames: Option<u64>,
     /// Simulated seconds to render (overrides the scenario's `duration`).
     #[arg(long, value_name = "SECS")]
     pub duration: Option<f64>,
@@ -156,7 +156,7 @@ fn render_frames(args: &RenderArgs, mut world: World, mut output: Output) -> Cli
     };
     let camera = Camera::fit(scene::world_bounds(&world), args.size);
     let total_steps = (world.scenario.duration / world.dt()).ceil() as u64;
-    let expected = args.frames.unwrap_or((total_steps / every + 1) as usize);
+    let expected = args.frames.map_or((total_steps / every + 1) as usize, |n| n as usize);
     let bar = indicatif::ProgressBar::new(expected as u64);
     bar.set_style(
         indicatif::ProgressStyle::with_template("{msg} [{bar:30}] {pos}/{len} frames {per_sec}")
@@ -165,7 +165,7 @@ fn render_frames(args: &RenderArgs, mut world: World, mut output: Output) -> Cli
     );
     bar.set_message(format!("rendering {}", world.scenario.name));
     let start = std::time::Instant::now();
-    let frames = for_each_frame(&mut world, &view, every, args.frames, |scene| {
+    let frames = for_each_frame(&mut world, &view, every, args.frames.map(|n| n as usize), |scene| {
         match &mut output {
             Output::Frames(writer) => {
                 writer.push(scene, &camera).map_err(offscreen_error)?;

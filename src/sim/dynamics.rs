@@ -80,10 +80,12 @@ impl MassParams {
 
 /// Advances the wheel speeds one step under the closed torque loop `tau_i = rest_i - damping_i v'_i`.
 ///
-/// The damping part is integrated implicitly,
-/// `(M + dt diag(damping)) v' = M v + dt (rest - V v - tau_d)`: the torque loop of a real robot runs much
-/// faster than the 100 Hz planner, and an explicit step at the planner's rate would be unstable for the
-/// stiff gains a wheel needs. Returns the new wheel speeds.
+/// The damping and the Coriolis coupling are integrated implicitly,
+/// `(M + dt (diag(damping) + V)) v' = M v + dt (rest - tau_d)`, with V at the step's spin rate: the torque
+/// loop of a real robot runs much faster than the 100 Hz planner, and an explicit step at the planner's
+/// rate would be unstable for the stiff gains a wheel needs; an explicit Coriolis term (a rotation of the
+/// wheel speeds) gains energy every step and, at a coarse `dt` and a fast spin, diverges. Returns the new
+/// wheel speeds.
 ///
 /// `plant` is the plant's [`MassParams::matrices`].
 pub fn step_wheels(
@@ -97,16 +99,16 @@ pub fn step_wheels(
 ) -> [f64; 2] {
     let (m11, m12) = (plant.m11, plant.m12);
     let c = plant.coriolis * thetadot;
-    // V v
-    let vv = [c * wheels[1], -c * wheels[0]];
     let rhs = [
-        m11 * wheels[0] + m12 * wheels[1] + dt * (rest[0] - vv[0] - tau_d[0]),
-        m12 * wheels[0] + m11 * wheels[1] + dt * (rest[1] - vv[1] - tau_d[1]),
+        m11 * wheels[0] + m12 * wheels[1] + dt * (rest[0] - tau_d[0]),
+        m12 * wheels[0] + m11 * wheels[1] + dt * (rest[1] - tau_d[1]),
     ];
-    let a = m11 + dt * damping[0];
-    let d = m11 + dt * damping[1];
-    let det = a * d - m12 * m12;
-    [(d * rhs[0] - m12 * rhs[1]) / det, (a * rhs[1] - m12 * rhs[0]) / det]
+    // (M + dt (D + V)) v' = rhs, with V = [[0, c], [-c, 0]]: its determinant is that of M + dt D plus
+    // (dt c)^2, so positive for any step and spin.
+    let (a, b) = (m11 + dt * damping[0], m12 + dt * c);
+    let (e, d) = (m12 - dt * c, m11 + dt * damping[1]);
+    let det = a * d - b * e;
+    [(d * rhs[0] - b * rhs[1]) / det, (a * rhs[1] - e * rhs[0]) / det]
 }
 
 #[cfg(test)]

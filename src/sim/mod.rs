@@ -15,11 +15,12 @@
 //! 5. collisions, separations and formation error are measured on the true poses.
 //!
 //! Controllers see the pose named by `noise.localization`: every robot's estimate (shared with its team,
-//! as over the paper's network) or the true one. The leader's heading reference `phi_L` is its own
+//! as over the paper's network), that estimate corrected by absolute fixes (`fused`), or the true one. The leader's heading reference `phi_L` is its own
 //! (seen) heading, unsmoothed: it is already smooth (rate- and acceleration-limited) and so never lags a
 //! turn on the spot.
 
 pub mod control;
+mod diagnosis;
 pub mod dynamics;
 pub mod formation;
 pub mod generated;
@@ -39,9 +40,9 @@ use dynamics::MassParams;
 pub use glam::DVec2;
 use leader::Path;
 use obstacles::{DistanceProbe, ObstacleSet};
-use rand::SeedableRng;
 use rand::rngs::StdRng;
-use rand_distr::{Distribution, Normal};
+use rand::{Rng, SeedableRng};
+use rand_distr::{Distribution, Normal, StandardNormal};
 use robot::{Geometry, Pose, wrap};
 pub use scenario::{ControlLevel, Localization, Scenario, ScenarioError, Switching};
 use sizing::Constriction;
@@ -59,6 +60,9 @@ pub const SETTLE_TIMEOUT: f64 = 20.0;
 pub const TARGET_SPEED_FACTOR: f64 = 2.0;
 /// A robot's safe waypoint moves at no more than this many times `robot.max_v`.
 pub const WAYPOINT_SPEED_FACTOR: f64 = 2.0;
+
+/// The progress monitor counts the leader's projection getting this much farther along its path, m.
+pub const PROGRESS_STEP: f64 = 0.05;
 
 /// Clearance at which the speed governor stops a robot heading straight at an object, m.
 pub const GOVERNOR_STOP: f64 = 0.02;
@@ -208,6 +212,10 @@ pub struct Team {
     /// Fraction of the cruise speed the leader drives at (lag slowdown).
     pub speed_fraction: f64,
     pub arrived_at: Option<f64>,
+    /// The farthest the leader's projection has got along the path, m, and when it last got
+    /// [`PROGRESS_STEP`] farther, s (the progress monitor, `leader.stall_time`).
+    pub progress_s: f64,
+    pub progress_at: f64,
 }
 
 impl Team {
@@ -235,8 +243,12 @@ pub struct SwitchEvent {
 #[derive(Clone, Debug, PartialEq)]
 pub enum StopReason {
     GoalReached,
-    Duration,
+    /// The scenario's duration ran out first; what each team was doing then.
+    Duration(String),
+    /// A team stopped before a passage nothing fits through; which and why.
     Blocked(String),
+    /// A team made no progress along its path for `leader.stall_time`; where it is and what holds it.
+    Stalled(String),
 }
 
 impl TeamMode {
@@ -249,8 +261,17 @@ impl StopReason {
     pub fn code(&self) -> &'static str {
         match self {
             Self::GoalReached => "goal_reached",
-            Self::Duration => "duration",
+            Self::Duration(_) => "duration",
             Self::Blocked(_) => "blocked",
+            Self::Stalled(_) => "stalled",
+        }
+    }
+
+    /// The reason in words (`stop_detail`); none when the goal was reached.
+    pub fn detail(&self) -> Option<&str> {
+        match self {
+            Self::GoalReached => None,
+            Self::Duration(why) | Self::Blocked(why) | Self::Stalled(why) => Some(why),
         }
     }
 }
@@ -272,6 +293,8 @@ pub struct Stats {
     /// since the formation first formed (m, rad).
     pub waypoint_jump_max: f64,
     pub heading_error_max: f64,
+    /// Largest distance between a robot's true position and the one its controllers see, m.
+    pub drift_max: f64,
     pub a_min_reached: f64,
     contacts_rr: Vec<(u32, u32)>,
     contacts_ro: Vec<(u32, u32)>,
@@ -296,6 +319,8 @@ pub struct World {
     plant_matrices: dynamics::PlantMatrices,
     rng: StdRng,
     noise: Option<Normal<f64>>,
+    /// `fused`: steps between two absolute fixes (`noise.fix_rate`); none for the other modes.
+    fix_every: Option<u64>,
     grid: Grid,
     measure_grid: Grid,
     contacts_scratch: Vec<(u32, u32)>,
@@ -310,6 +335,11 @@ pub struct World {
     settle_since: Option<f64>,
     /// Steps between two trail points: [`trail_every`] of the scenario's `dt`.
     trail_every: u64,
+}
+
+/// Steps between two absolute fixes of `fused` localization at time step `dt` (at least one).
+fn fix_every(noise: &scenario::NoiseParams, dt: f64) -> Option<u64> {
+    (noise.localization == Localization::Fused).then(|| (1.0 / (noise.fix_rate * dt)).round().max(1.0) as u64)
 }
 
 /// Steps between two trail points at time step `dt`.
@@ -441,6 +471,8 @@ impl World {
                 sensed: Vec::new(),
                 speed_fraction: 1.0,
                 arrived_at: None,
+                progress_s: 0.0,
+                progress_at: 0.0,
             });
         }
         let noise = (scenario.noise.wheel_sigma > 0.0).then(|| {
@@ -449,6 +481,7 @@ impl World {
         let obstacles = ObstacleSet::new(&scenario.obstacles);
         let n = robots.len();
         let scenario_dt = scenario.dt;
+        let scenario_noise = scenario.noise.clone();
         let mut w = Self {
             rng: StdRng::seed_from_u64(scenario.seed),
             scenario,
@@ -468,6 +501,7 @@ impl World {
                 formation_error_max: 0.0,
                 waypoint_jump_max: 0.0,
                 heading_error_max: 0.0,
+                drift_max: 0.0,
                 a_min_reached: f64::INFINITY,
                 contacts_rr: Vec::new(),
                 contacts_ro: Vec::new(),
@@ -479,6 +513,7 @@ impl World {
             plant_mass,
             plant_matrices: plant_mass.matrices(),
             noise,
+            fix_every: fix_every(&scenario_noise, scenario_dt),
             grid: Grid::new(1.0),
             measure_grid: Grid::new(1.0),
             contacts_scratch: Vec::new(),
@@ -518,6 +553,7 @@ impl World {
         self.noise = (s.noise.wheel_sigma > 0.0)
             .then(|| Normal::new(s.noise.wheel_mean, s.noise.wheel_sigma).expect("sigma validated"));
         self.trail_every = trail_every(s.dt);
+        self.fix_every = fix_every(&s.noise, s.dt);
         self.scenario = s;
         Ok(())
     }
@@ -617,7 +653,7 @@ impl World {
     /// The pose controllers use for robot `i`.
     pub fn seen_pose(&self, i: usize) -> Pose {
         match self.scenario.noise.localization {
-            Localization::Odometry => self.robots[i].estimate,
+            Localization::Odometry | Localization::Fused => self.robots[i].estimate,
             Localization::GroundTruth => self.robots[i].pose,
         }
     }
@@ -625,7 +661,7 @@ impl World {
     /// The unit heading of [`Self::seen_pose`]`(i)`.
     fn seen_heading(&self, i: usize) -> DVec2 {
         match self.scenario.noise.localization {
-            Localization::Odometry => self.robots[i].estimate_heading(),
+            Localization::Odometry | Localization::Fused => self.robots[i].estimate_heading(),
             Localization::GroundTruth => self.robots[i].true_heading(),
         }
     }
@@ -643,7 +679,7 @@ impl World {
             return;
         }
         let dt = self.scenario.dt;
-        let odometry = self.scenario.noise.localization == Localization::Odometry;
+        let odometry = self.scenario.noise.localization.dead_reckoned();
         self.seen.clear();
         self.seen
             .extend(self.robots.iter().map(|r| if odometry { r.estimate } else { r.pose }));
@@ -677,6 +713,9 @@ impl World {
         }
         self.time = (self.steps + 1) as f64 * dt;
         self.steps += 1;
+        if self.fix_every.is_some_and(|k| self.steps.is_multiple_of(k)) {
+            self.fix_estimates();
+        }
         if self.steps.is_multiple_of(self.trail_every) {
             for r in &mut self.robots {
                 if r.trail.len() == TRAIL_LENGTH {
@@ -707,6 +746,10 @@ impl World {
         team.s_projection = team
             .path
             .project(lp.pos(), team.s_projection, s.leader.lookahead * 2.0 + 1.0);
+        if team.s_projection >= team.progress_s + PROGRESS_STEP {
+            team.progress_s = team.s_projection;
+            team.progress_at = self.time;
+        }
         let spacing = s.sensing.station_spacing;
         let input = sizing::SizingInput {
             leader: lp.pos(),
@@ -1071,7 +1114,9 @@ impl World {
         if rp.max_accel > 0.0 {
             v_f = v_f.clamp(pv - rp.max_accel * dt, pv + rp.max_accel * dt);
         }
-        v_f = v_f.clamp(-rp.max_v * back, rp.max_v * fwd);
+        // Inside the stop distance on both sides the robot holds midway between the two demands.
+        let (lo, hi) = (-rp.max_v * back, rp.max_v * fwd);
+        v_f = if lo <= hi { v_f.clamp(lo, hi) } else { 0.5 * (lo + hi) };
         if rp.max_alpha > 0.0 {
             om_f = om_f.clamp(pom - rp.max_alpha * dt, pom + rp.max_alpha * dt);
         }
@@ -1150,6 +1195,23 @@ impl World {
         robot.v = v;
         robot.omega = om;
         robot.path_length += robot.pose.pos().distance(before);
+    }
+
+    /// `fused` localization: each robot's estimate moves `fix_gain` of the way to an absolute fix of its
+    /// true pose (Gaussian position and heading noise), a constant-gain complementary filter: the
+    /// steady-state form of a Kalman filter whose odometry error is a random walk, with the gain as its
+    /// one parameter. Between fixes the estimate is dead-reckoned as with `odometry`.
+    fn fix_estimates(&mut self) {
+        let n = &self.scenario.noise;
+        let (gain, sigma, sigma_theta) = (n.fix_gain, n.fix_sigma, n.fix_heading_sigma);
+        for r in &mut self.robots {
+            let z: [f64; 3] = std::array::from_fn(|_| self.rng.sample(StandardNormal));
+            let fix = DVec2::new(r.pose.x + sigma * z[0], r.pose.y + sigma * z[1]);
+            let at = r.estimate.pos().lerp(fix, gain);
+            let theta = r.estimate.theta + gain * wrap(r.pose.theta + sigma_theta * z[2] - r.estimate.theta);
+            r.estimate = Pose::new(at.x, at.y, wrap(theta));
+            r.estimate_heading = Some(r.estimate.heading());
+        }
     }
 
     /// Collisions, separations and formation error on the true poses.
@@ -1253,6 +1315,11 @@ impl World {
         if st.formed_at.is_none() && all_formed {
             st.formed_at = Some(self.time);
         }
+        if self.scenario.noise.localization.dead_reckoned() {
+            for r in &self.robots {
+                st.drift_max = st.drift_max.max(r.pose.pos().distance(r.estimate.pos()));
+            }
+        }
         if st.formed_at.is_some() {
             for r in self.robots.iter().filter(|r| r.role != Role::Leader) {
                 st.waypoint_jump_max = st.waypoint_jump_max.max(r.waypoint_step);
@@ -1289,8 +1356,17 @@ impl World {
                 self.stop = Some(StopReason::GoalReached);
             }
         }
+        if self.stop.is_none() {
+            let stall = self.scenario.leader.stall_time;
+            let stalled = self.teams.iter().position(|t| {
+                t.arrived_at.is_none() && !t.mode.is_blocked() && self.time - t.progress_at >= stall - 1e-9
+            });
+            if let Some(ti) = stalled {
+                self.stop = Some(StopReason::Stalled(diagnosis::stalled(self, ti)));
+            }
+        }
         if self.stop.is_none() && self.time >= self.scenario.duration - 1e-9 {
-            self.stop = Some(StopReason::Duration);
+            self.stop = Some(StopReason::Duration(diagnosis::out_of_time(self)));
         }
     }
 
@@ -1308,12 +1384,20 @@ impl World {
 /// robot closer than d0 (`near`: clearance rho and unit direction towards it, as the potential field
 /// found them) whose direction makes an angle beta with the direction of travel, at most
 /// `(rho - GOVERNOR_STOP) / ((d0 - GOVERNOR_STOP) cos beta)`; objects beside or behind it do not limit.
+/// Closer than `GOVERNOR_STOP` the fraction turns negative, `(rho - GOVERNOR_STOP) |cos beta| / (d0 -
+/// GOVERNOR_STOP)`: the robot must back off, in proportion to how far inside it is, so a plant that does
+/// not hold a zero command exactly (the torque level's wheels, a spin on the spot) cannot creep in.
 fn governor(s: &Scenario, h: DVec2, near: &[(f64, DVec2)]) -> (f64, f64) {
     let d0 = s.potential.d0;
     let (mut fwd, mut back): (f64, f64) = (1.0, 1.0);
     for &(rho, toward) in near {
         let cos_b = h.dot(toward);
-        let cap = ((rho - GOVERNOR_STOP) / ((d0 - GOVERNOR_STOP) * cos_b.abs().max(1e-6))).clamp(0.0, 1.0);
+        let inside = rho - GOVERNOR_STOP;
+        let cap = if inside >= 0.0 {
+            (inside / ((d0 - GOVERNOR_STOP) * cos_b.abs().max(1e-6))).min(1.0)
+        } else {
+            (inside * cos_b.abs() / (d0 - GOVERNOR_STOP)).max(-1.0)
+        };
         if cos_b > 0.0 {
             fwd = fwd.min(cap);
         } else {

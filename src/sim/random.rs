@@ -98,11 +98,7 @@ pub fn random_scenario(seed: u64, spread: Spread) -> Scenario {
     let pf = &mut s.potential;
     let c = &mut s.control;
     let nz = &mut s.noise;
-    nz.localization = if rng.random_bool(0.5) {
-        Localization::Odometry
-    } else {
-        Localization::GroundTruth
-    };
+    nz.localization = Localization::ALL[rng.random_range(0..Localization::ALL.len())];
     if wide {
         pf.k_a = rng.random_range(0.0..100.0);
         pf.k_r = rng.random_range(0.0..10.0);
@@ -259,6 +255,12 @@ pub struct SafetyTally {
     pub min_clearance: f64,
     pub reached_goal: usize,
     pub blocked: usize,
+    /// Runs that stopped with no progress for `leader.stall_time` (`stop_reason = "stalled"`).
+    pub stalled: usize,
+    /// Runs whose duration ran out short of the goal (each says why in its `stop_detail`).
+    pub out_of_time: usize,
+    /// Runs that ended short of the goal with no reason given: always 0 (the check CI makes).
+    pub silent: usize,
 }
 
 impl SafetyTally {
@@ -275,6 +277,9 @@ impl SafetyTally {
             min_clearance: f64::INFINITY,
             reached_goal: 0,
             blocked: 0,
+            stalled: 0,
+            out_of_time: 0,
+            silent: 0,
         };
         for seed in seeds {
             let mut w = World::new(random_scenario(seed, Spread::Safe)).expect("generated scenarios validate");
@@ -292,6 +297,10 @@ impl SafetyTally {
             t.min_clearance = t.min_clearance.min(st.min_clearance);
             t.reached_goal += usize::from(w.elapsed().is_some());
             t.blocked += usize::from(matches!(w.stop, Some(StopReason::Blocked(_))));
+            t.stalled += usize::from(matches!(w.stop, Some(StopReason::Stalled(_))));
+            let short = w.elapsed().is_none();
+            t.out_of_time += usize::from(short && matches!(w.stop, Some(StopReason::Duration(_))));
+            t.silent += usize::from(short && w.stop.as_ref().and_then(StopReason::detail).is_none());
         }
         t
     }
@@ -301,7 +310,8 @@ impl SafetyTally {
         format!(
             "safety: {} scenarios ({} robots, {} steps): {} with a collision {:?}, {} robot-robot and {} \
              robot-obstacle collisions; closest approaches: robot-robot {:.4} m, robot-obstacle {:.4} m; \
-             {} reached the goal, {} stopped blocked",
+             {} reached the goal, {} stopped blocked, {} stalled, {} ran out of time short of it, {} ended \
+             short of it with no reason",
             self.runs,
             self.robots,
             self.steps,
@@ -312,12 +322,16 @@ impl SafetyTally {
             self.min_separation,
             self.min_clearance,
             self.reached_goal,
-            self.blocked
+            self.blocked,
+            self.stalled,
+            self.out_of_time,
+            self.silent
         )
     }
 
-    /// No collision in any run and every closest approach positive.
+    /// No collision in any run, every closest approach positive, and every run that fell short of its
+    /// goal saying why.
     pub fn is_safe(&self) -> bool {
-        self.colliding_seeds.is_empty() && self.min_separation > 0.0 && self.min_clearance > 0.0
+        self.colliding_seeds.is_empty() && self.min_separation > 0.0 && self.min_clearance > 0.0 && self.silent == 0
     }
 }

@@ -38,6 +38,12 @@ pub const MAX_FILE_BYTES: u64 = 16 * 1024 * 1024;
 pub const MAX_ROBOTS: usize = 10_000;
 /// Most polygon vertices one scenario may hold, over all obstacles.
 pub const MAX_VERTICES: usize = 100_000;
+/// Every coordinate (start poses, paths, obstacles, map) lies within this of the origin, m.
+pub const MAX_COORD: f64 = 1e6;
+/// A start heading lies within this of 0, rad (any angle is one of these, wrapped).
+pub const MAX_ANGLE: f64 = 1e3;
+/// Most steps one run may take: `duration / dt` is at most this.
+pub const MAX_STEPS: f64 = 1e8;
 
 /// A whole scenario (the TOML file's top level).
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -455,6 +461,21 @@ pub enum Localization {
     Odometry,
     /// The true pose.
     GroundTruth,
+    /// Dead reckoning corrected by absolute fixes (a motion-capture or beacon system): every
+    /// `1 / noise.fix_rate` s each robot's estimate moves the fraction `noise.fix_gain` of the way to a
+    /// fix of its true pose with Gaussian noise (`noise.fix_sigma`, `noise.fix_heading_sigma`), a
+    /// constant-gain complementary filter (see `docs/scenarios.md`).
+    Fused,
+}
+
+impl Localization {
+    /// Every mode, in the order the panel lists them.
+    pub const ALL: [Self; 3] = [Self::Odometry, Self::Fused, Self::GroundTruth];
+
+    /// Whether the controllers see the dead-reckoned estimate (odometry, corrected or not).
+    pub fn dead_reckoned(self) -> bool {
+        self != Self::GroundTruth
+    }
 }
 
 impl fmt::Display for Localization {
@@ -462,6 +483,7 @@ impl fmt::Display for Localization {
         f.write_str(match self {
             Self::Odometry => "odometry",
             Self::GroundTruth => "ground_truth",
+            Self::Fused => "fused",
         })
     }
 }
@@ -470,12 +492,22 @@ impl fmt::Display for Localization {
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct NoiseParams {
-    /// `odometry` or `ground_truth`. Default `odometry`.
+    /// `odometry`, `fused` or `ground_truth`. Default `odometry`.
     pub localization: Localization,
     /// Mean of the per-step wheel ground-speed disturbance du, m/s. Default 0, range [-1, 1].
     pub wheel_mean: f64,
     /// Standard deviation of du, m/s. Default 0.002, range [0, 1].
     pub wheel_sigma: f64,
+    /// `fused`: absolute fixes per second, Hz (rounded to a whole number of steps). Default 10,
+    /// range [0.01, 1000].
+    pub fix_rate: f64,
+    /// `fused`: standard deviation of a fix's position, per axis, m. Default 0.01, range [0, 1].
+    pub fix_sigma: f64,
+    /// `fused`: standard deviation of a fix's heading, rad. Default 0.01, range [0, 1].
+    pub fix_heading_sigma: f64,
+    /// `fused`: the fraction of the way to a fix the estimate moves, the filter's gain. Default 0.3,
+    /// range (0, 1].
+    pub fix_gain: f64,
 }
 
 impl Default for NoiseParams {
@@ -484,6 +516,10 @@ impl Default for NoiseParams {
             localization: Localization::Odometry,
             wheel_mean: 0.0,
             wheel_sigma: 0.002,
+            fix_rate: 10.0,
+            fix_sigma: 0.01,
+            fix_heading_sigma: 0.01,
+            fix_gain: 0.3,
         }
     }
 }
@@ -506,6 +542,10 @@ pub struct LeaderParams {
     pub lag_stop: f64,
     /// Fraction of `speed` the leader keeps however far followers lag. Default 0.2, range [0, 1].
     pub min_speed_fraction: f64,
+    /// A team whose leader gets no farther along its path (by [`crate::sim::PROGRESS_STEP`]) for this
+    /// long ends the run with `stop_reason = "stalled"` and what holds it, s. Default 30, range
+    /// [1, 1e6].
+    pub stall_time: f64,
 }
 
 impl Default for LeaderParams {
@@ -517,6 +557,7 @@ impl Default for LeaderParams {
             lag_slow: 0.5,
             lag_stop: 2.0,
             min_speed_fraction: 0.2,
+            stall_time: 30.0,
         }
     }
 }
@@ -600,9 +641,19 @@ impl Scenario {
         let v = Validator { source: source_name };
         v.range("dt", self.dt, Open(0.0), Closed(0.1))?;
         v.range("duration", self.duration, Open(0.0), Closed(1e6))?;
+        let steps = (self.duration / self.dt).ceil();
+        if steps > MAX_STEPS {
+            return Err(v.err(
+                "duration",
+                &format!(
+                    "duration {} s at dt {} s is {steps:e} steps; a run takes at most {MAX_STEPS:e}: shorten duration or raise dt",
+                    self.duration, self.dt
+                ),
+            ));
+        }
         if let Some(m) = &self.map {
             for (i, c) in m.min.iter().chain(m.max.iter()).enumerate() {
-                v.finite(if i < 2 { "map.min" } else { "map.max" }, *c)?;
+                v.coord(if i < 2 { "map.min" } else { "map.max" }, *c)?;
             }
             if m.min[0] >= m.max[0] || m.min[1] >= m.max[1] {
                 return Err(v.err("map", "min must be below and left of max"));
@@ -741,6 +792,10 @@ impl Scenario {
         let n = &self.noise;
         v.range("noise.wheel_mean", n.wheel_mean, Closed(-1.0), Closed(1.0))?;
         v.range("noise.wheel_sigma", n.wheel_sigma, Closed(0.0), Closed(1.0))?;
+        v.range("noise.fix_rate", n.fix_rate, Closed(0.01), Closed(1000.0))?;
+        v.range("noise.fix_sigma", n.fix_sigma, Closed(0.0), Closed(1.0))?;
+        v.range("noise.fix_heading_sigma", n.fix_heading_sigma, Closed(0.0), Closed(1.0))?;
+        v.range("noise.fix_gain", n.fix_gain, Open(0.0), Closed(1.0))?;
         let l = &self.leader;
         v.range("leader.speed", l.speed, Open(0.0), Closed(r.max_v))?;
         v.range("leader.lookahead", l.lookahead, Open(0.0), Closed(100.0))?;
@@ -753,6 +808,7 @@ impl Scenario {
             Closed(0.0),
             Closed(1.0),
         )?;
+        v.range("leader.stall_time", l.stall_time, Closed(1.0), Closed(1e6))?;
 
         if self.teams.is_empty() {
             return Err(v.err(
@@ -788,8 +844,8 @@ impl Scenario {
             }
             for (k, p) in t.path.iter().enumerate() {
                 let name = format!("{base}.path[{k}]");
-                v.finite(&name, p[0])?;
-                v.finite(&name, p[1])?;
+                v.coord(&name, p[0])?;
+                v.coord(&name, p[1])?;
             }
         }
         // Counted before any per-polygon check, so an oversized map is refused without the work.
@@ -820,16 +876,16 @@ impl Scenario {
                         ));
                     }
                     for p in points {
-                        v.finite(&format!("{base}.points"), p[0])?;
-                        v.finite(&format!("{base}.points"), p[1])?;
+                        v.coord(&format!("{base}.points"), p[0])?;
+                        v.coord(&format!("{base}.points"), p[1])?;
                     }
                     if let Some(msg) = super::obstacles::polygon_defect(points) {
                         return Err(v.err(&format!("{base}.points"), &msg));
                     }
                 }
                 Obstacle::Circle { center, radius } => {
-                    v.finite(&format!("{base}.center"), center[0])?;
-                    v.finite(&format!("{base}.center"), center[1])?;
+                    v.coord(&format!("{base}.center"), center[0])?;
+                    v.coord(&format!("{base}.center"), center[1])?;
                     v.range(&format!("{base}.radius"), *radius, Open(0.0), Closed(1e4))?;
                 }
             }
@@ -1096,11 +1152,27 @@ impl Validator<'_> {
         Err(self.err(field, &format!("{x} is out of range; valid range is {lb}{l}, {h}{hb}")))
     }
 
+    /// A pose [x, y, theta]: the position within [`MAX_COORD`], the heading finite.
     fn pose(&self, field: &str, p: [f64; 3]) -> Result<(), ScenarioError> {
-        for c in p {
-            self.finite(field, c)?;
+        self.coord(field, p[0])?;
+        self.coord(field, p[1])?;
+        self.range(field, p[2], Closed(-MAX_ANGLE), Closed(MAX_ANGLE))
+    }
+
+    /// A coordinate: within [`MAX_COORD`] of the origin, so that squared distances stay finite and
+    /// exact enough for the geometry.
+    fn coord(&self, field: &str, x: f64) -> Result<(), ScenarioError> {
+        self.finite(field, x)?;
+        if x.abs() <= MAX_COORD {
+            Ok(())
+        } else {
+            Err(self.err(
+                field,
+                &format!(
+                    "coordinate {x} is out of range: coordinates must lie within [-{MAX_COORD:e}, {MAX_COORD:e}] m"
+                ),
+            ))
         }
-        Ok(())
     }
 }
 

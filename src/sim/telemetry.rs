@@ -4,7 +4,7 @@
 //! (`team{j}_...`). Numbers are written with Rust's shortest round-trip formatting, so the same run
 //! gives byte-identical files.
 
-use super::{Role, StopReason, World};
+use super::{Role, World};
 use serde::Serialize;
 use std::fmt::Write;
 
@@ -129,6 +129,9 @@ pub struct Summary {
     pub formation_error_max_m: Option<f64>,
     pub waypoint_jump_max_m: Option<f64>,
     pub heading_error_max_rad: Option<f64>,
+    /// Largest distance between a robot's true position and the one its controllers see (0 under
+    /// `ground_truth`), m.
+    pub drift_max_m: f64,
     pub a_nominal_m: f64,
     pub a_min_reached_m: f64,
     pub a_final_m: f64,
@@ -149,8 +152,7 @@ impl Summary {
         let st = &w.stats;
         let followers: Vec<&super::Robot> = w.robots.iter().filter(|r| r.role != Role::Leader).collect();
         let (stop_reason, stop_detail) = match &w.stop {
-            Some(StopReason::Blocked(why)) => ("blocked".to_owned(), Some(why.clone())),
-            Some(r) => (r.code().to_owned(), None),
+            Some(r) => (r.code().to_owned(), r.detail().map(str::to_owned)),
             None => ("running".to_owned(), None),
         };
         let rms = (st.formation_error_samples > 0)
@@ -175,6 +177,7 @@ impl Summary {
             formation_error_max_m: st.formed_at.map(|_| st.formation_error_max),
             waypoint_jump_max_m: st.formed_at.map(|_| st.waypoint_jump_max),
             heading_error_max_rad: st.formed_at.map(|_| st.heading_error_max),
+            drift_max_m: st.drift_max,
             a_nominal_m: w.scenario.formation.a,
             a_min_reached_m: st.a_min_reached,
             a_final_m: w.teams.iter().map(|t| t.a).fold(f64::INFINITY, f64::min),
