@@ -997,6 +997,21 @@ impl World {
                 }
             }
         });
+        // A follower in its own leader's way (ahead of it, within d0 and inside the lane its body sweeps)
+        // steps aside, off the lane to the side it is already on: the leader's governor stops it for the
+        // follower, and the follower's way to a slot behind the leader runs through it, so neither
+        // would move otherwise.
+        if role != Role::Leader {
+            let lead = self.teams[team_idx].leader;
+            let (lq, lh) = (positions[lead], robots[lead].pose.heading());
+            let rel = q - lq;
+            let lane = 2.0 * rp.radius + 2.0 * s.formation.margin;
+            let lateral = lh.perp_dot(rel);
+            if rel.dot(lh) > 0.0 && rel.length() - 2.0 * rp.radius < pf.d0 && lateral.abs() < lane {
+                let side = if lateral >= 0.0 { 1.0 } else { -1.0 };
+                f_rep += lh.perp() * side * pf.k_a * (lane - lateral.abs());
+            }
+        }
         // Obstacles within `d0` repel the robot from where it will be `lead_time` ahead (SPEC 5 with a
         // lead): a robot heading at a wall is pushed off earlier, one moving away from it later, which
         // damps the wall-to-wall swing of a nonholonomic robot in a narrow passage. The governor still
