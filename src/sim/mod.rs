@@ -1001,13 +1001,14 @@ impl World {
         // steps aside, off the lane to the side it is already on: the leader's governor stops it for the
         // follower, and the follower's way to a slot behind the leader runs through it, so neither
         // would move otherwise.
-        if role != Role::Leader {
-            let lead = self.teams[team_idx].leader;
-            let (lq, lh) = (positions[lead], robots[lead].pose.heading());
-            let rel = q - lq;
+        let lead = self.teams[team_idx].leader;
+        let rel = q - positions[lead];
+        if role != Role::Leader && rel.length() - 2.0 * rp.radius < pf.d0 {
+            // (A leader's true heading is cached every step.)
+            let lh = robots[lead].heading.unwrap_or_else(|| robots[lead].pose.heading());
             let lane = 2.0 * rp.radius + 2.0 * s.formation.margin;
             let lateral = lh.perp_dot(rel);
-            if rel.dot(lh) > 0.0 && rel.length() - 2.0 * rp.radius < pf.d0 && lateral.abs() < lane {
+            if rel.dot(lh) > 0.0 && lateral.abs() < lane {
                 let side = if lateral >= 0.0 { 1.0 } else { -1.0 };
                 f_rep += lh.perp() * side * pf.k_a * (lane - lateral.abs());
             }
