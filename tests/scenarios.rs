@@ -282,13 +282,9 @@ fn generated_scenarios_load_by_name() {
     }
 }
 
-/// Runs a built-in with overrides to its end, without sampling.
+/// Runs a built-in with overrides to its end; only the world is read.
 fn run_plain(name: &str, sets: &[&str]) -> World {
-    let base = Scenario::load(name).unwrap();
-    let sets: Vec<String> = sets.iter().map(|s| (*s).to_owned()).collect();
-    let mut w = World::new(apply_overrides(&base, &sets, name).unwrap()).unwrap();
-    w.run_to_end();
-    w
+    run(name, sets).0
 }
 
 #[test]

@@ -397,12 +397,8 @@ pub fn metrics(ui: &mut Ui, state: &AppState) {
         };
         row("formation error rms", metres(rms));
         row("formation error max", metres(st.formation_error_max));
-        let drift_now = w
-            .robots
-            .iter()
-            .map(|r| r.pose.pos().distance(r.estimate.pos()))
-            .fold(0.0, f64::max);
         if w.scenario.noise.localization.dead_reckoned() {
+            let drift_now = w.robots.iter().map(|r| r.drift()).fold(0.0, f64::max);
             row("drift now / max", format!("{drift_now:.3} / {:.3} m", st.drift_max));
         }
         row(

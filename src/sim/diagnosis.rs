@@ -123,7 +123,7 @@ fn state(w: &World, ti: usize) -> String {
     }
     if s.noise.localization.dead_reckoned() {
         let (k, drift) = members()
-            .map(|i| (i, w.robots[i].pose.pos().distance(w.robots[i].estimate.pos())))
+            .map(|i| (i, w.robots[i].drift()))
             .max_by(|a, b| a.1.total_cmp(&b.1))
             .unwrap_or((t.leader, 0.0));
         if drift > DRIFT_FRACTION * s.formation.a {

@@ -145,6 +145,11 @@ impl Robot {
         self.heading.unwrap_or_else(|| self.pose.heading())
     }
 
+    /// How far the dead-reckoned position is from the true one, m.
+    pub fn drift(&self) -> f64 {
+        self.pose.pos().distance(self.estimate.pos())
+    }
+
     /// The unit heading of the dead-reckoned pose, likewise.
     fn estimate_heading(&self) -> DVec2 {
         self.estimate_heading.unwrap_or_else(|| self.estimate.heading())
@@ -481,7 +486,7 @@ impl World {
         let obstacles = ObstacleSet::new(&scenario.obstacles);
         let n = robots.len();
         let scenario_dt = scenario.dt;
-        let scenario_noise = scenario.noise.clone();
+        let fix_every = fix_every(&scenario.noise, scenario_dt);
         let mut w = Self {
             rng: StdRng::seed_from_u64(scenario.seed),
             scenario,
@@ -513,7 +518,7 @@ impl World {
             plant_mass,
             plant_matrices: plant_mass.matrices(),
             noise,
-            fix_every: fix_every(&scenario_noise, scenario_dt),
+            fix_every,
             grid: Grid::new(1.0),
             measure_grid: Grid::new(1.0),
             contacts_scratch: Vec::new(),
@@ -1001,16 +1006,17 @@ impl World {
         // steps aside, off the lane to the side it is already on: the leader's governor stops it for the
         // follower, and the follower's way to a slot behind the leader runs through it, so neither
         // would move otherwise.
-        let lead = self.teams[team_idx].leader;
-        let rel = q - positions[lead];
-        if role != Role::Leader && rel.length() - 2.0 * rp.radius < pf.d0 {
-            // (A leader's true heading is cached every step.)
-            let lh = robots[lead].heading.unwrap_or_else(|| robots[lead].pose.heading());
-            let lane = 2.0 * rp.radius + 2.0 * s.formation.margin;
-            let lateral = lh.perp_dot(rel);
-            if rel.dot(lh) > 0.0 && lateral.abs() < lane {
-                let side = if lateral >= 0.0 { 1.0 } else { -1.0 };
-                f_rep += lh.perp() * side * pf.k_a * (lane - lateral.abs());
+        if role != Role::Leader {
+            let lead = self.teams[team_idx].leader;
+            let rel = q - positions[lead];
+            if rel.length() - 2.0 * rp.radius < pf.d0 {
+                let lh = robots[lead].true_heading();
+                let lane = 2.0 * rp.radius + 2.0 * s.formation.margin;
+                let lateral = lh.perp_dot(rel);
+                if rel.dot(lh) > 0.0 && lateral.abs() < lane {
+                    let side = if lateral >= 0.0 { 1.0 } else { -1.0 };
+                    f_rep += lh.perp() * side * pf.k_a * (lane - lateral.abs());
+                }
             }
         }
         // Obstacles within `d0` repel the robot from where it will be `lead_time` ahead (SPEC 5 with a
@@ -1333,7 +1339,7 @@ impl World {
         }
         if self.scenario.noise.localization.dead_reckoned() {
             for r in &self.robots {
-                st.drift_max = st.drift_max.max(r.pose.pos().distance(r.estimate.pos()));
+                st.drift_max = st.drift_max.max(r.drift());
             }
         }
         if st.formed_at.is_some() {
