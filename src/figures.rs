@@ -71,7 +71,7 @@ pub const FIGURES: &[FigureSpec] = &[
     },
     FigureSpec {
         file: "adaptive_estimates.png",
-        caption: "Adaptive estimates a1 = 1/r and a2 = L/(2r) against their true values (paper-fig11)",
+        caption: "Adaptive estimates a1 = 1/r, a2 = L/(2r) and M11 against the plant's values (mismatch)",
     },
     FigureSpec {
         file: "dead_reckoning.png",
@@ -209,18 +209,26 @@ fn draw(off: &mut Offscreen, runs: &PaperRuns, file: &str, size: (u32, u32)) -> 
             plot_figure(off, size, "Fig 16: leader-follower distances, paper-experiment", &plots)?
         }
         "adaptive_estimates.png" => {
-            let r = &runs.fig11;
+            let r = &runs.mismatch;
             let mut plots = [
                 PlotSpec::all_robots(r, "â1 (1/m)", |s| s.a1),
                 PlotSpec::all_robots(r, "â2", |s| s.a2),
+                PlotSpec::all_robots(r, "M̂11 (kg m²)", |s| s.p_hat[0]),
             ];
-            plots[0]
-                .hlines
-                .push((format!("true 1/r = {:.3}", r.a1_true), r.a1_true, Color32::BLACK));
-            plots[1]
-                .hlines
-                .push((format!("true L/2r = {:.3}", r.a2_true), r.a2_true, Color32::BLACK));
-            plot_figure(off, size, "Adaptive kinematic estimates, paper-fig11", &plots)?
+            let truth = [
+                (format!("true 1/r = {:.2}", r.a1_true), r.a1_true),
+                (format!("true L/2r = {:.3}", r.a2_true), r.a2_true),
+                (format!("true M11 = {:.5}", r.p_true[0]), r.p_true[0]),
+            ];
+            for (plot, (label, value)) in plots.iter_mut().zip(truth) {
+                plot.hlines.push((label, value, Color32::BLACK));
+            }
+            plot_figure(
+                off,
+                size,
+                "Adaptive estimates against the plant's values, mismatch",
+                &plots,
+            )?
         }
         other => unreachable!("FIGURES and draw name the same files; {other} has no drawing"),
     };

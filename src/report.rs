@@ -39,6 +39,8 @@ pub struct RobotSample {
     /// Adaptive kinematic estimates a1 = 1/r (1/m), a2 = L/(2r).
     pub a1: f64,
     pub a2: f64,
+    /// The torque layer's estimate of P = [M11, M12, (r^2/L) m_c d_c].
+    pub p_hat: [f64; 3],
     /// Distance to its team's leader, m (0 for a leader).
     pub leader_distance: f64,
     /// Distance to its slot, m (0 for a leader).
@@ -65,6 +67,8 @@ pub struct Recording {
     /// True a1 = 1/r and a2 = L/(2r) of the simulated plant.
     pub a1_true: f64,
     pub a2_true: f64,
+    /// True P of the simulated plant (what `p_hat` estimates).
+    pub p_true: [f64; 3],
     /// The world after the run (obstacles, paths, roles for drawing).
     pub world: World,
 }
@@ -82,6 +86,7 @@ impl RobotSample {
             omega: r.omega,
             a1: r.kinematic.a1,
             a2: r.kinematic.a2,
+            p_hat: r.torque_layer.p_hat,
             leader_distance: w.robots[w.teams[r.team].leader].pose.pos().distance(r.pose.pos()),
             slot_error: if r.role == Role::Leader { 0.0 } else { r.slot_error },
             slot: r.slot,
@@ -121,6 +126,7 @@ pub fn record(scenario: Scenario, label: impl Into<String>) -> Result<Recording,
         summary,
         a1_true: 1.0 / g.wheel_radius,
         a2_true: g.separation / (2.0 * g.wheel_radius),
+        p_true: world.plant_p(),
         world,
     })
 }
@@ -249,10 +255,12 @@ pub struct PaperRuns {
     /// The turn study's hairpin (two followers, turning left), with `predictive` and with `off`: Fig 13.
     pub hairpin: Recording,
     pub hairpin_off: Recording,
+    /// The built-in `mismatch`: the adaptive estimates against the plant's values.
+    pub mismatch: Recording,
 }
 
 impl PaperRuns {
-    /// Runs the seven scenarios (a few seconds in a debug build).
+    /// Runs the eight scenarios (a few seconds in a debug build).
     pub fn run() -> Result<Self, ScenarioError> {
         use crate::sim::scenario::Switching;
         use crate::study::turns::{Side, TurnCase, turn_scenario};
@@ -273,6 +281,7 @@ impl PaperRuns {
                 "hairpin, switching = predictive",
             )?,
             hairpin_off: record(turn_scenario(&hairpin, Switching::Off)?, "hairpin, switching = off")?,
+            mismatch: record_builtin("mismatch", &[], "mismatch")?,
         })
     }
 

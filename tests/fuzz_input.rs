@@ -227,3 +227,57 @@ fn coordinates_and_step_counts_beyond_their_bounds_are_refused() {
     let s = apply_overrides(&base, &["teams.0.path.0=[1e6, 4.5]".to_owned()], "t").unwrap();
     s.validate("t").unwrap();
 }
+
+/// The time step and the constant slip the safety layer cannot hold are refused, naming every field the
+/// bound is made of; the bound itself is accepted.
+#[test]
+fn a_time_step_or_slip_beyond_what_the_governor_holds_is_refused() {
+    let base = Scenario::load("paper-fig11").unwrap();
+    let bound = |sets: &[&str]| {
+        let sets: Vec<String> = sets.iter().map(|s| (*s).to_owned()).collect();
+        apply_overrides(&base, &sets, "t").unwrap()
+    };
+    // max_v = 0.7 m/s and d0 = 0.3 m hold dt <= 0.28 / 1.4 = 0.2 s; at max_v = 7 m/s, 0.02 s.
+    let fast = bound(&["robot.max_v=7", "leader.speed=0.3", "dt=0.03"]);
+    let e = fast.validate("t").unwrap_err().to_string();
+    for needle in [
+        "dt = 0.03 s",
+        "robot.max_v = 7 m/s",
+        "potential.d0 = 0.3 m",
+        "dt <= 0.0200 s",
+    ] {
+        assert!(e.contains(needle), "{needle}: {e}");
+    }
+    bound(&["robot.max_v=7", "leader.speed=0.3", "dt=0.019"])
+        .validate("t")
+        .unwrap();
+    // Larger wheels drive the plant faster than max_v until the estimates adapt: the bound shrinks.
+    let e = bound(&[
+        "robot.max_v=7",
+        "leader.speed=0.3",
+        "dt=0.019",
+        "plant.wheel_radius_scale=1.5",
+    ])
+    .validate("t")
+    .unwrap_err()
+    .to_string();
+    assert!(e.contains("plant.wheel_radius_scale = 1.5"), "{e}");
+
+    // The slip: 0.02 x 0.7 / (4 x 0.28) = 0.0125 m/s.
+    let e = bound(&["noise.wheel_mean=0.013"])
+        .validate("t")
+        .unwrap_err()
+        .to_string();
+    for needle in [
+        "noise.wheel_mean = 0.013",
+        "robot.max_v = 0.7",
+        "potential.d0 = 0.3",
+        "0.0125 m/s",
+    ] {
+        assert!(e.contains(needle), "{needle}: {e}");
+    }
+    bound(&["noise.wheel_mean=-0.0125"]).validate("t").unwrap();
+    // d0 must reach past the governor's stop distance.
+    let e = bound(&["potential.d0=0.02"]).validate("t").unwrap_err().to_string();
+    assert!(e.contains("potential.d0"), "{e}");
+}

@@ -313,8 +313,8 @@ fn a_wheel_radius_error_stalls_odometry_with_the_drift_named_and_fused_reaches_t
 
 #[test]
 fn a_team_held_in_a_local_minimum_stalls_naming_the_obstacles() {
-    // A generated map (seed 688) whose leader ends up held between obstacles short of its goal.
-    let s = vrcsim::sim::random::random_scenario(688, vrcsim::sim::random::Spread::Safe);
+    // A generated map whose leader ends up held between obstacles short of its goal.
+    let s = Scenario::load(concat!(env!("CARGO_MANIFEST_DIR"), "/tests/data/local-minimum.toml")).unwrap();
     let stall = s.leader.stall_time;
     let mut w = World::new(s).unwrap();
     w.run_to_end();

@@ -10,7 +10,7 @@ use super::input;
 use super::plots::{self, PlotKind};
 use super::state::{AppState, SPEED_RANGE};
 use crate::sim::scenario::BUILTINS;
-use crate::sim::{ControlLevel, Localization, Switching};
+use crate::sim::{ControlLevel, KinematicLaw, Localization, Switching};
 use egui::{CollapsingHeader, ScrollArea, Slider, SliderClamping, Ui};
 use std::ops::RangeInclusive;
 
@@ -273,19 +273,32 @@ pub fn controller(ui: &mut Ui, state: &mut AppState) {
     egui::ComboBox::from_label("level")
         .selected_text(c.level.to_string())
         .show_ui(ui, |ui| {
-            for l in [ControlLevel::Kinematic, ControlLevel::Adaptive, ControlLevel::Dynamic] {
+            for l in ControlLevel::ALL {
                 tuned |= ui.selectable_value(&mut c.level, l, l.to_string()).changed();
             }
         });
+    ui.horizontal(|ui| {
+        ui.label("kinematic law");
+        for law in KinematicLaw::ALL {
+            tuned |= ui.radio_value(&mut c.kinematic_law, law, law.to_string()).changed();
+        }
+    });
     tuned |= slider(ui, &mut c.k1, 0.0..=100.0, "K1", " 1/s");
     tuned |= log_slider(ui, &mut c.k2, 0.0..=1e4, "K2", " 1/m²");
     tuned |= slider(ui, &mut c.k3, 0.0..=100.0, "K3", " 1/s");
-    tuned |= log_slider(ui, &mut c.gamma1, 0.0..=1e4, "γ1", " 1/m³");
-    tuned |= log_slider(ui, &mut c.gamma2, 0.0..=1e4, "γ2", "");
+    match c.kinematic_law {
+        KinematicLaw::Motion => tuned |= slider(ui, &mut c.motion_gain, 0.0..=1.0, "motion gain", ""),
+        KinematicLaw::Paper => {
+            tuned |= log_slider(ui, &mut c.gamma1, 0.0..=1e4, "γ1", " 1/m³");
+            tuned |= log_slider(ui, &mut c.gamma2, 0.0..=1e4, "γ2", "");
+        }
+        KinematicLaw::Off => {}
+    }
     tuned |= slider(ui, &mut c.k_d, 0.0..=100.0, "K_d", " N m s/rad");
     tuned |= log_slider(ui, &mut c.gamma_p, 0.0..=1.0, "Γ (torque layer)", "");
     tuned |= log_slider(ui, &mut c.gamma3, 0.0..=100.0, "γ3", "");
     tuned |= log_slider(ui, &mut c.gamma4, 0.0..=100.0, "γ4", "");
+    tuned |= log_slider(ui, &mut c.gamma_d, 0.0..=100.0, "γ_d (steady torque)", "");
     if tuned {
         state.retune();
     }
@@ -297,7 +310,7 @@ pub fn potential(ui: &mut Ui, state: &mut AppState) {
     let mut tuned = false;
     tuned |= slider(ui, &mut p.k_a, 0.0..=100.0, "K_a", "");
     tuned |= log_slider(ui, &mut p.k_r, 0.0..=10.0, "K_r", " m³");
-    tuned |= slider(ui, &mut p.d0, 0.01..=10.0, "d0", " m");
+    tuned |= slider(ui, &mut p.d0, 0.03..=10.0, "d0", " m");
     tuned |= slider(ui, &mut p.lead_time, 0.0..=2.0, "obstacle lead", " s");
     if tuned {
         state.retune();

@@ -3,6 +3,7 @@
 use super::{CliError, CliResult};
 use clap::{Args, Subcommand};
 use std::path::PathBuf;
+use vrcsim::study::adaptation;
 use vrcsim::study::turns::{self, TurnGrid};
 
 #[derive(Args, Debug)]
@@ -16,6 +17,25 @@ pub enum Study {
     /// Corner angles 30-180 deg, left and right, 1-5 followers, three seeds, every switching mode:
     /// re-form time, largest slot error, closest approach, followers' path, collisions.
     Turns(TurnsArgs),
+    /// Each adaptive layer on and off, on plants that are not the nominal robot: the errors each layer
+    /// removes, the tracking and formation errors, and where the estimates end.
+    Adaptation(AdaptationArgs),
+}
+
+#[derive(Args, Debug)]
+pub struct AdaptationArgs {
+    /// Print one JSON object (the rows and the targets) on stdout instead of the tables.
+    #[arg(long)]
+    pub json: bool,
+    /// Write the tables (adaptation.md) and the rows (adaptation.json) into this folder.
+    #[arg(long, value_name = "DIR")]
+    pub out: Option<PathBuf>,
+    /// Only the built-in `mismatch`, one seed (what CI runs).
+    #[arg(long)]
+    pub small: bool,
+    /// Exit 1 unless the study's targets (docs/REPRODUCTION.md, "Adaptation") hold.
+    #[arg(long)]
+    pub check: bool,
 }
 
 #[derive(Args, Debug)]
@@ -42,6 +62,7 @@ pub struct TurnsArgs {
 pub fn run(args: &StudyArgs) -> CliResult {
     match &args.study {
         Study::Turns(a) => run_turns(a),
+        Study::Adaptation(a) => run_adaptation(a),
     }
 }
 
@@ -61,29 +82,14 @@ fn run_turns(args: &TurnsArgs) -> CliResult {
     let table = turns::markdown(&rows);
     let verdict = turns::check_targets(&rows);
     let report = format!("{table}\n{}", verdict.text());
-    if args.json {
-        let json = serde_json::json!({ "runs": runs, "rows": rows, "targets": verdict });
-        super::print_stdout(&format!("{json}\n"))?;
-    } else {
-        super::print_stdout(&report)?;
-    }
+    let json = serde_json::json!({ "runs": runs, "rows": rows, "targets": verdict });
+    report_out(args.json, &json, &report, args.out.as_deref(), "turns")?;
+    #[cfg(feature = "gpu")]
     if let Some(dir) = &args.out {
-        std::fs::create_dir_all(dir).map_err(|e| CliError::input(anyhow::anyhow!("--out {}: {e}", dir.display())))?;
-        let write = |name: &str, bytes: &[u8]| {
-            vrcsim::atomic::write_atomically(&dir.join(name), bytes).map_err(CliError::failure)
-        };
-        write("turns.md", report.as_bytes())?;
-        let json = serde_json::to_string_pretty(&serde_json::json!({ "runs": runs, "rows": rows }))
-            .map_err(CliError::failure)?;
-        write("turns.json", json.as_bytes())?;
-        #[cfg(feature = "gpu")]
-        {
-            let mut off = vrcsim::offscreen::Offscreen::new().map_err(super::render::offscreen_error)?;
-            let image = vrcsim::figures::turn_study_figure(&mut off, &rows, (900, 900))
-                .map_err(super::figures::figures_error)?;
-            vrcsim::offscreen::write_png_atomic(&dir.join("turns.png"), &image)
-                .map_err(super::render::offscreen_error)?;
-        }
+        let mut off = vrcsim::offscreen::Offscreen::new().map_err(super::render::offscreen_error)?;
+        let image =
+            vrcsim::figures::turn_study_figure(&mut off, &rows, (900, 900)).map_err(super::figures::figures_error)?;
+        vrcsim::offscreen::write_png_atomic(&dir.join("turns.png"), &image).map_err(super::render::offscreen_error)?;
     }
     if args.check && !verdict.passed() {
         return Err(CliError::failure(anyhow::anyhow!(
@@ -124,4 +130,52 @@ fn parse_case(spec: &str) -> Result<turns::TurnCase, String> {
         followers,
         seed,
     })
+}
+
+fn run_adaptation(args: &AdaptationArgs) -> CliResult {
+    let mut cases = adaptation::cases()?;
+    let seeds = if args.small {
+        cases.retain(|c| c.scenario == adaptation::BUILTIN);
+        1
+    } else {
+        adaptation::SEEDS
+    };
+    let rows = adaptation::run(&cases, seeds)?;
+    let checks = adaptation::check(&rows);
+    let report = format!("{}\n{}", adaptation::markdown(&rows), adaptation::verdict(&checks));
+    let json = serde_json::json!({ "rows": rows, "targets": checks });
+    report_out(args.json, &json, &report, args.out.as_deref(), "adaptation")?;
+    if args.check && checks.iter().any(|c| !c.passed) {
+        return Err(CliError::failure(anyhow::anyhow!(
+            "adaptation targets missed:\n{}",
+            adaptation::verdict(&checks)
+        )));
+    }
+    Ok(())
+}
+
+/// Prints a study's `report` (or its `json` with `--json`) and, with `--out DIR`, writes both as
+/// `DIR/NAME.md` and `DIR/NAME.json`.
+fn report_out(
+    as_json: bool,
+    json: &serde_json::Value,
+    report: &str,
+    out: Option<&std::path::Path>,
+    name: &str,
+) -> CliResult {
+    if as_json {
+        super::print_stdout(&format!("{json}\n"))?;
+    } else {
+        super::print_stdout(report)?;
+    }
+    if let Some(dir) = out {
+        std::fs::create_dir_all(dir).map_err(|e| CliError::input(anyhow::anyhow!("--out {}: {e}", dir.display())))?;
+        let write = |file: String, bytes: &[u8]| {
+            vrcsim::atomic::write_atomically(&dir.join(file), bytes).map_err(CliError::failure)
+        };
+        write(format!("{name}.md"), report.as_bytes())?;
+        let pretty = serde_json::to_string_pretty(json).map_err(CliError::failure)?;
+        write(format!("{name}.json"), pretty.as_bytes())?;
+    }
+    Ok(())
 }

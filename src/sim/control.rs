@@ -2,11 +2,14 @@
 //!
 //! - Kanayama tracking (eq 20) of the safe waypoint: `v_f = v_w cos(theta_E) + K1 x_E`,
 //!   `omega_f = omega_w + K2 v_w y_E + K3 sin(theta_E)`, saturated to the robot's limits.
-//! - Adaptive kinematic layer (eq 22, 25): wheel speed commands `[[a1h, a2h], [a1h, -a2h]] [v_f, omega_f]`
-//!   with `d a1h/dt = gamma1 x_E v_f`, `d a2h/dt = gamma2 omega_f sin(theta_E) / K2`, projected onto
+//! - Adaptive kinematic layer (eq 22): wheel speed commands `[[a1h, a2h], [a1h, -a2h]] [v_f, omega_f]`,
+//!   the estimates adapted by the `motion` law ([`KinematicEstimates::observe`], on the measured motion
+//!   against the wheel speeds) or the paper's eq 25 (`d a1h/dt = gamma1 x_E v_f`,
+//!   `d a2h/dt = gamma2 omega_f sin(theta_E) / K2`, on the tracking errors), projected onto
 //!   `[nominal (1 - f), nominal (1 + f)]` so the estimates stay bounded.
 //! - Adaptive torque layer (eq 27-33): `tau = -K_d E_c + Y_c P_hat - u_s`,
-//!   `u_s = (c0h + c1h |v|) tanh(E_c / eps)` (a smooth sign, so the torque does not chatter), and
+//!   `u_s = (c0h + c1h |v|) tanh(E_c / eps)` (a smooth sign, integrated as a damping so the torque does
+//!   not chatter), adapting on the error the step's torque left, and
 //!   `dP_hat/dt = -Gamma Y_c^T E_c - sigma (P_hat - P_0)`, `dc0h/dt = gamma3 |E_c| - sigma c0h`,
 //!   `dc1h/dt = gamma4 |v| |E_c| - sigma c1h`: the sigma (leakage) terms keep the estimates from
 //!   drifting under noise, at the price of a small bias towards the nominal values; `P_hat` is also
@@ -77,6 +80,30 @@ impl AngleMemo {
     }
 }
 
+/// The `motion` law's window, s: long enough that the pose's noise (a fix's correction, a slip) is small
+/// against the window's motion, short enough to follow a turn.
+pub const MOTION_WINDOW_S: f64 = 1.0;
+/// A window adapts a1 only if the wheels say the robot drove at least this far, m, and a2 only if they
+/// say it turned at least [`MOTION_MIN_TURN_RAD`]: a robot standing still, whose pose moves only by its
+/// noise, teaches nothing.
+pub const MOTION_MIN_ARC_M: f64 = 0.02;
+pub const MOTION_MIN_TURN_RAD: f64 = 0.05;
+
+/// What the `motion` law has accumulated since its window began.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+struct MotionWindow {
+    /// The pose the controllers saw at the previous step and its unit heading (`None` before the first).
+    last: Option<(Pose, DVec2)>,
+    /// `S1 = integral (w_r + w_l) / 2 dt` and `S2 = integral (w_r - w_l) / 2 dt`, rad.
+    wheel_sum: f64,
+    wheel_diff: f64,
+    /// The seen pose's forward motion over the window, each step's displacement along its mid heading, m,
+    /// and its heading change, summed step by step (no wrap), rad.
+    driven: f64,
+    turned: f64,
+    elapsed: f64,
+}
+
 /// The kinematic estimates a1h (of 1/r) and a2h (of L/(2r)) and their projection interval.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct KinematicEstimates {
@@ -84,6 +111,7 @@ pub struct KinematicEstimates {
     pub a2: f64,
     pub a1_bounds: (f64, f64),
     pub a2_bounds: (f64, f64),
+    window: MotionWindow,
 }
 
 impl KinematicEstimates {
@@ -95,7 +123,60 @@ impl KinematicEstimates {
             a2,
             a1_bounds: (a1 * (1.0 - bound), a1 * (1.0 + bound)),
             a2_bounds: (a2 * (1.0 - bound), a2 * (1.0 + bound)),
+            window: MotionWindow::default(),
         }
+    }
+
+    /// The `motion` law, once per step after the plant moved: `wheels` the wheel speeds of the step
+    /// (rad/s, what the encoders read), `seen` the pose the controllers see after it and `heading` its
+    /// unit heading.
+    ///
+    /// The wheel model says `S1 = a1 ds` and `S2 = a2 dtheta` for a window in which the robot drove `ds`
+    /// and turned `dtheta`. Each [`MOTION_WINDOW_S`] both are measured from the seen pose (each step's
+    /// displacement along its mid heading, and its heading change) and each estimate takes a
+    /// normalised least-mean-squares step of `gain`:
+    /// `a1 += gain (S1 - a1 ds) ds / (ds^2 + MOTION_MIN_ARC_M^2)`, the same for a2 with the turn, then the
+    /// projection. Where the seen pose is the dead reckoning of this same model (odometry), `S1 = a1 ds`
+    /// holds by construction and nothing changes.
+    pub fn observe(&mut self, wheels: [f64; 2], seen: Pose, heading: DVec2, gain: f64, dt: f64) {
+        let w = &mut self.window;
+        let Some((last, last_heading)) = w.last.replace((seen, heading)) else {
+            return;
+        };
+        w.wheel_sum += 0.5 * (wheels[0] + wheels[1]) * dt;
+        w.wheel_diff += 0.5 * (wheels[0] - wheels[1]) * dt;
+        // Along the bisector of the step's two headings, the direction dead reckoning's midpoint rule
+        // moves in: exact for it, and blind to a fix's sideways correction.
+        let mid = (last_heading + heading).try_normalize().unwrap_or(heading);
+        w.driven += (seen.pos() - last.pos()).dot(mid);
+        w.turned += wrap(seen.theta - last.theta);
+        w.elapsed += dt;
+        if w.elapsed < MOTION_WINDOW_S - 1e-9 {
+            return;
+        }
+        let (s1, s2, ds, turned) = (w.wheel_sum, w.wheel_diff, w.driven, w.turned);
+        *w = MotionWindow {
+            last: w.last,
+            ..MotionWindow::default()
+        };
+        if (s1 / self.a1).abs() >= MOTION_MIN_ARC_M {
+            let step = gain * (s1 - self.a1 * ds) * ds / (ds * ds + MOTION_MIN_ARC_M * MOTION_MIN_ARC_M);
+            self.a1 = (self.a1 + step).clamp(self.a1_bounds.0, self.a1_bounds.1);
+        }
+        if (s2 / self.a2).abs() >= MOTION_MIN_TURN_RAD {
+            let step =
+                gain * (s2 - self.a2 * turned) * turned / (turned * turned + MOTION_MIN_TURN_RAD * MOTION_MIN_TURN_RAD);
+            self.a2 = (self.a2 + step).clamp(self.a2_bounds.0, self.a2_bounds.1);
+        }
+    }
+
+    /// The body speeds (v, omega) the estimated wheel model gives for wheel speeds [w_r, w_l]:
+    /// `v = (w_r + w_l) / (2 a1)`, `omega = (w_r - w_l) / (2 a2)` (the inverse of eq 22).
+    pub fn body_speeds(&self, wheels: [f64; 2]) -> (f64, f64) {
+        (
+            (wheels[0] + wheels[1]) / (2.0 * self.a1),
+            (wheels[0] - wheels[1]) / (2.0 * self.a2),
+        )
     }
 
     /// Eq 22: wheel speed commands [w_rc, w_lc] for (v_f, omega_f).
@@ -135,8 +216,12 @@ pub struct TorqueLayer {
     p_bounds: [(f64, f64); 3],
     pub c0: f64,
     pub c1: f64,
+    /// Estimate of a steady torque on each wheel [right, left], N m (the plant's `tau_d`), fed forward.
+    pub tau_hat: [f64; 2],
     /// Previous wheel speed command, for its derivative.
     pub prev_command: Option<[f64; 2]>,
+    /// The regressor `Y_c` of the last [`Self::torque_terms`], for [`Self::adapt`].
+    regressor: [[f64; 3]; 2],
 }
 
 impl TorqueLayer {
@@ -157,17 +242,19 @@ impl TorqueLayer {
             p_bounds,
             c0: 0.0,
             c1: 0.0,
+            tau_hat: [0.0; 2],
             prev_command: None,
+            regressor: [[0.0; 3]; 2],
         }
     }
 
     /// Eq 30 as the plant integrator needs it: returns `(rest, damping)` with the torque on wheel i
     /// `tau_i(w') = rest_i - damping_i w'_i` as a function of the wheel speed `w'` at the end of the step.
     ///
-    /// The feedback parts (`-K_d E_c` and the smooth sign of `u_s`, linearised about the current error)
-    /// are handed to the plant to integrate implicitly (see `dynamics::step_wheels`): a wheel's inertia is
-    /// of order 1e-3 kg m^2, so any explicit torque feedback at the planner's 100 Hz would be unstable,
-    /// where a real robot closes this loop at a kHz. Also advances the adaptation laws (eq 33) by dt.
+    /// The feedback parts (`-K_d E_c` and the robust term `u_s`) are handed to the plant to integrate
+    /// implicitly (see `dynamics::step_wheels`): a wheel's inertia is of order 1e-3 kg m^2, so any explicit
+    /// torque feedback at the planner's 100 Hz would be unstable, where a real robot closes this loop at a
+    /// kHz. The regressor `Y_c` is kept for [`Self::adapt`], which runs once the plant has stepped.
     #[inline]
     pub fn torque_terms(
         &mut self,
@@ -188,36 +275,64 @@ impl TorqueLayer {
             [dv[0], dv[1], thetadot * command[1]],
             [dv[1], dv[0], -thetadot * command[0]],
         ];
+        self.regressor = y;
         let yp = [
             y[0][0] * self.p_hat[0] + y[0][1] * self.p_hat[1] + y[0][2] * self.p_hat[2],
             y[1][0] * self.p_hat[0] + y[1][1] * self.p_hat[1] + y[1][2] * self.p_hat[2],
         ];
         let speed = (wheels[0] * wheels[0] + wheels[1] * wheels[1]).sqrt();
-        let e_norm = (e[0] * e[0] + e[1] * e[1]).sqrt();
         let gain = self.c0 + self.c1 * speed;
         let mut rest = [0.0; 2];
         let mut damping = [0.0; 2];
         for i in 0..2 {
-            let th = (e[i] / c.sign_eps).tanh();
-            let slope = gain * (1.0 - th * th) / c.sign_eps;
-            rest[i] = c.k_d * command[i] + yp[i] - gain * th + slope * wheels[i];
-            damping[i] = c.k_d + slope;
+            // The robust term as a damping on the end-of-step error, `u_s = k_s E'` with the secant
+            // `k_s = gain tanh(E / eps) / E` (its limit `gain / eps` at E = 0): k_s >= 0, so the implicit
+            // step only ever shrinks the error and cannot overshoot it into a step-to-step chatter.
+            let x = e[i] / c.sign_eps;
+            let secant = if x.abs() > 1e-6 {
+                x.tanh() / x
+            } else {
+                1.0 - x * x / 3.0
+            };
+            let k_s = gain * secant / c.sign_eps;
+            rest[i] = (c.k_d + k_s) * command[i] + yp[i] + self.tau_hat[i];
+            damping[i] = c.k_d + k_s;
         }
-        // Adaptation (eq 33) with leakage and projection.
+        (rest, damping)
+    }
+
+    /// Eq 33 with leakage and projection, one step of dt: adapts on the error `E_c = w' - w_c` that the
+    /// step's torque left, `w'` the wheel speeds after the plant stepped. (The error before the step
+    /// still holds the command's jump, which the step's feedforward `Y_c P_hat` is about to cover: adapting
+    /// on it would pair each jump with itself and push the inertia estimates up by the commands'
+    /// roughness, whatever the plant.)
+    #[inline]
+    pub fn adapt(&mut self, c: &ControlParams, wheels_after: [f64; 2], dt: f64) {
+        let Some(command) = self.prev_command else {
+            return;
+        };
+        let e = [wheels_after[0] - command[0], wheels_after[1] - command[1]];
+        let y = self.regressor;
         for (k, p_hat) in self.p_hat.iter_mut().enumerate() {
             let yte = y[0][k] * e[0] + y[1][k] * e[1];
             let nominal = self.p_nominal[k];
             let (lo, hi) = self.p_bounds[k];
             *p_hat = (*p_hat + dt * (-c.gamma_p * yte - c.leakage * (*p_hat - nominal))).clamp(lo, hi);
         }
+        let speed = (wheels_after[0] * wheels_after[0] + wheels_after[1] * wheels_after[1]).sqrt();
+        let e_norm = (e[0] * e[0] + e[1] * e[1]).sqrt();
+        for (tau, e) in self.tau_hat.iter_mut().zip(e) {
+            *tau = (*tau - dt * (c.gamma_d * e + c.leakage * *tau)).clamp(-TAU_HAT_MAX, TAU_HAT_MAX);
+        }
         self.c0 = (self.c0 + dt * (c.gamma3 * e_norm - c.leakage * self.c0)).clamp(0.0, C0_MAX);
         self.c1 = (self.c1 + dt * (c.gamma4 * speed * e_norm - c.leakage * self.c1)).clamp(0.0, C1_MAX);
-        (rest, damping)
     }
 }
 
 /// Upper bounds of the robust gains c0 (N m) and c1 (N m s/rad): the projection that keeps them finite.
 pub const C0_MAX: f64 = 2.0;
+/// Bound of the steady-torque estimate, N m (the plant's disturbance is within +-10 N m).
+pub const TAU_HAT_MAX: f64 = 10.0;
 pub const C1_MAX: f64 = 0.2;
 
 #[cfg(test)]
@@ -292,6 +407,68 @@ mod tests {
     }
 
     #[test]
+    fn the_motion_law_converges_to_the_plant_and_keeps_a_consistent_model() {
+        let nominal = Geometry {
+            wheel_radius: 0.035,
+            separation: 0.23,
+        };
+        let plant = Geometry {
+            wheel_radius: 0.035 * 0.92,
+            separation: 0.23 * 1.07,
+        };
+        let dt = 0.01;
+        // The same wheel speeds drive a pose through the plant and through the nominal model: the first
+        // teaches the plant's values, the second (the estimates' own dead reckoning) teaches nothing.
+        for (seen_geometry, want) in [(plant, plant), (nominal, nominal)] {
+            let mut k = KinematicEstimates::nominal(nominal, 0.5);
+            let mut pose = Pose::new(0.0, 0.0, 0.0);
+            for i in 0..6000 {
+                let t = i as f64 * dt;
+                let wheels = [9.0 + 3.0 * (0.3 * t).sin(), 9.0 - 3.0 * (0.3 * t).sin()];
+                let (v, omega) = seen_geometry.body_speeds(wheels);
+                pose = pose.integrate(v, omega, dt);
+                k.observe(wheels, pose, pose.heading(), 0.2, dt);
+            }
+            let (a1, a2) = (1.0 / want.wheel_radius, want.separation / (2.0 * want.wheel_radius));
+            assert!((k.a1 / a1 - 1.0).abs() < 1e-3, "a1 {} against {a1}", k.a1);
+            assert!((k.a2 / a2 - 1.0).abs() < 1e-3, "a2 {} against {a2}", k.a2);
+        }
+    }
+
+    #[test]
+    fn a_steady_drag_is_learnt_and_the_wheels_track_without_chatter() {
+        let r = RobotParams::default();
+        let nominal = MassParams::nominal(&r);
+        let plant = MassParams {
+            m_c: nominal.m_c * 3.0,
+            m_w: nominal.m_w * 3.0,
+            ..nominal
+        };
+        let c = ControlParams::default();
+        let mut layer = TorqueLayer::new(&nominal);
+        let (dt, drag) = (0.01, 0.1);
+        let mut w = [8.0, 8.0];
+        let mut prev_err = [0.0; 2];
+        let mut sign_flips = 0;
+        for i in 0..6000 {
+            let cmd = [8.0, 8.0];
+            let (rest, damping) = layer.torque_terms(&c, cmd, w, 0.0, dt);
+            w = step_wheels(&plant.matrices(), w, 0.0, damping, rest, [drag, drag], dt);
+            layer.adapt(&c, w, dt);
+            let err = [w[0] - cmd[0], w[1] - cmd[1]];
+            if i > 0 && err[0] * prev_err[0] < 0.0 && err[0].abs() > 1e-3 {
+                sign_flips += 1;
+            }
+            prev_err = err;
+        }
+        // The steady-torque estimate takes the drag (the leakage leaves a small bias), and the wheel
+        // speed settles on the command without the error changing sign step to step.
+        assert!((layer.tau_hat[0] - drag).abs() < 0.01, "tau_hat {:?}", layer.tau_hat);
+        assert!(prev_err[0].abs() < 0.01, "wheel speed error {prev_err:?}");
+        assert!(sign_flips < 5, "{sign_flips} sign changes of the error");
+    }
+
+    #[test]
     fn torque_layer_drives_wheel_speed_error_to_zero_with_mismatched_plant() {
         let r = RobotParams::default();
         let nominal = MassParams::nominal(&r);
@@ -320,6 +497,7 @@ mod tests {
             let thetadot = g.body_speeds(w).1;
             let (rest, damping) = layer.torque_terms(&c, cmd, w, thetadot, dt);
             w = step_wheels(&plant.matrices(), w, thetadot, damping, rest, [0.02, 0.02], dt);
+            layer.adapt(&c, w, dt);
             last_err = ((w[0] - cmd[0]).powi(2) + (w[1] - cmd[1]).powi(2)).sqrt();
             assert!(w[0].is_finite() && w[1].is_finite());
         }

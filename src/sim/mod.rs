@@ -44,7 +44,7 @@ use rand::rngs::StdRng;
 use rand::{Rng, SeedableRng};
 use rand_distr::{Distribution, Normal, StandardNormal};
 use robot::{Geometry, Pose, wrap};
-pub use scenario::{ControlLevel, Localization, Scenario, ScenarioError, Switching};
+pub use scenario::{ControlLevel, KinematicLaw, Localization, Scenario, ScenarioError, Switching};
 use sizing::Constriction;
 use spatial::Grid;
 
@@ -134,6 +134,10 @@ pub struct Robot {
     stuck_time: f64,
     escape_time: f64,
     escape_sign: f64,
+    /// `fused` localization: the correction of the last fix still to apply, per step (x m, y m, theta
+    /// rad), and for how many more steps.
+    fix_step: [f64; 3],
+    fix_steps_left: u64,
     /// Nearest-obstacle distance bounds for the potential field and for `measure` (both at the true pose).
     probe_field: DistanceProbe,
     probe_true: DistanceProbe,
@@ -427,6 +431,8 @@ impl World {
                 escape_sign: 1.0,
                 probe_field: DistanceProbe::default(),
                 probe_true: DistanceProbe::default(),
+                fix_step: [0.0; 3],
+                fix_steps_left: 0,
             }
         };
         for (ti, t) in scenario.teams.iter().enumerate() {
@@ -720,6 +726,15 @@ impl World {
         self.steps += 1;
         if self.fix_every.is_some_and(|k| self.steps.is_multiple_of(k)) {
             self.fix_estimates();
+        }
+        let c = &self.scenario.control;
+        if c.level != ControlLevel::Kinematic && c.kinematic_law == KinematicLaw::Motion {
+            let gain = c.motion_gain;
+            for i in 0..self.robots.len() {
+                let (seen, heading) = (self.seen_pose(i), self.seen_heading(i));
+                let r = &mut self.robots[i];
+                r.kinematic.observe(r.wheels, seen, heading, gain, dt);
+            }
         }
         if self.steps.is_multiple_of(self.trail_every) {
             for r in &mut self.robots {
@@ -1144,7 +1159,11 @@ impl World {
         }
         robot.error = err;
         robot.command = (v_f, om_f);
-        if c.level != ControlLevel::Kinematic && d < c.adapt_radius && v_w > c.still_speed {
+        if c.level != ControlLevel::Kinematic
+            && c.kinematic_law == KinematicLaw::Paper
+            && d < c.adapt_radius
+            && v_w > c.still_speed
+        {
             // Adapt only near a moving waypoint, where the tracking error reflects the model's error and
             // not the approach to a distant slot (the law's Lyapunov argument is local).
             robot.kinematic.adapt_with(err, trig_te.0, v_f, om_f, c, dt);
@@ -1191,6 +1210,7 @@ impl World {
                     tau_d,
                     dt,
                 );
+                robot.torque_layer.adapt(c, new, dt);
                 robot.torque = [rest[0] - damping[0] * new[0], rest[1] - damping[1] * new[1]];
                 robot.wheels = new;
             }
@@ -1205,10 +1225,23 @@ impl World {
             g.wheel_radius * robot.wheels[1] + du_l,
             g.separation,
         );
-        let (ve, ome) = self.nominal_geometry.body_speeds(robot.wheels);
+        // Dead reckoning uses the robot's model of its wheels: the nominal one, or the `motion` law's
+        // estimates, which calibrate it wherever the pose is fixed absolutely.
+        let calibrated = c.level != ControlLevel::Kinematic && c.kinematic_law == KinematicLaw::Motion;
+        let (ve, ome) = if calibrated {
+            robot.kinematic.body_speeds(robot.wheels)
+        } else {
+            self.nominal_geometry.body_speeds(robot.wheels)
+        };
         let before = robot.pose.pos();
         robot.pose = robot.pose.integrate(v, om, dt);
         robot.estimate = robot.estimate.integrate(ve, ome, dt);
+        if robot.fix_steps_left > 0 {
+            robot.fix_steps_left -= 1;
+            let [dx, dy, dtheta] = robot.fix_step;
+            let e = robot.estimate;
+            robot.estimate = Pose::new(e.x + dx, e.y + dy, wrap(e.theta + dtheta));
+        }
         // Every step, the leader's true heading places its team's frame (`measure`), and the controllers
         // read the headings `noise.localization` names; the others only now and then.
         let seen_truth = s.noise.localization == Localization::GroundTruth;
@@ -1222,17 +1255,21 @@ impl World {
     /// `fused` localization: each robot's estimate moves `fix_gain` of the way to an absolute fix of its
     /// true pose (Gaussian position and heading noise), a constant-gain complementary filter: the
     /// steady-state form of a Kalman filter whose odometry error is a random walk, with the gain as its
-    /// one parameter. Between fixes the estimate is dead-reckoned as with `odometry`.
+    /// one parameter. The correction is spread evenly over the steps until the next fix, on top of the
+    /// dead reckoning, so the pose the controllers see moves continuously: a jump every fix would jump
+    /// their tracking errors, and with them the commands.
     fn fix_estimates(&mut self) {
         let n = &self.scenario.noise;
         let (gain, sigma, sigma_theta) = (n.fix_gain, n.fix_sigma, n.fix_heading_sigma);
+        let steps = self.fix_every.unwrap_or(1);
+        let per_step = 1.0 / steps as f64;
         for r in &mut self.robots {
             let z: [f64; 3] = std::array::from_fn(|_| self.rng.sample(StandardNormal));
             let fix = DVec2::new(r.pose.x + sigma * z[0], r.pose.y + sigma * z[1]);
-            let at = r.estimate.pos().lerp(fix, gain);
-            let theta = r.estimate.theta + gain * wrap(r.pose.theta + sigma_theta * z[2] - r.estimate.theta);
-            r.estimate = Pose::new(at.x, at.y, wrap(theta));
-            r.estimate_heading = Some(r.estimate.heading());
+            let d = (fix - r.estimate.pos()) * gain * per_step;
+            let dtheta = gain * wrap(r.pose.theta + sigma_theta * z[2] - r.estimate.theta) * per_step;
+            r.fix_step = [d.x, d.y, dtheta];
+            r.fix_steps_left = steps;
         }
     }
 
@@ -1406,9 +1443,14 @@ impl World {
 /// robot closer than d0 (`near`: clearance rho and unit direction towards it, as the potential field
 /// found them) whose direction makes an angle beta with the direction of travel, at most
 /// `(rho - GOVERNOR_STOP) / ((d0 - GOVERNOR_STOP) cos beta)`; objects beside or behind it do not limit.
-/// Closer than `GOVERNOR_STOP` the fraction turns negative, `(rho - GOVERNOR_STOP) |cos beta| / (d0 -
-/// GOVERNOR_STOP)`: the robot must back off, in proportion to how far inside it is, so a plant that does
-/// not hold a zero command exactly (the torque level's wheels, a spin on the spot) cannot creep in.
+/// Closer than `GOVERNOR_STOP` the fraction turns negative, `2 (rho - GOVERNOR_STOP) / (d0 -
+/// GOVERNOR_STOP)`: the robot must back off, in proportion to how far inside it is (twice as steeply as it
+/// approaches, which the time step's bound, `Scenario::max_dt`, keeps from overshooting the stop distance
+/// in one step), so a plant that does
+/// not hold a zero command exactly (the torque level's wheels, a spin on the spot, a slip) cannot creep
+/// in. The back-off does not shrink with the object's angle: a slip pushing the robot along its heading
+/// closes on an object beside it by the same `cos beta` that the back-off opens, so they balance at a
+/// depth that does not grow as the object moves to the side (`Scenario::max_wheel_mean`).
 fn governor(s: &Scenario, h: DVec2, near: &[(f64, DVec2)]) -> (f64, f64) {
     let d0 = s.potential.d0;
     let (mut fwd, mut back): (f64, f64) = (1.0, 1.0);
@@ -1418,7 +1460,7 @@ fn governor(s: &Scenario, h: DVec2, near: &[(f64, DVec2)]) -> (f64, f64) {
         let cap = if inside >= 0.0 {
             (inside / ((d0 - GOVERNOR_STOP) * cos_b.abs().max(1e-6))).min(1.0)
         } else {
-            (inside * cos_b.abs() / (d0 - GOVERNOR_STOP)).max(-1.0)
+            (2.0 * inside / (d0 - GOVERNOR_STOP)).max(-1.0)
         };
         if cos_b > 0.0 {
             fwd = fwd.min(cap);

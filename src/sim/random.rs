@@ -5,7 +5,7 @@
 
 use super::formation;
 use super::obstacles::ObstacleSet;
-use super::scenario::{ControlLevel, Localization, Obstacle, Scenario, Switching, Team};
+use super::scenario::{ControlLevel, KinematicLaw, Localization, Obstacle, Scenario, Switching, Team};
 use super::{DVec2, StopReason, World};
 use rand::rngs::StdRng;
 use rand::{Rng, SeedableRng};
@@ -60,17 +60,41 @@ fn random_polygon(rng: &mut StdRng, c: DVec2, size: f64) -> Obstacle {
     Obstacle::Polygon { points }
 }
 
-/// A valid random scenario from `seed`: one team of 1 to 8 followers, a leader path of 2 to 4 segments
-/// with turns up to 135 degrees, and an obstacle field that leaves a free corridor along the path at
-/// least as wide as the minimal formation (or, in about a third of the scenarios, only the column),
-/// with obstacles deliberately on its edges to make gaps.
+/// Time steps the generator draws, s, capped at the coarsest step the validator accepts for the drawn
+/// robot ([`Scenario::max_dt`]); the constant wheel slip is capped the same way
+/// ([`Scenario::max_wheel_mean`]).
+const DT_RANGE: std::ops::Range<f64> = 0.005..0.05;
+
+/// One team's leader path: from `origin`, 2 to 4 segments of 2 to 4 m, turns of up to 135 degrees.
+fn random_path(rng: &mut StdRng, origin: DVec2) -> Vec<DVec2> {
+    let mut heading = rng.random_range(-PI..PI);
+    let mut path = vec![origin];
+    for k in 0..rng.random_range(2..=4) {
+        if k > 0 {
+            heading += rng.random_range(-0.75 * PI..0.75 * PI);
+        }
+        let len = rng.random_range(2.0..4.0);
+        let last = *path.last().expect("path starts with its origin");
+        path.push(last + len * DVec2::from_angle(heading));
+    }
+    path
+}
+
+/// A valid random scenario from `seed`: 1 to 3 teams of 1 to 8 followers each, every leader on a path of
+/// 2 to 4 segments with turns up to 135 degrees, and an obstacle field that leaves a free corridor along
+/// every path at least as wide as the minimal formation (or, in about a third of the scenarios, only the
+/// column), with obstacles deliberately on its edges to make gaps. `Spread::Safe` draws the time step up
+/// to 0.05 s, the leaders' speed up to `robot.max_v`, every plant scale over its whole range and
+/// disturbance torques up to 1 N m (most of them small); the paths of two teams may cross.
 pub fn random_scenario(seed: u64, spread: Spread) -> Scenario {
     let mut rng = StdRng::seed_from_u64(seed);
     let mut s = Scenario::from_toml("", "generator").expect("the empty scenario parses");
     s.name = format!("random-{seed}");
     s.seed = rng.random();
     let wide = spread == Spread::Wide;
-    let n = rng.random_range(1..=8usize);
+    let teams = rng.random_range(1..=3usize);
+    let counts: Vec<usize> = (0..teams).map(|_| rng.random_range(1..=8usize)).collect();
+    let n_max = *counts.iter().max().expect("at least one team");
 
     let r = &mut s.robot;
     r.radius = rng.random_range(0.08..0.2);
@@ -79,13 +103,12 @@ pub fn random_scenario(seed: u64, spread: Spread) -> Scenario {
     r.max_accel = rng.random_range(0.5..4.0);
     r.max_alpha = rng.random_range(3.0..20.0);
     let radius = r.radius;
-    s.dt = rng.random_range(0.005..0.02);
-    s.control.level = [ControlLevel::Kinematic, ControlLevel::Adaptive, ControlLevel::Dynamic][rng.random_range(0..3)];
-    s.leader.speed = rng.random_range(0.15..0.45f64).min(0.6 * s.robot.max_v);
+    s.control.level = ControlLevel::ALL[rng.random_range(0..ControlLevel::ALL.len())];
+    s.leader.speed = rng.random_range(0.15..s.robot.max_v);
 
     let f = &mut s.formation;
     f.margin = rng.random_range(0.02..0.1);
-    let a_floor = formation::a_no_overlap(n, radius, f.margin);
+    let a_floor = formation::a_no_overlap(n_max, radius, f.margin);
     f.a = a_floor + rng.random_range(0.1..1.0);
     f.a_min = rng.random_range(0.05..f.a);
     f.resize_rate = rng.random_range(0.2..1.0);
@@ -99,10 +122,11 @@ pub fn random_scenario(seed: u64, spread: Spread) -> Scenario {
     let c = &mut s.control;
     let nz = &mut s.noise;
     nz.localization = Localization::ALL[rng.random_range(0..Localization::ALL.len())];
+    c.kinematic_law = KinematicLaw::ALL[rng.random_range(0..KinematicLaw::ALL.len())];
     if wide {
         pf.k_a = rng.random_range(0.0..100.0);
         pf.k_r = rng.random_range(0.0..10.0);
-        pf.d0 = rng.random_range(0.01..10.0);
+        pf.d0 = rng.random_range(0.03..10.0);
         pf.max_step = rng.random_range(0.01..10.0);
         c.k1 = rng.random_range(0.0..100.0);
         c.k2 = rng.random_range(0.0..1e4);
@@ -114,16 +138,13 @@ pub fn random_scenario(seed: u64, spread: Spread) -> Scenario {
         c.gamma_p = rng.random_range(0.0..1.0);
         c.gamma3 = rng.random_range(0.0..100.0);
         c.gamma4 = rng.random_range(0.0..100.0);
+        c.gamma_d = rng.random_range(0.0..100.0);
+        c.motion_gain = rng.random_range(0.0..1.0);
         c.leakage = rng.random_range(0.0..100.0);
         nz.wheel_mean = rng.random_range(-0.05..0.05);
         nz.wheel_sigma = rng.random_range(0.0..0.1);
-        s.plant.wheel_radius_scale = rng.random_range(0.5..2.0);
-        s.plant.wheel_separation_scale = rng.random_range(0.5..2.0);
-        s.plant.mass_scale = rng.random_range(0.1..10.0);
-        s.plant.inertia_scale = rng.random_range(0.1..10.0);
         s.plant.disturbance_torque = rng.random_range(-1.0..1.0);
         s.plant.disturbance_amplitude = rng.random_range(0.0..1.0);
-        s.plant.disturbance_frequency = rng.random_range(0.0..5.0);
     } else {
         pf.k_a = rng.random_range(0.7..1.5);
         pf.k_r = rng.random_range(0.001..0.005);
@@ -133,47 +154,71 @@ pub fn random_scenario(seed: u64, spread: Spread) -> Scenario {
         c.k3 = rng.random_range(2.0..8.0);
         c.gamma1 = rng.random_range(0.0..40.0);
         c.gamma2 = rng.random_range(0.0..1.0);
+        nz.wheel_mean = rng.random_range(-0.01..0.01);
         nz.wheel_sigma = rng.random_range(0.0..0.004);
-        s.plant.wheel_radius_scale = rng.random_range(0.9..1.1);
-        s.plant.wheel_separation_scale = rng.random_range(0.9..1.1);
-        s.plant.mass_scale = rng.random_range(0.5..2.0);
-        s.plant.inertia_scale = rng.random_range(0.5..2.0);
+        // Up to 1 N m, most of them small (the collision-free claim is measured to there).
+        s.plant.disturbance_torque = rng.random_range(-1.0..1.0) * rng.random_range(0.0..1.0f64).powi(2);
+        s.plant.disturbance_amplitude = rng.random_range(0.0..1.0) * rng.random_range(0.0..1.0f64).powi(2);
     }
+    s.plant.wheel_radius_scale = rng.random_range(0.5..2.0);
+    s.plant.wheel_separation_scale = rng.random_range(0.5..2.0);
+    s.plant.mass_scale = rng.random_range(0.1..10.0);
+    s.plant.inertia_scale = rng.random_range(0.1..10.0);
+    s.plant.disturbance_frequency = rng.random_range(0.0..20.0);
+    s.dt = rng.random_range(DT_RANGE).min(s.max_dt());
+    s.noise.wheel_mean = s.noise.wheel_mean.clamp(-s.max_wheel_mean(), s.max_wheel_mean());
 
-    // The path: from the origin, 2 to 4 segments, turns of up to 135 degrees.
-    let mut heading = rng.random_range(-PI..PI);
-    let mut path = vec![DVec2::ZERO];
-    for k in 0..rng.random_range(2..=4) {
-        if k > 0 {
-            heading += rng.random_range(-0.75 * PI..0.75 * PI);
-        }
-        let len = rng.random_range(2.0..4.0);
-        let last = *path.last().expect("path starts with the origin");
-        path.push(last + len * DVec2::from_angle(heading));
-    }
-    let leader_heading = (path[1] - path[0]).to_angle() + rng.random_range(-0.4..0.4);
-
-    // Followers near their slots of the full-size formation, never overlapping.
-    let start = path[0];
-    let mut followers: Vec<[f64; 3]> = Vec::new();
-    for k in 1..=n {
-        let slot = formation::slot(start, leader_heading, s.formation.a, k, n);
-        let p = loop {
-            let jitter = DVec2::new(rng.random_range(-0.15..0.15), rng.random_range(-0.15..0.15));
-            let p = slot + jitter;
-            let clear = |q: DVec2| q.distance(p) >= 2.0 * radius + 0.02;
-            if clear(start) && followers.iter().all(|f| clear(DVec2::new(f[0], f[1]))) {
-                break p;
+    // Each team: its path, and its followers near their slots of the full-size formation, never
+    // overlapping a robot already placed. Teams after the first start 4 to 8 m from the origin.
+    let mut paths: Vec<Vec<DVec2>> = Vec::new();
+    let mut starts: Vec<DVec2> = Vec::new();
+    let mut team_specs = Vec::new();
+    for (t, &n) in counts.iter().enumerate() {
+        let clear = |q: DVec2, p: DVec2| q.distance(p) >= 2.0 * radius + 0.02;
+        let (path, leader_heading, followers) = 'place: loop {
+            let origin = if t == 0 {
+                DVec2::ZERO
+            } else {
+                DVec2::from_angle(rng.random_range(-PI..PI)) * rng.random_range(4.0..8.0)
+            };
+            let path = random_path(&mut rng, origin);
+            let leader_heading = (path[1] - path[0]).to_angle() + rng.random_range(-0.4..0.4);
+            let mut placed = vec![origin];
+            let mut followers: Vec<[f64; 3]> = Vec::new();
+            for k in 1..=n {
+                let slot = formation::slot(origin, leader_heading, s.formation.a, k, n);
+                let mut tries = 0;
+                let p = loop {
+                    tries += 1;
+                    let jitter = DVec2::new(rng.random_range(-0.15..0.15), rng.random_range(-0.15..0.15));
+                    let p = slot + jitter;
+                    if placed.iter().chain(&starts).all(|&q| clear(q, p)) {
+                        break Some(p);
+                    }
+                    if tries > 50 {
+                        break None;
+                    }
+                };
+                let Some(p) = p else { continue 'place };
+                placed.push(p);
+                followers.push([p.x, p.y, leader_heading + rng.random_range(-0.5..0.5)]);
+            }
+            if starts.iter().all(|&q| clear(q, origin)) {
+                starts.extend(placed);
+                break (path, leader_heading, followers);
             }
         };
-        followers.push([p.x, p.y, leader_heading + rng.random_range(-0.5..0.5)]);
+        team_specs.push(Team {
+            name: String::new(),
+            leader: [path[0].x, path[0].y, leader_heading],
+            followers,
+            path: path[1..].iter().map(|p| [p.x, p.y]).collect(),
+        });
+        paths.push(path);
     }
-    let starts: Vec<DVec2> = std::iter::once(start)
-        .chain(followers.iter().map(|f| DVec2::new(f[0], f[1])))
-        .collect();
 
-    // The corridor: the minimal formation's width (or only the column's) plus some slack.
-    let (el, er) = formation::lateral_extent(n);
+    // The corridors: the minimal formation's width (or only the column's) plus some slack.
+    let (el, er) = formation::lateral_extent(n_max);
     let robot_width = 2.0 * (radius + margin);
     let minimal = a_floor * (el + er) + robot_width;
     let width = if s.formation.column_fallback && rng.random_bool(0.35) {
@@ -183,10 +228,10 @@ pub fn random_scenario(seed: u64, spread: Spread) -> Scenario {
     };
     let half = width / 2.0;
 
-    // Obstacles: some on the corridor's edges (gaps), the rest scattered; none inside the corridor,
-    // none within reach of a start pose.
-    let samples = sample_path(&path, 0.05);
-    let (lo, hi) = samples.iter().fold(
+    // Obstacles: some on a corridor's edges (gaps), the rest scattered; none inside any corridor, none
+    // within reach of a start pose.
+    let samples: Vec<Vec<DVec2>> = paths.iter().map(|p| sample_path(p, 0.05)).collect();
+    let (lo, hi) = samples.iter().flatten().fold(
         (DVec2::splat(f64::INFINITY), DVec2::splat(f64::NEG_INFINITY)),
         |(lo, hi), p| (lo.min(*p), hi.max(*p)),
     );
@@ -198,10 +243,11 @@ pub fn random_scenario(seed: u64, spread: Spread) -> Scenario {
         let size = rng.random_range(0.1..0.7);
         let centre = if rng.random_bool(0.5) {
             // On an edge: a path point, pushed sideways just past the corridor.
-            let i = rng.random_range(0..samples.len() - 1);
-            let along = (samples[i + 1] - samples[i]).normalize_or(DVec2::X);
+            let along_path = &samples[rng.random_range(0..samples.len())];
+            let i = rng.random_range(0..along_path.len() - 1);
+            let along = (along_path[i + 1] - along_path[i]).normalize_or(DVec2::X);
             let side = if rng.random_bool(0.5) { 1.0 } else { -1.0 };
-            samples[i] + along.perp() * side * (half + size + rng.random_range(0.0..0.3))
+            along_path[i] + along.perp() * side * (half + size + rng.random_range(0.0..0.3))
         } else {
             DVec2::new(
                 rng.random_range(lo.x - 3.0..hi.x + 3.0),
@@ -218,21 +264,20 @@ pub fn random_scenario(seed: u64, spread: Spread) -> Scenario {
         };
         let one = ObstacleSet::new(std::slice::from_ref(&o));
         let dist = |p: DVec2| one.nearest(p).map_or(f64::INFINITY, |(_, d)| d);
-        let corridor_free = samples.iter().all(|p| dist(*p) >= half) && distance_to_path(&path, centre) > half;
+        let corridor_free = samples.iter().flatten().all(|p| dist(*p) >= half)
+            && paths.iter().all(|path| distance_to_path(path, centre) > half);
         let starts_free = starts.iter().all(|p| dist(*p) >= radius + margin + 0.05);
         if corridor_free && starts_free {
             obstacles.push(o);
         }
     }
 
-    let length: f64 = path.windows(2).map(|s| s[0].distance(s[1])).sum();
+    let length = paths
+        .iter()
+        .map(|p| p.windows(2).map(|s| s[0].distance(s[1])).sum::<f64>())
+        .fold(0.0, f64::max);
     s.duration = (length / s.leader.speed * 1.6 + 15.0).min(90.0);
-    s.teams = vec![Team {
-        name: String::new(),
-        leader: [start.x, start.y, leader_heading],
-        followers,
-        path: path[1..].iter().map(|p| [p.x, p.y]).collect(),
-    }];
+    s.teams = team_specs;
     s.obstacles = obstacles;
     s.validate("generator")
         .unwrap_or_else(|e| panic!("seed {seed}: the generator made an invalid scenario: {e}"));

@@ -5,6 +5,7 @@
 //! empty or degenerate values before a run starts, naming the field. `--set KEY=VALUE` overrides go through
 //! [`apply_overrides`], which edits the fully-defaulted TOML tree by dotted path and re-validates.
 
+use super::GOVERNOR_STOP;
 use glam::DVec2;
 use serde::{Deserialize, Serialize};
 use std::f64::consts::PI;
@@ -183,17 +184,22 @@ pub struct PlantParams {
     pub disturbance_frequency: f64,
 }
 
+impl PlantParams {
+    /// The nominal robot: no mismatch, no disturbance (the default).
+    pub const NOMINAL: Self = Self {
+        wheel_radius_scale: 1.0,
+        wheel_separation_scale: 1.0,
+        mass_scale: 1.0,
+        inertia_scale: 1.0,
+        disturbance_torque: 0.0,
+        disturbance_amplitude: 0.0,
+        disturbance_frequency: 0.5,
+    };
+}
+
 impl Default for PlantParams {
     fn default() -> Self {
-        Self {
-            wheel_radius_scale: 1.0,
-            wheel_separation_scale: 1.0,
-            mass_scale: 1.0,
-            inertia_scale: 1.0,
-            disturbance_torque: 0.0,
-            disturbance_amplitude: 0.0,
-            disturbance_frequency: 0.5,
-        }
+        Self::NOMINAL
     }
 }
 
@@ -326,7 +332,8 @@ pub struct PotentialParams {
     /// Repulsive gain K_r, m^3 (force K_r (1/rho - 1/d0)/rho^2 is a displacement in m). Default 0.002,
     /// range [0, 10].
     pub k_r: f64,
-    /// Influence distance d0 (surface to surface), m. Default 0.3, range (0, 10].
+    /// Influence distance d0 (surface to surface), m. Default 0.3, range (0.02, 10] (above the speed
+    /// governor's stop distance, within which it backs a robot off).
     pub d0: f64,
     /// Attraction dead zone eps, m. Default 0.005, range [0, 1].
     pub eps: f64,
@@ -382,6 +389,46 @@ impl fmt::Display for ControlLevel {
     }
 }
 
+impl ControlLevel {
+    /// Every level, in the order the panel lists them.
+    pub const ALL: [Self; 3] = [Self::Kinematic, Self::Adaptive, Self::Dynamic];
+}
+
+/// What the adaptive kinematic layer's estimates a1 = 1/r and a2 = L/(2r) adapt on (at the `adaptive`
+/// and `dynamic` levels). See `docs/scenarios.md`, "Adaptation".
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum KinematicLaw {
+    /// The robot's measured motion against its wheel speeds: over each window of
+    /// [`control::MOTION_WINDOW_S`](super::control::MOTION_WINDOW_S) the wheels turned `S1`, `S2` and the
+    /// pose the controllers see moved `ds`, turned `dtheta`; a normalised least-mean-squares step moves
+    /// the estimates towards `S1 = a1 ds`, `S2 = a2 dtheta` (gain `control.motion_gain`). It converges to
+    /// the plant's values wherever the pose is absolute (`ground_truth`, `fused`) and stays nominal on
+    /// odometry alone, which carries no information about the wheels.
+    Motion,
+    /// Eq 25 of the paper: `d a1/dt = gamma1 x_E v_f`, `d a2/dt = gamma2 omega_f sin(theta_E) / K2`, on
+    /// the tracking errors (near a moving waypoint, `control.adapt_radius`). The tracking errors also
+    /// carry the references' lag, so the estimates drift where the model is right.
+    Paper,
+    /// The estimates stay at their nominal values.
+    Off,
+}
+
+impl KinematicLaw {
+    /// Every law, in the order the panel lists them.
+    pub const ALL: [Self; 3] = [Self::Motion, Self::Paper, Self::Off];
+}
+
+impl fmt::Display for KinematicLaw {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(match self {
+            Self::Motion => "motion",
+            Self::Paper => "paper",
+            Self::Off => "off",
+        })
+    }
+}
+
 /// Tracking and adaptive controllers (SPEC 6-8).
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
@@ -395,11 +442,16 @@ pub struct ControlParams {
     pub k2: f64,
     /// Kanayama K3 (heading gain), 1/s. Default 4, range [0, 100].
     pub k3: f64,
-    /// Adaptation gain gamma1 of a1 = 1/r (eq 25), 1/m^3. Default 20, range [0, 1e4].
+    /// What the kinematic estimates adapt on: `motion`, `paper` or `off`. Default `motion`.
+    pub kinematic_law: KinematicLaw,
+    /// The `motion` law's step: the fraction of the way each window moves an estimate towards what the
+    /// window measured, when the window's motion is large. Default 0.2, range [0, 1].
+    pub motion_gain: f64,
+    /// Adaptation gain gamma1 of a1 = 1/r (eq 25, the `paper` law), 1/m^3. Default 20, range [0, 1e4].
     pub gamma1: f64,
-    /// Adaptation gain gamma2 of a2 = L/(2r) (eq 25). Default 0.5, range [0, 1e4].
+    /// Adaptation gain gamma2 of a2 = L/(2r) (eq 25, the `paper` law). Default 0.5, range [0, 1e4].
     pub gamma2: f64,
-    /// The kinematic estimates adapt only while the robot is within this distance of its waypoint and the
+    /// The `paper` law adapts only while the robot is within this distance of its waypoint and the
     /// waypoint is moving, m: there the tracking error reflects the model's error, not an approach to a
     /// distant slot or a manoeuvre (eq 25's Lyapunov argument is local). Default 0.2, range (0, 100].
     pub adapt_radius: f64,
@@ -409,15 +461,18 @@ pub struct ControlParams {
     /// Torque layer velocity-error gain K_d, N m s/rad. Default 0.3, range [0, 100].
     pub k_d: f64,
     /// Adaptation gain Gamma (diagonal, same for the 3 parameters) of P (eq 33); P's entries are of order
-    /// 1e-3 kg m^2, so Gamma is small. Default 1e-6, range [0, 1].
+    /// 1e-3 kg m^2, so Gamma is small. Default 1e-3, range [0, 1].
     pub gamma_p: f64,
-    /// Robust term gain gamma3 of c0 (eq 33). Default 0.01, range [0, 100].
+    /// Robust term gain gamma3 of c0 (eq 33). Default 0.1, range [0, 100].
     pub gamma3: f64,
-    /// Robust term gain gamma4 of c1 (eq 33). Default 0.001, range [0, 100].
+    /// Robust term gain gamma4 of c1 (eq 33). Default 0.01, range [0, 100].
     pub gamma4: f64,
+    /// Adaptation gain of the torque layer's estimate of a steady torque on each wheel (a drag, a slope):
+    /// `d tau_hat/dt = -gamma_d E_c`, fed forward. Default 1, range [0, 100].
+    pub gamma_d: f64,
     /// Smooth sign width eps of tanh(E_c / eps), rad/s. Default 0.5, range (0, 100].
     pub sign_eps: f64,
-    /// Leakage (sigma-modification) pulling torque-layer estimates back to nominal, 1/s. Default 0.05,
+    /// Leakage (sigma-modification) pulling torque-layer estimates back to nominal, 1/s. Default 0.005,
     /// range [0, 100].
     pub leakage: f64,
     /// Below this waypoint speed the robot steers straight at its waypoint, m/s. Default 0.02, range [0, 10].
@@ -436,16 +491,19 @@ impl Default for ControlParams {
             k1: 2.0,
             k2: 40.0,
             k3: 4.0,
+            kinematic_law: KinematicLaw::Motion,
+            motion_gain: 0.2,
             gamma1: 20.0,
             gamma2: 0.5,
             adapt_radius: 0.2,
             estimate_bound: 0.5,
             k_d: 0.3,
-            gamma_p: 1e-6,
-            gamma3: 0.01,
-            gamma4: 0.001,
+            gamma_p: 1e-3,
+            gamma3: 0.1,
+            gamma4: 0.01,
+            gamma_d: 1.0,
             sign_eps: 0.5,
-            leakage: 0.05,
+            leakage: 0.005,
             still_speed: 0.02,
             far_distance: 0.5,
             reference_filter: 0.1,
@@ -600,6 +658,7 @@ pub const BUILTINS: &[(&str, &str)] = &[
         include_str!("../../assets/scenarios/paper-experiment-straight.toml"),
     ),
     ("u-turn", include_str!("../../assets/scenarios/u-turn.toml")),
+    ("mismatch", include_str!("../../assets/scenarios/mismatch.toml")),
     ("narrow-gap", include_str!("../../assets/scenarios/narrow-gap.toml")),
     (
         "narrow-gap-stop",
@@ -629,6 +688,29 @@ impl Scenario {
     /// The scenario as TOML, every field written (what "Save as TOML" and `--set` work on).
     pub fn to_toml(&self) -> String {
         toml::to_string(self).expect("a Scenario always serialises: plain data, string keys")
+    }
+
+    /// The coarsest time step the safety layer holds for this scenario's robot, s:
+    /// `2 v_top dt <= potential.d0 - GOVERNOR_STOP`, with `v_top = robot.max_v max(1,
+    /// plant.wheel_radius_scale)` the fastest the plant may drive before any adaptation. Within `d0` the
+    /// speed governor lets a robot close a fraction `v_top dt / (d0 - GOVERNOR_STOP)` of its remaining way
+    /// to the stop distance each step; two robots closing on each other close twice that, and below one the
+    /// way shrinks every step instead of being overshot.
+    pub fn max_dt(&self) -> f64 {
+        let top = self.robot.max_v * self.plant.wheel_radius_scale.max(1.0);
+        (self.potential.d0 - GOVERNOR_STOP) / (2.0 * top)
+    }
+
+    /// The largest constant wheel slip `|noise.wheel_mean|` the safety layer holds against, m/s:
+    /// `GOVERNOR_STOP v_back / (4 (d0 - GOVERNOR_STOP))`, with `v_back = robot.max_v min(1,
+    /// plant.wheel_radius_scale)` the plant's full back-off speed before any adaptation. A robot pushed by
+    /// a slip `u` it cannot see settles `u (d0 - GOVERNOR_STOP) / v_back` inside the stop distance, where
+    /// the governor's back-off balances it; squeezed between two objects it holds where the two back-offs
+    /// differ by the slip, twice as deep into the one ahead. The bound keeps that within half the stop
+    /// distance.
+    pub fn max_wheel_mean(&self) -> f64 {
+        let back = self.robot.max_v * self.plant.wheel_radius_scale.min(1.0);
+        GOVERNOR_STOP * back / (4.0 * (self.potential.d0 - GOVERNOR_STOP))
     }
 
     /// Number of robots over all teams.
@@ -760,7 +842,7 @@ impl Scenario {
         let pf = &self.potential;
         v.range("potential.k_a", pf.k_a, Closed(0.0), Closed(100.0))?;
         v.range("potential.k_r", pf.k_r, Closed(0.0), Closed(10.0))?;
-        v.range("potential.d0", pf.d0, Open(0.0), Closed(10.0))?;
+        v.range("potential.d0", pf.d0, Open(GOVERNOR_STOP), Closed(10.0))?;
         v.range("potential.eps", pf.eps, Closed(0.0), Closed(1.0))?;
         v.range("potential.max_step", pf.max_step, Open(0.0), Closed(10.0))?;
         v.range("potential.rho_min", pf.rho_min, Open(0.0), Closed(1.0))?;
@@ -771,6 +853,7 @@ impl Scenario {
         v.range("control.k1", c.k1, Closed(0.0), Closed(100.0))?;
         v.range("control.k2", c.k2, Closed(0.0), Closed(1e4))?;
         v.range("control.k3", c.k3, Closed(0.0), Closed(100.0))?;
+        v.range("control.motion_gain", c.motion_gain, Closed(0.0), Closed(1.0))?;
         v.range("control.gamma1", c.gamma1, Closed(0.0), Closed(1e4))?;
         v.range("control.gamma2", c.gamma2, Closed(0.0), Closed(1e4))?;
         v.range("control.adapt_radius", c.adapt_radius, Open(0.0), Closed(100.0))?;
@@ -779,6 +862,7 @@ impl Scenario {
         v.range("control.gamma_p", c.gamma_p, Closed(0.0), Closed(1.0))?;
         v.range("control.gamma3", c.gamma3, Closed(0.0), Closed(100.0))?;
         v.range("control.gamma4", c.gamma4, Closed(0.0), Closed(100.0))?;
+        v.range("control.gamma_d", c.gamma_d, Closed(0.0), Closed(100.0))?;
         v.range("control.sign_eps", c.sign_eps, Open(0.0), Closed(100.0))?;
         v.range("control.leakage", c.leakage, Closed(0.0), Closed(100.0))?;
         v.range("control.still_speed", c.still_speed, Closed(0.0), Closed(10.0))?;
@@ -796,6 +880,47 @@ impl Scenario {
         v.range("noise.fix_sigma", n.fix_sigma, Closed(0.0), Closed(1.0))?;
         v.range("noise.fix_heading_sigma", n.fix_heading_sigma, Closed(0.0), Closed(1.0))?;
         v.range("noise.fix_gain", n.fix_gain, Open(0.0), Closed(1.0))?;
+        // What the safety layer can hold: a time step and a constant slip beyond these would let the speed
+        // governor be overshot, and the validator says so instead of the run colliding.
+        let radius_scale = self.plant.wheel_radius_scale;
+        if self.dt > self.max_dt() {
+            let plant = if radius_scale > 1.0 {
+                format!(" (x plant.wheel_radius_scale = {radius_scale}: the plant drives faster than commanded)")
+            } else {
+                String::new()
+            };
+            return Err(v.err(
+                "dt",
+                &format!(
+                    "dt = {} s is too coarse for robot.max_v = {} m/s{plant} with potential.d0 = {} m: the speed \
+                     governor holds only 2 max_v dt <= d0 - {GOVERNOR_STOP} m, i.e. dt <= {:.4} s; lower dt or \
+                     max_v, or raise d0",
+                    self.dt,
+                    r.max_v,
+                    pf.d0,
+                    self.max_dt()
+                ),
+            ));
+        }
+        if n.wheel_mean.abs() > self.max_wheel_mean() {
+            let plant = if radius_scale < 1.0 {
+                format!(" (x plant.wheel_radius_scale = {radius_scale}: the plant backs off slower than commanded)")
+            } else {
+                String::new()
+            };
+            return Err(v.err(
+                "noise.wheel_mean",
+                &format!(
+                    "noise.wheel_mean = {} m/s is more slip than the speed governor holds against with robot.max_v \
+                     = {} m/s{plant} and potential.d0 = {} m: at most {GOVERNOR_STOP} max_v / (4 (d0 - \
+                     {GOVERNOR_STOP})) = {:.4} m/s; lower it, or raise max_v or lower d0",
+                    n.wheel_mean,
+                    r.max_v,
+                    pf.d0,
+                    self.max_wheel_mean()
+                ),
+            ));
+        }
         let l = &self.leader;
         v.range("leader.speed", l.speed, Open(0.0), Closed(r.max_v))?;
         v.range("leader.lookahead", l.lookahead, Open(0.0), Closed(100.0))?;
