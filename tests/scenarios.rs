@@ -342,3 +342,27 @@ fn a_run_out_of_time_says_where_each_team_is() {
         "{why}"
     );
 }
+
+/// In `paper-fig11`'s 1 m gap the smallest triangle puts the followers' slots `formation.margin` from the
+/// walls, inside the repulsion's `d0`. A follower is repelled only where it is closer to an obstacle than
+/// its slot is, so it holds its slot instead of swinging from wall to wall: on the built-in `mismatch`
+/// through `fused` (where the paper's field made the formation error 0.11-0.33 m RMS over seeds) the
+/// error stays below 0.12 m on every seed, and no robot comes closer to a wall than the margin allows.
+#[test]
+fn followers_hold_slots_the_sizing_put_near_a_gaps_walls() {
+    for seed in 11..16 {
+        let seed_set = format!("seed={seed}");
+        let w = run_plain("mismatch", &[&seed_set, "noise.localization=\"fused\""]);
+        assert_eq!(w.stop, Some(StopReason::GoalReached), "seed {seed}");
+        assert_safe("mismatch fused", &w);
+        let s = vrcsim::sim::telemetry::Summary::of(&w, 0.0);
+        let rms = s.formation_error_rms_m.unwrap();
+        assert!(rms < 0.12, "seed {seed}: formation error {rms} m RMS");
+        let margin = w.scenario.formation.margin;
+        assert!(
+            w.stats.min_clearance > margin - 0.01,
+            "seed {seed}: {}",
+            w.stats.min_clearance
+        );
+    }
+}
