@@ -281,3 +281,31 @@ fn a_time_step_or_slip_beyond_what_the_governor_holds_is_refused() {
     let e = bound(&["potential.d0=0.02"]).validate("t").unwrap_err().to_string();
     assert!(e.contains("potential.d0"), "{e}");
 }
+
+/// Combinations the property test found or could find: a vanishing smooth-sign width (the torque layer's
+/// robust damping then is capped) and a margin beyond `d0` (a follower's repulsion reach then is `d0`)
+/// run with every pose finite.
+#[test]
+fn a_vanishing_sign_width_and_a_margin_past_d0_stay_finite() {
+    for (name, sets) in [
+        ("paper-fig7", vec!["control.sign_eps=1e-300"]),
+        ("swarm-8", vec!["control.sign_eps=1e-300"]),
+        ("swarm-8", vec!["formation.margin=1.5", "potential.d0=0.05"]),
+    ] {
+        let base = Scenario::load(name).unwrap();
+        let sets: Vec<String> = sets.iter().map(|s| (*s).to_owned()).collect();
+        let s = apply_overrides(&base, &sets, name).unwrap();
+        s.validate(name).unwrap();
+        let mut w = vrcsim::sim::World::new(s).unwrap();
+        for _ in 0..2000 {
+            w.step();
+        }
+        for r in &w.robots {
+            assert!(
+                r.pose.x.is_finite() && r.pose.y.is_finite(),
+                "{name} {sets:?}: {:?}",
+                r.pose
+            );
+        }
+    }
+}

@@ -288,13 +288,15 @@ impl TorqueLayer {
             // The robust term as a damping on the end-of-step error, `u_s = k_s E'` with the secant
             // `k_s = gain tanh(E / eps) / E` (its limit `gain / eps` at E = 0): k_s >= 0, so the implicit
             // step only ever shrinks the error and cannot overshoot it into a step-to-step chatter.
+            // Capped at `K_S_MAX`: as `sign_eps` vanishes the smooth sign becomes a step, and its secant
+            // at zero error would overflow.
             let x = e[i] / c.sign_eps;
             let secant = if x.abs() > 1e-6 {
                 x.tanh() / x
             } else {
                 1.0 - x * x / 3.0
             };
-            let k_s = gain * secant / c.sign_eps;
+            let k_s = (gain * secant / c.sign_eps).min(K_S_MAX);
             rest[i] = (c.k_d + k_s) * command[i] + yp[i] + self.tau_hat[i];
             damping[i] = c.k_d + k_s;
         }
@@ -331,6 +333,8 @@ impl TorqueLayer {
 
 /// Upper bounds of the robust gains c0 (N m) and c1 (N m s/rad): the projection that keeps them finite.
 pub const C0_MAX: f64 = 2.0;
+/// The largest damping the robust term adds, N m s/rad: 100 times `control.k_d`'s largest value.
+pub const K_S_MAX: f64 = 1e4;
 /// Bound of the steady-torque estimate, N m (the plant's disturbance is within +-10 N m).
 pub const TAU_HAT_MAX: f64 = 10.0;
 pub const C1_MAX: f64 = 0.2;

@@ -1056,13 +1056,14 @@ impl World {
             }
             // A follower is repelled from an obstacle only where it is closer to it than its slot is: the
             // sizing places slots `formation.margin` clear of a gap's walls, and a field reaching `d0`
-            // from them would push every follower off its slot, from wall to wall (SPEC 5 departs here,
-            // see `docs/scenarios.md`, `[potential]`). A leader keeps the full `d0`.
+            // from them would push every follower off its slot, from wall to wall (the paper's field
+            // departs here, see `docs/scenarios.md`, `[potential]`). A leader keeps the full `d0`.
             let reach = if role == Role::Leader {
                 pf.d0
             } else {
                 let slot = obstacles.closest_of(k, target).signed_distance - rp.radius;
-                slot.clamp(s.formation.margin, pf.d0)
+                // (`max` then `min`, not `clamp`: a margin may exceed d0, and then d0 holds.)
+                slot.max(s.formation.margin).min(pf.d0)
             };
             f_rep += potential::repulsive(at_lead.signed_distance - rp.radius, away, pf.k_r, reach, pf.rho_min);
         });
