@@ -89,6 +89,17 @@ pub const MOTION_WINDOW_S: f64 = 1.0;
 pub const MOTION_MIN_ARC_M: f64 = 0.02;
 pub const MOTION_MIN_TURN_RAD: f64 = 0.05;
 
+/// One normalised least-mean-squares step of `estimate` towards `wheel = estimate x measured`, projected
+/// onto `bounds`: `estimate + gain (wheel - estimate measured) measured / (measured^2 + floor^2)`, taken
+/// only if the wheels say the robot moved at least `floor` (`|wheel / estimate| >= floor`).
+fn nlms_step(estimate: f64, bounds: (f64, f64), wheel: f64, measured: f64, floor: f64, gain: f64) -> f64 {
+    if (wheel / estimate).abs() < floor {
+        return estimate;
+    }
+    let step = gain * (wheel - estimate * measured) * measured / (measured * measured + floor * floor);
+    (estimate + step).clamp(bounds.0, bounds.1)
+}
+
 /// What the `motion` law has accumulated since its window began.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 struct MotionWindow {
@@ -159,15 +170,8 @@ impl KinematicEstimates {
             last: w.last,
             ..MotionWindow::default()
         };
-        if (s1 / self.a1).abs() >= MOTION_MIN_ARC_M {
-            let step = gain * (s1 - self.a1 * ds) * ds / (ds * ds + MOTION_MIN_ARC_M * MOTION_MIN_ARC_M);
-            self.a1 = (self.a1 + step).clamp(self.a1_bounds.0, self.a1_bounds.1);
-        }
-        if (s2 / self.a2).abs() >= MOTION_MIN_TURN_RAD {
-            let step =
-                gain * (s2 - self.a2 * turned) * turned / (turned * turned + MOTION_MIN_TURN_RAD * MOTION_MIN_TURN_RAD);
-            self.a2 = (self.a2 + step).clamp(self.a2_bounds.0, self.a2_bounds.1);
-        }
+        self.a1 = nlms_step(self.a1, self.a1_bounds, s1, ds, MOTION_MIN_ARC_M, gain);
+        self.a2 = nlms_step(self.a2, self.a2_bounds, s2, turned, MOTION_MIN_TURN_RAD, gain);
     }
 
     /// The body speeds (v, omega) the estimated wheel model gives for wheel speeds [w_r, w_l]:

@@ -728,7 +728,7 @@ impl World {
             self.fix_estimates();
         }
         let c = &self.scenario.control;
-        if c.level != ControlLevel::Kinematic && c.kinematic_law == KinematicLaw::Motion {
+        if c.active_kinematic_law() == KinematicLaw::Motion {
             let gain = c.motion_gain;
             for i in 0..self.robots.len() {
                 let (seen, heading) = (self.seen_pose(i), self.seen_heading(i));
@@ -1058,14 +1058,16 @@ impl World {
             // sizing places slots `formation.margin` clear of a gap's walls, and a field reaching `d0`
             // from them would push every follower off its slot, from wall to wall (the paper's field
             // departs here, see `docs/scenarios.md`, `[potential]`). A leader keeps the full `d0`.
-            let reach = if role == Role::Leader {
+            // Beyond `d0` nothing repels, whatever the slot: the slot's clearance is queried only nearer.
+            let rho = at_lead.signed_distance - rp.radius;
+            let reach = if role == Role::Leader || rho >= pf.d0 {
                 pf.d0
             } else {
                 let slot = obstacles.closest_of(k, target).signed_distance - rp.radius;
                 // (`max` then `min`, not `clamp`: a margin may exceed d0, and then d0 holds.)
                 slot.max(s.formation.margin).min(pf.d0)
             };
-            f_rep += potential::repulsive(at_lead.signed_distance - rp.radius, away, pf.k_r, reach, pf.rho_min);
+            f_rep += potential::repulsive(rho, away, pf.k_r, reach, pf.rho_min);
         });
         let (fwd, back) = if near.is_empty() {
             (1.0, 1.0)
@@ -1170,11 +1172,7 @@ impl World {
         }
         robot.error = err;
         robot.command = (v_f, om_f);
-        if c.level != ControlLevel::Kinematic
-            && c.kinematic_law == KinematicLaw::Paper
-            && d < c.adapt_radius
-            && v_w > c.still_speed
-        {
+        if c.active_kinematic_law() == KinematicLaw::Paper && d < c.adapt_radius && v_w > c.still_speed {
             // Adapt only near a moving waypoint, where the tracking error reflects the model's error and
             // not the approach to a distant slot (the law's Lyapunov argument is local).
             robot.kinematic.adapt_with(err, trig_te.0, v_f, om_f, c, dt);
@@ -1238,8 +1236,7 @@ impl World {
         );
         // Dead reckoning uses the robot's model of its wheels: the nominal one, or the `motion` law's
         // estimates, which calibrate it wherever the pose is fixed absolutely.
-        let calibrated = c.level != ControlLevel::Kinematic && c.kinematic_law == KinematicLaw::Motion;
-        let (ve, ome) = if calibrated {
+        let (ve, ome) = if c.active_kinematic_law() == KinematicLaw::Motion {
             robot.kinematic.body_speeds(robot.wheels)
         } else {
             self.nominal_geometry.body_speeds(robot.wheels)

@@ -484,6 +484,17 @@ pub struct ControlParams {
     pub reference_filter: f64,
 }
 
+impl ControlParams {
+    /// The law the kinematic estimates adapt by: `kinematic_law`, or `off` at the `kinematic` level,
+    /// which has no adaptive layer.
+    pub fn active_kinematic_law(&self) -> KinematicLaw {
+        match self.level {
+            ControlLevel::Kinematic => KinematicLaw::Off,
+            ControlLevel::Adaptive | ControlLevel::Dynamic => self.kinematic_law,
+        }
+    }
+}
+
 impl Default for ControlParams {
     fn default() -> Self {
         Self {

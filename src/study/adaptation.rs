@@ -217,8 +217,11 @@ impl Measures {
     }
 }
 
+/// The robots' mean relative errors of a1, a2 and each P entry against the plant's values.
+pub type EstimateErrors = (f64, f64, [f64; 3]);
+
 /// A world's estimates against its plant: the mean relative error of a1, a2 and each P entry.
-pub fn estimate_errors(w: &World) -> (f64, f64, [f64; 3]) {
+pub fn estimate_errors(w: &World) -> EstimateErrors {
     let g = w.plant_geometry();
     let (a1, a2) = (1.0 / g.wheel_radius, g.separation / (2.0 * g.wheel_radius));
     let p = w.plant_p();
@@ -232,9 +235,10 @@ pub fn estimate_errors(w: &World) -> (f64, f64, [f64; 3]) {
     )
 }
 
-/// Runs `scenario` to its end and measures it.
-pub fn measure(scenario: Scenario) -> Result<Measures, ScenarioError> {
+/// Runs `scenario` to its end and measures it; also returns [`estimate_errors`] at the start.
+pub fn measure(scenario: Scenario) -> Result<(Measures, EstimateErrors), ScenarioError> {
     let mut w = World::new(scenario)?;
+    let start = estimate_errors(&w);
     let mut sq = [0.0; 4];
     let mut samples = 0usize;
     let mut turned = 0.0;
@@ -254,7 +258,7 @@ pub fn measure(scenario: Scenario) -> Result<Measures, ScenarioError> {
     let rms = |s: f64| (s / samples.max(1) as f64).sqrt();
     let summary = Summary::of(&w, 0.0);
     let (a1_error_end, a2_error_end, p_error_end) = estimate_errors(&w);
-    Ok(Measures {
+    let measures = Measures {
         speed_error_rms: rms(sq[0]),
         turn_error_rms: rms(sq[1]),
         wheel_error_rms: rms(sq[2]),
@@ -266,7 +270,8 @@ pub fn measure(scenario: Scenario) -> Result<Measures, ScenarioError> {
         turned_rad: turned / w.robots.len() as f64,
         reached_goal: f64::from(u8::from(summary.reached_goal)),
         collisions: (summary.collisions_robot_robot + summary.collisions_robot_obstacle) as f64,
-    })
+    };
+    Ok((measures, start))
 }
 
 /// One case's result: each ablation's measures, averaged over the seeds.
@@ -296,7 +301,7 @@ pub fn run(cases: &[AdaptCase], seeds: u64) -> Result<Vec<AdaptRow>, ScenarioErr
     let jobs: Vec<(usize, u64, Ablation)> = (0..cases.len())
         .flat_map(|c| (0..seeds).flat_map(move |k| Ablation::ALL.map(|a| (c, k, a))))
         .collect();
-    let measured: Vec<Measures> = jobs
+    let measured: Vec<(Measures, EstimateErrors)> = jobs
         .par_iter()
         .map(|&(c, k, a)| measure(cases[c].scenario(k, a)?))
         .collect::<Result<_, _>>()?;
@@ -309,12 +314,13 @@ pub fn run(cases: &[AdaptCase], seeds: u64) -> Result<Vec<AdaptRow>, ScenarioErr
                     .iter()
                     .zip(&measured)
                     .filter(|((c, _, ab), _)| *c == ci && *ab == a)
-                    .map(|(_, m)| *m)
+                    .map(|(_, (m, _))| *m)
                     .collect();
                 Measures::mean(&runs)
             };
-            let start = World::new(case.scenario(0, Ablation::Both)?)?;
-            let (a1_error_start, a2_error_start, p_error_start) = estimate_errors(&start);
+            // The estimates start nominal in every run of a case: any run's start will do.
+            let at = jobs.iter().position(|&(c, _, _)| c == ci).expect("every case has runs");
+            let (a1_error_start, a2_error_start, p_error_start) = measured[at].1;
             Ok(AdaptRow {
                 case: case.clone(),
                 seeds,
@@ -333,6 +339,16 @@ fn pct(x: f64) -> String {
     format!("{:.0}%", 100.0 * x)
 }
 
+/// `with / without`, with `digits` decimals, and the share of the error the layer removes if `cut`.
+fn with_without(with: f64, without: f64, digits: usize, cut: bool) -> String {
+    let pair = format!("{with:.digits$} / {without:.digits$}");
+    if cut {
+        format!("{pair} ({})", pct(AdaptRow::cut(with, without)))
+    } else {
+        pair
+    }
+}
+
 fn pose(l: Localization) -> &'static str {
     match l {
         Localization::Fused => "fused",
@@ -344,32 +360,29 @@ fn pose(l: Localization) -> &'static str {
 /// The kinematic layer's table (cases whose wheels are off) and the torque layer's (cases whose
 /// masses or torques are off), as Markdown.
 pub fn markdown(rows: &[AdaptRow]) -> String {
+    let from_to = |start: f64, end: f64| format!("{} → {}", pct(start), pct(end));
+    let case_cells = |r: &AdaptRow| {
+        vec![
+            r.case.scenario.clone(),
+            r.case.plant.name.to_owned(),
+            pose(r.case.localization).to_owned(),
+        ]
+    };
     let kin: Vec<Vec<String>> = rows
         .iter()
         .filter(|r| r.case.plant.kinematic())
         .map(|r| {
             let (on, off) = (&r.both, &r.kinematic_off);
-            vec![
-                r.case.scenario.clone(),
-                r.case.plant.name.to_owned(),
-                pose(r.case.localization).to_owned(),
-                format!(
-                    "{:.4} / {:.4} ({})",
-                    on.speed_error_rms,
-                    off.speed_error_rms,
-                    pct(AdaptRow::cut(on.speed_error_rms, off.speed_error_rms))
-                ),
-                format!(
-                    "{:.3} / {:.3} ({})",
-                    on.turn_error_rms,
-                    off.turn_error_rms,
-                    pct(AdaptRow::cut(on.turn_error_rms, off.turn_error_rms))
-                ),
-                format!("{:.3} / {:.3}", on.tracking_error_rms, off.tracking_error_rms),
-                format!("{:.3} / {:.3}", on.formation_error_rms, off.formation_error_rms),
-                format!("{} → {}", pct(r.a1_error_start), pct(on.a1_error_end)),
-                format!("{} → {}", pct(r.a2_error_start), pct(on.a2_error_end)),
-            ]
+            let mut cells = case_cells(r);
+            cells.extend([
+                with_without(on.speed_error_rms, off.speed_error_rms, 4, true),
+                with_without(on.turn_error_rms, off.turn_error_rms, 3, true),
+                with_without(on.tracking_error_rms, off.tracking_error_rms, 3, false),
+                with_without(on.formation_error_rms, off.formation_error_rms, 3, false),
+                from_to(r.a1_error_start, on.a1_error_end),
+                from_to(r.a2_error_start, on.a2_error_end),
+            ]);
+            cells
         })
         .collect();
     let torque: Vec<Vec<String>> = rows
@@ -377,23 +390,14 @@ pub fn markdown(rows: &[AdaptRow]) -> String {
         .filter(|r| r.case.plant.dynamic())
         .map(|r| {
             let (on, off) = (&r.both, &r.torque_off);
-            let p = |k: usize| format!("{} → {}", pct(r.p_error_start[k]), pct(on.p_error_end[k]));
-            vec![
-                r.case.scenario.clone(),
-                r.case.plant.name.to_owned(),
-                pose(r.case.localization).to_owned(),
-                format!(
-                    "{:.3} / {:.3} ({})",
-                    on.wheel_error_rms,
-                    off.wheel_error_rms,
-                    pct(AdaptRow::cut(on.wheel_error_rms, off.wheel_error_rms))
-                ),
-                format!("{:.3} / {:.3}", on.tracking_error_rms, off.tracking_error_rms),
-                format!("{:.3} / {:.3}", on.formation_error_rms, off.formation_error_rms),
-                p(0),
-                p(1),
-                p(2),
-            ]
+            let mut cells = case_cells(r);
+            cells.extend([
+                with_without(on.wheel_error_rms, off.wheel_error_rms, 3, true),
+                with_without(on.tracking_error_rms, off.tracking_error_rms, 3, false),
+                with_without(on.formation_error_rms, off.formation_error_rms, 3, false),
+            ]);
+            cells.extend((0..3).map(|k| from_to(r.p_error_start[k], on.p_error_end[k])));
+            cells
         })
         .collect();
     let mut s = String::from("Kinematic layer: with the `motion` law / with the estimates held nominal\n\n");
