@@ -228,10 +228,10 @@ fn coordinates_and_step_counts_beyond_their_bounds_are_refused() {
     s.validate("t").unwrap();
 }
 
-/// The time step and the constant slip the safety layer cannot hold are refused, naming every field the
-/// bound is made of; the bound itself is accepted.
+/// The time step, the constant slip and the disturbance the safety layer cannot hold are refused, naming
+/// every field the bound is made of; the bound itself is accepted.
 #[test]
-fn a_time_step_or_slip_beyond_what_the_governor_holds_is_refused() {
+fn a_time_step_slip_or_disturbance_beyond_what_the_governor_holds_is_refused() {
     let base = Scenario::load("paper-fig11").unwrap();
     let bound = |sets: &[&str]| {
         let sets: Vec<String> = sets.iter().map(|s| (*s).to_owned()).collect();
@@ -280,6 +280,47 @@ fn a_time_step_or_slip_beyond_what_the_governor_holds_is_refused() {
     // d0 must reach past the governor's stop distance.
     let e = bound(&["potential.d0=0.02"]).validate("t").unwrap_err().to_string();
     assert!(e.contains("potential.d0"), "{e}");
+
+    // The turn rate: 0.25 rad a step at max_omega = 10 rad/s is dt <= 0.025 s, and a plant whose wheels'
+    // radius over separation is 2x turns twice as fast: dt <= 0.0125 s.
+    let e = bound(&["robot.max_omega=10", "dt=0.03"])
+        .validate("t")
+        .unwrap_err()
+        .to_string();
+    for needle in [
+        "dt = 0.03 s",
+        "robot.max_omega = 10 rad/s",
+        "0.25 rad a step",
+        "dt <= 0.0250 s",
+    ] {
+        assert!(e.contains(needle), "{needle}: {e}");
+    }
+    bound(&["robot.max_omega=10", "dt=0.025"]).validate("t").unwrap();
+    let e = bound(&["robot.max_omega=10", "dt=0.02", "plant.wheel_separation_scale=0.5"])
+        .validate("t")
+        .unwrap_err()
+        .to_string();
+    assert!(
+        e.contains("= 2.000: the plant turns faster") && e.contains("dt <= 0.0125 s"),
+        "{e}"
+    );
+
+    // The disturbance: 1 N m unlearnt, 4 N m at gamma_d = 1.
+    let e = bound(&["plant.disturbance_torque=-3", "plant.disturbance_amplitude=1.5"])
+        .validate("t")
+        .unwrap_err()
+        .to_string();
+    for needle in ["= 4.5 N m", "control.gamma_d = 1", "= 4 N m"] {
+        assert!(e.contains(needle), "{needle}: {e}");
+    }
+    bound(&["plant.disturbance_torque=-3", "plant.disturbance_amplitude=1"])
+        .validate("t")
+        .unwrap();
+    let e = bound(&["plant.disturbance_torque=1.5", "control.gamma_d=0"])
+        .validate("t")
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("= 1 N m"), "{e}");
 }
 
 /// Combinations the property test found or could find: a vanishing smooth-sign width (the torque layer's

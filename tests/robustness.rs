@@ -4,11 +4,11 @@
 //!
 //! Sizes: `VRCSIM_SAFETY_SCENARIOS` (default 20) scenarios in the safety run and
 //! `VRCSIM_SOAK_SECONDS` (default 600) of simulated time in the soak. `.ci/run` runs the same safety check
-//! over 1000 scenarios from a release build (`vrcsim safety`); docs/ROBUSTNESS.md has the full-length
+//! over 2000 scenarios from a release build (`vrcsim safety`); docs/ROBUSTNESS.md has the full-length
 //! numbers.
 
 use proptest::prelude::*;
-use vrcsim::sim::random::{SafetyTally, Spread, random_scenario};
+use vrcsim::sim::random::{PlantDraw, SafetyTally, Spread, random_scenario};
 use vrcsim::sim::scenario::{ControlLevel, Scenario};
 use vrcsim::sim::telemetry::{Summary, csv_header, csv_row};
 use vrcsim::sim::{DVec2, World};
@@ -137,7 +137,7 @@ proptest! {
 fn no_collisions_over_random_scenarios() {
     let count = env_usize("VRCSIM_SAFETY_SCENARIOS", 20) as u64;
     let started = std::time::Instant::now();
-    let t = SafetyTally::run(0..count);
+    let t = SafetyTally::run(0..count, PlantDraw::Drawn);
     println!("{} in {:.1} s", t.report(), started.elapsed().as_secs_f64());
     assert!(t.is_safe(), "{}", t.report());
 }

@@ -2,6 +2,7 @@
 //! paper's distances.
 
 use vrcsim::sim::scenario::{BUILTINS, Scenario, apply_overrides};
+use vrcsim::sim::telemetry::Summary;
 use vrcsim::sim::{DVec2, Role, StopReason, World};
 
 /// One sample per step of what the checks need.
@@ -287,13 +288,71 @@ fn run_plain(name: &str, sets: &[&str]) -> World {
     run(name, sets).0
 }
 
+/// A formed team of `n` followers on the default robot: 4 m straight, then a corner of `turn_deg` and
+/// 6 m on.
+fn turn_scenario(n: usize, turn_deg: f64) -> Scenario {
+    let a: f64 = 0.7;
+    let followers: Vec<String> = (1..=n)
+        .map(|k| {
+            let slot = vrcsim::sim::formation::slot(DVec2::ZERO, 0.0, a, k, n);
+            format!("[{}, {}, 0.0]", slot.x, slot.y)
+        })
+        .collect();
+    let end = DVec2::new(4.0, 0.0) + 6.0 * DVec2::from_angle(turn_deg.to_radians());
+    let text = format!(
+        "name = \"turn\"\nduration = 90\n[formation]\na = {a}\n[[teams]]\nleader = [0.0, 0.0, 0.0]\n\
+         followers = [{}]\npath = [[4.0, 0.0], [{}, {}]]\n",
+        followers.join(", "),
+        end.x,
+        end.y
+    );
+    Scenario::from_toml(&text, "turn.toml").unwrap()
+}
+
 #[test]
-fn a_wheel_radius_error_stalls_odometry_with_the_drift_named_and_fused_reaches_the_goal() {
+fn eight_followers_get_round_their_leader_after_a_sharp_corner() {
+    // After 150 degrees every slot lies past the leader from where its follower is: followers whose way
+    // runs through the leader walk around it, so the leader is not held for them.
+    for turn in [150.0, -150.0, 120.0] {
+        let mut w = World::new(turn_scenario(8, turn)).unwrap();
+        w.run_to_end();
+        assert_safe(&format!("turn {turn}"), &w);
+        assert_eq!(w.stop, Some(StopReason::GoalReached), "turn {turn}: {:?}", w.stop);
+        // 10 m at 0.3 m/s is 33 s; the leader slowed for its followers for a few seconds at most.
+        assert!(w.elapsed().is_some_and(|t| t < 45.0), "turn {turn}: {:?}", w.elapsed());
+    }
+}
+
+#[test]
+fn a_robot_with_slow_angular_acceleration_does_not_swing_about_its_waypoint() {
+    // A generated map (vrcsim's random scenario 451, plant nominal) whose robot turns at 4.6 rad/s^2
+    // against K3 = 7.3 and K2 = 56: without the braking cap on the turn rate its follower swung from side
+    // to side about its waypoint, 1.9 m RMS from its slot, and the team took 61 s.
+    let s = Scenario::load(concat!(env!("CARGO_MANIFEST_DIR"), "/tests/data/slow-turning.toml")).unwrap();
+    let mut w = World::new(s).unwrap();
+    w.run_to_end();
+    assert_safe("slow-turning", &w);
+    assert!(w.elapsed().is_some_and(|t| t < 35.0), "{:?}", w.elapsed());
+    let rms = Summary::of(&w, 0.0).formation_error_rms_m.unwrap();
+    assert!(rms < 1.0, "formation error RMS {rms}");
+}
+
+#[test]
+fn a_wheel_radius_error_fails_odometry_with_the_drift_named_and_fused_reaches_the_goal() {
+    // Dead reckoning cannot see the drift: the team stalls or runs out of time short of its goal, and
+    // the reason names the drift either way.
     let odometry = run_plain("paper-fig11", &["plant.wheel_radius_scale=0.9"]);
-    let Some(StopReason::Stalled(why)) = &odometry.stop else {
-        panic!("odometry should stall, stopped with {:?}", odometry.stop);
+    let why = match &odometry.stop {
+        Some(StopReason::Stalled(why)) => {
+            assert!(why.starts_with("team 1: no progress along its path for 30 s"), "{why}");
+            why
+        }
+        Some(StopReason::Duration(why)) => {
+            assert!(why.starts_with("the duration (150.0 s) ran out: team 1: "), "{why}");
+            why
+        }
+        other => panic!("odometry should fall short of the goal, stopped with {other:?}"),
     };
-    assert!(why.starts_with("team 1: no progress along its path for 30 s"), "{why}");
     assert!(
         why.contains("dead-reckoned position is") && why.contains("\"fused\" corrects"),
         "{why}"

@@ -69,25 +69,67 @@ pub struct SafetyArgs {
     /// First seed.
     #[arg(long, default_value_t = 0)]
     pub first: u64,
+    /// Also list every run that fell short of its goal: seed, stop reason and its detail.
+    #[arg(long)]
+    pub list_short: bool,
+    /// Print the scenario of this seed as TOML (for `vrcsim run --scenario FILE`) and run nothing.
+    #[arg(long, value_name = "SEED")]
+    pub print_scenario: Option<u64>,
+    /// Give every robot the nominal plant instead of the drawn one (the maps, teams and speeds alone).
+    #[arg(long)]
+    pub nominal_plant: bool,
+    /// Fail unless at least this share (0 to 1) of the runs whose robots know their position
+    /// (ground_truth or fused localisation) reach their goal.
+    #[arg(long, value_name = "SHARE")]
+    pub min_reach: Option<f64>,
 }
 
 /// `vrcsim safety`: the collision-free claim measured over seeded random scenarios.
 pub fn safety(args: &SafetyArgs) -> CliResult {
+    use vrcsim::sim::random::{PlantDraw, SafetyTally};
     let started = std::time::Instant::now();
-    let tally = vrcsim::sim::random::SafetyTally::run(args.first..args.first + args.scenarios);
+    if let Some(share) = args.min_reach
+        && !(0.0..=1.0).contains(&share)
+    {
+        return Err(CliError::input(anyhow::anyhow!(
+            "--min-reach {share} is not a share: give a number from 0 to 1 (0.97 for 97 %)"
+        )));
+    }
+    let plant = if args.nominal_plant {
+        PlantDraw::Nominal
+    } else {
+        PlantDraw::Drawn
+    };
+    if let Some(seed) = args.print_scenario {
+        return print_stdout(&plant.scenario(seed).to_toml());
+    }
+    let tally = SafetyTally::run(args.first..args.first + args.scenarios, plant);
     print_stdout(&format!(
         "{} in {:.1} s\n",
         tally.report(),
         started.elapsed().as_secs_f64()
     ))?;
-    if tally.is_safe() {
-        Ok(())
-    } else {
-        Err(CliError::failure(anyhow::anyhow!(
+    if args.list_short {
+        let lines: String = tally
+            .short_runs
+            .iter()
+            .map(|(seed, code, detail)| format!("seed {seed}: {code}: {detail}\n"))
+            .collect();
+        print_stdout(&lines)?;
+    }
+    if !tally.is_safe() {
+        return Err(CliError::failure(anyhow::anyhow!(
             "collisions in random scenarios {:?}, {} runs short of the goal with no reason",
             tally.colliding_seeds,
             tally.silent
-        )))
+        )));
+    }
+    match args.min_reach {
+        Some(share) if tally.located_reach() < share => Err(CliError::failure(anyhow::anyhow!(
+            "{:.1} % of the runs that know their position reached the goal, short of --min-reach {share}",
+            100.0 * tally.located_reach()
+        ))),
+        _ => Ok(()),
     }
 }
 

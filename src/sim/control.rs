@@ -52,6 +52,24 @@ pub fn kanayama_with(
     (v_w * cos_te + k1 * xe, omega_w + k2 * v_w * ye + k3 * sin_te)
 }
 
+/// The turn rate `omega` limited so that a robot turning toward its reference heading can still stop
+/// turning, at `max_alpha`, by the time the heading error `theta_e` is gone:
+/// `|omega - omega_w| <= sqrt(2 max_alpha |theta_e|)` while `omega - omega_w` closes `theta_e`.
+///
+/// Eq 20's `K3 sin(theta_E)` (and `K2 v_w y_E`) ask for a turn rate in proportion to the error; a robot
+/// whose angular acceleration is low next to those gains then overshoots the heading by as much as it
+/// had to turn and swings from side to side about its waypoint (a limit cycle that leaves a follower
+/// metres behind its slot). Under the cap it decelerates on the curve a time-optimal turn takes. Turning
+/// away from the reference heading (eq 20's `y_E` term steering back onto the line) is left alone.
+pub fn brake_turn(omega: f64, omega_w: f64, theta_e: f64, max_alpha: f64) -> f64 {
+    let closing = omega - omega_w;
+    if closing * theta_e <= 0.0 {
+        return omega;
+    }
+    let cap = (2.0 * max_alpha * theta_e.abs()).sqrt();
+    omega_w + closing.clamp(-cap, cap)
+}
+
 /// `(sin x, cos x)` from one libm `sincos` call (the same bits as `sin` and `cos`). Out of line: inlined,
 /// the optimiser may sink the cosine past a branch to its use and then needs two calls.
 #[inline(never)]
@@ -348,6 +366,29 @@ mod tests {
     use super::*;
     use crate::sim::dynamics::step_wheels;
     use crate::sim::scenario::RobotParams;
+
+    #[test]
+    fn a_turn_toward_the_reference_slows_to_stop_on_it() {
+        // 0.5 rad to go at 4 rad/s^2: at most 2 rad/s closing; the reference's own rate is added.
+        assert!((brake_turn(5.0, 0.0, 0.5, 4.0) - 2.0).abs() < 1e-12);
+        assert!((brake_turn(-5.0, 0.0, -0.5, 4.0) + 2.0).abs() < 1e-12);
+        assert!((brake_turn(5.0, 1.0, 0.5, 4.0) - 3.0).abs() < 1e-12);
+        // Under the cap, turning away, or with nothing left to close: unchanged.
+        assert_eq!(brake_turn(1.5, 0.0, 0.5, 4.0), 1.5);
+        assert_eq!(brake_turn(-3.0, 0.0, 0.5, 4.0), -3.0);
+        assert_eq!(brake_turn(3.0, 0.0, 0.0, 4.0), 3.0);
+        // Followed step by step at max_alpha, the capped turn ends on the heading with no overshoot.
+        let (dt, alpha) = (0.001, 4.0);
+        let (mut te, mut om) = (1.5f64, 0.0f64);
+        let mut least = te;
+        for _ in 0..5000 {
+            let want = brake_turn(20.0 * te.sin(), 0.0, te, alpha);
+            om = want.clamp(om - alpha * dt, om + alpha * dt);
+            te -= om * dt;
+            least = least.min(te);
+        }
+        assert!(least > -0.02 && te.abs() < 0.01, "overshoot to {least}, ends at {te}");
+    }
 
     #[test]
     fn error_transform_rotates_into_the_robot_frame() {

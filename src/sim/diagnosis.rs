@@ -176,7 +176,8 @@ fn obstacles_near(w: &World, at: DVec2) -> Option<String> {
 }
 
 /// The robots within `potential.d0` of robot `i`'s body and in front of it (the speed governor slows it
-/// for them), nearest first.
+/// for them), nearest first; one of another team is named with its team, and whether that team is parked
+/// at its goal.
 fn robots_in_the_way(w: &World, i: usize) -> Vec<String> {
     let me = &w.robots[i];
     let (at, heading) = (me.pose.pos(), me.pose.heading());
@@ -187,5 +188,20 @@ fn robots_in_the_way(w: &World, i: usize) -> Vec<String> {
         .map(|j| (j, gap(j)))
         .collect();
     near.sort_by(|a, b| a.1.total_cmp(&b.1));
-    near.iter().map(|(j, d)| format!("r{j} ({d:.2} m away)")).collect()
+    near.iter()
+        .map(|&(j, d)| {
+            let other = w.robots[j].team;
+            if other == me.team {
+                format!("r{j} ({d:.2} m away)")
+            } else {
+                let t = &w.teams[other];
+                let parked = if t.arrived_at.is_some() {
+                    ", parked at its goal"
+                } else {
+                    ""
+                };
+                format!("r{j} of {}{parked} ({d:.2} m away)", t.name)
+            }
+        })
+        .collect()
 }

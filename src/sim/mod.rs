@@ -67,6 +67,15 @@ pub const PROGRESS_STEP: f64 = 0.05;
 /// Clearance at which the speed governor stops a robot heading straight at an object, m.
 pub const GOVERNOR_STOP: f64 = 0.02;
 
+/// The most a robot's heading may turn in one step at the plant's top turn rate, rad: the validator's
+/// bound on `dt` for a robot's `max_omega` ([`Scenario::max_dt_turn`]).
+pub const MAX_TURN_PER_STEP: f64 = 0.25;
+
+/// The disturbance torque the safety layer holds with no learning, N m ([`Scenario::max_disturbance`]).
+pub const DISTURBANCE_HELD: f64 = 1.0;
+/// What learning the steady torque (`control.gamma_d` at 1 or more) adds to it, N m.
+pub const DISTURBANCE_LEARNT: f64 = 3.0;
+
 /// A robot's place in its team.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Role {
@@ -200,7 +209,7 @@ pub struct Team {
     /// `formation::lateral_extent(followers)`.
     extent: (f64, f64),
     pub assignment: switching::Assignment,
-    /// 0 = polygon, 1 = column; blended at a limited rate.
+    /// 0 = polygon, 1 = column; moves at 1 per second (the slots blend by [`Team::column_weight`]).
     pub column_blend: f64,
     pub constrictions: Vec<Constriction>,
     /// Which point was last found short of each constriction, and by how far.
@@ -228,6 +237,15 @@ pub struct Team {
 }
 
 impl Team {
+    /// How far the slots are blended from the polygon toward the column: a smoothstep of
+    /// `column_blend`, so the slots start and stop moving smoothly. A linear blend's rate jumps from 1
+    /// to 0 where it ends, and with it each target's velocity, whose direction is the follower's
+    /// reference heading: the reference turned by up to 1.3 rad in 0.1 s as a column completed.
+    pub fn column_weight(&self) -> f64 {
+        let b = self.column_blend;
+        b * b * (3.0 - 2.0 * b)
+    }
+
     /// This step's measuring stations along the path ahead (point and direction of travel).
     pub fn stations(&self) -> &[sizing::StationView] {
         self.station_views.get(self.stations.clone()).unwrap_or(&[])
@@ -857,10 +875,11 @@ impl World {
 
         // 2. VRc, slots, switching (SPEC 3, 9).
         let col_spacing = formation::column_spacing(f, rp.radius);
+        let weight = team.column_weight();
         team.vrc = frame.vrc(team.a);
         for (k, slot) in (1..=n).zip(&mut team.slots) {
             let poly = frame.slot(team.a, team.slot_offsets[k - 1]);
-            *slot = poly.lerp(frame.column_slot(col_spacing, k), team.column_blend);
+            *slot = poly.lerp(frame.column_slot(col_spacing, k), weight);
         }
         let followers = &mut self.followers_scratch;
         followers.clear();
@@ -984,7 +1003,17 @@ impl World {
 
         // Potential field (SPEC 5). Attraction is planned in the seen frame; repulsion comes from the
         // true pose, as a range sensor on the robot would measure it (see `step`).
-        let f_att = potential::attractive(p, target, pf.k_a, pf.eps);
+        let mut f_att = potential::attractive(p, target, pf.k_a, pf.eps);
+        // A follower whose way to its slot runs through its own leader walks around it (see
+        // `potential::detour`), at the leader's field's reach, pulled as hard as toward the slot.
+        if role != Role::Leader {
+            let lead = self.positions[self.teams[team_idx].leader];
+            let offset = self.robots[i].pose.pos() - p;
+            let block = 2.0 * (rp.radius + s.formation.margin);
+            if let Some(via) = potential::detour(p, target, lead - offset, block, 2.0 * rp.radius + pf.d0) {
+                f_att = (via - p).normalize_or_zero() * f_att.length();
+            }
+        }
         let mut f_rep = DVec2::ZERO;
         let reach = 2.0 * rp.radius + pf.d0;
         let robot_keep = (2.0 * s.formation.margin - GOVERNOR_STOP).max(0.0);
@@ -1168,6 +1197,7 @@ impl World {
         let (lo, hi) = (-rp.max_v * back, rp.max_v * fwd);
         v_f = if lo <= hi { v_f.clamp(lo, hi) } else { 0.5 * (lo + hi) };
         if rp.max_alpha > 0.0 {
+            om_f = control::brake_turn(om_f, omega_w, err[2], rp.max_alpha);
             om_f = om_f.clamp(pom - rp.max_alpha * dt, pom + rp.max_alpha * dt);
         }
         robot.error = err;
@@ -1371,7 +1401,10 @@ impl World {
                 let k = self.robots[ri].slot;
                 let poly = frame.slot(team.a, team.slot_offsets[k - 1]);
                 let col = frame.column_slot(spacing, k);
-                let e = self.robots[ri].pose.pos().distance(poly.lerp(col, team.column_blend));
+                let e = self.robots[ri]
+                    .pose
+                    .pos()
+                    .distance(poly.lerp(col, team.column_weight()));
                 self.robots[ri].slot_error = e;
                 all_formed &= e < self.scenario.formation.formed_tolerance;
                 sq += e * e;

@@ -25,6 +25,38 @@ pub fn safe_waypoint(p: DVec2, force: DVec2, max_step: f64) -> DVec2 {
     p + force.clamp_length_max(max_step)
 }
 
+/// Where a robot heads instead of `target` while its straight way there runs through a disc: when the
+/// segment from `p` to `target` passes the disc's centre `c` closer than `block` (and `target` itself is
+/// outside `block`), the tangent point from `p` onto the circle of radius `pass` around `c`, on the side
+/// the segment already leans to (inside `pass`, a quarter turn around the circle). `None` when the way is
+/// clear.
+///
+/// The potential field alone has a local minimum there: the attraction pulls straight through the disc,
+/// the disc's repulsion pushes straight back, and the robot stops in front of it. A follower whose slot
+/// moved behind its leader after a sharp turn meets this; so does the leader, whose governor then holds
+/// it for the follower (the team deadlocks). Aiming at the tangent point walks around the disc.
+pub fn detour(p: DVec2, target: DVec2, c: DVec2, block: f64, pass: f64) -> Option<DVec2> {
+    let seg = target - p;
+    let len2 = seg.length_squared();
+    let u = (c - p).dot(seg) / len2;
+    if !(u > 0.0 && u < 1.0) || (p + seg * u).distance(c) >= block || target.distance(c) <= block {
+        return None;
+    }
+    // The segment leaves `c` on its left (lean > 0) or right: pass on that side.
+    let lean = seg.perp_dot(c - p);
+    let side = if lean > 0.0 { -1.0 } else { 1.0 };
+    let from_c = p - c;
+    let d = from_c.length();
+    let pass = pass.max(block);
+    let angle = if d > pass {
+        (pass / d).acos()
+    } else {
+        std::f64::consts::FRAC_PI_2
+    };
+    let dir = DVec2::from_angle(-side * angle).rotate(from_c / d.max(f64::MIN_POSITIVE));
+    Some(c + dir * pass)
+}
+
 /// Unit vector from `from` to `p`; an arbitrary fixed direction when they coincide.
 pub fn away_from(p: DVec2, from: DVec2) -> DVec2 {
     (p - from).try_normalize().unwrap_or(DVec2::X)
@@ -48,6 +80,29 @@ mod tests {
         // Overlap (negative clearance) stays finite and pushes away.
         let f = repulsive(-0.1, -n, 0.01, 0.4, 0.01);
         assert!(f.x < 0.0 && f.x.is_finite());
+    }
+
+    #[test]
+    fn detour_walks_around_a_disc_on_the_side_the_way_leans_to() {
+        let c = DVec2::ZERO;
+        // Straight through the centre from the left: no detour when the way is clear or the target is in
+        // the disc, a tangent point otherwise.
+        let p = DVec2::new(-2.0, 0.01);
+        assert_eq!(detour(p, DVec2::new(-1.0, 0.0), c, 0.3, 0.5), None);
+        assert_eq!(detour(p, DVec2::new(0.2, 0.0), c, 0.3, 0.5), None);
+        assert_eq!(detour(DVec2::new(-2.0, 2.0), DVec2::new(2.0, 2.0), c, 0.3, 0.5), None);
+        let d = detour(p, DVec2::new(2.0, 0.01), c, 0.3, 0.5).expect("the way runs through the disc");
+        assert!((d.length() - 0.5).abs() < 1e-12, "{d:?} is on the pass circle");
+        assert!(d.y > 0.0, "{d:?}: the way leans above the centre, so it passes above");
+        assert!(
+            (d - p).dot(d - c).abs() < 1e-9,
+            "{d:?} is the tangent point seen from p"
+        );
+        let below = detour(DVec2::new(-2.0, -0.01), DVec2::new(2.0, -0.01), c, 0.3, 0.5).unwrap();
+        assert!(below.y < 0.0, "{below:?}");
+        // Inside the pass circle: a quarter turn around it, toward the far side.
+        let inside = detour(DVec2::new(-0.4, 0.05), DVec2::new(2.0, 0.05), c, 0.3, 0.5).unwrap();
+        assert!(inside.y > 0.45 && inside.x.abs() < 0.1, "{inside:?}");
     }
 
     #[test]

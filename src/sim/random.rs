@@ -1,11 +1,11 @@
 //! Seeded random scenarios for robustness checks (issue 7): valid scenarios with obstacle fields,
 //! start poses, leader paths, gains and noise within their documented ranges, 1 to 8 followers, and a
 //! free corridor along the path at least as wide as the minimal formation (or the column). Used by
-//! `tests/robustness.rs` and by `vrcsim safety` (the 1000-scenario collision check CI runs in release).
+//! `tests/robustness.rs` and by `vrcsim safety` (the 2000-scenario collision and reach check CI runs in release).
 
 use super::formation;
 use super::obstacles::ObstacleSet;
-use super::scenario::{ControlLevel, KinematicLaw, Localization, Obstacle, Scenario, Switching, Team};
+use super::scenario::{ControlLevel, KinematicLaw, Localization, Obstacle, PlantParams, Scenario, Switching, Team};
 use super::{DVec2, StopReason, World};
 use rand::rngs::StdRng;
 use rand::{Rng, SeedableRng};
@@ -85,7 +85,8 @@ fn random_path(rng: &mut StdRng, origin: DVec2) -> Vec<DVec2> {
 /// every path at least as wide as the minimal formation (or, in about a third of the scenarios, only the
 /// column), with obstacles deliberately on its edges to make gaps. `Spread::Safe` draws the time step up
 /// to 0.05 s, the leaders' speed up to `robot.max_v`, every plant scale over its whole range and
-/// disturbance torques up to 1 N m (most of them small); the paths of two teams may cross.
+/// disturbance torques up to the validator's bound (most of them small); the paths of two teams may cross, but no team's
+/// goal lies where its parked formation would block another's path.
 pub fn random_scenario(seed: u64, spread: Spread) -> Scenario {
     let mut rng = StdRng::seed_from_u64(seed);
     let mut s = Scenario::from_toml("", "generator").expect("the empty scenario parses");
@@ -156,9 +157,17 @@ pub fn random_scenario(seed: u64, spread: Spread) -> Scenario {
         c.gamma2 = rng.random_range(0.0..1.0);
         nz.wheel_mean = rng.random_range(-0.01..0.01);
         nz.wheel_sigma = rng.random_range(0.0..0.004);
-        // Up to 1 N m, most of them small (the collision-free claim is measured to there).
-        s.plant.disturbance_torque = rng.random_range(-1.0..1.0) * rng.random_range(0.0..1.0f64).powi(2);
-        s.plant.disturbance_amplitude = rng.random_range(0.0..1.0) * rng.random_range(0.0..1.0f64).powi(2);
+        // Up to what the validator accepts (`Scenario::max_disturbance`), most of them small.
+        let half = s.max_disturbance() / 2.0;
+        s.plant.disturbance_torque = half * rng.random_range(-1.0..1.0) * rng.random_range(0.0..1.0f64).powi(2);
+        s.plant.disturbance_amplitude = half * rng.random_range(0.0..1.0) * rng.random_range(0.0..1.0f64).powi(2);
+    }
+    // Within the bound in the wide spread too (its gamma_d may be small).
+    let total = s.plant.disturbance_torque.abs() + s.plant.disturbance_amplitude;
+    if total > s.max_disturbance() {
+        let shrink = s.max_disturbance() / total;
+        s.plant.disturbance_torque *= shrink;
+        s.plant.disturbance_amplitude *= shrink;
     }
     s.plant.wheel_radius_scale = rng.random_range(0.5..2.0);
     s.plant.wheel_separation_scale = rng.random_range(0.5..2.0);
@@ -171,6 +180,8 @@ pub fn random_scenario(seed: u64, spread: Spread) -> Scenario {
     // Each team: its path, and its followers near their slots of the full-size formation, never
     // overlapping a robot already placed. Teams after the first start 4 to 8 m from the origin.
     let mut paths: Vec<Vec<DVec2>> = Vec::new();
+    let (el, er) = formation::lateral_extent(n_max);
+    let keep = s.formation.a * (2.0 + el.max(er)) + 2.0 * radius + margin + s.potential.d0;
     let mut starts: Vec<DVec2> = Vec::new();
     let mut team_specs = Vec::new();
     for (t, &n) in counts.iter().enumerate() {
@@ -182,6 +193,16 @@ pub fn random_scenario(seed: u64, spread: Spread) -> Scenario {
                 DVec2::from_angle(rng.random_range(-PI..PI)) * rng.random_range(4.0..8.0)
             };
             let path = random_path(&mut rng, origin);
+            // No team parks on another's way: each goal is clear of every other path by a parked
+            // formation's reach (2 a behind its leader) plus a passing one's half width and d0.
+            let goal = *path.last().expect("a path has points");
+            let parked_clear = |goal: DVec2, other: &[DVec2]| distance_to_path(other, goal) >= keep;
+            if !paths
+                .iter()
+                .all(|o| parked_clear(goal, o) && parked_clear(*o.last().expect("points"), &path))
+            {
+                continue 'place;
+            }
             let leader_heading = (path[1] - path[0]).to_angle() + rng.random_range(-0.4..0.4);
             let mut placed = vec![origin];
             let mut followers: Vec<[f64; 3]> = Vec::new();
@@ -218,7 +239,6 @@ pub fn random_scenario(seed: u64, spread: Spread) -> Scenario {
     }
 
     // The corridors: the minimal formation's width (or only the column's) plus some slack.
-    let (el, er) = formation::lateral_extent(n_max);
     let robot_width = 2.0 * (radius + margin);
     let minimal = a_floor * (el + er) + robot_width;
     let width = if s.formation.column_fallback && rng.random_bool(0.35) {
@@ -276,12 +296,19 @@ pub fn random_scenario(seed: u64, spread: Spread) -> Scenario {
         .iter()
         .map(|p| p.windows(2).map(|s| s[0].distance(s[1])).sum::<f64>())
         .fold(0.0, f64::max);
-    s.duration = (length / s.leader.speed * 1.6 + 15.0).min(90.0);
+    // Time to spare: a leader slows for its followers down to `min_speed_fraction`, and a run with no
+    // progress ends as `stalled` after `stall_time` anyway.
+    s.duration = length / s.leader.speed * 3.0 + 30.0;
     s.teams = team_specs;
     s.obstacles = obstacles;
     s.validate("generator")
         .unwrap_or_else(|e| panic!("seed {seed}: the generator made an invalid scenario: {e}"));
     s
+}
+
+/// `part / whole`, 1 when `whole` is 0.
+fn ratio(part: usize, whole: usize) -> f64 {
+    if whole == 0 { 1.0 } else { part as f64 / whole as f64 }
 }
 
 /// Collisions and closest approaches over a run of random scenarios.
@@ -306,11 +333,40 @@ pub struct SafetyTally {
     pub out_of_time: usize,
     /// Runs that ended short of the goal with no reason given: always 0 (the check CI makes).
     pub silent: usize,
+    /// Every run that ended short of its goal: its seed, `stop_reason` and `stop_detail`.
+    pub short_runs: Vec<(u64, &'static str, String)>,
+    /// Runs whose robots know their true position (`ground_truth` or `fused` localisation), and how many
+    /// of them reached the goal: the reach target is measured on these, since dead reckoning on a plant
+    /// whose wheels are off nominal cannot know where the goal is (those runs name their drift).
+    pub located: usize,
+    pub located_reached: usize,
+}
+
+/// Which plant a safety run gives its robots.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum PlantDraw {
+    /// The generator's draw: every scale over its range, disturbances up to 1 N m.
+    Drawn,
+    /// The nominal plant ([`PlantParams::NOMINAL`]), every other axis as drawn: the maps, teams and
+    /// speeds alone, as dead reckoning can follow them.
+    Nominal,
+}
+
+impl PlantDraw {
+    /// `random_scenario(seed, Spread::Safe)` with this plant.
+    pub fn scenario(self, seed: u64) -> Scenario {
+        let mut s = random_scenario(seed, Spread::Safe);
+        if self == Self::Nominal {
+            s.plant = PlantParams::NOMINAL;
+        }
+        s
+    }
 }
 
 impl SafetyTally {
-    /// Runs `random_scenario(seed, Spread::Safe)` to its end for every seed in `seeds`.
-    pub fn run(seeds: std::ops::Range<u64>) -> Self {
+    /// Runs `random_scenario(seed, Spread::Safe)` to its end for every seed in `seeds`, on the drawn
+    /// plant or the nominal one.
+    pub fn run(seeds: std::ops::Range<u64>, plant: PlantDraw) -> Self {
         let mut t = Self {
             runs: 0,
             robots: 0,
@@ -325,9 +381,14 @@ impl SafetyTally {
             stalled: 0,
             out_of_time: 0,
             silent: 0,
+            short_runs: Vec::new(),
+            located: 0,
+            located_reached: 0,
         };
         for seed in seeds {
-            let mut w = World::new(random_scenario(seed, Spread::Safe)).expect("generated scenarios validate");
+            let scenario = plant.scenario(seed);
+            let located = scenario.noise.localization != Localization::Odometry;
+            let mut w = World::new(scenario).expect("generated scenarios validate");
             w.run_to_end();
             let st = &w.stats;
             t.runs += 1;
@@ -341,11 +402,18 @@ impl SafetyTally {
             t.min_separation = t.min_separation.min(st.min_separation);
             t.min_clearance = t.min_clearance.min(st.min_clearance);
             t.reached_goal += usize::from(w.elapsed().is_some());
+            t.located += usize::from(located);
+            t.located_reached += usize::from(located && w.elapsed().is_some());
             t.blocked += usize::from(matches!(w.stop, Some(StopReason::Blocked(_))));
             t.stalled += usize::from(matches!(w.stop, Some(StopReason::Stalled(_))));
             let short = w.elapsed().is_none();
             t.out_of_time += usize::from(short && matches!(w.stop, Some(StopReason::Duration(_))));
             t.silent += usize::from(short && w.stop.as_ref().and_then(StopReason::detail).is_none());
+            if short {
+                let code = w.stop.as_ref().map_or("none", StopReason::code);
+                let detail = w.stop.as_ref().and_then(StopReason::detail).unwrap_or("").to_owned();
+                t.short_runs.push((seed, code, detail));
+            }
         }
         t
     }
@@ -356,7 +424,8 @@ impl SafetyTally {
             "safety: {} scenarios ({} robots, {} steps): {} with a collision {:?}, {} robot-robot and {} \
              robot-obstacle collisions; closest approaches: robot-robot {:.4} m, robot-obstacle {:.4} m; \
              {} reached the goal, {} stopped blocked, {} stalled, {} ran out of time short of it, {} ended \
-             short of it with no reason",
+             short of it with no reason; of the {} that know their position (ground_truth or fused), {} \
+             ({:.1} %) reached the goal; of the {} on odometry, {} ({:.1} %)",
             self.runs,
             self.robots,
             self.steps,
@@ -370,8 +439,19 @@ impl SafetyTally {
             self.blocked,
             self.stalled,
             self.out_of_time,
-            self.silent
+            self.silent,
+            self.located,
+            self.located_reached,
+            100.0 * self.located_reach(),
+            self.runs - self.located,
+            self.reached_goal - self.located_reached,
+            100.0 * ratio(self.reached_goal - self.located_reached, self.runs - self.located),
         )
+    }
+
+    /// The share of the runs that know their position which reached the goal (1 when there are none).
+    pub fn located_reach(&self) -> f64 {
+        ratio(self.located_reached, self.located)
     }
 
     /// No collision in any run, every closest approach positive, and every run that fell short of its

@@ -5,7 +5,7 @@
 //! empty or degenerate values before a run starts, naming the field. `--set KEY=VALUE` overrides go through
 //! [`apply_overrides`], which edits the fully-defaulted TOML tree by dotted path and re-validates.
 
-use super::GOVERNOR_STOP;
+use super::{DISTURBANCE_HELD, DISTURBANCE_LEARNT, GOVERNOR_STOP, MAX_TURN_PER_STEP};
 use glam::DVec2;
 use serde::{Deserialize, Serialize};
 use std::f64::consts::PI;
@@ -707,9 +707,26 @@ impl Scenario {
     /// speed governor lets a robot close a fraction `v_top dt / (d0 - GOVERNOR_STOP)` of its remaining way
     /// to the stop distance each step; two robots closing on each other close twice that, and below one the
     /// way shrinks every step instead of being overshot.
+    ///
+    /// And the heading may turn at most [`MAX_TURN_PER_STEP`] per step at the plant's top turn rate,
+    /// `robot.max_omega max(1, plant.wheel_radius_scale / plant.wheel_separation_scale)`: the governor
+    /// brakes for what lies ahead, and an object beside a robot spinning faster than that comes ahead of
+    /// it, already close, between two steps ([`Self::max_dt_turn`]).
     pub fn max_dt(&self) -> f64 {
         let top = self.robot.max_v * self.plant.wheel_radius_scale.max(1.0);
-        (self.potential.d0 - GOVERNOR_STOP) / (2.0 * top)
+        ((self.potential.d0 - GOVERNOR_STOP) / (2.0 * top)).min(self.max_dt_turn())
+    }
+
+    /// The turn-rate half of [`Self::max_dt`], s: `MAX_TURN_PER_STEP / (max_omega max(1, r_scale /
+    /// sep_scale))`.
+    pub fn max_dt_turn(&self) -> f64 {
+        MAX_TURN_PER_STEP / (self.robot.max_omega * self.plant_turn_gain())
+    }
+
+    /// How much faster than commanded the plant turns before any adaptation: its wheels' radius over
+    /// their separation, relative to the model's, at least 1.
+    fn plant_turn_gain(&self) -> f64 {
+        (self.plant.wheel_radius_scale / self.plant.wheel_separation_scale).max(1.0)
     }
 
     /// The largest constant wheel slip `|noise.wheel_mean|` the safety layer holds against, m/s:
@@ -722,6 +739,15 @@ impl Scenario {
     pub fn max_wheel_mean(&self) -> f64 {
         let back = self.robot.max_v * self.plant.wheel_radius_scale.min(1.0);
         GOVERNOR_STOP * back / (4.0 * (self.potential.d0 - GOVERNOR_STOP))
+    }
+
+    /// The largest disturbance `|plant.disturbance_torque| + plant.disturbance_amplitude` the safety
+    /// layer holds, N m: `DISTURBANCE_HELD + DISTURBANCE_LEARNT min(control.gamma_d, 1)`. Until the torque
+    /// layer's steady-torque estimate has learnt it, a disturbance drives the wheels like a slip the
+    /// governor must hold a robot against; with `gamma_d = 0` it never learns it. Both constants are what
+    /// `vrcsim safety` measured collision-free (`docs/ROBUSTNESS.md`).
+    pub fn max_disturbance(&self) -> f64 {
+        DISTURBANCE_HELD + DISTURBANCE_LEARNT * self.control.gamma_d.min(1.0)
     }
 
     /// Number of robots over all teams.
@@ -894,6 +920,28 @@ impl Scenario {
         // What the safety layer can hold: a time step and a constant slip beyond these would let the speed
         // governor be overshot, and the validator says so instead of the run colliding.
         let radius_scale = self.plant.wheel_radius_scale;
+        if self.dt > self.max_dt_turn() {
+            let gain = self.plant_turn_gain();
+            let plant = if gain > 1.0 {
+                format!(
+                    " (x plant.wheel_radius_scale / plant.wheel_separation_scale = {gain:.3}: the plant turns \
+                     faster than commanded)"
+                )
+            } else {
+                String::new()
+            };
+            return Err(v.err(
+                "dt",
+                &format!(
+                    "dt = {} s is too coarse for robot.max_omega = {} rad/s{plant}: the speed governor brakes \
+                     for what lies ahead, so the heading may turn at most {MAX_TURN_PER_STEP} rad a step, i.e. \
+                     dt <= {:.4} s; lower dt or max_omega",
+                    self.dt,
+                    r.max_omega,
+                    self.max_dt_turn()
+                ),
+            ));
+        }
         if self.dt > self.max_dt() {
             let plant = if radius_scale > 1.0 {
                 format!(" (x plant.wheel_radius_scale = {radius_scale}: the plant drives faster than commanded)")
@@ -910,6 +958,20 @@ impl Scenario {
                     r.max_v,
                     pf.d0,
                     self.max_dt()
+                ),
+            ));
+        }
+        let disturbance = self.plant.disturbance_torque.abs() + self.plant.disturbance_amplitude;
+        if disturbance > self.max_disturbance() {
+            return Err(v.err(
+                "plant.disturbance_torque",
+                &format!(
+                    "|plant.disturbance_torque| + plant.disturbance_amplitude = {disturbance} N m is more than the \
+                     safety layer holds with control.gamma_d = {}: at most {DISTURBANCE_HELD} + \
+                     {DISTURBANCE_LEARNT} min(gamma_d, 1) = {} N m (the torque layer must learn it before the \
+                     governor is overrun); lower the disturbance or raise gamma_d",
+                    self.control.gamma_d,
+                    self.max_disturbance()
                 ),
             ));
         }
