@@ -156,6 +156,20 @@ fn generator_is_deterministic_and_varied() {
     assert!(with_obstacles >= 45, "obstacle fields: {with_obstacles} of 50");
 }
 
+#[test]
+fn the_generator_ends_where_goals_cannot_be_kept_off_other_paths() {
+    // The wide spread's d0 reaches 10 m, and a goal that far from every other team's path may not
+    // exist: the generator gives the requirement up rather than draw forever. Its goals are kept apart
+    // in the safe spread, where 2000 seeds are drawn in CI.
+    let teams: usize = (0..300).map(|s| random_scenario(s, Spread::Wide).teams.len()).sum();
+    assert!(teams > 300, "{teams} teams in 300 wide scenarios");
+    let far = (0..300)
+        .map(|s| random_scenario(s, Spread::Wide))
+        .filter(|s| s.teams.len() > 1 && s.potential.d0 > 5.0)
+        .count();
+    assert!(far > 10, "{far} wide scenarios with several teams and d0 > 5 m");
+}
+
 /// Resident memory of this process now and at its peak, kB (Linux; 0 elsewhere).
 fn rss_kb() -> (u64, u64) {
     let status = std::fs::read_to_string("/proc/self/status").unwrap_or_default();

@@ -65,6 +65,9 @@ fn random_polygon(rng: &mut StdRng, c: DVec2, size: f64) -> Obstacle {
 /// ([`Scenario::max_wheel_mean`]).
 const DT_RANGE: std::ops::Range<f64> = 0.005..0.05;
 
+/// How many times a team's path is drawn for a goal clear of the other teams' paths.
+const PLACE_TRIES: usize = 200;
+
 /// One team's leader path: from `origin`, 2 to 4 segments of 2 to 4 m, turns of up to 135 degrees.
 fn random_path(rng: &mut StdRng, origin: DVec2) -> Vec<DVec2> {
     let mut heading = rng.random_range(-PI..PI);
@@ -186,7 +189,9 @@ pub fn random_scenario(seed: u64, spread: Spread) -> Scenario {
     let mut team_specs = Vec::new();
     for (t, &n) in counts.iter().enumerate() {
         let clear = |q: DVec2, p: DVec2| q.distance(p) >= 2.0 * radius + 0.02;
+        let mut draws = 0;
         let (path, leader_heading, followers) = 'place: loop {
+            draws += 1;
             let origin = if t == 0 {
                 DVec2::ZERO
             } else {
@@ -194,12 +199,15 @@ pub fn random_scenario(seed: u64, spread: Spread) -> Scenario {
             };
             let path = random_path(&mut rng, origin);
             // No team parks on another's way: each goal is clear of every other path by a parked
-            // formation's reach (2 a behind its leader) plus a passing one's half width and d0.
+            // formation's reach (2 a behind its leader) plus a passing one's half width and d0. Where
+            // that cannot be had (a `d0` of metres in the wide spread), it is given up after
+            // `PLACE_TRIES` draws.
             let goal = *path.last().expect("a path has points");
             let parked_clear = |goal: DVec2, other: &[DVec2]| distance_to_path(other, goal) >= keep;
-            if !paths
-                .iter()
-                .all(|o| parked_clear(goal, o) && parked_clear(*o.last().expect("points"), &path))
+            if draws <= PLACE_TRIES
+                && !paths
+                    .iter()
+                    .all(|o| parked_clear(goal, o) && parked_clear(*o.last().expect("points"), &path))
             {
                 continue 'place;
             }
