@@ -485,6 +485,16 @@ pub struct ControlParams {
 }
 
 impl ControlParams {
+    /// The reference filter's gain at time step `dt`, `dt / (reference_filter + dt)` (1 without a
+    /// filter): the same for every robot and both of its filters.
+    pub fn reference_gain(&self, dt: f64) -> f64 {
+        if self.reference_filter > 0.0 {
+            dt / (self.reference_filter + dt)
+        } else {
+            1.0
+        }
+    }
+
     /// The law the kinematic estimates adapt by: `kinematic_law`, or `off` at the `kinematic` level,
     /// which has no adaptive layer.
     pub fn active_kinematic_law(&self) -> KinematicLaw {

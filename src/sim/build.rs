@@ -1,0 +1,303 @@
+//! Building a [`World`] from a validated scenario, and the edits the sandbox makes while a run goes
+//! on: new tunable values, a dragged obstacle, a moved goal.
+
+use super::control::{KinematicEstimates, TorqueLayer};
+use super::dynamics::MassParams;
+use super::leader::Path;
+use super::obstacles::{DistanceProbe, ObstacleSet};
+use super::robot::{Geometry, Pose, wrap};
+use super::spatial::Grid;
+use super::{
+    DVec2, Localization, Robot, Role, Scenario, ScenarioError, Stats, StopReason, TRAIL_INTERVAL, Team, TeamMode,
+    World, control, formation, obstacles, scenario, sizing, switching,
+};
+use rand::SeedableRng;
+use rand::rngs::StdRng;
+use rand_distr::Normal;
+
+/// Steps between two absolute fixes of `fused` localization at time step `dt` (at least one).
+pub(super) fn fix_every(noise: &scenario::NoiseParams, dt: f64) -> Option<u64> {
+    (noise.localization == Localization::Fused).then(|| (1.0 / (noise.fix_rate * dt)).round().max(1.0) as u64)
+}
+
+/// Steps between two trail points at time step `dt`.
+pub(super) fn trail_every(dt: f64) -> u64 {
+    (TRAIL_INTERVAL / dt).round().max(1.0) as u64
+}
+
+impl World {
+    pub(super) fn new_unchecked(scenario: Scenario) -> Self {
+        let rp = &scenario.robot;
+        let nominal_geometry = Geometry {
+            wheel_radius: rp.wheel_radius,
+            separation: rp.wheel_separation,
+        };
+        let pl = &scenario.plant;
+        let plant_geometry = Geometry {
+            wheel_radius: rp.wheel_radius * pl.wheel_radius_scale,
+            separation: rp.wheel_separation * pl.wheel_separation_scale,
+        };
+        let nominal_mass = MassParams::nominal(rp);
+        let plant_mass = MassParams {
+            wheel_radius: plant_geometry.wheel_radius,
+            separation: plant_geometry.separation,
+            m_c: nominal_mass.m_c * pl.mass_scale,
+            m_w: nominal_mass.m_w * pl.mass_scale,
+            i_c: nominal_mass.i_c * pl.inertia_scale,
+            i_w: nominal_mass.i_w * pl.inertia_scale,
+            i_m: nominal_mass.i_m * pl.inertia_scale,
+            d_c: nominal_mass.d_c,
+        };
+        let f = &scenario.formation;
+        let mut robots = Vec::with_capacity(scenario.robot_count());
+        let mut teams = Vec::with_capacity(scenario.teams.len());
+        let new_robot = |team: usize, role: Role, p: [f64; 3]| {
+            let pose = Pose::new(p[0], p[1], p[2]);
+            Robot {
+                team,
+                role,
+                pose,
+                estimate: pose,
+                heading: Some(pose.heading()),
+                estimate_heading: Some(pose.heading()),
+                wheels: [0.0; 2],
+                v: 0.0,
+                omega: 0.0,
+                command: (0.0, 0.0),
+                wheel_command: [0.0; 2],
+                torque: [0.0; 2],
+                target: pose.pos(),
+                waypoint: pose.pos(),
+                waypoint_step: 0.0,
+                force_attractive: DVec2::ZERO,
+                force_repulsive: DVec2::ZERO,
+                error: [0.0; 3],
+                slot: 0,
+                slot_error: 0.0,
+                slot_error_seen: 0.0,
+                kinematic: KinematicEstimates::nominal(nominal_geometry, scenario.control.estimate_bound),
+                torque_layer: TorqueLayer::new(&nominal_mass),
+                path_length: 0.0,
+                escaping: false,
+                trail: std::collections::VecDeque::from([pose.pos()]),
+                ref_velocity: DVec2::ZERO,
+                motion_heading: control::AngleMemo::default(),
+                ref_heading: None,
+                ref_omega: 0.0,
+                prev_target: None,
+                stuck_time: 0.0,
+                escape_time: 0.0,
+                escape_sign: 1.0,
+                probe_field: DistanceProbe::default(),
+                probe_true: DistanceProbe::default(),
+                fix_step: [0.0; 3],
+                fix_steps_left: 0,
+            }
+        };
+        for (ti, t) in scenario.teams.iter().enumerate() {
+            let leader = robots.len();
+            robots.push(new_robot(ti, Role::Leader, t.leader));
+            let n = t.followers.len();
+            let followers: Vec<usize> = (0..n)
+                .map(|k| {
+                    let mut r = new_robot(ti, Role::Follower(k), t.followers[k]);
+                    r.slot = k + 1;
+                    robots.push(r);
+                    robots.len() - 1
+                })
+                .collect();
+            let phi = wrap(t.leader[2]);
+            let start = DVec2::new(t.leader[0], t.leader[1]);
+            teams.push(Team {
+                name: if t.name.is_empty() {
+                    format!("team {}", ti + 1)
+                } else {
+                    t.name.clone()
+                },
+                leader,
+                followers,
+                path: Path::new(start, &t.path),
+                s_carrot: 0.0,
+                s_projection: 0.0,
+                a: f.a,
+                a_target: f.a,
+                a_floor: f.a_min.max(formation::a_no_overlap(n, rp.radius, f.margin)),
+                phi,
+                hold_phi: phi,
+                vrc: formation::vrc(start, phi, f.a),
+                slots: (1..=n).map(|k| formation::slot(start, phi, f.a, k, n)).collect(),
+                slot_offsets: formation::slot_offsets(n),
+                extent: formation::lateral_extent(n),
+                assignment: switching::Assignment::identity(n, phi),
+                column_blend: 0.0,
+                constrictions: Vec::new(),
+                forgetting: sizing::Forgetting::default(),
+                limits: sizing::Limits::default(),
+                stations: 0..0,
+                station_views: Vec::new(),
+                sense_probe: obstacles::WithinProbes::default(),
+                sense_memo: sizing::SenseMemo::default(),
+                mode: TeamMode::Formation,
+                sensed: Vec::new(),
+                speed_fraction: 1.0,
+                arrived_at: None,
+                progress_s: 0.0,
+                progress_at: 0.0,
+            });
+        }
+        let noise = (scenario.noise.wheel_sigma > 0.0).then(|| {
+            Normal::new(scenario.noise.wheel_mean, scenario.noise.wheel_sigma).expect("sigma validated finite and > 0")
+        });
+        let obstacles = ObstacleSet::new(&scenario.obstacles);
+        let n = robots.len();
+        let scenario_dt = scenario.dt;
+        let fix_every = fix_every(&scenario.noise, scenario_dt);
+        let mut w = Self {
+            rng: StdRng::seed_from_u64(scenario.seed),
+            scenario,
+            robots,
+            teams,
+            obstacles,
+            time: 0.0,
+            steps: 0,
+            stats: Stats {
+                collisions_robot_robot: 0,
+                collisions_robot_obstacle: 0,
+                min_separation: f64::INFINITY,
+                min_clearance: f64::INFINITY,
+                formed_at: None,
+                formation_error_sq_sum: 0.0,
+                formation_error_samples: 0,
+                formation_error_max: 0.0,
+                waypoint_jump_max: 0.0,
+                heading_error_max: 0.0,
+                drift_max: 0.0,
+                a_min_reached: f64::INFINITY,
+                contacts_rr: Vec::new(),
+                contacts_ro: Vec::new(),
+            },
+            switch_events: Vec::new(),
+            stop: None,
+            nominal_geometry,
+            plant_geometry,
+            plant_mass,
+            plant_matrices: plant_mass.matrices(),
+            noise,
+            fix_every,
+            grid: Grid::new(1.0),
+            measure_grid: Grid::new(1.0),
+            contacts_scratch: Vec::new(),
+            contacts_ro_scratch: Vec::new(),
+            followers_scratch: Vec::new(),
+            points_scratch: Vec::new(),
+            near_scratch: Vec::new(),
+            seen: Vec::with_capacity(n),
+            positions: Vec::with_capacity(n),
+            settle_since: None,
+            trail_every: trail_every(scenario_dt),
+        };
+        w.stats.a_min_reached = w.teams.iter().map(|t| t.a).fold(f64::INFINITY, f64::min);
+        w.measure();
+        w
+    }
+
+    /// Applies new tunable values without a reset (gains, noise, rates, sizes): the live-tuning path.
+    /// Values that change the scene's structure (teams, robots, obstacles) are not taken; rebuild the
+    /// World for those. The new scenario is validated first.
+    pub fn retune(&mut self, scenario: &Scenario) -> Result<(), ScenarioError> {
+        scenario.validate("tuned scenario")?;
+        let mut s = scenario.clone();
+        s.teams = self.scenario.teams.clone();
+        s.obstacles = self.scenario.obstacles.clone();
+        let rp = &s.robot;
+        for t in &mut self.teams {
+            let n = t.followers.len();
+            t.a_floor = s
+                .formation
+                .a_min
+                .max(formation::a_no_overlap(n, rp.radius, s.formation.margin));
+            t.a = t.a.clamp(t.a_floor.min(s.formation.a), s.formation.a.max(t.a_floor));
+            // Station views depend on the nominal size, margin, radius and spacing.
+            t.forget_stations();
+        }
+        self.noise = (s.noise.wheel_sigma > 0.0)
+            .then(|| Normal::new(s.noise.wheel_mean, s.noise.wheel_sigma).expect("sigma validated"));
+        self.trail_every = trail_every(s.dt);
+        self.fix_every = fix_every(&s.noise, s.dt);
+        self.scenario = s;
+        Ok(())
+    }
+
+    /// Replaces obstacle `i` while the run goes on (the sandbox's obstacle drag). Refused, leaving the
+    /// World as it was, if the edited scenario is invalid (a robot's start inside it, say) or the
+    /// obstacle would overlap a robot where it is now. The map's cached measurements are dropped;
+    /// remembered constrictions are kept (a follower may still be in the gap).
+    pub fn set_obstacle(&mut self, i: usize, obstacle: scenario::Obstacle) -> Result<(), ScenarioError> {
+        let mut s = self.scenario.clone();
+        let Some(slot) = s.obstacles.get_mut(i) else {
+            return Err(ScenarioError::Invalid {
+                source_name: "edit".to_owned(),
+                field: format!("obstacles[{i}]"),
+                message: format!("no such obstacle: the map has {}", self.scenario.obstacles.len()),
+            });
+        };
+        *slot = obstacle;
+        s.validate("edited scenario")?;
+        let shape = obstacles::ObstacleShape::new(&s.obstacles[i]);
+        let radius = s.robot.radius;
+        if let Some((k, _)) = self.robots.iter().enumerate().find(|(_, r)| {
+            shape.box_distance(r.pose.pos()) <= radius && shape.closest(r.pose.pos()).signed_distance < radius
+        }) {
+            return Err(ScenarioError::Invalid {
+                source_name: "edit".to_owned(),
+                field: format!("obstacles[{i}]"),
+                message: format!("it would overlap robot {k} where it is now"),
+            });
+        }
+        self.scenario = s;
+        self.obstacles = ObstacleSet::new(&self.scenario.obstacles);
+        self.map_changed();
+        Ok(())
+    }
+
+    /// Moves team `team`'s goal (its path's last point) to `goal` while the run goes on; a leader that
+    /// had arrived drives on to the new goal.
+    pub fn set_goal(&mut self, team: usize, goal: DVec2) -> Result<(), ScenarioError> {
+        let mut s = self.scenario.clone();
+        let Some(last) = s.teams.get_mut(team).and_then(|t| t.path.last_mut()) else {
+            return Err(ScenarioError::Invalid {
+                source_name: "edit".to_owned(),
+                field: format!("teams[{team}].path"),
+                message: format!("no such team: the scenario has {}", self.scenario.teams.len()),
+            });
+        };
+        *last = [goal.x, goal.y];
+        s.validate("edited scenario")?;
+        let spec = &s.teams[team];
+        let t = &mut self.teams[team];
+        t.path = Path::new(DVec2::new(spec.leader[0], spec.leader[1]), &spec.path);
+        t.s_carrot = t.s_carrot.min(t.path.length());
+        t.s_projection = t.s_projection.min(t.path.length());
+        t.arrived_at = None;
+        t.forget_stations();
+        // The turns planned were on the old path.
+        t.assignment.forget_plan();
+        if self.stop == Some(StopReason::GoalReached) {
+            self.stop = None;
+        }
+        self.scenario = s;
+        Ok(())
+    }
+
+    /// Drops what was measured against the map (station views, distance probes).
+    pub(super) fn map_changed(&mut self) {
+        for t in &mut self.teams {
+            t.forget_stations();
+            t.sense_probe = obstacles::WithinProbes::default();
+        }
+        for r in &mut self.robots {
+            r.probe_field = DistanceProbe::default();
+            r.probe_true = DistanceProbe::default();
+        }
+    }
+}

@@ -1,0 +1,202 @@
+//! The safety stage of a step (SPEC 5): the potential field (attraction to the target, repulsion from
+//! everything within `d0`), the escape from local minima, the detour round a follower's own leader,
+//! the safe waypoint and the speed governor.
+
+use super::{DVec2, GOVERNOR_STOP, Role, Scenario, WAYPOINT_SPEED_FACTOR, World, potential};
+
+impl World {
+    /// The true positions and the neighbour grid the safety stage reads. Repulsion and the governor work
+    /// on what each robot's range sensing measures: the true relative geometry, not the dead-reckoned
+    /// positions (their drift would put obstacles where they are not).
+    pub(super) fn sense_neighbours(&mut self) {
+        self.positions.clear();
+        self.positions.extend(self.robots.iter().map(|r| r.pose.pos()));
+        let rp = &self.scenario.robot;
+        let d0 = self.scenario.potential.d0;
+        self.grid.set_cell_size((2.0 * rp.radius + d0).max(0.05));
+        self.grid.rebuild(&self.positions);
+    }
+
+    /// The safety stage for robot `i` (SPEC 5): the potential field's attraction to its target and
+    /// repulsion from what is within `d0`, the escape from a local minimum, the safe waypoint (moved at
+    /// a bounded speed), and the speed governor's caps, returned as fractions of `robot.max_v`
+    /// (forwards, backwards) for the tracking stage.
+    pub(super) fn safe_waypoint(&mut self, i: usize, dt: f64) -> (f64, f64) {
+        let s = &self.scenario;
+        let pf = &s.potential;
+        let rp = &s.robot;
+        let p = self.seen[i].pos();
+        let (team_idx, role) = (self.robots[i].team, self.robots[i].role);
+        // (A follower's `slot_error_seen` was set with its target, in `update_team`.)
+        let target = self.robots[i].target;
+
+        // Potential field (SPEC 5). Attraction is planned in the seen frame; repulsion comes from the
+        // true pose, as a range sensor on the robot would measure it (see `step`).
+        let mut f_att = potential::attractive(p, target, pf.k_a, pf.eps);
+        // A follower whose way to its slot runs through its own leader walks around it (see
+        // `potential::detour`), at the leader's field's reach, pulled as hard as toward the slot.
+        if role != Role::Leader {
+            let lead = self.positions[self.teams[team_idx].leader];
+            let offset = self.robots[i].pose.pos() - p;
+            let block = 2.0 * (rp.radius + s.formation.margin);
+            if let Some(via) = potential::detour(p, target, lead - offset, block, 2.0 * rp.radius + pf.d0) {
+                f_att = (via - p).normalize_or_zero() * f_att.length();
+            }
+        }
+        let mut f_rep = DVec2::ZERO;
+        let reach = 2.0 * rp.radius + pf.d0;
+        let robot_keep = (2.0 * s.formation.margin - GOVERNOR_STOP).max(0.0);
+        let positions = &self.positions;
+        let robots = &self.robots;
+        let truth = robots[i].pose;
+        let q = truth.pos();
+        // Read only where an object is near (the governor, a direction's fallback): a follower out in
+        // the open needs no sine and cosine of its true heading.
+        let cached = robots[i].heading;
+        let h_true = || cached.unwrap_or_else(|| truth.heading());
+        let near = &mut self.near_scratch;
+        near.clear();
+        self.grid.for_each_near(q, reach, |j| {
+            if j == i {
+                return;
+            }
+            let rho = q.distance(positions[j]) - 2.0 * rp.radius;
+            if rho < pf.d0 {
+                // The governor counts every robot: a leader must not run its own follower over.
+                // Robots are kept `2 margin` apart: the governor's stop is that much farther out for them.
+                near.push((
+                    rho - robot_keep,
+                    (positions[j] - q).try_normalize().unwrap_or_else(h_true),
+                ));
+                // A leader leaves room-keeping to its own followers; it still avoids other teams.
+                if !(role == Role::Leader && robots[j].team == team_idx) {
+                    f_rep +=
+                        potential::repulsive(rho, potential::away_from(q, positions[j]), pf.k_r, pf.d0, pf.rho_min);
+                }
+            }
+        });
+        // A follower in its own leader's way (ahead of it, within d0 and inside the lane its body sweeps)
+        // steps aside, off the lane to the side it is already on: the leader's governor stops it for the
+        // follower, and the follower's way to a slot behind the leader runs through it, so neither
+        // would move otherwise.
+        if role != Role::Leader {
+            let lead = self.teams[team_idx].leader;
+            let rel = q - positions[lead];
+            if rel.length() - 2.0 * rp.radius < pf.d0 {
+                let lh = robots[lead].true_heading();
+                let lane = 2.0 * rp.radius + 2.0 * s.formation.margin;
+                let lateral = lh.perp_dot(rel);
+                if rel.dot(lh) > 0.0 && lateral.abs() < lane {
+                    let side = if lateral >= 0.0 { 1.0 } else { -1.0 };
+                    f_rep += lh.perp() * side * pf.k_a * (lane - lateral.abs());
+                }
+            }
+        }
+        // Obstacles within `d0` repel the robot from where it will be `lead_time` ahead (SPEC 5 with a
+        // lead): a robot heading at a wall is pushed off earlier, one moving away from it later, which
+        // damps the wall-to-wall swing of a nonholonomic robot in a narrow passage. The governor still
+        // brakes on the clearance where the robot is.
+        let range = pf.d0 + rp.radius;
+        let lead = robots[i].v * pf.lead_time;
+        let mut lead_point = None;
+        let obstacles = &self.obstacles;
+        obstacles.for_each_within_probed(&mut self.robots[i].probe_field, q, range + lead.abs(), |k, cl| {
+            if cl.signed_distance <= range {
+                let rho = cl.signed_distance - rp.radius;
+                let toward = (cl.point - q).try_normalize().unwrap_or_else(h_true);
+                near.push((rho, if cl.signed_distance < 0.0 { -toward } else { toward }));
+            }
+            let qp = *lead_point.get_or_insert_with(|| q + h_true() * lead);
+            let at_lead = if lead == 0.0 { cl } else { obstacles.closest_of(k, qp) };
+            let mut away = potential::away_from(qp, at_lead.point);
+            if at_lead.signed_distance < 0.0 {
+                away = -away;
+            }
+            // A follower is repelled from an obstacle only where it is closer to it than its slot is: the
+            // sizing places slots `formation.margin` clear of a gap's walls, and a field reaching `d0`
+            // from them would push every follower off its slot, from wall to wall (the paper's field
+            // departs here, see `docs/scenarios.md`, `[potential]`). A leader keeps the full `d0`.
+            // Beyond `d0` nothing repels, whatever the slot: the slot's clearance is queried only nearer.
+            let rho = at_lead.signed_distance - rp.radius;
+            let reach = if role == Role::Leader || rho >= pf.d0 {
+                pf.d0
+            } else {
+                let slot = obstacles.closest_of(k, target).signed_distance - rp.radius;
+                // (`max` then `min`, not `clamp`: a margin may exceed d0, and then d0 holds.)
+                slot.max(s.formation.margin).min(pf.d0)
+            };
+            f_rep += potential::repulsive(rho, away, pf.k_r, reach, pf.rho_min);
+        });
+        let (fwd, back) = if near.is_empty() {
+            (1.0, 1.0)
+        } else {
+            governor(&self.scenario, h_true(), near)
+        };
+        // Local minima: far from the target yet not moving for `stuck_time` -> slide sideways along the
+        // repulsion's tangent (a fixed side per episode, alternating between episodes) for `stuck_time`.
+        let robot = &mut self.robots[i];
+        let far = p.distance(target) > pf.stuck_distance;
+        if far && robot.v.abs() < 0.05 * rp.max_v && robot.escape_time <= 0.0 {
+            robot.stuck_time += dt;
+        } else {
+            robot.stuck_time = (robot.stuck_time - dt).max(0.0);
+        }
+        if robot.stuck_time > pf.stuck_time {
+            robot.stuck_time = 0.0;
+            robot.escape_time = pf.stuck_time;
+            robot.escape_sign = -robot.escape_sign;
+        }
+        let mut force = f_att + f_rep;
+        robot.escaping = robot.escape_time > 0.0;
+        if robot.escaping {
+            robot.escape_time -= dt;
+            let base = f_rep
+                .try_normalize()
+                .or_else(|| f_att.try_normalize())
+                .unwrap_or(DVec2::X);
+            force += base.perp() * robot.escape_sign * f_att.length().max(pf.max_step * 0.5);
+        }
+        // The waypoint moves continuously: the field's can swing across a gap from one step to the next
+        // (its repulsion turns with the nearest point), and the tracked point follows it at a bounded speed.
+        let field_waypoint = potential::safe_waypoint(p, force, pf.max_step);
+        let reach = WAYPOINT_SPEED_FACTOR * rp.max_v * dt;
+        let waypoint = robot.waypoint + (field_waypoint - robot.waypoint).clamp_length_max(reach);
+        robot.force_attractive = f_att;
+        robot.force_repulsive = f_rep;
+        robot.waypoint_step = waypoint.distance(robot.waypoint);
+        robot.waypoint = waypoint;
+        (fwd, back)
+    }
+}
+
+/// Fractions of the speed limit a robot heading along `h` may drive at (forwards, backwards): for every obstacle or
+/// robot closer than d0 (`near`: clearance rho and unit direction towards it, as the potential field
+/// found them) whose direction makes an angle beta with the direction of travel, at most
+/// `(rho - GOVERNOR_STOP) / ((d0 - GOVERNOR_STOP) cos beta)`; objects beside or behind it do not limit.
+/// Closer than `GOVERNOR_STOP` the fraction turns negative, `2 (rho - GOVERNOR_STOP) / (d0 -
+/// GOVERNOR_STOP)`: the robot must back off, in proportion to how far inside it is (twice as steeply as it
+/// approaches, which the time step's bound, `Scenario::max_dt`, keeps from overshooting the stop distance
+/// in one step), so a plant that does
+/// not hold a zero command exactly (the torque level's wheels, a spin on the spot, a slip) cannot creep
+/// in. The back-off does not shrink with the object's angle: a slip pushing the robot along its heading
+/// closes on an object beside it by the same `cos beta` that the back-off opens, so they balance at a
+/// depth that does not grow as the object moves to the side (`Scenario::max_wheel_mean`).
+pub(super) fn governor(s: &Scenario, h: DVec2, near: &[(f64, DVec2)]) -> (f64, f64) {
+    let d0 = s.potential.d0;
+    let (mut fwd, mut back): (f64, f64) = (1.0, 1.0);
+    for &(rho, toward) in near {
+        let cos_b = h.dot(toward);
+        let inside = rho - GOVERNOR_STOP;
+        let cap = if inside >= 0.0 {
+            (inside / ((d0 - GOVERNOR_STOP) * cos_b.abs().max(1e-6))).min(1.0)
+        } else {
+            (2.0 * inside / (d0 - GOVERNOR_STOP)).max(-1.0)
+        };
+        if cos_b > 0.0 {
+            fwd = fwd.min(cap);
+        } else {
+            back = back.min(cap);
+        }
+    }
+    (fwd, back)
+}

@@ -1,0 +1,231 @@
+//! The team stage of a step (SPEC 2-4, 9): the leader senses the gaps ahead and the formation size
+//! follows what they allow (`sizing`), the VRc and the slots are placed and the followers (re)assigned
+//! (`formation`, `switching`), and the leader's carrot advances along its path (`leader`).
+
+use super::{
+    DVec2, PROGRESS_STEP, SwitchEvent, Switching, TARGET_SPEED_FACTOR, TeamMode, World, formation, sizing, switching,
+};
+
+impl World {
+    pub(super) fn update_team(&mut self, ti: usize, dt: f64) {
+        let s = &self.scenario;
+        let f = &s.formation;
+        let rp = &s.robot;
+        let lead = self.teams[ti].leader;
+        let lp = self.seen[lead];
+        let heading = self.seen_heading(lead);
+        let team = &mut self.teams[ti];
+        let n = team.followers.len();
+        team.phi = lp.theta;
+        // The formation's frame: phi is the leader's heading.
+        let frame = formation::Frame::along(lp.pos(), heading);
+
+        // 1. Sizing (SPEC 4): stations along the path ahead of the leader's projection.
+        let extent = team.extent;
+        team.s_projection = team
+            .path
+            .project(lp.pos(), team.s_projection, s.leader.lookahead * 2.0 + 1.0);
+        if team.s_projection >= team.progress_s + PROGRESS_STEP {
+            team.progress_s = team.s_projection;
+            team.progress_at = self.time;
+        }
+        let spacing = s.sensing.station_spacing;
+        let input = sizing::SizingInput {
+            leader: lp.pos(),
+            a_nominal: f.a,
+            extent,
+            radius: rp.radius,
+            margin: f.margin,
+            detection_radius: s.sensing.detection_radius,
+            station_spacing: spacing,
+        };
+        // `x.floor() as usize` is `x as usize` for every `x` (the cast truncates, and saturates below zero
+        // where the two differ) without the libm call.
+        let first = (team.s_projection / spacing) as usize;
+        let last = ((team.s_projection + s.sensing.safe_range).min(team.path.length() + 1e-9) / spacing) as usize;
+        let last = last.max(first);
+        while team.station_views.len() <= last {
+            let at = team.station_views.len() as f64 * spacing;
+            let dir = team.path.tangent_at(at).unwrap_or(heading);
+            let view = sizing::StationView::measure(&self.obstacles, team.path.point_at(at), dir, input.caps());
+            team.station_views.push(view);
+        }
+        team.stations = first..last + 1;
+        sizing::sense_obstacles(&self.obstacles, &input, &mut team.sense_probe, &mut team.sensed);
+        if !team
+            .sense_memo
+            .unchanged(&team.stations, &team.sensed, team.constrictions.len())
+        {
+            let views = &team.station_views[team.stations.clone()];
+            let changed = sizing::constrict(&input, views, &team.sensed, &mut team.constrictions);
+            if changed {
+                team.limits.forget();
+                team.forgetting.forget();
+            }
+            team.sense_memo
+                .record(changed, &team.stations, &team.sensed, team.constrictions.len());
+        }
+        let clear = rp.radius + f.margin;
+        let seen = &self.seen;
+        // Forget a constriction once the leader, every follower and every slot of the full-size formation
+        // are past it: growing the formation moves the slots back, and they must not grow into the gap.
+        if !team.constrictions.is_empty() {
+            // Checked in order: the leader, the followers, the full-size slots.
+            let points = &mut self.points_scratch;
+            points.clear();
+            points.push(seen[lead].pos());
+            points.extend(team.followers.iter().map(|&i| seen[i].pos()));
+            points.extend(team.slot_offsets.iter().map(|&u| frame.slot(f.a, u)));
+            let gone = team.forgetting.forget_passed(&mut team.constrictions, points, clear);
+            if gone {
+                team.limits.forget();
+            }
+        }
+        let (need, narrowest) = team.limits.get(f.a, &team.constrictions);
+        let robot_width = 2.0 * (rp.radius + f.margin);
+        if !team.mode.is_blocked() {
+            if narrowest < robot_width || (need < team.a_floor && !f.column_fallback) {
+                let c = team
+                    .constrictions
+                    .iter()
+                    .min_by(|a, b| a.width.total_cmp(&b.width))
+                    .expect("a narrowest constriction exists when width is finite");
+                let why = if narrowest < robot_width {
+                    format!(
+                        "gap of {:.3} m at ({:.2}, {:.2}) is narrower than one robot with margins ({robot_width:.3} m)",
+                        c.width, c.point.x, c.point.y
+                    )
+                } else {
+                    format!(
+                        "gap of {:.3} m at ({:.2}, {:.2}) needs a = {:.3} m, below the minimal size {:.3} m, and formation.column_fallback is off",
+                        c.width, c.point.x, c.point.y, need, team.a_floor
+                    )
+                };
+                team.mode = TeamMode::Blocked(why);
+            } else if need < team.a_floor {
+                team.mode = TeamMode::Column;
+            } else {
+                team.mode = TeamMode::Formation;
+            }
+        }
+        team.a_target = need.max(team.a_floor).min(f.a);
+        let da = team.a_target - team.a;
+        team.a += da.clamp(-f.resize_rate * dt, f.restore_rate * dt);
+        let blend_target = if team.mode == TeamMode::Column { 1.0 } else { 0.0 };
+        team.column_blend += (blend_target - team.column_blend).clamp(-dt, dt);
+
+        // 2. VRc, slots, switching (SPEC 3, 9).
+        let col_spacing = formation::column_spacing(f, rp.radius);
+        let weight = team.column_weight();
+        team.vrc = frame.vrc(team.a);
+        for (k, slot) in (1..=n).zip(&mut team.slots) {
+            let poly = frame.slot(team.a, team.slot_offsets[k - 1]);
+            *slot = poly.lerp(frame.column_slot(col_spacing, k), weight);
+        }
+        let followers = &mut self.followers_scratch;
+        followers.clear();
+        // Only the optimal assignment reads the followers' poses, and the predictive one their positions.
+        if f.switching == Switching::Optimal {
+            followers.extend(team.followers.iter().map(|&i| (seen[i].pos(), seen[i].theta)));
+        }
+        let positions = &mut self.points_scratch;
+        positions.clear();
+        if f.switching == Switching::Predictive {
+            positions.extend(team.followers.iter().map(|&i| seen[i].pos()));
+        }
+        let ahead = switching::Ahead {
+            path: &team.path,
+            s: team.s_projection,
+            heading,
+            a: team.a,
+            offsets: &team.slot_offsets,
+            followers: positions,
+            window: s.leader.lookahead,
+            follower_clear: 2.0 * (rp.radius + 2.0 * f.margin),
+            leader_speed: s.leader.speed,
+            follower_speed: rp.max_v,
+        };
+        let switched = if team.column_blend > 0.0 {
+            team.assignment.phi_at_assign = team.phi;
+            team.assignment.plan = None;
+            false
+        } else if f.switching == Switching::Predictive {
+            team.assignment.plan_turn(f, &ahead)
+        } else {
+            // A plan of the predictive rule ends when another rule is tuned in.
+            team.assignment.forget_plan();
+            team.assignment
+                .update(f, team.phi, self.time, followers, &team.slots, team.phi)
+        };
+        if switched {
+            self.switch_events.push(SwitchEvent {
+                time: self.time,
+                team: ti,
+                slots: team.assignment.slot_of.clone(),
+            });
+        }
+        for (fi, &ri) in team.followers.iter().enumerate() {
+            self.robots[ri].slot = team.assignment.slot_of[fi];
+        }
+        team.hold_phi = match team.assignment.plan {
+            Some(plan) if plan.anticipating => plan.turn.heading_after.to_angle(),
+            _ => team.phi,
+        };
+        // What each follower aims at moves continuously: towards its goal (its slot or, in a planned
+        // turn, its slot after the turn) at no more than `TARGET_SPEED_FACTOR` times the robots' top
+        // speed, so a switch, a size change or a column blend never moves it by a jump. The leader waits
+        // for the follower farthest from its goal.
+        let glide = TARGET_SPEED_FACTOR * rp.max_v * dt;
+        let clear_of_leader = switching::leader_clearance(team.a, &team.slot_offsets);
+        // In an anticipated turn a follower lags only by what it could not cover before the leader
+        // reaches the meeting point.
+        let ahead_of_leader = team.assignment.meeting().map_or(0.0, |s_meet| {
+            (s_meet - team.s_projection).max(0.0) * rp.max_v / s.leader.speed
+        });
+        let mut worst: f64 = 0.0;
+        for (fi, &ri) in team.followers.iter().enumerate() {
+            let k = team.assignment.slot_of[fi];
+            let slot = team.slots[k - 1];
+            let goal = team.assignment.goal(k, slot, &ahead);
+            let r = &mut self.robots[ri];
+            let mut next = r.target + (goal - r.target).clamp_length_max(glide);
+            if team.assignment.anticipating() {
+                // On its way to the slot after a turn the target goes round the leader, not through it.
+                next = switching::clear_of(next, lp.pos(), clear_of_leader);
+            }
+            r.target += (next - r.target).clamp_length_max(glide);
+            r.slot_error_seen = seen[ri].pos().distance(slot);
+            worst = worst.max(seen[ri].pos().distance(goal) - ahead_of_leader);
+        }
+
+        // 3. Leader carrot (SPEC 10).
+        let l = &s.leader;
+        team.speed_fraction = if worst <= l.lag_slow {
+            1.0
+        } else {
+            let u = ((worst - l.lag_slow) / (l.lag_stop - l.lag_slow)).min(1.0);
+            1.0 - u * (1.0 - l.min_speed_fraction)
+        };
+        if team.mode.is_blocked() {
+            team.s_carrot = team.s_projection.min(team.s_carrot);
+        } else {
+            let speed = l.speed * team.speed_fraction;
+            team.s_carrot = (team.s_carrot + speed * dt)
+                .min(team.s_projection + l.lookahead)
+                .min(team.path.length());
+            team.s_carrot = team.s_carrot.max(team.s_projection.min(team.path.length()));
+        }
+        let (carrot, tangent) = team.path.point_and_tangent_at(team.s_carrot);
+        let at_end = team.s_carrot >= team.path.length() - 1e-9;
+        if team.arrived_at.is_none() && at_end && lp.pos().distance(team.path.end()) <= l.goal_tolerance {
+            team.arrived_at = Some(self.time);
+        }
+        let leader = &mut self.robots[lead];
+        leader.target = carrot;
+        let moving = !at_end && !team.mode.is_blocked();
+        leader.ref_velocity = match (moving, tangent) {
+            (true, Some(tan)) => tan * l.speed * team.speed_fraction,
+            _ => DVec2::ZERO,
+        };
+    }
+}
