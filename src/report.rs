@@ -3,8 +3,9 @@
 //! re-form after a turn), the reproduction table and the switching study. No GPU: `vrcsim figures
 //! --switching-study` prints the study from this module alone, and `figures` draws from its recordings.
 
+use crate::sim::catalog::load_with_overrides;
 use crate::sim::robot::wrap;
-use crate::sim::scenario::{ScenarioError, load_with_overrides};
+use crate::sim::scenario::ScenarioError;
 use crate::sim::telemetry::Summary;
 use crate::sim::{Role, Scenario, World};
 use glam::DVec2;

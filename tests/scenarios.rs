@@ -271,7 +271,7 @@ fn generated_scenarios_load_by_name() {
     assert_eq!(s.obstacles.len(), vrcsim::sim::generated::OBSTACLES);
     assert_eq!(Scenario::load("formation-100").expect("generated").robot_count(), 101);
     let tuned =
-        vrcsim::sim::scenario::load_with_overrides("swarm-30", &["seed=5".to_owned(), "potential.d0=0.7".to_owned()])
+        vrcsim::sim::catalog::load_with_overrides("swarm-30", &["seed=5".to_owned(), "potential.d0=0.7".to_owned()])
             .expect("overrides apply to a generated scenario");
     assert_eq!((tuned.seed, tuned.potential.d0, tuned.robot_count()), (5, 0.7, 30));
     let builtin = Scenario::load("swarm-8").expect("built-in");

@@ -177,7 +177,7 @@ pub fn load_scenario(
     if let Some(d) = duration {
         all.push(format!("duration={d}"));
     }
-    let mut s = vrcsim::sim::scenario::load_with_overrides(name, &all)?;
+    let mut s = vrcsim::sim::catalog::load_with_overrides(name, &all)?;
     if s.name.is_empty() {
         s.name = name.to_owned();
     }

@@ -69,16 +69,6 @@ pub fn column_slot(p_l: DVec2, phi: f64, spacing: f64, k: usize) -> DVec2 {
     Frame::new(p_l, phi).column_slot(spacing, k)
 }
 
-/// Centre-to-centre spacing of the column: `formation.column_spacing`, or by default
-/// `2 radius + 2 margin + 0.1` m.
-pub fn column_spacing(f: &crate::sim::scenario::FormationParams, radius: f64) -> f64 {
-    if f.column_spacing > 0.0 {
-        f.column_spacing
-    } else {
-        2.0 * radius + 2.0 * f.margin + 0.1
-    }
-}
-
 /// How far the formation reaches to each side of the leader's heading line, per metre of `a`:
 /// (left, right). For N = 2 both are sin(120 deg) = sqrt(3)/2, so the follower spread is a sqrt(3).
 pub fn lateral_extent(n: usize) -> (f64, f64) {

@@ -81,7 +81,7 @@ impl World {
         self.contacts_ro_scratch = std::mem::replace(&mut st.contacts_ro, ob_contacts);
 
         // Formation error: each follower against its slot placed on the leader's true pose.
-        let spacing = formation::column_spacing(&self.scenario.formation, radius);
+        let spacing = self.scenario.formation.column_pitch(radius);
         let mut all_formed = true;
         let mut sq = 0.0;
         let mut count = 0usize;

@@ -22,6 +22,7 @@
 //! turn on the spot.
 
 mod build;
+pub mod catalog;
 pub mod control;
 mod diagnosis;
 pub mod dynamics;

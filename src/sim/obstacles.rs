@@ -5,11 +5,21 @@
 //! parry `Ball`s. Queries take and return f64 (the sim's precision); parry works in f32, which is ample
 //! for clearances (metres, millimetre accuracy).
 
-use super::scenario::Obstacle;
 use glam::DVec2;
 use parry2d::glamx::Vec2;
 use parry2d::query::{PointQuery, Ray, RayCast};
 use parry2d::shape::{Ball, Polyline};
+use serde::{Deserialize, Serialize};
+
+/// A static obstacle, as a scenario file writes it (`[[obstacles]]`).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, tag = "shape", rename_all = "snake_case")]
+pub enum Obstacle {
+    /// A simple polygon (convex or not, either winding), at least 3 vertices [[x, y], ...], m.
+    Polygon { points: Vec<[f64; 2]> },
+    /// A disc.
+    Circle { center: [f64; 2], radius: f64 },
+}
 
 /// One obstacle's parry shape plus what the sim needs to test containment and bound it cheaply.
 #[derive(Clone)]

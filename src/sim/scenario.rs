@@ -5,12 +5,12 @@
 //! empty or degenerate values before a run starts, naming the field. `--set KEY=VALUE` overrides go through
 //! [`apply_overrides`], which edits the fully-defaulted TOML tree by dotted path and re-validates.
 
+pub use super::obstacles::Obstacle;
 use super::{DISTURBANCE_HELD, DISTURBANCE_LEARNT, GOVERNOR_STOP, MAX_TURN_PER_STEP};
 use glam::DVec2;
 use serde::{Deserialize, Serialize};
 use std::f64::consts::PI;
 use std::fmt;
-use std::path::Path;
 
 /// Why a scenario was rejected: where it came from, which field, what is wrong.
 #[derive(Debug, thiserror::Error)]
@@ -484,6 +484,18 @@ pub struct ControlParams {
     pub reference_filter: f64,
 }
 
+impl FormationParams {
+    /// Centre-to-centre spacing of the column: `column_spacing`, or by default `2 radius + 2 margin +
+    /// 0.1` m for robots of `radius`.
+    pub fn column_pitch(&self, radius: f64) -> f64 {
+        if self.column_spacing > 0.0 {
+            self.column_spacing
+        } else {
+            2.0 * radius + 2.0 * self.margin + 0.1
+        }
+    }
+}
+
 impl ControlParams {
     /// The reference filter's gain at time step `dt`, `dt / (reference_filter + dt)` (1 without a
     /// filter): the same for every robot and both of its filters.
@@ -656,16 +668,6 @@ pub struct Team {
     pub path: Vec<[f64; 2]>,
 }
 
-/// A static obstacle.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields, tag = "shape", rename_all = "snake_case")]
-pub enum Obstacle {
-    /// A simple polygon (convex or not, either winding), at least 3 vertices [[x, y], ...], m.
-    Polygon { points: Vec<[f64; 2]> },
-    /// A disc.
-    Circle { center: [f64; 2], radius: f64 },
-}
-
 /// The built-in scenarios, embedded so they work from any directory: (name, TOML text).
 pub const BUILTINS: &[(&str, &str)] = &[
     ("paper-fig7", include_str!("../../assets/scenarios/paper-fig7.toml")),
@@ -696,14 +698,6 @@ impl Scenario {
             source_name: source_name.to_owned(),
             message: e.to_string().trim_end().to_owned(),
         })
-    }
-
-    /// A built-in or generated scenario by name, or a TOML file by path; parsed and validated.
-    pub fn load(name_or_path: &str) -> Result<Self, ScenarioError> {
-        let (text, source) = load_text(name_or_path)?;
-        let s = Self::from_toml(&text, &source)?;
-        s.validate(&source)?;
-        Ok(s)
     }
 
     /// The scenario as TOML, every field written (what "Save as TOML" and `--set` work on).
@@ -1154,60 +1148,6 @@ impl Scenario {
         }
         Ok(())
     }
-}
-
-/// Reads a built-in's text, a generated scenario's ([`super::generated`], as TOML) or a file's
-/// (size-checked). Returns (text, name used in messages).
-pub fn load_text(name_or_path: &str) -> Result<(String, String), ScenarioError> {
-    if let Some((_, text)) = BUILTINS.iter().find(|(n, _)| *n == name_or_path) {
-        return Ok(((*text).to_owned(), format!("built-in scenario `{name_or_path}`")));
-    }
-    if let Some(generated) = super::generated::by_name(name_or_path) {
-        return Ok((generated?.to_toml(), format!("generated scenario `{name_or_path}`")));
-    }
-    let path = Path::new(name_or_path);
-    let looks_like_path = name_or_path.contains('/') || name_or_path.contains('\\') || name_or_path.ends_with(".toml");
-    let meta = match std::fs::metadata(path) {
-        Ok(m) => m,
-        Err(e) if e.kind() == std::io::ErrorKind::NotFound && !looks_like_path => {
-            return Err(ScenarioError::Unknown(name_or_path.to_owned()));
-        }
-        Err(e) => {
-            return Err(ScenarioError::Io {
-                source_name: name_or_path.to_owned(),
-                message: e.to_string(),
-            });
-        }
-    };
-    if !meta.is_file() {
-        return Err(ScenarioError::Io {
-            source_name: name_or_path.to_owned(),
-            message: "not a regular file".to_owned(),
-        });
-    }
-    if meta.len() > MAX_FILE_BYTES {
-        return Err(ScenarioError::Io {
-            source_name: name_or_path.to_owned(),
-            message: format!(
-                "{} bytes; scenario files are limited to {MAX_FILE_BYTES} bytes (16 MiB): simplify the obstacles or split the scenario",
-                meta.len()
-            ),
-        });
-    }
-    let text = std::fs::read_to_string(path).map_err(|e| ScenarioError::Io {
-        source_name: name_or_path.to_owned(),
-        message: e.to_string(),
-    })?;
-    Ok((text, name_or_path.to_owned()))
-}
-
-/// Loads `name_or_path`, applies `--set` overrides (dotted TOML paths), then validates.
-pub fn load_with_overrides(name_or_path: &str, sets: &[String]) -> Result<Scenario, ScenarioError> {
-    let (text, source) = load_text(name_or_path)?;
-    let base = Scenario::from_toml(&text, &source)?;
-    let s = apply_overrides(&base, sets, &source)?;
-    s.validate(&source)?;
-    Ok(s)
 }
 
 /// Applies `KEY=VALUE` overrides to a scenario by dotted path into its fully-defaulted TOML tree

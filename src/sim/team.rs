@@ -115,7 +115,7 @@ impl World {
         team.column_blend += (blend_target - team.column_blend).clamp(-dt, dt);
 
         // 2. VRc, slots, switching (SPEC 3, 9).
-        let col_spacing = formation::column_spacing(f, rp.radius);
+        let col_spacing = f.column_pitch(rp.radius);
         let weight = team.column_weight();
         team.vrc = frame.vrc(team.a);
         for (k, slot) in (1..=n).zip(&mut team.slots) {

@@ -18,7 +18,8 @@
 //! from it (the `motion` law then keeps the nominal values).
 
 use crate::sim::World;
-use crate::sim::scenario::{KinematicLaw, Localization, PlantParams, Scenario, ScenarioError, load_with_overrides};
+use crate::sim::catalog::load_with_overrides;
+use crate::sim::scenario::{KinematicLaw, Localization, PlantParams, Scenario, ScenarioError};
 use crate::sim::telemetry::Summary;
 use rayon::prelude::*;
 use serde::Serialize;
