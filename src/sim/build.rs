@@ -8,8 +8,8 @@ use super::obstacles::{DistanceProbe, ObstacleSet};
 use super::robot::{Geometry, Pose, wrap};
 use super::spatial::Grid;
 use super::{
-    DVec2, Localization, Robot, Role, Scenario, ScenarioError, Stats, StopReason, TRAIL_INTERVAL, Team, TeamMode,
-    World, control, formation, obstacles, scenario, sizing, switching,
+    CommandOverride, DVec2, Localization, Robot, Role, Scenario, ScenarioError, Stats, StopReason, TRAIL_INTERVAL,
+    Team, TeamMode, World, control, formation, obstacles, scenario, sizing, switching,
 };
 use rand::SeedableRng;
 use rand::rngs::StdRng;
@@ -64,6 +64,7 @@ impl World {
                 v: 0.0,
                 omega: 0.0,
                 command: (0.0, 0.0),
+                command_override: None,
                 wheel_command: [0.0; 2],
                 torque: [0.0; 2],
                 target: pose.pos(),
@@ -257,6 +258,35 @@ impl World {
         self.scenario = s;
         self.obstacles = ObstacleSet::new(&self.scenario.obstacles);
         self.map_changed();
+        Ok(())
+    }
+
+    /// Drives robot `i` at `(v, omega)` (m/s, rad/s) for the next step instead of its tracking
+    /// controller's command: the extension point for a caller's own controller (the Python bindings
+    /// build on it). The command goes through everything else a command does: the robot's speed,
+    /// turn-rate and acceleration limits, the speed governor (unless `governed` is false), the kinematic
+    /// layer's wheel commands, the plant, odometry, measurement and telemetry. It holds for one step;
+    /// set it again before each step to keep it. Refused for a robot that does not exist or a speed
+    /// that is not finite.
+    pub fn set_command(&mut self, i: usize, v: f64, omega: f64, governed: bool) -> Result<(), ScenarioError> {
+        let invalid = |field: &str, message: String| ScenarioError::Invalid {
+            source_name: "set_command".to_owned(),
+            field: field.to_owned(),
+            message,
+        };
+        let n = self.robots.len();
+        let robot = self.robots.get_mut(i).ok_or_else(|| {
+            invalid(
+                "robot",
+                format!("robot {i} does not exist: this world has robots 0 to {}", n - 1),
+            )
+        })?;
+        for (field, x) in [("v", v), ("omega", omega)] {
+            if !x.is_finite() {
+                return Err(invalid(field, format!("{x} is not a finite number")));
+            }
+        }
+        robot.command_override = Some(CommandOverride { v, omega, governed });
         Ok(())
     }
 

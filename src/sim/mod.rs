@@ -84,6 +84,19 @@ pub const DISTURBANCE_HELD: f64 = 1.0;
 /// What learning the steady torque (`control.gamma_d` at 1 or more) adds to it, N m.
 pub const DISTURBANCE_LEARNT: f64 = 3.0;
 
+/// A caller's body speeds for one robot's next step, in place of what its tracking controller asks
+/// ([`World::set_command`]).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct CommandOverride {
+    /// Linear speed, m/s.
+    pub v: f64,
+    /// Turn rate, rad/s.
+    pub omega: f64,
+    /// Whether the speed governor still caps it (the default a caller should want): without it a
+    /// robot drives into whatever it is steered at, and the run counts the collision.
+    pub governed: bool,
+}
+
 /// A robot's place in its team.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Role {
@@ -114,6 +127,9 @@ pub struct Robot {
     pub omega: f64,
     /// Commanded body speeds (v_f m/s, omega_f rad/s) after saturation.
     pub command: (f64, f64),
+    /// A caller's command for the next step in place of the tracking controller's
+    /// ([`World::set_command`]); taken by that step.
+    pub command_override: Option<CommandOverride>,
     pub wheel_command: [f64; 2],
     /// Wheel torques [right, left], N m (dynamic level; 0 otherwise).
     pub torque: [f64; 2],

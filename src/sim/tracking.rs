@@ -66,7 +66,15 @@ impl World {
         };
         let err = control::tracking_error_along(me, h, waypoint, theta_w);
         let trig_te = control::sin_cos(err[2]);
-        let (v_raw, om_raw) = control::kanayama_with(err, trig_te, v_w, omega_w, c.k1, c.k2, c.k3);
+        let tracked = control::kanayama_with(err, trig_te, v_w, omega_w, c.k1, c.k2, c.k3);
+        // A caller's command replaces the tracking law's for this step (`World::set_command`).
+        let caller = robot.command_override.take();
+        let (v_raw, om_raw) = caller.map_or(tracked, |o| (o.v, o.omega));
+        let (fwd, back) = if caller.is_some_and(|o| !o.governed) {
+            (1.0, 1.0)
+        } else {
+            (fwd, back)
+        };
         let (pv, pom) = robot.command;
         // Speed governor: nothing ahead closer than d0 is approached faster than its clearance allows,
         // so a robot whose heading cannot turn away in time slows instead of hitting (SPEC 5's waypoint
@@ -82,12 +90,16 @@ impl World {
         let (lo, hi) = (-rp.max_v * back, rp.max_v * fwd);
         v_f = if lo <= hi { v_f.clamp(lo, hi) } else { 0.5 * (lo + hi) };
         if rp.max_alpha > 0.0 {
-            om_f = control::brake_turn(om_f, omega_w, err[2], rp.max_alpha);
+            if caller.is_none() {
+                om_f = control::brake_turn(om_f, omega_w, err[2], rp.max_alpha);
+            }
             om_f = om_f.clamp(pom - rp.max_alpha * dt, pom + rp.max_alpha * dt);
         }
         robot.error = err;
         robot.command = (v_f, om_f);
-        if c.active_kinematic_law() == KinematicLaw::Paper && d < c.adapt_radius && v_w > c.still_speed {
+        // The paper's law adapts on the tracking error, which says nothing of a caller's command.
+        let tracking = caller.is_none();
+        if tracking && c.active_kinematic_law() == KinematicLaw::Paper && d < c.adapt_radius && v_w > c.still_speed {
             // Adapt only near a moving waypoint, where the tracking error reflects the model's error and
             // not the approach to a distant slot (the law's Lyapunov argument is local).
             robot.kinematic.adapt_with(err, trig_te.0, v_f, om_f, c, dt);
