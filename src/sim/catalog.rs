@@ -4,7 +4,7 @@
 //! built-in.
 
 use super::generated;
-use super::scenario::{BUILTINS, MAX_FILE_BYTES, Scenario, ScenarioError, apply_overrides};
+use super::scenario::{MAX_FILE_BYTES, Scenario, ScenarioError, apply_overrides};
 use std::path::Path;
 
 impl Scenario {
@@ -26,9 +26,8 @@ pub fn load_with_overrides(name_or_path: &str, sets: &[String]) -> Result<Scenar
 
 /// The scenario `name_or_path` names, parsed but not validated, and the name its messages use.
 fn resolve(name_or_path: &str) -> Result<(Scenario, String), ScenarioError> {
-    if let Some((_, text)) = BUILTINS.iter().find(|(n, _)| *n == name_or_path) {
-        let source = format!("built-in scenario `{name_or_path}`");
-        return Ok((Scenario::from_toml(text, &source)?, source));
+    if let Some(builtin) = Scenario::builtin(name_or_path) {
+        return builtin;
     }
     if let Some(generated) = generated::by_name(name_or_path) {
         return Ok((generated?, format!("generated scenario `{name_or_path}`")));

@@ -13,7 +13,7 @@
 //! Both start from `paper-fig11`'s gains, robot and noise.
 
 use super::formation;
-use super::scenario::{BUILTINS, MAX_ROBOTS, MapRect, Obstacle, Scenario, Switching, Team};
+use super::scenario::{MAX_ROBOTS, MapRect, Obstacle, Scenario, Switching, Team};
 use super::{DVec2, ScenarioError};
 
 /// The generated scenario called `name`, if there is one (`None` for any other name).
@@ -128,11 +128,7 @@ fn frame_start(s: &mut Scenario) {
 }
 
 fn base(name: &str, description: &str) -> Result<Scenario, ScenarioError> {
-    let (source, text) = BUILTINS
-        .iter()
-        .find(|(n, _)| *n == "paper-fig11")
-        .expect("paper-fig11 is a built-in");
-    let mut s = Scenario::from_toml(text, source)?;
+    let (mut s, _) = Scenario::builtin("paper-fig11").expect("paper-fig11 is a built-in")?;
     s.name = name.to_owned();
     s.description = description.to_owned();
     s.duration = 1e6;

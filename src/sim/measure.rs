@@ -89,15 +89,13 @@ impl World {
         for team in &self.teams {
             let lp = self.robots[team.leader].pose;
             let frame = formation::Frame::along(lp.pos(), self.robots[team.leader].true_heading());
+            let weight = team.column_weight();
             st.a_min_reached = st.a_min_reached.min(team.a);
             for &ri in &team.followers {
                 let k = self.robots[ri].slot;
                 let poly = frame.slot(team.a, team.slot_offsets[k - 1]);
                 let col = frame.column_slot(spacing, k);
-                let e = self.robots[ri]
-                    .pose
-                    .pos()
-                    .distance(poly.lerp(col, team.column_weight()));
+                let e = self.robots[ri].pose.pos().distance(poly.lerp(col, weight));
                 self.robots[ri].slot_error = e;
                 all_formed &= e < self.scenario.formation.formed_tolerance;
                 sq += e * e;

@@ -166,7 +166,7 @@ pub fn random_scenario(seed: u64, spread: Spread) -> Scenario {
         s.plant.disturbance_amplitude = half * rng.random_range(0.0..1.0) * rng.random_range(0.0..1.0f64).powi(2);
     }
     // Within the bound in the wide spread too (its gamma_d may be small).
-    let total = s.plant.disturbance_torque.abs() + s.plant.disturbance_amplitude;
+    let total = s.plant.disturbance_peak();
     if total > s.max_disturbance() {
         let shrink = s.max_disturbance() / total;
         s.plant.disturbance_torque *= shrink;
@@ -353,7 +353,7 @@ pub struct SafetyTally {
 /// Which plant a safety run gives its robots.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum PlantDraw {
-    /// The generator's draw: every scale over its range, disturbances up to 1 N m.
+    /// The generator's draw: every scale over its range, disturbances up to the validator's bound.
     Drawn,
     /// The nominal plant ([`PlantParams::NOMINAL`]), every other axis as drawn: the maps, teams and
     /// speeds alone, as dead reckoning can follow them.
@@ -409,12 +409,13 @@ impl SafetyTally {
             }
             t.min_separation = t.min_separation.min(st.min_separation);
             t.min_clearance = t.min_clearance.min(st.min_clearance);
-            t.reached_goal += usize::from(w.elapsed().is_some());
+            let reached = w.elapsed().is_some();
+            t.reached_goal += usize::from(reached);
             t.located += usize::from(located);
-            t.located_reached += usize::from(located && w.elapsed().is_some());
+            t.located_reached += usize::from(located && reached);
             t.blocked += usize::from(matches!(w.stop, Some(StopReason::Blocked(_))));
             t.stalled += usize::from(matches!(w.stop, Some(StopReason::Stalled(_))));
-            let short = w.elapsed().is_none();
+            let short = !reached;
             t.out_of_time += usize::from(short && matches!(w.stop, Some(StopReason::Duration(_))));
             t.silent += usize::from(short && w.stop.as_ref().and_then(StopReason::detail).is_none());
             if short {

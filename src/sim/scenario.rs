@@ -195,6 +195,12 @@ impl PlantParams {
         disturbance_amplitude: 0.0,
         disturbance_frequency: 0.5,
     };
+
+    /// The largest torque the disturbance puts on a wheel, `|disturbance_torque| +
+    /// disturbance_amplitude`, N m (what [`Scenario::max_disturbance`] bounds).
+    pub fn disturbance_peak(&self) -> f64 {
+        self.disturbance_torque.abs() + self.disturbance_amplitude
+    }
 }
 
 impl Default for PlantParams {
@@ -668,7 +674,8 @@ pub struct Team {
     pub path: Vec<[f64; 2]>,
 }
 
-/// The built-in scenarios, embedded so they work from any directory: (name, TOML text).
+/// The built-in scenarios, embedded so they work from any directory: (name, TOML text). Read them
+/// with [`Scenario::builtin`].
 pub const BUILTINS: &[(&str, &str)] = &[
     ("paper-fig7", include_str!("../../assets/scenarios/paper-fig7.toml")),
     ("paper-fig11", include_str!("../../assets/scenarios/paper-fig11.toml")),
@@ -692,6 +699,14 @@ pub const BUILTINS: &[(&str, &str)] = &[
 ];
 
 impl Scenario {
+    /// The built-in scenario `name`, parsed but not validated, and the name its messages use; `None`
+    /// for any other name.
+    pub fn builtin(name: &str) -> Option<Result<(Self, String), ScenarioError>> {
+        let (_, text) = BUILTINS.iter().find(|(n, _)| *n == name)?;
+        let source = format!("built-in scenario `{name}`");
+        Some(Self::from_toml(text, &source).map(|s| (s, source)))
+    }
+
     /// Parses TOML text; `source_name` names it in messages. Does not validate.
     pub fn from_toml(text: &str, source_name: &str) -> Result<Self, ScenarioError> {
         toml::from_str(text).map_err(|e| ScenarioError::Parse {
@@ -965,7 +980,7 @@ impl Scenario {
                 ),
             ));
         }
-        let disturbance = self.plant.disturbance_torque.abs() + self.plant.disturbance_amplitude;
+        let disturbance = self.plant.disturbance_peak();
         if disturbance > self.max_disturbance() {
             return Err(v.err(
                 "plant.disturbance_torque",

@@ -69,6 +69,7 @@ impl World {
         let tracked = control::kanayama_with(err, trig_te, v_w, omega_w, c.k1, c.k2, c.k3);
         // A caller's command replaces the tracking law's for this step (`World::set_command`).
         let caller = robot.command_override.take();
+        let tracking = caller.is_none();
         let (v_raw, om_raw) = caller.map_or(tracked, |o| (o.v, o.omega));
         let (fwd, back) = if caller.is_some_and(|o| !o.governed) {
             (1.0, 1.0)
@@ -90,7 +91,7 @@ impl World {
         let (lo, hi) = (-rp.max_v * back, rp.max_v * fwd);
         v_f = if lo <= hi { v_f.clamp(lo, hi) } else { 0.5 * (lo + hi) };
         if rp.max_alpha > 0.0 {
-            if caller.is_none() {
+            if tracking {
                 om_f = control::brake_turn(om_f, omega_w, err[2], rp.max_alpha);
             }
             om_f = om_f.clamp(pom - rp.max_alpha * dt, pom + rp.max_alpha * dt);
@@ -98,7 +99,6 @@ impl World {
         robot.error = err;
         robot.command = (v_f, om_f);
         // The paper's law adapts on the tracking error, which says nothing of a caller's command.
-        let tracking = caller.is_none();
         if tracking && c.active_kinematic_law() == KinematicLaw::Paper && d < c.adapt_radius && v_w > c.still_speed {
             // Adapt only near a moving waypoint, where the tracking error reflects the model's error and
             // not the approach to a distant slot (the law's Lyapunov argument is local).
