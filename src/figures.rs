@@ -261,6 +261,29 @@ fn v2(p: glam::DVec2) -> Vec2 {
     Vec2::new(p.x as f32, p.y as f32)
 }
 
+/// A map figure's bounds: `points` and `w`'s obstacles, with room for the title above and the legend
+/// in the corner.
+fn map_bounds(mut points: Vec<Vec2>, w: &crate::sim::World) -> Option<Bounds> {
+    for o in &w.obstacles.shapes {
+        points.extend([v2(o.min), v2(o.max)]);
+    }
+    let mut b = Bounds::around(points)?.expanded(0.8);
+    b.max.y += 0.2 * b.size().y;
+    Some(b)
+}
+
+/// A map figure's title, in its top-left corner.
+fn figure_title(text: String) -> Label {
+    Label {
+        anchor: Anchor::Screen(Vec2::new(8.0, 6.0)),
+        align: Align::TopLeft,
+        text,
+        size_px: 13.0,
+        color: palette::TEXT,
+        hide_in_crowd: false,
+    }
+}
+
 /// A map of `rec`: obstacles, path, every robot's whole path and [`SNAPSHOTS`] formation snapshots
 /// (robots, the polygon through them, the VRc); `dead_reckoned` adds each robot's dead-reckoned
 /// path, wide and faint. No GPU needed.
@@ -274,18 +297,12 @@ pub fn trajectory_scene(rec: &Recording, title: &str, dead_reckoned: bool) -> Sc
     };
     let mut scene = scene::build(w, &view);
     let radius = w.scenario.robot.radius as f32;
-    let mut points: Vec<Vec2> = rec
+    let points: Vec<Vec2> = rec
         .samples
         .iter()
         .flat_map(|s| s.robots.iter().map(|r| v2(r.pos)))
         .collect();
-    for o in &w.obstacles.shapes {
-        points.extend([v2(o.min), v2(o.max)]);
-    }
-    if let Some(b) = Bounds::around(points) {
-        // Room for the title above and the legend in the corner.
-        let mut b = b.expanded(0.8);
-        b.max.y += 0.2 * b.size().y;
+    if let Some(b) = map_bounds(points, w) {
         scene.bounds = b;
     }
     for i in 0..w.robots.len() {
@@ -337,14 +354,9 @@ pub fn trajectory_scene(rec: &Recording, title: &str, dead_reckoned: bool) -> Sc
         .summary
         .elapsed_s
         .map_or_else(|| "goal not reached".to_owned(), |t| format!("elapsed {t:.2} s"));
-    scene.labels.push(Label {
-        anchor: Anchor::Screen(Vec2::new(8.0, 6.0)),
-        align: Align::TopLeft,
-        text: format!("{title}   ({elapsed}; x, y in m)"),
-        size_px: 13.0,
-        color: palette::TEXT,
-        hide_in_crowd: false,
-    });
+    scene
+        .labels
+        .push(figure_title(format!("{title}   ({elapsed}; x, y in m)")));
     scene.legend.push(LegendEntry {
         color: palette::PATH,
         text: "leader's path".to_owned(),
@@ -539,4 +551,73 @@ pub fn turn_study_figure(
         "corner angle (deg)",
         &plots,
     )
+}
+
+/// The method study's figure of one scenario (`vrcsim study methods --out DIR`): the map, the leader's
+/// path and every robot's trajectory under each method of `recs` (one colour per method, as the legend
+/// says), with each method's robots where the run ended.
+pub fn methods_figure(
+    off: &mut Offscreen,
+    scenario: &str,
+    recs: &[&Recording],
+    size: (u32, u32),
+) -> Result<RgbaImage, FiguresError> {
+    const COLORS: [scene::Rgba; 6] = [
+        [214, 39, 40, 255],
+        [31, 119, 180, 255],
+        [44, 160, 44, 255],
+        [148, 103, 189, 255],
+        [255, 127, 14, 255],
+        [23, 190, 207, 255],
+    ];
+    let Some(first) = recs.first() else {
+        return Ok(RgbaImage::from_pixel(size.0, size.1, image::Rgba(palette::BACKGROUND)));
+    };
+    let view = ViewOptions {
+        grid: true,
+        path: true,
+        legend: true,
+        ..ViewOptions::minimal()
+    };
+    let mut scene = scene::build(&first.world, &view);
+    scene.robots.clear();
+    scene.legend.clear();
+    let points: Vec<Vec2> = recs
+        .iter()
+        .flat_map(|r| r.samples.iter().flat_map(|s| s.robots.iter().map(|x| v2(x.pos))))
+        .collect();
+    if let Some(b) = map_bounds(points, &first.world) {
+        scene.bounds = b;
+    }
+    let radius = first.world.scenario.robot.radius as f32;
+    for (k, rec) in recs.iter().enumerate() {
+        let color = COLORS[k % COLORS.len()];
+        for i in 0..rec.world.robots.len() {
+            let path: Vec<Vec2> = rec.samples.iter().map(|s| v2(s.robots[i].pos)).collect();
+            scene.push_polyline(&path, false, 1.5, color);
+        }
+        if let Some(last) = rec.samples.last() {
+            for r in &last.robots {
+                scene.robots.push(RobotGlyph {
+                    center: v2(r.pos),
+                    heading: r.theta as f32,
+                    radius_m: radius,
+                    body: color,
+                    detail: palette::DETAIL,
+                });
+            }
+        }
+        scene.legend.push(LegendEntry {
+            color,
+            text: rec.world.scenario.formation.method.clone(),
+        });
+    }
+    scene.legend.push(LegendEntry {
+        color: palette::PATH,
+        text: "leader's path".to_owned(),
+    });
+    scene.labels.push(figure_title(format!(
+        "{scenario}: every method's trajectories (x, y in m)"
+    )));
+    render_fit(off, &scene, size)
 }

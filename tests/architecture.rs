@@ -7,13 +7,28 @@ use std::collections::{BTreeMap, BTreeSet};
 /// Each module of `src/sim` (but its root, `mod.rs`) and the sibling modules its code names.
 fn imports() -> BTreeMap<String, BTreeSet<String>> {
     let dir = concat!(env!("CARGO_MANIFEST_DIR"), "/src/sim");
+    // A folder (`method/`) is one module: its files' text together. (Within it, `super::` names the
+    // folder's own items or, from its `mod.rs`, the core's modules; both count.)
+    let read = |p: &std::path::Path| std::fs::read_to_string(p).expect("a readable file");
     let files: BTreeMap<String, String> = std::fs::read_dir(dir)
         .expect("src/sim is a folder")
         .map(|e| e.expect("a readable entry").path())
-        .filter(|p| p.extension().is_some_and(|x| x == "rs") && !p.ends_with("mod.rs"))
-        .map(|p| {
+        .filter_map(|p| {
             let name = p.file_stem().expect("a file name").to_string_lossy().into_owned();
-            (name, std::fs::read_to_string(&p).expect("a readable file"))
+            if p.is_dir() {
+                let mut text = String::new();
+                for f in std::fs::read_dir(&p).expect("a readable folder") {
+                    let f = f.expect("a readable entry").path();
+                    if f.extension().is_some_and(|x| x == "rs") {
+                        text.push_str(&read(&f));
+                    }
+                }
+                Some((name, text))
+            } else if p.extension().is_some_and(|x| x == "rs") && !p.ends_with("mod.rs") {
+                Some((name, read(&p)))
+            } else {
+                None
+            }
         })
         .collect();
     files

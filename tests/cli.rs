@@ -602,3 +602,49 @@ fn study_turns_case_prints_a_scenario_run_takes_and_rejects_a_bad_case() {
         assert!(err.contains(says) && err.contains("--case"), "{bad}: {err}");
     }
 }
+
+#[test]
+fn study_methods_short_prints_every_method_on_every_scenario_and_checks_them() {
+    let out = vrcsim(&["study", "methods", "--short", "--json", "--check"]);
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).expect("one JSON value");
+    let runs = v["runs"].as_array().unwrap();
+    // 6 scenarios x 1 seed x 3 built-in methods.
+    assert_eq!(runs.len(), 18);
+    for m in ["vrc", "l-psi", "consensus"] {
+        assert_eq!(runs.iter().filter(|r| r["method"] == m).count(), 6, "{m}");
+    }
+    for key in [
+        "scenario",
+        "collisions",
+        "min_separation_m",
+        "formation_error_rms_m",
+        "formation_error_max_m",
+        "reform_s",
+        "unformed_s",
+        "follower_path_m",
+        "elapsed_s",
+    ] {
+        assert!(runs[0].get(key).is_some(), "runs lack {key}");
+    }
+    assert!(runs.iter().all(|r| r["collisions"] == 0));
+    assert_eq!(v["failures"].as_array().unwrap().len(), 0);
+}
+
+#[test]
+fn an_unknown_formation_method_exits_2_naming_the_known_ones() {
+    let out = vrcsim(&["run", "-s", "paper-fig7", "--set", "formation.method=nope", "--json"]);
+    assert_eq!(out.status.code(), Some(2));
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        stderr.contains("formation.method") && stderr.contains("l-psi"),
+        "{stderr}"
+    );
+    assert!(out.stdout.is_empty());
+    let out = vrcsim(&["safety", "--scenarios", "1", "--method", "nope"]);
+    assert_eq!(out.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("consensus"));
+    let out = vrcsim(&["safety", "--scenarios", "3", "--method", "l-psi"]);
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    assert!(String::from_utf8_lossy(&out.stdout).contains("by method: l-psi: 3 runs"));
+}

@@ -137,7 +137,7 @@ proptest! {
 fn no_collisions_over_random_scenarios() {
     let count = env_usize("VRCSIM_SAFETY_SCENARIOS", 20) as u64;
     let started = std::time::Instant::now();
-    let t = SafetyTally::run(0..count, PlantDraw::Drawn);
+    let t = SafetyTally::run(0..count, PlantDraw::Drawn, None);
     println!("{} in {:.1} s", t.report(), started.elapsed().as_secs_f64());
     assert!(t.is_safe(), "{}", t.report());
 }

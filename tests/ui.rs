@@ -77,6 +77,26 @@ fn setting_k1_and_a_reach_the_world_without_reset() {
 }
 
 #[test]
+fn the_method_selector_switches_the_running_world_and_shows_its_gains() {
+    let mut h = controls_harness(state());
+    h.state_mut().step_once();
+    h.run();
+    assert!(h.query_by_role_and_label(Role::Slider, "α1 (separation)").is_none());
+    h.get_by_role_and_label(Role::ComboBox, "formation method").click();
+    h.run();
+    h.get_by_label("l-psi").click();
+    h.run();
+    assert_eq!(h.state().world.scenario.formation.method, "l-psi");
+    assert_eq!(h.state().world.steps, 1, "a method change does not reset the run");
+    h.get_by_role_and_label(Role::Slider, "α1 (separation)")
+        .set_value_accesskit(2.5);
+    h.run();
+    assert_eq!(h.state().world.scenario.formation.l_psi.alpha1, 2.5);
+    h.state_mut().step_once();
+    assert_eq!(h.state().world.steps, 2);
+}
+
+#[test]
 fn out_of_range_values_are_clamped_to_the_valid_range() {
     let mut h = controls_harness(state());
     h.get_by_role_and_label(Role::Slider, "K1").set_value_accesskit(1e6);

@@ -10,7 +10,7 @@ use super::input;
 use super::plots::{self, PlotKind};
 use super::state::{AppState, SPEED_RANGE};
 use crate::sim::scenario::BUILTINS;
-use crate::sim::{ControlLevel, KinematicLaw, Localization, Switching};
+use crate::sim::{ControlLevel, KinematicLaw, Localization, Switching, method, ranges};
 use egui::{CollapsingHeader, ScrollArea, Slider, SliderClamping, Ui};
 use std::ops::RangeInclusive;
 
@@ -98,7 +98,7 @@ fn section(ui: &mut Ui, title: &str, body: impl FnOnce(&mut Ui)) {
     CollapsingHeader::new(title).default_open(true).show(ui, body);
 }
 
-/// A slider over a field's valid range with its unit; true when the user changed it.
+/// A slider over a field's valid range (`sim::ranges`) with its unit; true when the user changed it.
 fn slider(ui: &mut Ui, value: &mut f64, range: RangeInclusive<f64>, label: &str, unit: &str) -> bool {
     ui.add(
         Slider::new(value, range)
@@ -232,14 +232,26 @@ pub fn playback(ui: &mut Ui, state: &mut AppState) {
 pub fn formation(ui: &mut Ui, state: &mut AppState) {
     let f = &mut state.scenario.formation;
     let mut tuned = false;
-    if slider(ui, &mut f.a, 0.05..=20.0, "a (nominal size)", " m") {
+    if slider(ui, &mut f.a, ranges::FORMATION_A.slider(), "a (nominal size)", " m") {
         f.a_min = f.a_min.min(f.a);
         tuned = true;
     }
     let a = f.a;
     tuned |= slider(ui, &mut f.a_min, 0.01..=a, "a_min", " m");
-    tuned |= slider(ui, &mut f.resize_rate, 0.01..=10.0, "resize rate", " m/s");
-    tuned |= slider(ui, &mut f.restore_rate, 0.01..=10.0, "restore rate", " m/s");
+    tuned |= slider(
+        ui,
+        &mut f.resize_rate,
+        ranges::FORMATION_RESIZE_RATE.slider(),
+        "resize rate",
+        " m/s",
+    );
+    tuned |= slider(
+        ui,
+        &mut f.restore_rate,
+        ranges::FORMATION_RESTORE_RATE.slider(),
+        "restore rate",
+        " m/s",
+    );
     egui::ComboBox::from_label("switching")
         .selected_text(f.switching.to_string())
         .show_ui(ui, |ui| {
@@ -248,7 +260,14 @@ pub fn formation(ui: &mut Ui, state: &mut AppState) {
             }
         });
     let mut deg = f.switch_threshold.to_degrees();
-    if slider(ui, &mut deg, 1.0..=360.0, "switch threshold", "°") {
+    let span = ranges::FORMATION_SWITCH_THRESHOLD.slider();
+    if slider(
+        ui,
+        &mut deg,
+        span.start().to_degrees()..=span.end().to_degrees(),
+        "switch threshold",
+        "°",
+    ) {
         f.switch_threshold = deg.to_radians();
         tuned = true;
     }
@@ -266,10 +285,30 @@ pub fn formation(ui: &mut Ui, state: &mut AppState) {
     }
 }
 
-/// Controller: level and gains.
+/// Controller: the formation method and its gains, the level and the tracking and adaptive gains.
 pub fn controller(ui: &mut Ui, state: &mut AppState) {
-    let c = &mut state.scenario.control;
     let mut tuned = false;
+    let chosen = &mut state.scenario.formation.method;
+    egui::ComboBox::from_label("formation method")
+        .selected_text(chosen.as_str())
+        .show_ui(ui, |ui| {
+            for m in method::all() {
+                tuned |= ui
+                    .selectable_value(chosen, m.name().to_owned(), m.name())
+                    .on_hover_text(m.summary())
+                    .changed();
+            }
+        });
+    if let Some(m) = method::find(&state.scenario.formation.method) {
+        for p in m.params() {
+            let mut x = (p.get)(&state.scenario);
+            if slider(ui, &mut x, p.range.slider(), p.label, p.unit) {
+                (p.set)(&mut state.scenario, x);
+                tuned = true;
+            }
+        }
+    }
+    let c = &mut state.scenario.control;
     egui::ComboBox::from_label("level")
         .selected_text(c.level.to_string())
         .show_ui(ui, |ui| {
@@ -283,22 +322,42 @@ pub fn controller(ui: &mut Ui, state: &mut AppState) {
             tuned |= ui.radio_value(&mut c.kinematic_law, law, law.to_string()).changed();
         }
     });
-    tuned |= slider(ui, &mut c.k1, 0.0..=100.0, "K1", " 1/s");
-    tuned |= log_slider(ui, &mut c.k2, 0.0..=1e4, "K2", " 1/m²");
-    tuned |= slider(ui, &mut c.k3, 0.0..=100.0, "K3", " 1/s");
+    tuned |= slider(ui, &mut c.k1, ranges::CONTROL_K1.slider(), "K1", " 1/s");
+    tuned |= log_slider(ui, &mut c.k2, ranges::CONTROL_K2.slider(), "K2", " 1/m²");
+    tuned |= slider(ui, &mut c.k3, ranges::CONTROL_K3.slider(), "K3", " 1/s");
     match c.kinematic_law {
-        KinematicLaw::Motion => tuned |= slider(ui, &mut c.motion_gain, 0.0..=1.0, "motion gain", ""),
+        KinematicLaw::Motion => {
+            tuned |= slider(
+                ui,
+                &mut c.motion_gain,
+                ranges::CONTROL_MOTION_GAIN.slider(),
+                "motion gain",
+                "",
+            )
+        }
         KinematicLaw::Paper => {
-            tuned |= log_slider(ui, &mut c.gamma1, 0.0..=1e4, "γ1", " 1/m³");
-            tuned |= log_slider(ui, &mut c.gamma2, 0.0..=1e4, "γ2", "");
+            tuned |= log_slider(ui, &mut c.gamma1, ranges::CONTROL_GAMMA1.slider(), "γ1", " 1/m³");
+            tuned |= log_slider(ui, &mut c.gamma2, ranges::CONTROL_GAMMA2.slider(), "γ2", "");
         }
         KinematicLaw::Off => {}
     }
-    tuned |= slider(ui, &mut c.k_d, 0.0..=100.0, "K_d", " N m s/rad");
-    tuned |= log_slider(ui, &mut c.gamma_p, 0.0..=1.0, "Γ (torque layer)", "");
-    tuned |= log_slider(ui, &mut c.gamma3, 0.0..=100.0, "γ3", "");
-    tuned |= log_slider(ui, &mut c.gamma4, 0.0..=100.0, "γ4", "");
-    tuned |= log_slider(ui, &mut c.gamma_d, 0.0..=100.0, "γ_d (steady torque)", "");
+    tuned |= slider(ui, &mut c.k_d, ranges::CONTROL_K_D.slider(), "K_d", " N m s/rad");
+    tuned |= log_slider(
+        ui,
+        &mut c.gamma_p,
+        ranges::CONTROL_GAMMA_P.slider(),
+        "Γ (torque layer)",
+        "",
+    );
+    tuned |= log_slider(ui, &mut c.gamma3, ranges::CONTROL_GAMMA3.slider(), "γ3", "");
+    tuned |= log_slider(ui, &mut c.gamma4, ranges::CONTROL_GAMMA4.slider(), "γ4", "");
+    tuned |= log_slider(
+        ui,
+        &mut c.gamma_d,
+        ranges::CONTROL_GAMMA_D.slider(),
+        "γ_d (steady torque)",
+        "",
+    );
     if tuned {
         state.retune();
     }
@@ -308,10 +367,16 @@ pub fn controller(ui: &mut Ui, state: &mut AppState) {
 pub fn potential(ui: &mut Ui, state: &mut AppState) {
     let p = &mut state.scenario.potential;
     let mut tuned = false;
-    tuned |= slider(ui, &mut p.k_a, 0.0..=100.0, "K_a", "");
-    tuned |= log_slider(ui, &mut p.k_r, 0.0..=10.0, "K_r", " m³");
-    tuned |= slider(ui, &mut p.d0, 0.03..=10.0, "d0", " m");
-    tuned |= slider(ui, &mut p.lead_time, 0.0..=2.0, "obstacle lead", " s");
+    tuned |= slider(ui, &mut p.k_a, ranges::POTENTIAL_K_A.slider(), "K_a", "");
+    tuned |= log_slider(ui, &mut p.k_r, ranges::POTENTIAL_K_R.slider(), "K_r", " m³");
+    tuned |= slider(ui, &mut p.d0, ranges::POTENTIAL_D0.slider(), "d0", " m");
+    tuned |= slider(
+        ui,
+        &mut p.lead_time,
+        ranges::POTENTIAL_LEAD_TIME.slider(),
+        "obstacle lead",
+        " s",
+    );
     if tuned {
         state.retune();
     }
@@ -321,8 +386,20 @@ pub fn potential(ui: &mut Ui, state: &mut AppState) {
 pub fn noise(ui: &mut Ui, state: &mut AppState) {
     let n = &mut state.scenario.noise;
     let mut tuned = false;
-    tuned |= slider(ui, &mut n.wheel_mean, -1.0..=1.0, "wheel noise mean", " m/s");
-    tuned |= log_slider(ui, &mut n.wheel_sigma, 0.0..=1.0, "wheel noise σ", " m/s");
+    tuned |= slider(
+        ui,
+        &mut n.wheel_mean,
+        ranges::NOISE_WHEEL_MEAN.slider(),
+        "wheel noise mean",
+        " m/s",
+    );
+    tuned |= log_slider(
+        ui,
+        &mut n.wheel_sigma,
+        ranges::NOISE_WHEEL_SIGMA.slider(),
+        "wheel noise σ",
+        " m/s",
+    );
     ui.horizontal(|ui| {
         for mode in Localization::ALL {
             tuned |= ui
@@ -331,10 +408,16 @@ pub fn noise(ui: &mut Ui, state: &mut AppState) {
         }
     });
     if n.localization == Localization::Fused {
-        tuned |= log_slider(ui, &mut n.fix_rate, 0.01..=1000.0, "fix rate", " Hz");
-        tuned |= log_slider(ui, &mut n.fix_sigma, 0.0..=1.0, "fix σ", " m");
-        tuned |= log_slider(ui, &mut n.fix_heading_sigma, 0.0..=1.0, "fix heading σ", " rad");
-        tuned |= slider(ui, &mut n.fix_gain, 0.01..=1.0, "fix gain", "");
+        tuned |= log_slider(ui, &mut n.fix_rate, ranges::NOISE_FIX_RATE.slider(), "fix rate", " Hz");
+        tuned |= log_slider(ui, &mut n.fix_sigma, ranges::NOISE_FIX_SIGMA.slider(), "fix σ", " m");
+        tuned |= log_slider(
+            ui,
+            &mut n.fix_heading_sigma,
+            ranges::NOISE_FIX_HEADING_SIGMA.slider(),
+            "fix heading σ",
+            " rad",
+        );
+        tuned |= slider(ui, &mut n.fix_gain, ranges::NOISE_FIX_GAIN.slider(), "fix gain", "");
     }
     if tuned {
         state.retune();

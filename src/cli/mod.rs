@@ -82,6 +82,9 @@ pub struct SafetyArgs {
     /// (ground_truth or fused localisation) reach their goal.
     #[arg(long, value_name = "SHARE")]
     pub min_reach: Option<f64>,
+    /// Give every run this formation method (vrc, l-psi, consensus) instead of drawing one per run.
+    #[arg(long, value_name = "NAME")]
+    pub method: Option<String>,
 }
 
 /// `vrcsim safety`: the collision-free claim measured over seeded random scenarios.
@@ -95,19 +98,32 @@ pub fn safety(args: &SafetyArgs) -> CliResult {
             "--min-reach {share} is not a share: give a number from 0 to 1 (0.97 for 97 %)"
         )));
     }
+    if let Some(m) = &args.method
+        && vrcsim::sim::method::find(m).is_none()
+    {
+        return Err(CliError::input(anyhow::anyhow!(
+            "--method {m:?} is not a formation method; known methods: {}",
+            vrcsim::sim::method::names()
+        )));
+    }
     let plant = if args.nominal_plant {
         PlantDraw::Nominal
     } else {
         PlantDraw::Drawn
     };
     if let Some(seed) = args.print_scenario {
-        return print_stdout(&plant.scenario(seed).to_toml());
+        let mut s = plant.scenario(seed);
+        if let Some(m) = &args.method {
+            s.formation.method.clone_from(m);
+        }
+        return print_stdout(&s.to_toml());
     }
-    let tally = SafetyTally::run(args.first..args.first + args.scenarios, plant);
+    let tally = SafetyTally::run(args.first..args.first + args.scenarios, plant, args.method.as_deref());
     print_stdout(&format!(
-        "{} in {:.1} s\n",
+        "{} in {:.1} s\nby method: {}\n",
         tally.report(),
-        started.elapsed().as_secs_f64()
+        started.elapsed().as_secs_f64(),
+        tally.method_report()
     ))?;
     if args.list_short {
         let lines: String = tally

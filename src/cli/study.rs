@@ -1,10 +1,10 @@
-//! `vrcsim study turns [--json] [--out DIR] [--small]`: the studies that back the docs' claims.
+//! `vrcsim study turns | adaptation | methods`: the studies that back the docs' claims.
 
 use super::{CliError, CliResult};
 use clap::{Args, Subcommand};
 use std::path::PathBuf;
-use vrcsim::study::adaptation;
 use vrcsim::study::turns::{self, TurnGrid};
+use vrcsim::study::{adaptation, methods};
 
 #[derive(Args, Debug)]
 pub struct StudyArgs {
@@ -20,6 +20,26 @@ pub enum Study {
     /// Each adaptive layer on and off, on plants that are not the nominal robot: the errors each layer
     /// removes, the tracking and formation errors, and where the estimates end.
     Adaptation(AdaptationArgs),
+    /// Every formation method (vrc, l-psi, consensus and any registered) on the same scenarios and
+    /// seeds: collisions, closest approach, formation error, re-form time, followers' path, elapsed time.
+    Methods(MethodsArgs),
+}
+
+#[derive(Args, Debug)]
+pub struct MethodsArgs {
+    /// Print one JSON object (every run and the table's rows) on stdout instead of the table.
+    #[arg(long)]
+    pub json: bool,
+    /// Write the table (methods.md), the runs (methods.json) and, with a GPU build, one figure per
+    /// scenario overlaying every method's trajectories (methods-SCENARIO.png) into this folder.
+    #[arg(long, value_name = "DIR")]
+    pub out: Option<PathBuf>,
+    /// One seed instead of three (what CI runs).
+    #[arg(long)]
+    pub short: bool,
+    /// Exit 1 if any run collides or brings two robots closer than 2 formation.margin.
+    #[arg(long)]
+    pub check: bool,
 }
 
 #[derive(Args, Debug)]
@@ -63,6 +83,7 @@ pub fn run(args: &StudyArgs) -> CliResult {
     match &args.study {
         Study::Turns(a) => run_turns(a),
         Study::Adaptation(a) => run_adaptation(a),
+        Study::Methods(a) => run_methods(a),
     }
 }
 
@@ -96,6 +117,49 @@ fn run_turns(args: &TurnsArgs) -> CliResult {
             "switching targets missed:\n{}",
             verdict.text()
         )));
+    }
+    Ok(())
+}
+
+fn run_methods(args: &MethodsArgs) -> CliResult {
+    let grid = if args.short {
+        methods::MethodGrid::short()
+    } else {
+        methods::MethodGrid::full()
+    };
+    let (runs, recordings) = methods::run(&grid)?;
+    let rows = methods::rows(&runs);
+    let failures = methods::check(&runs);
+    let verdict = if failures.is_empty() {
+        "Every run is collision-free and keeps 2 formation.margin between robots.\n".to_owned()
+    } else {
+        format!("Runs that collided or came too close:\n{}\n", failures.join("\n"))
+    };
+    let report = format!(
+        "{}\nBest per scenario:\n\n{}\n{verdict}",
+        methods::markdown(&rows),
+        methods::winners(&rows)
+    );
+    let json = serde_json::json!({ "runs": runs, "rows": rows, "failures": failures });
+    report_out(args.json, &json, &report, args.out.as_deref(), "methods")?;
+    #[cfg(feature = "gpu")]
+    if let Some(dir) = &args.out {
+        let mut off = vrcsim::offscreen::Offscreen::new().map_err(super::render::offscreen_error)?;
+        for name in &grid.scenarios {
+            let these: Vec<&vrcsim::report::Recording> = recordings
+                .iter()
+                .filter(|r| r.label.starts_with(&format!("{name},")))
+                .collect();
+            let image = vrcsim::figures::methods_figure(&mut off, name, &these, (640, 480))
+                .map_err(super::figures::figures_error)?;
+            vrcsim::offscreen::write_png_atomic(&dir.join(format!("methods-{name}.png")), &image)
+                .map_err(super::render::offscreen_error)?;
+        }
+    }
+    #[cfg(not(feature = "gpu"))]
+    let _ = recordings;
+    if args.check && !failures.is_empty() {
+        return Err(CliError::failure(anyhow::anyhow!("{verdict}")));
     }
     Ok(())
 }

@@ -9,7 +9,7 @@ use super::robot::{Geometry, Pose, wrap};
 use super::spatial::Grid;
 use super::{
     CommandOverride, DVec2, Localization, Robot, Role, Scenario, ScenarioError, Stats, StopReason, TRAIL_INTERVAL,
-    Team, TeamMode, World, control, formation, obstacles, scenario, sizing, switching,
+    Team, TeamMode, World, control, formation, method, obstacles, scenario, sizing, switching,
 };
 use rand::SeedableRng;
 use rand::rngs::StdRng;
@@ -18,6 +18,11 @@ use rand_distr::Normal;
 /// Steps between two absolute fixes of `fused` localization at time step `dt` (at least one).
 pub(super) fn fix_every(noise: &scenario::NoiseParams, dt: f64) -> Option<u64> {
     (noise.localization == Localization::Fused).then(|| (1.0 / (noise.fix_rate * dt)).round().max(1.0) as u64)
+}
+
+/// The formation method a validated scenario names.
+fn method_of(s: &Scenario) -> std::sync::Arc<dyn method::FormationMethod> {
+    method::find(&s.formation.method).expect("a validated scenario names a registered method")
 }
 
 /// Steps between two trail points at time step `dt`.
@@ -48,6 +53,7 @@ impl World {
             i_m: nominal_mass.i_m * pl.inertia_scale,
             d_c: nominal_mass.d_c,
         };
+        let method = method_of(&scenario);
         let f = &scenario.formation;
         let mut robots = Vec::with_capacity(scenario.robot_count());
         let mut teams = Vec::with_capacity(scenario.teams.len());
@@ -72,6 +78,7 @@ impl World {
                 waypoint_step: 0.0,
                 force_attractive: DVec2::ZERO,
                 force_repulsive: DVec2::ZERO,
+                force_escape: DVec2::ZERO,
                 error: [0.0; 3],
                 slot: 0,
                 slot_error: 0.0,
@@ -141,6 +148,7 @@ impl World {
                 mode: TeamMode::Formation,
                 sensed: Vec::new(),
                 speed_fraction: 1.0,
+                leader_command: (0.0, 0.0),
                 arrived_at: None,
                 progress_s: 0.0,
                 progress_at: 0.0,
@@ -194,6 +202,8 @@ impl World {
             near_scratch: Vec::new(),
             seen: Vec::with_capacity(n),
             positions: Vec::with_capacity(n),
+            method,
+            team_members: Vec::new(),
             settle_since: None,
             trail_every: trail_every(scenario_dt),
         };
@@ -225,6 +235,7 @@ impl World {
             .then(|| Normal::new(s.noise.wheel_mean, s.noise.wheel_sigma).expect("sigma validated"));
         self.trail_every = trail_every(s.dt);
         self.fix_every = fix_every(&s.noise, s.dt);
+        self.method = method_of(&s);
         self.scenario = s;
         Ok(())
     }

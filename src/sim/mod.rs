@@ -8,6 +8,8 @@
 //!    leader's carrot advances along its path (`leader`), slowed when followers lag;
 //! 2. `safety`: every robot's target gets the potential field's repulsion (`potential`) and becomes a
 //!    safe waypoint, and the speed governor caps the speed toward whatever is within `d0`;
+//!    `method`: a follower of a method that drives by velocity (`l-psi`, `consensus`) gets that
+//!    velocity plus the repulsion as its command instead;
 //! 3. `tracking`: Kanayama tracking turns the waypoint into (v, omega) under the robot's limits and the
 //!    governor's caps, and the kinematic layer into wheel commands (`control`);
 //! 4. `plant`: the wheels follow instantly (`kinematic`, `adaptive`) or through the dynamic model and
@@ -30,10 +32,12 @@ pub mod formation;
 pub mod generated;
 pub mod leader;
 mod measure;
+pub mod method;
 pub mod obstacles;
 mod plant;
 pub mod potential;
 pub mod random;
+pub mod ranges;
 pub mod robot;
 mod safety;
 pub mod scenario;
@@ -43,6 +47,7 @@ pub mod switching;
 mod team;
 pub mod telemetry;
 mod tracking;
+mod validate;
 
 use control::{KinematicEstimates, TorqueLayer};
 use dynamics::MassParams;
@@ -141,6 +146,8 @@ pub struct Robot {
     pub waypoint_step: f64,
     pub force_attractive: DVec2,
     pub force_repulsive: DVec2,
+    /// The sideways push of a local-minimum escape (zero outside one), m.
+    pub force_escape: DVec2,
     /// Tracking error (x_E, y_E, theta_E) to the waypoint, m, m, rad.
     pub error: [f64; 3],
     /// Assigned slot (1-based); 0 for a leader.
@@ -253,6 +260,9 @@ pub struct Team {
     pub sensed: Vec<usize>,
     /// Fraction of the cruise speed the leader drives at (lag slowdown).
     pub speed_fraction: f64,
+    /// The leader's commanded body speeds of the last step (v m/s, omega rad/s), as the team shares
+    /// them with the formation method.
+    pub leader_command: (f64, f64),
     pub arrived_at: Option<f64>,
     /// The farthest the leader's projection has got along the path, m, and when it last got
     /// [`PROGRESS_STEP`] farther, s (the progress monitor, `leader.stall_time`).
@@ -383,6 +393,11 @@ pub struct World {
     near_scratch: Vec<(f64, DVec2)>,
     seen: Vec<Pose>,
     positions: Vec<DVec2>,
+    /// The formation method `scenario.formation.method` names.
+    method: std::sync::Arc<dyn method::FormationMethod>,
+    /// Each team as its method sees it this step (`method::Member`; empty for a method that tracks
+    /// slots).
+    team_members: Vec<Vec<method::Member>>,
     settle_since: Option<f64>,
     /// Steps between two trail points: [`trail_every`] of the scenario's `dt`.
     trail_every: u64,
@@ -453,8 +468,10 @@ impl World {
         }
         self.sense_neighbours();
         let k_ref = self.scenario.control.reference_gain(dt);
+        self.gather_members();
         for i in 0..self.robots.len() {
             let caps = self.safe_waypoint(i, dt);
+            self.drive_by_method(i, dt);
             self.track(i, dt, k_ref, caps);
         }
         self.move_robots(dt);

@@ -6,7 +6,7 @@
 use super::formation;
 use super::obstacles::ObstacleSet;
 use super::scenario::{ControlLevel, KinematicLaw, Localization, Obstacle, PlantParams, Scenario, Switching, Team};
-use super::{DVec2, StopReason, World};
+use super::{DVec2, StopReason, World, method, ranges};
 use rand::rngs::StdRng;
 use rand::{Rng, SeedableRng};
 use std::f64::consts::PI;
@@ -65,6 +65,9 @@ fn random_polygon(rng: &mut StdRng, c: DVec2, size: f64) -> Obstacle {
 /// ([`Scenario::max_wheel_mean`]).
 const DT_RANGE: std::ops::Range<f64> = 0.005..0.05;
 
+/// Mixed into the seed for the formation method's own random stream.
+const METHOD_STREAM: u64 = 0x6d65_7468_6f64;
+
 /// How many times a team's path is drawn for a goal clear of the other teams' paths.
 const PLACE_TRIES: usize = 200;
 
@@ -118,6 +121,10 @@ pub fn random_scenario(seed: u64, spread: Spread) -> Scenario {
     f.resize_rate = rng.random_range(0.2..1.0);
     f.restore_rate = rng.random_range(0.05..0.3);
     f.switching = Switching::ALL[rng.random_range(0..Switching::ALL.len())];
+    // The method from a stream of its own, so that every other draw is what it is for `vrc` alone.
+    let methods = method::builtin();
+    let mut method_rng = StdRng::seed_from_u64(seed ^ METHOD_STREAM);
+    f.method = methods[method_rng.random_range(0..methods.len())].name().to_owned();
     f.column_fallback = rng.random_bool(0.85);
     let margin = f.margin;
     let a_floor = f.a_min.max(a_floor);
@@ -128,23 +135,23 @@ pub fn random_scenario(seed: u64, spread: Spread) -> Scenario {
     nz.localization = Localization::ALL[rng.random_range(0..Localization::ALL.len())];
     c.kinematic_law = KinematicLaw::ALL[rng.random_range(0..KinematicLaw::ALL.len())];
     if wide {
-        pf.k_a = rng.random_range(0.0..100.0);
-        pf.k_r = rng.random_range(0.0..10.0);
-        pf.d0 = rng.random_range(0.03..10.0);
-        pf.max_step = rng.random_range(0.01..10.0);
-        c.k1 = rng.random_range(0.0..100.0);
-        c.k2 = rng.random_range(0.0..1e4);
-        c.k3 = rng.random_range(0.0..100.0);
-        c.gamma1 = rng.random_range(0.0..1e4);
-        c.gamma2 = rng.random_range(0.0..1e4);
-        c.estimate_bound = rng.random_range(0.0..0.95);
-        c.k_d = rng.random_range(0.0..100.0);
-        c.gamma_p = rng.random_range(0.0..1.0);
-        c.gamma3 = rng.random_range(0.0..100.0);
-        c.gamma4 = rng.random_range(0.0..100.0);
-        c.gamma_d = rng.random_range(0.0..100.0);
-        c.motion_gain = rng.random_range(0.0..1.0);
-        c.leakage = rng.random_range(0.0..100.0);
+        pf.k_a = ranges::POTENTIAL_K_A.draw(&mut rng);
+        pf.k_r = ranges::POTENTIAL_K_R.draw(&mut rng);
+        pf.d0 = ranges::POTENTIAL_D0.draw(&mut rng);
+        pf.max_step = ranges::POTENTIAL_MAX_STEP.draw(&mut rng);
+        c.k1 = ranges::CONTROL_K1.draw(&mut rng);
+        c.k2 = ranges::CONTROL_K2.draw(&mut rng);
+        c.k3 = ranges::CONTROL_K3.draw(&mut rng);
+        c.gamma1 = ranges::CONTROL_GAMMA1.draw(&mut rng);
+        c.gamma2 = ranges::CONTROL_GAMMA2.draw(&mut rng);
+        c.estimate_bound = ranges::CONTROL_ESTIMATE_BOUND.draw(&mut rng);
+        c.k_d = ranges::CONTROL_K_D.draw(&mut rng);
+        c.gamma_p = ranges::CONTROL_GAMMA_P.draw(&mut rng);
+        c.gamma3 = ranges::CONTROL_GAMMA3.draw(&mut rng);
+        c.gamma4 = ranges::CONTROL_GAMMA4.draw(&mut rng);
+        c.gamma_d = ranges::CONTROL_GAMMA_D.draw(&mut rng);
+        c.motion_gain = ranges::CONTROL_MOTION_GAIN.draw(&mut rng);
+        c.leakage = ranges::CONTROL_LEAKAGE.draw(&mut rng);
         nz.wheel_mean = rng.random_range(-0.05..0.05);
         nz.wheel_sigma = rng.random_range(0.0..0.1);
         s.plant.disturbance_torque = rng.random_range(-1.0..1.0);
@@ -348,6 +355,18 @@ pub struct SafetyTally {
     /// whose wheels are off nominal cannot know where the goal is (those runs name their drift).
     pub located: usize,
     pub located_reached: usize,
+    /// Per formation method, in the registry's order: (method, runs, reached, located, located_reached).
+    pub by_method: Vec<MethodTally>,
+}
+
+/// One formation method's share of a [`SafetyTally`].
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct MethodTally {
+    pub method: String,
+    pub runs: usize,
+    pub reached: usize,
+    pub located: usize,
+    pub located_reached: usize,
 }
 
 /// Which plant a safety run gives its robots.
@@ -373,8 +392,9 @@ impl PlantDraw {
 
 impl SafetyTally {
     /// Runs `random_scenario(seed, Spread::Safe)` to its end for every seed in `seeds`, on the drawn
-    /// plant or the nominal one.
-    pub fn run(seeds: std::ops::Range<u64>, plant: PlantDraw) -> Self {
+    /// plant or the nominal one, with the drawn formation method or, given one, `method` (a name of
+    /// [`method::all`]) in every run.
+    pub fn run(seeds: std::ops::Range<u64>, plant: PlantDraw, method: Option<&str>) -> Self {
         let mut t = Self {
             runs: 0,
             robots: 0,
@@ -392,9 +412,23 @@ impl SafetyTally {
             short_runs: Vec::new(),
             located: 0,
             located_reached: 0,
+            by_method: method::all()
+                .iter()
+                .map(|m| MethodTally {
+                    method: m.name().to_owned(),
+                    runs: 0,
+                    reached: 0,
+                    located: 0,
+                    located_reached: 0,
+                })
+                .collect(),
         };
         for seed in seeds {
-            let scenario = plant.scenario(seed);
+            let mut scenario = plant.scenario(seed);
+            if let Some(m) = method {
+                m.clone_into(&mut scenario.formation.method);
+            }
+            let of_method = t.by_method.iter().position(|m| m.method == scenario.formation.method);
             let located = scenario.noise.localization != Localization::Odometry;
             let mut w = World::new(scenario).expect("generated scenarios validate");
             w.run_to_end();
@@ -413,6 +447,12 @@ impl SafetyTally {
             t.reached_goal += usize::from(reached);
             t.located += usize::from(located);
             t.located_reached += usize::from(located && reached);
+            if let Some(m) = of_method.map(|k| &mut t.by_method[k]) {
+                m.runs += 1;
+                m.reached += usize::from(reached);
+                m.located += usize::from(located);
+                m.located_reached += usize::from(located && reached);
+            }
             t.blocked += usize::from(matches!(w.stop, Some(StopReason::Blocked(_))));
             t.stalled += usize::from(matches!(w.stop, Some(StopReason::Stalled(_))));
             let short = !reached;
@@ -456,6 +496,26 @@ impl SafetyTally {
             self.reached_goal - self.located_reached,
             100.0 * ratio(self.reached_goal - self.located_reached, self.runs - self.located),
         )
+    }
+
+    /// Per method that ran: its runs, and the share of its located runs that reached the goal.
+    pub fn method_report(&self) -> String {
+        self.by_method
+            .iter()
+            .filter(|m| m.runs > 0)
+            .map(|m| {
+                format!(
+                    "{}: {} runs, {} reached; {} of {} located ({:.1} %)",
+                    m.method,
+                    m.runs,
+                    m.reached,
+                    m.located_reached,
+                    m.located,
+                    100.0 * ratio(m.located_reached, m.located)
+                )
+            })
+            .collect::<Vec<_>>()
+            .join("; ")
     }
 
     /// The share of the runs that know their position which reached the goal (1 when there are none).

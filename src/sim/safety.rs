@@ -22,16 +22,27 @@ impl World {
     /// a bounded speed), and the speed governor's caps, returned as fractions of `robot.max_v`
     /// (forwards, backwards) for the tracking stage.
     pub(super) fn safe_waypoint(&mut self, i: usize, dt: f64) -> (f64, f64) {
+        let p = self.seen[i].pos();
+        // (A follower's `slot_error_seen` was set with its target, in `update_team`.)
+        let target = self.robots[i].target;
+        let f_att = self.attraction(i, p, target);
+        let f_rep = self.repulsion(i, target);
+        let caps = if self.near_scratch.is_empty() {
+            (1.0, 1.0)
+        } else {
+            governor(&self.scenario, self.robots[i].true_heading(), &self.near_scratch)
+        };
+        self.move_waypoint(i, dt, p, target, f_att, f_rep);
+        caps
+    }
+
+    /// The potential field's attraction of robot `i` (seen at `p`) to `target` (eq 14), around its
+    /// leader where the straight way runs through it. Attraction is planned in the seen frame.
+    fn attraction(&self, i: usize, p: DVec2, target: DVec2) -> DVec2 {
         let s = &self.scenario;
         let pf = &s.potential;
         let rp = &s.robot;
-        let p = self.seen[i].pos();
         let (team_idx, role) = (self.robots[i].team, self.robots[i].role);
-        // (A follower's `slot_error_seen` was set with its target, in `update_team`.)
-        let target = self.robots[i].target;
-
-        // Potential field (SPEC 5). Attraction is planned in the seen frame; repulsion comes from the
-        // true pose, as a range sensor on the robot would measure it (see `step`).
         let mut f_att = potential::attractive(p, target, pf.k_a, pf.eps);
         // A follower whose way to its slot runs through its own leader walks around it (see
         // `potential::detour`), at the leader's field's reach, pulled as hard as toward the slot.
@@ -43,6 +54,17 @@ impl World {
                 f_att = (via - p).normalize_or_zero() * f_att.length();
             }
         }
+        f_att
+    }
+
+    /// The repulsion on robot `i` from every robot and obstacle within `d0` (eq 15), at its true pose
+    /// as a range sensor on the robot would measure it; what is within `d0` is left in `near_scratch`
+    /// for the governor (clearance, unit direction towards it).
+    fn repulsion(&mut self, i: usize, target: DVec2) -> DVec2 {
+        let s = &self.scenario;
+        let pf = &s.potential;
+        let rp = &s.robot;
+        let (team_idx, role) = (self.robots[i].team, self.robots[i].role);
         let mut f_rep = DVec2::ZERO;
         let reach = 2.0 * rp.radius + pf.d0;
         let robot_keep = (2.0 * s.formation.margin - GOVERNOR_STOP).max(0.0);
@@ -127,11 +149,15 @@ impl World {
             };
             f_rep += potential::repulsive(rho, away, pf.k_r, reach, pf.rho_min);
         });
-        let (fwd, back) = if near.is_empty() {
-            (1.0, 1.0)
-        } else {
-            governor(&self.scenario, h_true(), near)
-        };
+        f_rep
+    }
+
+    /// The escape from a local minimum and the safe waypoint of robot `i` (seen at `p`): the field's
+    /// waypoint `p + clamp(f_att + f_rep (+ escape), max_step)`, approached at a bounded speed.
+    fn move_waypoint(&mut self, i: usize, dt: f64, p: DVec2, target: DVec2, f_att: DVec2, f_rep: DVec2) {
+        let s = &self.scenario;
+        let pf = &s.potential;
+        let rp = &s.robot;
         // Local minima: far from the target yet not moving for `stuck_time` -> slide sideways along the
         // repulsion's tangent (a fixed side per episode, alternating between episodes) for `stuck_time`.
         let robot = &mut self.robots[i];
@@ -148,13 +174,15 @@ impl World {
         }
         let mut force = f_att + f_rep;
         robot.escaping = robot.escape_time > 0.0;
+        robot.force_escape = DVec2::ZERO;
         if robot.escaping {
             robot.escape_time -= dt;
             let base = f_rep
                 .try_normalize()
                 .or_else(|| f_att.try_normalize())
                 .unwrap_or(DVec2::X);
-            force += base.perp() * robot.escape_sign * f_att.length().max(pf.max_step * 0.5);
+            robot.force_escape = base.perp() * robot.escape_sign * f_att.length().max(pf.max_step * 0.5);
+            force += robot.force_escape;
         }
         // The waypoint moves continuously: the field's can swing across a gap from one step to the next
         // (its repulsion turns with the nearest point), and the tracked point follows it at a bounded speed.
@@ -165,7 +193,6 @@ impl World {
         robot.force_repulsive = f_rep;
         robot.waypoint_step = waypoint.distance(robot.waypoint);
         robot.waypoint = waypoint;
-        (fwd, back)
     }
 }
 

@@ -7,7 +7,6 @@
 
 pub use super::obstacles::Obstacle;
 use super::{DISTURBANCE_HELD, DISTURBANCE_LEARNT, GOVERNOR_STOP, MAX_TURN_PER_STEP};
-use glam::DVec2;
 use serde::{Deserialize, Serialize};
 use std::f64::consts::PI;
 use std::fmt;
@@ -282,6 +281,59 @@ pub struct FormationParams {
     pub column_spacing: f64,
     /// Slot error below which a follower counts as "in formation" (formed_at_s), m. Default 0.15, range (0, 10].
     pub formed_tolerance: f64,
+    /// How each follower is driven to its place: a name from the method registry
+    /// ([`method::all`](super::method::all)): `vrc` (the paper's), `l-psi`, `consensus`, or one a program
+    /// registered. Default `vrc`.
+    pub method: String,
+    /// The `l-psi` method's gains (`sim::method::l_psi`).
+    pub l_psi: LPsiParams,
+    /// The `consensus` method's gains (`sim::method::consensus`).
+    pub consensus: ConsensusParams,
+}
+
+/// Gains of the separation-bearing method, `formation.method = "l-psi"` (ranges in
+/// `sim::method::l_psi`).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct LPsiParams {
+    /// Rate at which the separation l approaches its desired value, 1/s. Default 1, range (0, 20].
+    pub alpha1: f64,
+    /// Rate at which the bearing psi approaches its desired value, 1/s. Default 1, range (0, 20].
+    pub alpha2: f64,
+    /// Distance of the controlled point ahead of the follower's axle (Desai's d), m. Default 0.1, range
+    /// (0, 1].
+    pub offset: f64,
+}
+
+impl Default for LPsiParams {
+    fn default() -> Self {
+        Self {
+            alpha1: 1.0,
+            alpha2: 1.0,
+            offset: 0.1,
+        }
+    }
+}
+
+/// Gains of displacement consensus, `formation.method = "consensus"` (ranges in
+/// `sim::method::consensus`).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct ConsensusParams {
+    /// Consensus gain, 1/s. Default 1, range (0, 20].
+    pub gain: f64,
+    /// Distance of the control point ahead of the axle (the Robotarium's projection distance), m.
+    /// Default 0.05, range (0, 1].
+    pub projection: f64,
+}
+
+impl Default for ConsensusParams {
+    fn default() -> Self {
+        Self {
+            gain: 1.0,
+            projection: 0.05,
+        }
+    }
 }
 
 impl Default for FormationParams {
@@ -300,6 +352,9 @@ impl Default for FormationParams {
             column_fallback: true,
             column_spacing: 0.0,
             formed_tolerance: 0.15,
+            method: "vrc".to_owned(),
+            l_psi: LPsiParams::default(),
+            consensus: ConsensusParams::default(),
         }
     }
 }
@@ -744,7 +799,7 @@ impl Scenario {
 
     /// How much faster than commanded the plant turns before any adaptation: its wheels' radius over
     /// their separation, relative to the model's, at least 1.
-    fn plant_turn_gain(&self) -> f64 {
+    pub(super) fn plant_turn_gain(&self) -> f64 {
         (self.plant.wheel_radius_scale / self.plant.wheel_separation_scale).max(1.0)
     }
 
@@ -772,396 +827,6 @@ impl Scenario {
     /// Number of robots over all teams.
     pub fn robot_count(&self) -> usize {
         self.teams.iter().map(|t| 1 + t.followers.len()).sum()
-    }
-
-    /// Checks every field against its documented range and the scene against degeneracies.
-    pub fn validate(&self, source_name: &str) -> Result<(), ScenarioError> {
-        let v = Validator { source: source_name };
-        v.range("dt", self.dt, Open(0.0), Closed(0.1))?;
-        v.range("duration", self.duration, Open(0.0), Closed(1e6))?;
-        let steps = (self.duration / self.dt).ceil();
-        if steps > MAX_STEPS {
-            return Err(v.err(
-                "duration",
-                &format!(
-                    "duration {} s at dt {} s is {steps:e} steps; a run takes at most {MAX_STEPS:e}: shorten duration or raise dt",
-                    self.duration, self.dt
-                ),
-            ));
-        }
-        if let Some(m) = &self.map {
-            for (i, c) in m.min.iter().chain(m.max.iter()).enumerate() {
-                v.coord(if i < 2 { "map.min" } else { "map.max" }, *c)?;
-            }
-            if m.min[0] >= m.max[0] || m.min[1] >= m.max[1] {
-                return Err(v.err("map", "min must be below and left of max"));
-            }
-        }
-        let r = &self.robot;
-        v.range("robot.radius", r.radius, Closed(0.01), Closed(5.0))?;
-        v.range("robot.wheel_radius", r.wheel_radius, Closed(0.001), Closed(1.0))?;
-        v.range("robot.wheel_separation", r.wheel_separation, Closed(0.01), Closed(5.0))?;
-        v.range("robot.max_v", r.max_v, Open(0.0), Closed(20.0))?;
-        v.range("robot.max_omega", r.max_omega, Open(0.0), Closed(50.0))?;
-        v.range("robot.max_accel", r.max_accel, Closed(0.0), Closed(100.0))?;
-        v.range("robot.max_alpha", r.max_alpha, Closed(0.0), Closed(1000.0))?;
-        v.range("robot.mass_body", r.mass_body, Open(0.0), Closed(1000.0))?;
-        v.range("robot.mass_wheel", r.mass_wheel, Open(0.0), Closed(100.0))?;
-        v.range("robot.inertia_body", r.inertia_body, Open(0.0), Closed(1000.0))?;
-        v.range("robot.inertia_wheel", r.inertia_wheel, Open(0.0), Closed(10.0))?;
-        v.range(
-            "robot.inertia_wheel_diameter",
-            r.inertia_wheel_diameter,
-            Closed(0.0),
-            Closed(10.0),
-        )?;
-        v.range("robot.com_offset", r.com_offset, Closed(0.0), Closed(5.0))?;
-        let p = &self.plant;
-        v.range(
-            "plant.wheel_radius_scale",
-            p.wheel_radius_scale,
-            Closed(0.5),
-            Closed(2.0),
-        )?;
-        v.range(
-            "plant.wheel_separation_scale",
-            p.wheel_separation_scale,
-            Closed(0.5),
-            Closed(2.0),
-        )?;
-        v.range("plant.mass_scale", p.mass_scale, Closed(0.1), Closed(10.0))?;
-        v.range("plant.inertia_scale", p.inertia_scale, Closed(0.1), Closed(10.0))?;
-        v.range(
-            "plant.disturbance_torque",
-            p.disturbance_torque,
-            Closed(-10.0),
-            Closed(10.0),
-        )?;
-        v.range(
-            "plant.disturbance_amplitude",
-            p.disturbance_amplitude,
-            Closed(0.0),
-            Closed(10.0),
-        )?;
-        v.range(
-            "plant.disturbance_frequency",
-            p.disturbance_frequency,
-            Closed(0.0),
-            Closed(100.0),
-        )?;
-        let f = &self.formation;
-        v.range("formation.a", f.a, Open(0.0), Closed(20.0))?;
-        v.range("formation.a_min", f.a_min, Open(0.0), Closed(f.a))?;
-        v.range("formation.resize_rate", f.resize_rate, Open(0.0), Closed(10.0))?;
-        v.range("formation.restore_rate", f.restore_rate, Open(0.0), Closed(10.0))?;
-        v.range("formation.margin", f.margin, Closed(0.0), Closed(2.0))?;
-        v.range(
-            "formation.switch_threshold",
-            f.switch_threshold,
-            Open(0.0),
-            Closed(2.0 * PI),
-        )?;
-        v.range(
-            "formation.switch_hysteresis",
-            f.switch_hysteresis,
-            Closed(0.0),
-            Closed(100.0),
-        )?;
-        v.range(
-            "formation.switch_heading_weight",
-            f.switch_heading_weight,
-            Closed(0.0),
-            Closed(100.0),
-        )?;
-        v.range(
-            "formation.switch_interval",
-            f.switch_interval,
-            Closed(0.0),
-            Closed(60.0),
-        )?;
-        v.range("formation.column_spacing", f.column_spacing, Closed(0.0), Closed(20.0))?;
-        v.range(
-            "formation.formed_tolerance",
-            f.formed_tolerance,
-            Open(0.0),
-            Closed(10.0),
-        )?;
-        let s = &self.sensing;
-        v.range("sensing.detection_radius", s.detection_radius, Open(0.0), Closed(100.0))?;
-        v.range(
-            "sensing.safe_range",
-            s.safe_range,
-            Closed(0.0),
-            Closed(s.detection_radius),
-        )?;
-        v.range("sensing.station_spacing", s.station_spacing, Closed(0.01), Closed(10.0))?;
-        let pf = &self.potential;
-        v.range("potential.k_a", pf.k_a, Closed(0.0), Closed(100.0))?;
-        v.range("potential.k_r", pf.k_r, Closed(0.0), Closed(10.0))?;
-        v.range("potential.d0", pf.d0, Open(GOVERNOR_STOP), Closed(10.0))?;
-        v.range("potential.eps", pf.eps, Closed(0.0), Closed(1.0))?;
-        v.range("potential.max_step", pf.max_step, Open(0.0), Closed(10.0))?;
-        v.range("potential.rho_min", pf.rho_min, Open(0.0), Closed(1.0))?;
-        v.range("potential.stuck_distance", pf.stuck_distance, Open(0.0), Closed(100.0))?;
-        v.range("potential.stuck_time", pf.stuck_time, Open(0.0), Closed(100.0))?;
-        v.range("potential.lead_time", pf.lead_time, Closed(0.0), Closed(2.0))?;
-        let c = &self.control;
-        v.range("control.k1", c.k1, Closed(0.0), Closed(100.0))?;
-        v.range("control.k2", c.k2, Closed(0.0), Closed(1e4))?;
-        v.range("control.k3", c.k3, Closed(0.0), Closed(100.0))?;
-        v.range("control.motion_gain", c.motion_gain, Closed(0.0), Closed(1.0))?;
-        v.range("control.gamma1", c.gamma1, Closed(0.0), Closed(1e4))?;
-        v.range("control.gamma2", c.gamma2, Closed(0.0), Closed(1e4))?;
-        v.range("control.adapt_radius", c.adapt_radius, Open(0.0), Closed(100.0))?;
-        v.range("control.estimate_bound", c.estimate_bound, Closed(0.0), Closed(0.95))?;
-        v.range("control.k_d", c.k_d, Closed(0.0), Closed(100.0))?;
-        v.range("control.gamma_p", c.gamma_p, Closed(0.0), Closed(1.0))?;
-        v.range("control.gamma3", c.gamma3, Closed(0.0), Closed(100.0))?;
-        v.range("control.gamma4", c.gamma4, Closed(0.0), Closed(100.0))?;
-        v.range("control.gamma_d", c.gamma_d, Closed(0.0), Closed(100.0))?;
-        v.range("control.sign_eps", c.sign_eps, Open(0.0), Closed(100.0))?;
-        v.range("control.leakage", c.leakage, Closed(0.0), Closed(100.0))?;
-        v.range("control.still_speed", c.still_speed, Closed(0.0), Closed(10.0))?;
-        v.range("control.far_distance", c.far_distance, Open(0.0), Closed(100.0))?;
-        v.range(
-            "control.reference_filter",
-            c.reference_filter,
-            Closed(0.0),
-            Closed(10.0),
-        )?;
-        let n = &self.noise;
-        v.range("noise.wheel_mean", n.wheel_mean, Closed(-1.0), Closed(1.0))?;
-        v.range("noise.wheel_sigma", n.wheel_sigma, Closed(0.0), Closed(1.0))?;
-        v.range("noise.fix_rate", n.fix_rate, Closed(0.01), Closed(1000.0))?;
-        v.range("noise.fix_sigma", n.fix_sigma, Closed(0.0), Closed(1.0))?;
-        v.range("noise.fix_heading_sigma", n.fix_heading_sigma, Closed(0.0), Closed(1.0))?;
-        v.range("noise.fix_gain", n.fix_gain, Open(0.0), Closed(1.0))?;
-        // What the safety layer can hold: a time step and a constant slip beyond these would let the speed
-        // governor be overshot, and the validator says so instead of the run colliding.
-        let radius_scale = self.plant.wheel_radius_scale;
-        if self.dt > self.max_dt_turn() {
-            let gain = self.plant_turn_gain();
-            let plant = if gain > 1.0 {
-                format!(
-                    " (x plant.wheel_radius_scale / plant.wheel_separation_scale = {gain:.3}: the plant turns \
-                     faster than commanded)"
-                )
-            } else {
-                String::new()
-            };
-            return Err(v.err(
-                "dt",
-                &format!(
-                    "dt = {} s is too coarse for robot.max_omega = {} rad/s{plant}: the speed governor brakes \
-                     for what lies ahead, so the heading may turn at most {MAX_TURN_PER_STEP} rad a step, i.e. \
-                     dt <= {:.4} s; lower dt or max_omega",
-                    self.dt,
-                    r.max_omega,
-                    self.max_dt_turn()
-                ),
-            ));
-        }
-        if self.dt > self.max_dt() {
-            let plant = if radius_scale > 1.0 {
-                format!(" (x plant.wheel_radius_scale = {radius_scale}: the plant drives faster than commanded)")
-            } else {
-                String::new()
-            };
-            return Err(v.err(
-                "dt",
-                &format!(
-                    "dt = {} s is too coarse for robot.max_v = {} m/s{plant} with potential.d0 = {} m: the speed \
-                     governor holds only 2 max_v dt <= d0 - {GOVERNOR_STOP} m, i.e. dt <= {:.4} s; lower dt or \
-                     max_v, or raise d0",
-                    self.dt,
-                    r.max_v,
-                    pf.d0,
-                    self.max_dt()
-                ),
-            ));
-        }
-        let disturbance = self.plant.disturbance_peak();
-        if disturbance > self.max_disturbance() {
-            return Err(v.err(
-                "plant.disturbance_torque",
-                &format!(
-                    "|plant.disturbance_torque| + plant.disturbance_amplitude = {disturbance} N m is more than the \
-                     safety layer holds with control.gamma_d = {}: at most {DISTURBANCE_HELD} + \
-                     {DISTURBANCE_LEARNT} min(gamma_d, 1) = {} N m (the torque layer must learn it before the \
-                     governor is overrun); lower the disturbance or raise gamma_d",
-                    self.control.gamma_d,
-                    self.max_disturbance()
-                ),
-            ));
-        }
-        if n.wheel_mean.abs() > self.max_wheel_mean() {
-            let plant = if radius_scale < 1.0 {
-                format!(" (x plant.wheel_radius_scale = {radius_scale}: the plant backs off slower than commanded)")
-            } else {
-                String::new()
-            };
-            return Err(v.err(
-                "noise.wheel_mean",
-                &format!(
-                    "noise.wheel_mean = {} m/s is more slip than the speed governor holds against with robot.max_v \
-                     = {} m/s{plant} and potential.d0 = {} m: at most {GOVERNOR_STOP} max_v / (4 (d0 - \
-                     {GOVERNOR_STOP})) = {:.4} m/s; lower it, or raise max_v or lower d0",
-                    n.wheel_mean,
-                    r.max_v,
-                    pf.d0,
-                    self.max_wheel_mean()
-                ),
-            ));
-        }
-        let l = &self.leader;
-        v.range("leader.speed", l.speed, Open(0.0), Closed(r.max_v))?;
-        v.range("leader.lookahead", l.lookahead, Open(0.0), Closed(100.0))?;
-        v.range("leader.goal_tolerance", l.goal_tolerance, Open(0.0), Closed(100.0))?;
-        v.range("leader.lag_slow", l.lag_slow, Closed(0.0), Closed(100.0))?;
-        v.range("leader.lag_stop", l.lag_stop, Open(l.lag_slow), Closed(100.0))?;
-        v.range(
-            "leader.min_speed_fraction",
-            l.min_speed_fraction,
-            Closed(0.0),
-            Closed(1.0),
-        )?;
-        v.range("leader.stall_time", l.stall_time, Closed(1.0), Closed(1e6))?;
-
-        if self.teams.is_empty() {
-            return Err(v.err(
-                "teams",
-                "no team: add at least one [[teams]] with a leader, followers and a path",
-            ));
-        }
-        let n_robots = self.robot_count();
-        if n_robots > MAX_ROBOTS {
-            return Err(v.err(
-                "teams",
-                &format!("{n_robots} robots; at most {MAX_ROBOTS} are supported: split the scenario into smaller ones"),
-            ));
-        }
-        let mut starts: Vec<(String, [f64; 2])> = Vec::with_capacity(n_robots);
-        for (ti, t) in self.teams.iter().enumerate() {
-            let base = format!("teams[{ti}]");
-            v.pose(&format!("{base}.leader"), t.leader)?;
-            starts.push((format!("{base}.leader"), [t.leader[0], t.leader[1]]));
-            if t.followers.is_empty() {
-                return Err(v.err(
-                    &format!("{base}.followers"),
-                    "empty: a formation needs at least one follower",
-                ));
-            }
-            for (k, fp) in t.followers.iter().enumerate() {
-                let name = format!("{base}.followers[{k}]");
-                v.pose(&name, *fp)?;
-                starts.push((name, [fp[0], fp[1]]));
-            }
-            if t.path.is_empty() {
-                return Err(v.err(&format!("{base}.path"), "empty: give at least one point [x, y]"));
-            }
-            for (k, p) in t.path.iter().enumerate() {
-                let name = format!("{base}.path[{k}]");
-                v.coord(&name, p[0])?;
-                v.coord(&name, p[1])?;
-            }
-        }
-        // Counted before any per-polygon check, so an oversized map is refused without the work.
-        let vertices: usize = self
-            .obstacles
-            .iter()
-            .map(|o| match o {
-                Obstacle::Polygon { points } => points.len(),
-                Obstacle::Circle { .. } => 0,
-            })
-            .sum();
-        if vertices > MAX_VERTICES {
-            return Err(v.err(
-                "obstacles",
-                &format!(
-                    "{vertices} polygon vertices in all; at most {MAX_VERTICES} are supported: simplify the polygons"
-                ),
-            ));
-        }
-        for (oi, o) in self.obstacles.iter().enumerate() {
-            let base = format!("obstacles[{oi}]");
-            match o {
-                Obstacle::Polygon { points } => {
-                    if points.len() < 3 {
-                        return Err(v.err(
-                            &format!("{base}.points"),
-                            &format!("a polygon needs at least 3 vertices, got {}", points.len()),
-                        ));
-                    }
-                    for p in points {
-                        v.coord(&format!("{base}.points"), p[0])?;
-                        v.coord(&format!("{base}.points"), p[1])?;
-                    }
-                    if let Some(msg) = super::obstacles::polygon_defect(points) {
-                        return Err(v.err(&format!("{base}.points"), &msg));
-                    }
-                }
-                Obstacle::Circle { center, radius } => {
-                    v.coord(&format!("{base}.center"), center[0])?;
-                    v.coord(&format!("{base}.center"), center[1])?;
-                    v.range(&format!("{base}.radius"), *radius, Open(0.0), Closed(1e4))?;
-                }
-            }
-        }
-        // Start poses: no robot inside or touching an obstacle, no two robots overlapping.
-        let shapes = super::obstacles::ObstacleSet::new(&self.obstacles);
-        for (name, p) in &starts {
-            let pt = DVec2::new(p[0], p[1]);
-            if let Some((idx, clearance)) = shapes.nearest(pt)
-                && clearance < r.radius
-            {
-                return Err(v.err(
-                    name,
-                    &format!(
-                        "robot starts {} obstacles[{idx}] (centre {:.3} m from its boundary, body radius {} m); move it out",
-                        if clearance < 0.0 { "inside" } else { "touching" },
-                        clearance.abs(),
-                        r.radius
-                    ),
-                ));
-            }
-        }
-        if starts.len() <= 2000 {
-            for i in 0..starts.len() {
-                for j in i + 1..starts.len() {
-                    let d =
-                        ((starts[i].1[0] - starts[j].1[0]).powi(2) + (starts[i].1[1] - starts[j].1[1]).powi(2)).sqrt();
-                    if d < 2.0 * r.radius {
-                        return Err(v.err(
-                            &starts[j].0,
-                            &format!(
-                                "robot overlaps {} at start ({d:.3} m apart, bodies need {:.3} m)",
-                                starts[i].0,
-                                2.0 * r.radius
-                            ),
-                        ));
-                    }
-                }
-            }
-        } else {
-            let mut grid = super::spatial::Grid::new(2.0 * r.radius);
-            let pts: Vec<DVec2> = starts.iter().map(|s| DVec2::new(s.1[0], s.1[1])).collect();
-            grid.rebuild(&pts);
-            for (i, p) in pts.iter().enumerate() {
-                let mut clash = None;
-                grid.for_each_near(*p, 2.0 * r.radius, |j| {
-                    if j != i && clash.is_none() && p.distance(pts[j]) < 2.0 * r.radius {
-                        clash = Some(j);
-                    }
-                });
-                if let Some(j) = clash {
-                    return Err(v.err(
-                        &starts[i.max(j)].0,
-                        &format!("robot overlaps {} at start", starts[i.min(j)].0),
-                    ));
-                }
-            }
-        }
-        Ok(())
     }
 }
 
@@ -1260,82 +925,6 @@ fn type_name(v: &toml::Value) -> &'static str {
         toml::Value::Datetime(_) => "a date",
         toml::Value::Array(_) => "a list",
         toml::Value::Table(_) => "a table",
-    }
-}
-
-#[derive(Clone, Copy)]
-enum Bound {
-    Open(f64),
-    Closed(f64),
-}
-use Bound::{Closed, Open};
-
-struct Validator<'a> {
-    source: &'a str,
-}
-
-impl Validator<'_> {
-    fn err(&self, field: &str, message: &str) -> ScenarioError {
-        ScenarioError::Invalid {
-            source_name: self.source.to_owned(),
-            field: field.to_owned(),
-            message: message.to_owned(),
-        }
-    }
-
-    fn finite(&self, field: &str, x: f64) -> Result<(), ScenarioError> {
-        if x.is_finite() {
-            Ok(())
-        } else {
-            Err(self.err(field, &format!("{x} is not a finite number")))
-        }
-    }
-
-    fn range(&self, field: &str, x: f64, lo: Bound, hi: Bound) -> Result<(), ScenarioError> {
-        self.finite(field, x)?;
-        let ok_lo = match lo {
-            Open(l) => x > l,
-            Closed(l) => x >= l,
-        };
-        let ok_hi = match hi {
-            Open(h) => x < h,
-            Closed(h) => x <= h,
-        };
-        if ok_lo && ok_hi {
-            return Ok(());
-        }
-        let (lb, l) = match lo {
-            Open(l) => ('(', l),
-            Closed(l) => ('[', l),
-        };
-        let (hb, h) = match hi {
-            Open(h) => (')', h),
-            Closed(h) => (']', h),
-        };
-        Err(self.err(field, &format!("{x} is out of range; valid range is {lb}{l}, {h}{hb}")))
-    }
-
-    /// A pose [x, y, theta]: the position within [`MAX_COORD`], the heading finite.
-    fn pose(&self, field: &str, p: [f64; 3]) -> Result<(), ScenarioError> {
-        self.coord(field, p[0])?;
-        self.coord(field, p[1])?;
-        self.range(field, p[2], Closed(-MAX_ANGLE), Closed(MAX_ANGLE))
-    }
-
-    /// A coordinate: within [`MAX_COORD`] of the origin, so that squared distances stay finite and
-    /// exact enough for the geometry.
-    fn coord(&self, field: &str, x: f64) -> Result<(), ScenarioError> {
-        self.finite(field, x)?;
-        if x.abs() <= MAX_COORD {
-            Ok(())
-        } else {
-            Err(self.err(
-                field,
-                &format!(
-                    "coordinate {x} is out of range: coordinates must lie within [-{MAX_COORD:e}, {MAX_COORD:e}] m"
-                ),
-            ))
-        }
     }
 }
 

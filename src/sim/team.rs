@@ -7,20 +7,32 @@ use super::{
 };
 
 impl World {
+    /// The team stage for team `ti`: its size, its slots and their assignment, then the leader's carrot.
     pub(super) fn update_team(&mut self, ti: usize, dt: f64) {
+        let lead = self.teams[ti].leader;
+        let lp = self.seen[lead];
+        let heading = self.seen_heading(lead);
+        let leader_command = self.robots[lead].command;
+        let team = &mut self.teams[ti];
+        team.leader_command = leader_command;
+        team.phi = lp.theta;
+        // The formation's frame: phi is the leader's heading.
+        let frame = formation::Frame::along(lp.pos(), heading);
+        self.size_team(ti, dt, &frame, heading);
+        let worst = self.place_slots(ti, dt, &frame, heading);
+        self.advance_carrot(ti, dt, worst);
+    }
+
+    /// Sizing (SPEC 4): the leader measures stations along the path ahead of its projection, the
+    /// constrictions are remembered and forgotten, the team's mode (polygon, column, blocked) follows,
+    /// and `a` and the column blend move towards what the gaps allow.
+    fn size_team(&mut self, ti: usize, dt: f64, frame: &formation::Frame, heading: DVec2) {
         let s = &self.scenario;
         let f = &s.formation;
         let rp = &s.robot;
         let lead = self.teams[ti].leader;
         let lp = self.seen[lead];
-        let heading = self.seen_heading(lead);
         let team = &mut self.teams[ti];
-        let n = team.followers.len();
-        team.phi = lp.theta;
-        // The formation's frame: phi is the leader's heading.
-        let frame = formation::Frame::along(lp.pos(), heading);
-
-        // 1. Sizing (SPEC 4): stations along the path ahead of the leader's projection.
         let extent = team.extent;
         team.s_projection = team
             .path
@@ -113,8 +125,20 @@ impl World {
         team.a += da.clamp(-f.resize_rate * dt, f.restore_rate * dt);
         let blend_target = if team.mode == TeamMode::Column { 1.0 } else { 0.0 };
         team.column_blend += (blend_target - team.column_blend).clamp(-dt, dt);
+    }
 
-        // 2. VRc, slots, switching (SPEC 3, 9).
+    /// VRc, slots and switching (SPEC 3, 9): the slots placed on the leader's frame (blended toward the
+    /// column), the followers (re)assigned, and each follower's target moved continuously toward its
+    /// goal. Returns how far the follower farthest from its goal lags, m (what slows the leader).
+    fn place_slots(&mut self, ti: usize, dt: f64, frame: &formation::Frame, heading: DVec2) -> f64 {
+        let s = &self.scenario;
+        let f = &s.formation;
+        let rp = &s.robot;
+        let lead = self.teams[ti].leader;
+        let lp = self.seen[lead];
+        let seen = &self.seen;
+        let team = &mut self.teams[ti];
+        let n = team.followers.len();
         let col_spacing = f.column_pitch(rp.radius);
         let weight = team.column_weight();
         team.vrc = frame.vrc(team.a);
@@ -197,8 +221,16 @@ impl World {
             r.slot_error_seen = seen[ri].pos().distance(slot);
             worst = worst.max(seen[ri].pos().distance(goal) - ahead_of_leader);
         }
+        worst
+    }
 
-        // 3. Leader carrot (SPEC 10).
+    /// The leader's carrot (SPEC 10): it advances along the path at the cruise speed, slowed while a
+    /// follower lags `worst` m behind its goal, and stops where the team is blocked.
+    fn advance_carrot(&mut self, ti: usize, dt: f64, worst: f64) {
+        let s = &self.scenario;
+        let lead = self.teams[ti].leader;
+        let lp = self.seen[lead];
+        let team = &mut self.teams[ti];
         let l = &s.leader;
         team.speed_fraction = if worst <= l.lag_slow {
             1.0

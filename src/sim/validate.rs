@@ -1,0 +1,514 @@
+//! Validation of a scenario: every field against its documented range, and the scene against
+//! degeneracies (robots inside obstacles or each other, paths through walls, a time step too coarse for
+//! the safety layer). A formation method's own fields are checked against the ranges its registry entry
+//! gives (`method::Param`).
+
+use super::ranges::{self, FieldRange};
+use super::scenario::*;
+use super::{DISTURBANCE_HELD, DISTURBANCE_LEARNT, GOVERNOR_STOP, MAX_TURN_PER_STEP, method};
+use glam::DVec2;
+
+impl Scenario {
+    /// Checks every field against its documented range and the scene against degeneracies.
+    pub fn validate(&self, source_name: &str) -> Result<(), ScenarioError> {
+        let v = Validator { source: source_name };
+        v.within("dt", self.dt, ranges::DT)?;
+        v.within("duration", self.duration, ranges::DURATION)?;
+        let steps = (self.duration / self.dt).ceil();
+        if steps > MAX_STEPS {
+            return Err(v.err(
+                "duration",
+                &format!(
+                    "duration {} s at dt {} s is {steps:e} steps; a run takes at most {MAX_STEPS:e}: shorten duration or raise dt",
+                    self.duration, self.dt
+                ),
+            ));
+        }
+        if let Some(m) = &self.map {
+            for (i, c) in m.min.iter().chain(m.max.iter()).enumerate() {
+                v.coord(if i < 2 { "map.min" } else { "map.max" }, *c)?;
+            }
+            if m.min[0] >= m.max[0] || m.min[1] >= m.max[1] {
+                return Err(v.err("map", "min must be below and left of max"));
+            }
+        }
+        let r = &self.robot;
+        v.within("robot.radius", r.radius, ranges::ROBOT_RADIUS)?;
+        v.within("robot.wheel_radius", r.wheel_radius, ranges::ROBOT_WHEEL_RADIUS)?;
+        v.within(
+            "robot.wheel_separation",
+            r.wheel_separation,
+            ranges::ROBOT_WHEEL_SEPARATION,
+        )?;
+        v.within("robot.max_v", r.max_v, ranges::ROBOT_MAX_V)?;
+        v.within("robot.max_omega", r.max_omega, ranges::ROBOT_MAX_OMEGA)?;
+        v.within("robot.max_accel", r.max_accel, ranges::ROBOT_MAX_ACCEL)?;
+        v.within("robot.max_alpha", r.max_alpha, ranges::ROBOT_MAX_ALPHA)?;
+        v.within("robot.mass_body", r.mass_body, ranges::ROBOT_MASS_BODY)?;
+        v.within("robot.mass_wheel", r.mass_wheel, ranges::ROBOT_MASS_WHEEL)?;
+        v.within("robot.inertia_body", r.inertia_body, ranges::ROBOT_INERTIA_BODY)?;
+        v.within("robot.inertia_wheel", r.inertia_wheel, ranges::ROBOT_INERTIA_WHEEL)?;
+        v.within(
+            "robot.inertia_wheel_diameter",
+            r.inertia_wheel_diameter,
+            ranges::ROBOT_INERTIA_WHEEL_DIAMETER,
+        )?;
+        v.within("robot.com_offset", r.com_offset, ranges::ROBOT_COM_OFFSET)?;
+        let p = &self.plant;
+        v.within(
+            "plant.wheel_radius_scale",
+            p.wheel_radius_scale,
+            ranges::PLANT_WHEEL_RADIUS_SCALE,
+        )?;
+        v.within(
+            "plant.wheel_separation_scale",
+            p.wheel_separation_scale,
+            ranges::PLANT_WHEEL_SEPARATION_SCALE,
+        )?;
+        v.within("plant.mass_scale", p.mass_scale, ranges::PLANT_MASS_SCALE)?;
+        v.within("plant.inertia_scale", p.inertia_scale, ranges::PLANT_INERTIA_SCALE)?;
+        v.within(
+            "plant.disturbance_torque",
+            p.disturbance_torque,
+            ranges::PLANT_DISTURBANCE_TORQUE,
+        )?;
+        v.within(
+            "plant.disturbance_amplitude",
+            p.disturbance_amplitude,
+            ranges::PLANT_DISTURBANCE_AMPLITUDE,
+        )?;
+        v.within(
+            "plant.disturbance_frequency",
+            p.disturbance_frequency,
+            ranges::PLANT_DISTURBANCE_FREQUENCY,
+        )?;
+        let f = &self.formation;
+        v.within("formation.a", f.a, ranges::FORMATION_A)?;
+        v.range("formation.a_min", f.a_min, Open(0.0), Closed(f.a))?;
+        v.within("formation.resize_rate", f.resize_rate, ranges::FORMATION_RESIZE_RATE)?;
+        v.within("formation.restore_rate", f.restore_rate, ranges::FORMATION_RESTORE_RATE)?;
+        v.within("formation.margin", f.margin, ranges::FORMATION_MARGIN)?;
+        v.within(
+            "formation.switch_threshold",
+            f.switch_threshold,
+            ranges::FORMATION_SWITCH_THRESHOLD,
+        )?;
+        v.within(
+            "formation.switch_hysteresis",
+            f.switch_hysteresis,
+            ranges::FORMATION_SWITCH_HYSTERESIS,
+        )?;
+        v.within(
+            "formation.switch_heading_weight",
+            f.switch_heading_weight,
+            ranges::FORMATION_SWITCH_HEADING_WEIGHT,
+        )?;
+        v.within(
+            "formation.switch_interval",
+            f.switch_interval,
+            ranges::FORMATION_SWITCH_INTERVAL,
+        )?;
+        v.within(
+            "formation.column_spacing",
+            f.column_spacing,
+            ranges::FORMATION_COLUMN_SPACING,
+        )?;
+        v.within(
+            "formation.formed_tolerance",
+            f.formed_tolerance,
+            ranges::FORMATION_FORMED_TOLERANCE,
+        )?;
+        if method::find(&f.method).is_none() {
+            return Err(v.err(
+                "formation.method",
+                &format!("unknown method `{}`; known methods: {}", f.method, method::names()),
+            ));
+        }
+        method::check_params(self).map_err(|(field, message)| v.err(&field, &message))?;
+        let s = &self.sensing;
+        v.within(
+            "sensing.detection_radius",
+            s.detection_radius,
+            ranges::SENSING_DETECTION_RADIUS,
+        )?;
+        v.range(
+            "sensing.safe_range",
+            s.safe_range,
+            Closed(0.0),
+            Closed(s.detection_radius),
+        )?;
+        v.within(
+            "sensing.station_spacing",
+            s.station_spacing,
+            ranges::SENSING_STATION_SPACING,
+        )?;
+        let pf = &self.potential;
+        v.within("potential.k_a", pf.k_a, ranges::POTENTIAL_K_A)?;
+        v.within("potential.k_r", pf.k_r, ranges::POTENTIAL_K_R)?;
+        v.within("potential.d0", pf.d0, ranges::POTENTIAL_D0)?;
+        v.within("potential.eps", pf.eps, ranges::POTENTIAL_EPS)?;
+        v.within("potential.max_step", pf.max_step, ranges::POTENTIAL_MAX_STEP)?;
+        v.within("potential.rho_min", pf.rho_min, ranges::POTENTIAL_RHO_MIN)?;
+        v.within(
+            "potential.stuck_distance",
+            pf.stuck_distance,
+            ranges::POTENTIAL_STUCK_DISTANCE,
+        )?;
+        v.within("potential.stuck_time", pf.stuck_time, ranges::POTENTIAL_STUCK_TIME)?;
+        v.within("potential.lead_time", pf.lead_time, ranges::POTENTIAL_LEAD_TIME)?;
+        let c = &self.control;
+        v.within("control.k1", c.k1, ranges::CONTROL_K1)?;
+        v.within("control.k2", c.k2, ranges::CONTROL_K2)?;
+        v.within("control.k3", c.k3, ranges::CONTROL_K3)?;
+        v.within("control.motion_gain", c.motion_gain, ranges::CONTROL_MOTION_GAIN)?;
+        v.within("control.gamma1", c.gamma1, ranges::CONTROL_GAMMA1)?;
+        v.within("control.gamma2", c.gamma2, ranges::CONTROL_GAMMA2)?;
+        v.within("control.adapt_radius", c.adapt_radius, ranges::CONTROL_ADAPT_RADIUS)?;
+        v.within(
+            "control.estimate_bound",
+            c.estimate_bound,
+            ranges::CONTROL_ESTIMATE_BOUND,
+        )?;
+        v.within("control.k_d", c.k_d, ranges::CONTROL_K_D)?;
+        v.within("control.gamma_p", c.gamma_p, ranges::CONTROL_GAMMA_P)?;
+        v.within("control.gamma3", c.gamma3, ranges::CONTROL_GAMMA3)?;
+        v.within("control.gamma4", c.gamma4, ranges::CONTROL_GAMMA4)?;
+        v.within("control.gamma_d", c.gamma_d, ranges::CONTROL_GAMMA_D)?;
+        v.within("control.sign_eps", c.sign_eps, ranges::CONTROL_SIGN_EPS)?;
+        v.within("control.leakage", c.leakage, ranges::CONTROL_LEAKAGE)?;
+        v.within("control.still_speed", c.still_speed, ranges::CONTROL_STILL_SPEED)?;
+        v.within("control.far_distance", c.far_distance, ranges::CONTROL_FAR_DISTANCE)?;
+        v.within(
+            "control.reference_filter",
+            c.reference_filter,
+            ranges::CONTROL_REFERENCE_FILTER,
+        )?;
+        let n = &self.noise;
+        v.within("noise.wheel_mean", n.wheel_mean, ranges::NOISE_WHEEL_MEAN)?;
+        v.within("noise.wheel_sigma", n.wheel_sigma, ranges::NOISE_WHEEL_SIGMA)?;
+        v.within("noise.fix_rate", n.fix_rate, ranges::NOISE_FIX_RATE)?;
+        v.within("noise.fix_sigma", n.fix_sigma, ranges::NOISE_FIX_SIGMA)?;
+        v.within(
+            "noise.fix_heading_sigma",
+            n.fix_heading_sigma,
+            ranges::NOISE_FIX_HEADING_SIGMA,
+        )?;
+        v.within("noise.fix_gain", n.fix_gain, ranges::NOISE_FIX_GAIN)?;
+        // What the safety layer can hold: a time step and a constant slip beyond these would let the speed
+        // governor be overshot, and the validator says so instead of the run colliding.
+        let radius_scale = self.plant.wheel_radius_scale;
+        if self.dt > self.max_dt_turn() {
+            let gain = self.plant_turn_gain();
+            let plant = if gain > 1.0 {
+                format!(
+                    " (x plant.wheel_radius_scale / plant.wheel_separation_scale = {gain:.3}: the plant turns \
+                     faster than commanded)"
+                )
+            } else {
+                String::new()
+            };
+            return Err(v.err(
+                "dt",
+                &format!(
+                    "dt = {} s is too coarse for robot.max_omega = {} rad/s{plant}: the speed governor brakes \
+                     for what lies ahead, so the heading may turn at most {MAX_TURN_PER_STEP} rad a step, i.e. \
+                     dt <= {:.4} s; lower dt or max_omega",
+                    self.dt,
+                    r.max_omega,
+                    self.max_dt_turn()
+                ),
+            ));
+        }
+        if self.dt > self.max_dt() {
+            let plant = if radius_scale > 1.0 {
+                format!(" (x plant.wheel_radius_scale = {radius_scale}: the plant drives faster than commanded)")
+            } else {
+                String::new()
+            };
+            return Err(v.err(
+                "dt",
+                &format!(
+                    "dt = {} s is too coarse for robot.max_v = {} m/s{plant} with potential.d0 = {} m: the speed \
+                     governor holds only 2 max_v dt <= d0 - {GOVERNOR_STOP} m, i.e. dt <= {:.4} s; lower dt or \
+                     max_v, or raise d0",
+                    self.dt,
+                    r.max_v,
+                    pf.d0,
+                    self.max_dt()
+                ),
+            ));
+        }
+        let disturbance = self.plant.disturbance_peak();
+        if disturbance > self.max_disturbance() {
+            return Err(v.err(
+                "plant.disturbance_torque",
+                &format!(
+                    "|plant.disturbance_torque| + plant.disturbance_amplitude = {disturbance} N m is more than the \
+                     safety layer holds with control.gamma_d = {}: at most {DISTURBANCE_HELD} + \
+                     {DISTURBANCE_LEARNT} min(gamma_d, 1) = {} N m (the torque layer must learn it before the \
+                     governor is overrun); lower the disturbance or raise gamma_d",
+                    self.control.gamma_d,
+                    self.max_disturbance()
+                ),
+            ));
+        }
+        if n.wheel_mean.abs() > self.max_wheel_mean() {
+            let plant = if radius_scale < 1.0 {
+                format!(" (x plant.wheel_radius_scale = {radius_scale}: the plant backs off slower than commanded)")
+            } else {
+                String::new()
+            };
+            return Err(v.err(
+                "noise.wheel_mean",
+                &format!(
+                    "noise.wheel_mean = {} m/s is more slip than the speed governor holds against with robot.max_v \
+                     = {} m/s{plant} and potential.d0 = {} m: at most {GOVERNOR_STOP} max_v / (4 (d0 - \
+                     {GOVERNOR_STOP})) = {:.4} m/s; lower it, or raise max_v or lower d0",
+                    n.wheel_mean,
+                    r.max_v,
+                    pf.d0,
+                    self.max_wheel_mean()
+                ),
+            ));
+        }
+        let l = &self.leader;
+        v.range("leader.speed", l.speed, Open(0.0), Closed(r.max_v))?;
+        v.within("leader.lookahead", l.lookahead, ranges::LEADER_LOOKAHEAD)?;
+        v.within("leader.goal_tolerance", l.goal_tolerance, ranges::LEADER_GOAL_TOLERANCE)?;
+        v.within("leader.lag_slow", l.lag_slow, ranges::LEADER_LAG_SLOW)?;
+        v.range("leader.lag_stop", l.lag_stop, Open(l.lag_slow), Closed(100.0))?;
+        v.within(
+            "leader.min_speed_fraction",
+            l.min_speed_fraction,
+            ranges::LEADER_MIN_SPEED_FRACTION,
+        )?;
+        v.within("leader.stall_time", l.stall_time, ranges::LEADER_STALL_TIME)?;
+
+        if self.teams.is_empty() {
+            return Err(v.err(
+                "teams",
+                "no team: add at least one [[teams]] with a leader, followers and a path",
+            ));
+        }
+        let n_robots = self.robot_count();
+        if n_robots > MAX_ROBOTS {
+            return Err(v.err(
+                "teams",
+                &format!("{n_robots} robots; at most {MAX_ROBOTS} are supported: split the scenario into smaller ones"),
+            ));
+        }
+        let mut starts: Vec<(String, [f64; 2])> = Vec::with_capacity(n_robots);
+        for (ti, t) in self.teams.iter().enumerate() {
+            let base = format!("teams[{ti}]");
+            v.pose(&format!("{base}.leader"), t.leader)?;
+            starts.push((format!("{base}.leader"), [t.leader[0], t.leader[1]]));
+            if t.followers.is_empty() {
+                return Err(v.err(
+                    &format!("{base}.followers"),
+                    "empty: a formation needs at least one follower",
+                ));
+            }
+            for (k, fp) in t.followers.iter().enumerate() {
+                let name = format!("{base}.followers[{k}]");
+                v.pose(&name, *fp)?;
+                starts.push((name, [fp[0], fp[1]]));
+            }
+            if t.path.is_empty() {
+                return Err(v.err(&format!("{base}.path"), "empty: give at least one point [x, y]"));
+            }
+            for (k, p) in t.path.iter().enumerate() {
+                let name = format!("{base}.path[{k}]");
+                v.coord(&name, p[0])?;
+                v.coord(&name, p[1])?;
+            }
+        }
+        // Counted before any per-polygon check, so an oversized map is refused without the work.
+        let vertices: usize = self
+            .obstacles
+            .iter()
+            .map(|o| match o {
+                Obstacle::Polygon { points } => points.len(),
+                Obstacle::Circle { .. } => 0,
+            })
+            .sum();
+        if vertices > MAX_VERTICES {
+            return Err(v.err(
+                "obstacles",
+                &format!(
+                    "{vertices} polygon vertices in all; at most {MAX_VERTICES} are supported: simplify the polygons"
+                ),
+            ));
+        }
+        for (oi, o) in self.obstacles.iter().enumerate() {
+            let base = format!("obstacles[{oi}]");
+            match o {
+                Obstacle::Polygon { points } => {
+                    if points.len() < 3 {
+                        return Err(v.err(
+                            &format!("{base}.points"),
+                            &format!("a polygon needs at least 3 vertices, got {}", points.len()),
+                        ));
+                    }
+                    for p in points {
+                        v.coord(&format!("{base}.points"), p[0])?;
+                        v.coord(&format!("{base}.points"), p[1])?;
+                    }
+                    if let Some(msg) = super::obstacles::polygon_defect(points) {
+                        return Err(v.err(&format!("{base}.points"), &msg));
+                    }
+                }
+                Obstacle::Circle { center, radius } => {
+                    v.coord(&format!("{base}.center"), center[0])?;
+                    v.coord(&format!("{base}.center"), center[1])?;
+                    v.range(&format!("{base}.radius"), *radius, Open(0.0), Closed(1e4))?;
+                }
+            }
+        }
+        // Start poses: no robot inside or touching an obstacle, no two robots overlapping.
+        let shapes = super::obstacles::ObstacleSet::new(&self.obstacles);
+        for (name, p) in &starts {
+            let pt = DVec2::new(p[0], p[1]);
+            if let Some((idx, clearance)) = shapes.nearest(pt)
+                && clearance < r.radius
+            {
+                return Err(v.err(
+                    name,
+                    &format!(
+                        "robot starts {} obstacles[{idx}] (centre {:.3} m from its boundary, body radius {} m); move it out",
+                        if clearance < 0.0 { "inside" } else { "touching" },
+                        clearance.abs(),
+                        r.radius
+                    ),
+                ));
+            }
+        }
+        if starts.len() <= 2000 {
+            for i in 0..starts.len() {
+                for j in i + 1..starts.len() {
+                    let d =
+                        ((starts[i].1[0] - starts[j].1[0]).powi(2) + (starts[i].1[1] - starts[j].1[1]).powi(2)).sqrt();
+                    if d < 2.0 * r.radius {
+                        return Err(v.err(
+                            &starts[j].0,
+                            &format!(
+                                "robot overlaps {} at start ({d:.3} m apart, bodies need {:.3} m)",
+                                starts[i].0,
+                                2.0 * r.radius
+                            ),
+                        ));
+                    }
+                }
+            }
+        } else {
+            let mut grid = super::spatial::Grid::new(2.0 * r.radius);
+            let pts: Vec<DVec2> = starts.iter().map(|s| DVec2::new(s.1[0], s.1[1])).collect();
+            grid.rebuild(&pts);
+            for (i, p) in pts.iter().enumerate() {
+                let mut clash = None;
+                grid.for_each_near(*p, 2.0 * r.radius, |j| {
+                    if j != i && clash.is_none() && p.distance(pts[j]) < 2.0 * r.radius {
+                        clash = Some(j);
+                    }
+                });
+                if let Some(j) = clash {
+                    return Err(v.err(
+                        &starts[i.max(j)].0,
+                        &format!("robot overlaps {} at start", starts[i.min(j)].0),
+                    ));
+                }
+            }
+        }
+        Ok(())
+    }
+}
+
+#[derive(Clone, Copy)]
+enum Bound {
+    Open(f64),
+    Closed(f64),
+}
+use Bound::{Closed, Open};
+
+struct Validator<'a> {
+    source: &'a str,
+}
+
+impl Validator<'_> {
+    fn err(&self, field: &str, message: &str) -> ScenarioError {
+        ScenarioError::Invalid {
+            source_name: self.source.to_owned(),
+            field: field.to_owned(),
+            message: message.to_owned(),
+        }
+    }
+
+    fn finite(&self, field: &str, x: f64) -> Result<(), ScenarioError> {
+        if x.is_finite() {
+            Ok(())
+        } else {
+            Err(self.err(field, &format!("{x} is not a finite number")))
+        }
+    }
+
+    /// `x` within `range` ([`ranges`]), or the field named with its valid range.
+    fn within(&self, field: &str, x: f64, range: FieldRange) -> Result<(), ScenarioError> {
+        let hi = if range.open_high {
+            Open(range.high)
+        } else {
+            Closed(range.high)
+        };
+        let lo = if range.open_low {
+            Open(range.low)
+        } else {
+            Closed(range.low)
+        };
+        self.range(field, x, lo, hi)
+    }
+
+    fn range(&self, field: &str, x: f64, lo: Bound, hi: Bound) -> Result<(), ScenarioError> {
+        self.finite(field, x)?;
+        let ok_lo = match lo {
+            Open(l) => x > l,
+            Closed(l) => x >= l,
+        };
+        let ok_hi = match hi {
+            Open(h) => x < h,
+            Closed(h) => x <= h,
+        };
+        if ok_lo && ok_hi {
+            return Ok(());
+        }
+        let (lb, l) = match lo {
+            Open(l) => ('(', l),
+            Closed(l) => ('[', l),
+        };
+        let (hb, h) = match hi {
+            Open(h) => (')', h),
+            Closed(h) => (']', h),
+        };
+        Err(self.err(field, &format!("{x} is out of range; valid range is {lb}{l}, {h}{hb}")))
+    }
+
+    /// A pose [x, y, theta]: the position within [`MAX_COORD`], the heading finite.
+    fn pose(&self, field: &str, p: [f64; 3]) -> Result<(), ScenarioError> {
+        self.coord(field, p[0])?;
+        self.coord(field, p[1])?;
+        self.range(field, p[2], Closed(-MAX_ANGLE), Closed(MAX_ANGLE))
+    }
+
+    /// A coordinate: within [`MAX_COORD`] of the origin, so that squared distances stay finite and
+    /// exact enough for the geometry.
+    fn coord(&self, field: &str, x: f64) -> Result<(), ScenarioError> {
+        self.finite(field, x)?;
+        if x.abs() <= MAX_COORD {
+            Ok(())
+        } else {
+            Err(self.err(
+                field,
+                &format!(
+                    "coordinate {x} is out of range: coordinates must lie within [-{MAX_COORD:e}, {MAX_COORD:e}] m"
+                ),
+            ))
+        }
+    }
+}

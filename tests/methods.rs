@@ -1,0 +1,119 @@
+//! Formation methods: the registry the schema, panel, generator and study read, every built-in method
+//! on every built-in scenario, and a method registered from outside the core (`examples/own_method.rs`).
+
+#[path = "../examples/own_method.rs"]
+mod own_method;
+
+use vrcsim::sim::method::{self, Drive, FormationMethod};
+use vrcsim::sim::scenario::BUILTINS;
+use vrcsim::sim::{Scenario, World};
+
+fn run(name: &str, method: &str) -> World {
+    let mut s = Scenario::load(name).expect("a built-in loads");
+    s.formation.method = method.to_owned();
+    let mut w = World::new(s).expect("a built-in validates with any registered method");
+    w.run_to_end();
+    w
+}
+
+#[test]
+fn every_builtin_method_drives_every_builtin_scenario_without_a_collision() {
+    for &(name, _) in BUILTINS {
+        for m in method::builtin() {
+            let w = run(name, m.name());
+            let st = &w.stats;
+            assert_eq!(
+                st.collisions_robot_robot + st.collisions_robot_obstacle,
+                0,
+                "{name} with {}: {:?}",
+                m.name(),
+                w.stop
+            );
+        }
+    }
+}
+
+#[test]
+fn an_unknown_method_is_refused_with_the_known_ones() {
+    let mut s = Scenario::load("paper-fig7").expect("a built-in loads");
+    s.formation.method = "nope".to_owned();
+    let e = s
+        .validate("test")
+        .expect_err("an unknown method is refused")
+        .to_string();
+    assert!(
+        e.contains("formation.method") && e.contains("vrc, l-psi, consensus"),
+        "{e}"
+    );
+}
+
+#[test]
+fn a_method_gain_out_of_range_is_refused_naming_its_field() {
+    let mut s = Scenario::load("paper-fig7").expect("a built-in loads");
+    s.formation.l_psi.alpha1 = 0.0;
+    let e = s.validate("test").expect_err("alpha1 must be positive").to_string();
+    assert!(e.contains("formation.l_psi.alpha1") && e.contains("(0, 20]"), "{e}");
+    let mut s = Scenario::load("paper-fig7").expect("a built-in loads");
+    s.formation.consensus.projection = 2.0;
+    let e = s.validate("test").expect_err("projection at most 1 m").to_string();
+    assert!(e.contains("formation.consensus.projection"), "{e}");
+}
+
+#[test]
+fn a_method_registered_outside_the_core_runs_and_reaches_the_goal() {
+    own_method::register();
+    assert!(method::find("go-to-slot").is_some());
+    assert!(
+        method::register(std::sync::Arc::new(own_method::GoToSlot {
+            gain: 1.0,
+            projection: 0.1
+        }))
+        .is_err()
+    );
+    assert!(
+        method::register(std::sync::Arc::new(method::vrc::Vrc)).is_err(),
+        "a built-in's name is taken"
+    );
+    let w = run("paper-fig7", "go-to-slot");
+    assert_eq!(w.stats.collisions_robot_robot + w.stats.collisions_robot_obstacle, 0);
+    assert!(w.elapsed().is_some(), "{:?}", w.stop);
+    // It drove the followers: their paths differ from VRc's on the same scenario and seed.
+    let vrc = run("paper-fig7", "vrc");
+    assert_ne!(w.robots[1].pose, vrc.robots[1].pose);
+}
+
+#[test]
+fn the_separation_bearing_law_holds_a_follower_on_its_slot_behind_a_straight_leader() {
+    // A follower already on its slot behind a leader driving straight asks for exactly the leader's
+    // velocity (Desai et al.: l and psi at their desired values give dl/dt = dpsi/dt = 0).
+    let s = Scenario::load("paper-fig7").expect("a built-in loads");
+    let leader = vrcsim::sim::robot::Pose::new(0.0, 0.0, 0.3);
+    let slot = leader.pos() + glam::DVec2::from_angle(0.3 + 2.6) * 1.5;
+    let follower = vrcsim::sim::robot::Pose::new(slot.x, slot.y, 0.3);
+    let members = [
+        method::Member {
+            pose: leader,
+            slot: leader.pos(),
+        },
+        method::Member { pose: follower, slot },
+    ];
+    let view = method::FollowerView {
+        scenario: &s,
+        follower: 0,
+        pose: follower,
+        slot,
+        leader,
+        leader_command: (0.3, 0.0),
+        members: &members,
+        dt: 0.01,
+    };
+    let Drive::Velocity { velocity, .. } = FormationMethod::drive(&method::l_psi::LPsi, &view) else {
+        panic!("l-psi drives by velocity");
+    };
+    assert!((velocity - leader.heading() * 0.3).length() < 1e-9, "{velocity}");
+    // Consensus asks for nothing where every member is where the shape puts it.
+    let Drive::Velocity { velocity, .. } = FormationMethod::drive(&method::consensus::Consensus, &view) else {
+        panic!("consensus drives by velocity");
+    };
+    assert!(velocity.length() < 1e-9, "{velocity}");
+}
