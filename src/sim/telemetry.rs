@@ -4,7 +4,7 @@
 //! (`team{j}_...`). Numbers are written with Rust's shortest round-trip formatting, so the same run
 //! gives byte-identical files.
 
-use super::{Role, World};
+use super::{Robot, Role, Team, World};
 use serde::Serialize;
 use std::fmt::Write;
 
@@ -58,45 +58,57 @@ pub fn csv_header(w: &World) -> String {
     s
 }
 
+/// Robot `r`'s values in the order of [`ROBOT_COLUMNS`].
+pub fn robot_values(r: &Robot) -> [f64; ROBOT_COLUMNS.len()] {
+    [
+        r.pose.x,
+        r.pose.y,
+        r.pose.theta,
+        r.estimate.x,
+        r.estimate.y,
+        r.estimate.theta,
+        r.slot as f64,
+        r.target.x,
+        r.target.y,
+        r.waypoint.x,
+        r.waypoint.y,
+        r.waypoint_step,
+        r.error[0],
+        r.error[1],
+        r.error[2],
+        r.v,
+        r.omega,
+        r.command.0,
+        r.command.1,
+        r.wheels[0],
+        r.wheels[1],
+        r.torque[0],
+        r.torque[1],
+        r.kinematic.a1,
+        r.kinematic.a2,
+        r.slot_error,
+        r.slot_error_seen,
+    ]
+}
+
+/// Team `t`'s numeric values in the order of [`TEAM_COLUMNS`] (all but the last, the assignment).
+pub fn team_values(t: &Team) -> [f64; TEAM_COLUMNS.len() - 1] {
+    [t.a, t.vrc.x, t.vrc.y, t.phi, t.column_blend]
+}
+
 /// Appends the current state as one CSV row (with its newline).
 pub fn csv_row(w: &World, out: &mut String) {
     let _ = write!(out, "{}", w.time);
     for r in &w.robots {
-        let vals = [
-            r.pose.x,
-            r.pose.y,
-            r.pose.theta,
-            r.estimate.x,
-            r.estimate.y,
-            r.estimate.theta,
-            r.slot as f64,
-            r.target.x,
-            r.target.y,
-            r.waypoint.x,
-            r.waypoint.y,
-            r.waypoint_step,
-            r.error[0],
-            r.error[1],
-            r.error[2],
-            r.v,
-            r.omega,
-            r.command.0,
-            r.command.1,
-            r.wheels[0],
-            r.wheels[1],
-            r.torque[0],
-            r.torque[1],
-            r.kinematic.a1,
-            r.kinematic.a2,
-            r.slot_error,
-            r.slot_error_seen,
-        ];
-        for v in vals {
+        for v in robot_values(r) {
             let _ = write!(out, ",{v}");
         }
     }
     for t in &w.teams {
-        let _ = write!(out, ",{},{},{},{},{},", t.a, t.vrc.x, t.vrc.y, t.phi, t.column_blend);
+        for v in team_values(t) {
+            let _ = write!(out, ",{v}");
+        }
+        out.push(',');
         for (k, s) in t.assignment.slot_of.iter().enumerate() {
             if k > 0 {
                 out.push(' ');
