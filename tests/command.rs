@@ -85,3 +85,35 @@ fn a_command_for_no_robot_or_not_a_number_is_refused() {
     assert!(e.contains("`omega`"), "{e}");
     assert!(w.robots.iter().all(|r| r.command_override.is_none()));
 }
+
+#[test]
+fn a_residual_adds_to_the_tracking_controllers_command() {
+    // A zero residual leaves every step exactly as vrcsim's own controller drives it.
+    let run = |residual: Option<(f64, f64)>| {
+        let mut w = World::new(Scenario::load("paper-fig11").expect("a built-in")).expect("valid");
+        for _ in 0..1500 {
+            if let Some((dv, domega)) = residual {
+                w.add_command(1, dv, domega).expect("robot 1 exists");
+            }
+            w.step();
+        }
+        w
+    };
+    let plain = run(None);
+    let zero = run(Some((0.0, 0.0)));
+    assert_eq!(plain.robots[1].pose, zero.robots[1].pose);
+    assert_eq!(plain.robots[2].pose, zero.robots[2].pose);
+    // A turn added every step turns follower 1 away from where its controller alone takes it, and
+    // its own controller keeps correcting: it does not spin as a bare command would.
+    let nudged = run(Some((0.0, 0.3)));
+    let d = nudged.robots[1].pose.pos().distance(plain.robots[1].pose.pos());
+    assert!(d > 0.01, "the residual moved follower 1 by {d} m");
+    assert!(
+        nudged.robots[1].slot_error < 1.0,
+        "and it stays near its slot ({} m)",
+        nudged.robots[1].slot_error
+    );
+    let mut w = world();
+    assert!(w.add_command(9, 0.0, 0.0).is_err());
+    assert!(w.add_command(1, f64::NAN, 0.0).is_err());
+}

@@ -322,8 +322,10 @@ impl World {
     }
 
     /// Drives every follower (robot order) at the (v, omega) of its row of `commands` for the next
-    /// step, under the speed governor; a row of NaN leaves that follower to its controller.
-    fn set_follower_commands(&mut self, commands: PyReadonlyArray2<'_, f64>) -> PyResult<()> {
+    /// step, under the speed governor, or with `residual=True` adds the row to what vrcsim's own
+    /// controller asks; a row of NaN leaves that follower to its controller.
+    #[pyo3(signature = (commands, residual = false))]
+    fn set_follower_commands(&mut self, commands: PyReadonlyArray2<'_, f64>, residual: bool) -> PyResult<()> {
         let a = commands.as_array();
         let followers: Vec<usize> = (0..self.world.robots.len())
             .filter(|&i| self.world.robots[i].role != Role::Leader)
@@ -341,7 +343,11 @@ impl World {
             if v.is_nan() && omega.is_nan() {
                 continue;
             }
-            self.world.set_command(i, v, omega, true).map_err(value_error)?;
+            if residual {
+                self.world.add_command(i, v, omega).map_err(value_error)?;
+            } else {
+                self.world.set_command(i, v, omega, true).map_err(value_error)?;
+            }
         }
         Ok(())
     }
@@ -415,6 +421,13 @@ impl World {
     fn set_command(&mut self, i: usize, v: f64, omega: f64, governed: bool) -> PyResult<()> {
         self.check_robot(i)?;
         self.world.set_command(i, v, omega, governed).map_err(value_error)
+    }
+
+    /// Adds (dv m/s, domega rad/s) to what robot `i`'s own controller asks for the next step (a
+    /// residual); the limits and the speed governor apply as to any command.
+    fn add_command(&mut self, i: usize, dv: f64, domega: f64) -> PyResult<()> {
+        self.check_robot(i)?;
+        self.world.add_command(i, dv, domega).map_err(value_error)
     }
 
     /// Sets one tunable (`KEY=VALUE` as `--set` takes it) without a reset.

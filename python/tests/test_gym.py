@@ -53,6 +53,21 @@ def test_holding_the_slots_earns_more_than_driving_away_and_time_truncates():
     assert steps == 100
 
 
+def test_a_zero_residual_is_vrcsims_own_run():
+    env = FormationEnv("paper-fig11", residual=True, frame_skip=1)
+    env.reset(seed=0)
+    zero = np.zeros(env.action_space.shape, np.float32)
+    done = False
+    while not done:
+        *_, terminated, truncated, info = env.step(zero)
+        done = terminated or truncated
+    import vrcsim
+
+    plain = vrcsim.World("paper-fig11", seed=env.world.summary()["seed"])
+    plain.run()
+    assert np.array_equal(env.world.poses(), plain.poses())
+
+
 def test_a_zero_residual_holds_the_formation_to_the_goal_without_a_contact():
     env = FormationEnv("paper-fig11", residual=True)
     env.reset(seed=0)

@@ -133,9 +133,10 @@ class World(_core.World):
                 flat[f"team{j}_assignment_{k}"] = a[:, k]
         return pd.DataFrame(flat)
 
-    def set_commands(self, commands) -> None:
+    def set_commands(self, commands, *, residual: bool = False) -> None:
         """Drives every follower (robot order) at the (v, omega) of its row of ``commands``, shape
-        (followers, 2), for the next step; a row of NaN leaves that follower to its controller."""
+        (followers, 2), for the next step, or with ``residual=True`` adds each row to what vrcsim's own
+        controller asks; a row of NaN leaves that follower to its controller."""
         a = np.ascontiguousarray(commands, dtype=np.float64)
         if a.ndim != 2:
             followers = self.roles().count("follower")
@@ -143,7 +144,7 @@ class World(_core.World):
                 f"commands has shape {a.shape}; this world has {followers} followers, so it needs shape "
                 f"({followers}, 2): one (v, omega) row per follower"
             )
-        self.set_follower_commands(a)
+        self.set_follower_commands(a, residual)
 
     def retune(self, key: str, value: Any) -> None:  # type: ignore[override]
         """Sets one tunable (``"control.k1"``, ``"potential.d0"``, ...) while the run goes on."""

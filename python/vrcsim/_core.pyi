@@ -62,8 +62,11 @@ class World:
     def follower_observation(self, max_range: float = 2.0) -> npt.NDArray[np.float64]:
         """Per follower: offset from its slot along and across the heading, relative heading, speed,
         clearance (capped at ``max_range``); shape (followers, 5)."""
-    def set_follower_commands(self, commands: npt.NDArray[np.float64]) -> None:
-        """(v, omega) per follower for the next step, shape (followers, 2); NaN rows are left alone."""
+    def set_follower_commands(self, commands: npt.NDArray[np.float64], residual: bool = False) -> None:
+        """(v, omega) per follower for the next step, shape (followers, 2), or added to vrcsim's own
+        controller's with ``residual=True``; NaN rows are left alone."""
+    def add_command(self, i: int, dv: float, domega: float) -> None:
+        """Adds (dv, domega) to what robot ``i``'s own controller asks for the next step."""
     def formation_error(self) -> float:
         """The followers' mean distance to their slots now, m."""
     def limits(self) -> tuple[float, float]:

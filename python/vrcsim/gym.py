@@ -2,8 +2,8 @@
 
 The leader follows its path with vrcsim's own controller; the agent commands every follower's
 (v, omega) each step, through the same speed governor, limits, plant and odometry as vrcsim's
-controllers. ``residual=True`` instead adds the action to what a go-to-slot law asks (a residual
-policy starts from a formation that already holds).
+controllers. ``residual=True`` instead adds the action to what vrcsim's own controller (the scenario's
+formation method) asks: a residual policy starts from a formation that already holds.
 """
 
 from __future__ import annotations
@@ -30,7 +30,7 @@ class FormationEnv(gymnasium.Env):
     clearance to the nearest obstacle (m, capped at ``max_range``).
 
     Action: one (v, omega) per follower, flattened, each in [-1, 1] as a share of the robots' top speed
-    and turn rate (``residual=False``), or of half of them added to a go-to-slot law's command
+    and turn rate (``residual=False``), or of half of them added to vrcsim's own controller's command
     (``residual=True``).
 
     Reward: minus the followers' mean distance to their slots (m), minus ``contact_penalty`` per new
@@ -79,18 +79,6 @@ class FormationEnv(gymnasium.Env):
     def _observe(self) -> np.ndarray:
         return self.world.follower_observation(self.max_range).astype(np.float32).ravel()
 
-    def _go_to_slot(self) -> np.ndarray:
-        """A proportional go-to-slot law per follower, in the slot's frame: what ``residual`` adds to."""
-        obs = self.world.follower_observation(self.max_range)
-        along, across, heading = obs[:, 0], obs[:, 1], obs[:, 2]
-        max_v, max_omega = self.world.limits()
-        bearing = np.arctan2(-across, -along) - heading
-        bearing = (bearing + np.pi) % (2 * np.pi) - np.pi
-        dist = np.hypot(along, across)
-        v = np.clip(dist * np.cos(bearing), -max_v, max_v)
-        omega = np.clip(2.0 * bearing, -max_omega, max_omega)
-        return np.stack([v, omega], axis=1)
-
     def reset(self, *, seed: int | None = None, options: dict[str, Any] | None = None):
         super().reset(seed=seed)
         run_seed = int(self.np_random.integers(0, 2**63 - 1))
@@ -101,10 +89,8 @@ class FormationEnv(gymnasium.Env):
 
     def step(self, action):
         a = np.asarray(action, dtype=np.float64).reshape(self.followers, 2) * self._scale
-        if self.residual:
-            a = a + self._go_to_slot()
         for _ in range(self.frame_skip):
-            self.world.set_follower_commands(a)
+            self.world.set_follower_commands(a, self.residual)
             if self.world.step():
                 break
         self._steps += 1

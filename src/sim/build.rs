@@ -280,6 +280,33 @@ impl World {
     /// set it again before each step to keep it. Refused for a robot that does not exist or a speed
     /// that is not finite.
     pub fn set_command(&mut self, i: usize, v: f64, omega: f64, governed: bool) -> Result<(), ScenarioError> {
+        self.override_command(
+            i,
+            CommandOverride {
+                v,
+                omega,
+                governed,
+                residual: false,
+            },
+        )
+    }
+
+    /// Adds `(dv, domega)` to what robot `i`'s tracking controller asks for the next step (a residual
+    /// on vrcsim's own controller, as a learnt policy gives), then the limits and the speed governor
+    /// apply as to any command. Refused as [`World::set_command`] is.
+    pub fn add_command(&mut self, i: usize, dv: f64, domega: f64) -> Result<(), ScenarioError> {
+        self.override_command(
+            i,
+            CommandOverride {
+                v: dv,
+                omega: domega,
+                governed: true,
+                residual: true,
+            },
+        )
+    }
+
+    fn override_command(&mut self, i: usize, command: CommandOverride) -> Result<(), ScenarioError> {
         let invalid = |field: &str, message: String| ScenarioError::Invalid {
             source_name: "set_command".to_owned(),
             field: field.to_owned(),
@@ -292,12 +319,12 @@ impl World {
                 format!("robot {i} does not exist: this world has robots 0 to {}", n - 1),
             )
         })?;
-        for (field, x) in [("v", v), ("omega", omega)] {
+        for (field, x) in [("v", command.v), ("omega", command.omega)] {
             if !x.is_finite() {
                 return Err(invalid(field, format!("{x} is not a finite number")));
             }
         }
-        robot.command_override = Some(CommandOverride { v, omega, governed });
+        robot.command_override = Some(command);
         Ok(())
     }
 

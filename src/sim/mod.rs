@@ -100,6 +100,9 @@ pub struct CommandOverride {
     /// Whether the speed governor still caps it (the default a caller should want): without it a
     /// robot drives into whatever it is steered at, and the run counts the collision.
     pub governed: bool,
+    /// Whether (v, omega) is added to what the tracking controller asks (a residual,
+    /// [`World::add_command`]) instead of replacing it.
+    pub residual: bool,
 }
 
 /// A robot's place in its team.

@@ -67,10 +67,15 @@ impl World {
         let err = control::tracking_error_along(me, h, waypoint, theta_w);
         let trig_te = control::sin_cos(err[2]);
         let tracked = control::kanayama_with(err, trig_te, v_w, omega_w, c.k1, c.k2, c.k3);
-        // A caller's command replaces the tracking law's for this step (`World::set_command`).
+        // A caller's command replaces the tracking law's for this step (`World::set_command`), or adds
+        // to it (`World::add_command`).
         let caller = robot.command_override.take();
-        let tracking = caller.is_none();
-        let (v_raw, om_raw) = caller.map_or(tracked, |o| (o.v, o.omega));
+        let tracking = caller.is_none_or(|o| o.residual);
+        let (v_raw, om_raw) = match caller {
+            None => tracked,
+            Some(o) if o.residual => (tracked.0 + o.v, tracked.1 + o.omega),
+            Some(o) => (o.v, o.omega),
+        };
         let (fwd, back) = if caller.is_some_and(|o| !o.governed) {
             (1.0, 1.0)
         } else {

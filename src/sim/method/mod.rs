@@ -231,6 +231,7 @@ impl World {
             v,
             omega,
             governed: true,
+            residual: false,
         });
     }
 }
