@@ -117,3 +117,25 @@ fn the_separation_bearing_law_holds_a_follower_on_its_slot_behind_a_straight_lea
     };
     assert!(velocity.length() < 1e-9, "{velocity}");
 }
+
+#[test]
+fn the_docs_name_every_builtin_method() {
+    let read = |p: &str| std::fs::read_to_string(format!("{}/{p}", env!("CARGO_MANIFEST_DIR"))).expect("a doc");
+    let (table, page) = (read("docs/scenarios.md"), read("docs/methods.md"));
+    let row = table
+        .lines()
+        .find(|l| l.starts_with("| `method` |"))
+        .expect("docs/scenarios.md has the `method` row");
+    for m in method::builtin() {
+        let name = format!("`\"{}\"`", m.name());
+        assert!(
+            row.contains(&name),
+            "docs/scenarios.md's method row lacks {name}: {row}"
+        );
+        assert!(
+            page.contains(&format!("`{}`", m.name())),
+            "docs/methods.md never names `{}`",
+            m.name()
+        );
+    }
+}

@@ -5,6 +5,11 @@
 
 use std::collections::BTreeMap;
 use vrcsim::sim::ranges::{ALL, FieldRange};
+
+/// `ALL` as (key, range) pairs.
+fn all() -> impl Iterator<Item = (&'static str, FieldRange)> {
+    ALL.iter().map(|f| (f.key, f.range))
+}
 use vrcsim::sim::scenario::{Scenario, apply_overrides};
 
 /// A bound as the docs and doc comments write it: a number, `π` or `2π`.
@@ -69,9 +74,9 @@ fn documented() -> BTreeMap<String, String> {
 #[test]
 fn the_docs_tables_state_every_range() {
     let docs = documented();
-    for (key, range) in ALL {
+    for (key, range) in all() {
         let cell = docs
-            .get(*key)
+            .get(key)
             .unwrap_or_else(|| panic!("docs/scenarios.md has no row for `{key}`"));
         let stated = interval(cell).unwrap_or_else(|| panic!("`{key}`'s row states no range: {cell:?}"));
         assert!(
@@ -92,7 +97,7 @@ fn the_schema_doc_comments_state_every_range() {
     let src = std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/src/sim/scenario.rs")).expect("the schema");
     let lines: Vec<&str> = src.lines().collect();
     let mut missing = Vec::new();
-    for (key, range) in ALL {
+    for (key, range) in all() {
         let field = key.rsplit('.').next().expect("a key");
         let mut found = false;
         for (k, line) in lines.iter().enumerate() {
@@ -113,7 +118,7 @@ fn the_schema_doc_comments_state_every_range() {
             if let Some(at) = comment.find("range ") {
                 found = true;
                 if let Some(stated) = interval(&comment[at + 6..])
-                    && stated == *range
+                    && stated == range
                 {
                     break;
                 }
@@ -133,11 +138,11 @@ fn the_schema_doc_comments_state_every_range() {
 #[test]
 fn validation_takes_each_end_it_admits_and_refuses_just_outside() {
     let base = Scenario::load("paper-fig11").expect("a built-in loads");
-    for (key, range) in ALL {
+    for (key, range) in all() {
         // Fields whose other bounds (the time step's, the slip's, the disturbance's) depend on the
         // scenario are checked at a value inside those.
         if matches!(
-            *key,
+            key,
             "dt" | "noise.wheel_mean" | "plant.disturbance_torque" | "plant.disturbance_amplitude"
         ) {
             continue;

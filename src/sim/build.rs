@@ -25,82 +25,56 @@ fn method_of(s: &Scenario) -> std::sync::Arc<dyn method::FormationMethod> {
     method::find(&s.formation.method).expect("a validated scenario names a registered method")
 }
 
+/// The robot's geometry and masses as the controllers' nominal model and as the simulated plant has
+/// them (`plant`'s scales applied): (nominal geometry, plant geometry, nominal masses, plant masses).
+fn plant_model(s: &Scenario) -> (Geometry, Geometry, MassParams, MassParams) {
+    let rp = &s.robot;
+    let pl = &s.plant;
+    let nominal_geometry = Geometry {
+        wheel_radius: rp.wheel_radius,
+        separation: rp.wheel_separation,
+    };
+    let plant_geometry = Geometry {
+        wheel_radius: rp.wheel_radius * pl.wheel_radius_scale,
+        separation: rp.wheel_separation * pl.wheel_separation_scale,
+    };
+    let nominal_mass = MassParams::nominal(rp);
+    let plant_mass = MassParams {
+        wheel_radius: plant_geometry.wheel_radius,
+        separation: plant_geometry.separation,
+        m_c: nominal_mass.m_c * pl.mass_scale,
+        m_w: nominal_mass.m_w * pl.mass_scale,
+        i_c: nominal_mass.i_c * pl.inertia_scale,
+        i_w: nominal_mass.i_w * pl.inertia_scale,
+        i_m: nominal_mass.i_m * pl.inertia_scale,
+        d_c: nominal_mass.d_c,
+    };
+    (nominal_geometry, plant_geometry, nominal_mass, plant_mass)
+}
+
 /// Steps between two trail points at time step `dt`.
 pub(super) fn trail_every(dt: f64) -> u64 {
     (TRAIL_INTERVAL / dt).round().max(1.0) as u64
 }
 
 impl World {
+    /// A world at t = 0 from a scenario that has been validated.
     pub(super) fn new_unchecked(scenario: Scenario) -> Self {
         let rp = &scenario.robot;
-        let nominal_geometry = Geometry {
-            wheel_radius: rp.wheel_radius,
-            separation: rp.wheel_separation,
-        };
-        let pl = &scenario.plant;
-        let plant_geometry = Geometry {
-            wheel_radius: rp.wheel_radius * pl.wheel_radius_scale,
-            separation: rp.wheel_separation * pl.wheel_separation_scale,
-        };
-        let nominal_mass = MassParams::nominal(rp);
-        let plant_mass = MassParams {
-            wheel_radius: plant_geometry.wheel_radius,
-            separation: plant_geometry.separation,
-            m_c: nominal_mass.m_c * pl.mass_scale,
-            m_w: nominal_mass.m_w * pl.mass_scale,
-            i_c: nominal_mass.i_c * pl.inertia_scale,
-            i_w: nominal_mass.i_w * pl.inertia_scale,
-            i_m: nominal_mass.i_m * pl.inertia_scale,
-            d_c: nominal_mass.d_c,
-        };
+        let (nominal_geometry, plant_geometry, nominal_mass, plant_mass) = plant_model(&scenario);
         let method = method_of(&scenario);
         let f = &scenario.formation;
         let mut robots = Vec::with_capacity(scenario.robot_count());
         let mut teams = Vec::with_capacity(scenario.teams.len());
         let new_robot = |team: usize, role: Role, p: [f64; 3]| {
-            let pose = Pose::new(p[0], p[1], p[2]);
-            Robot {
+            Robot::at_rest(
                 team,
                 role,
-                pose,
-                estimate: pose,
-                heading: Some(pose.heading()),
-                estimate_heading: Some(pose.heading()),
-                wheels: [0.0; 2],
-                v: 0.0,
-                omega: 0.0,
-                command: (0.0, 0.0),
-                command_override: None,
-                wheel_command: [0.0; 2],
-                torque: [0.0; 2],
-                target: pose.pos(),
-                waypoint: pose.pos(),
-                waypoint_step: 0.0,
-                force_attractive: DVec2::ZERO,
-                force_repulsive: DVec2::ZERO,
-                force_escape: DVec2::ZERO,
-                error: [0.0; 3],
-                slot: 0,
-                slot_error: 0.0,
-                slot_error_seen: 0.0,
-                kinematic: KinematicEstimates::nominal(nominal_geometry, scenario.control.estimate_bound),
-                torque_layer: TorqueLayer::new(&nominal_mass),
-                path_length: 0.0,
-                escaping: false,
-                trail: std::collections::VecDeque::from([pose.pos()]),
-                ref_velocity: DVec2::ZERO,
-                motion_heading: control::AngleMemo::default(),
-                ref_heading: None,
-                ref_omega: 0.0,
-                prev_target: None,
-                stuck_time: 0.0,
-                escape_time: 0.0,
-                escape_sign: 1.0,
-                probe_field: DistanceProbe::default(),
-                probe_true: DistanceProbe::default(),
-                fix_step: [0.0; 3],
-                fix_steps_left: 0,
-            }
+                p,
+                nominal_geometry,
+                scenario.control.estimate_bound,
+                &nominal_mass,
+            )
         };
         for (ti, t) in scenario.teams.iter().enumerate() {
             let leader = robots.len();
@@ -114,45 +88,7 @@ impl World {
                     robots.len() - 1
                 })
                 .collect();
-            let phi = wrap(t.leader[2]);
-            let start = DVec2::new(t.leader[0], t.leader[1]);
-            teams.push(Team {
-                name: if t.name.is_empty() {
-                    format!("team {}", ti + 1)
-                } else {
-                    t.name.clone()
-                },
-                leader,
-                followers,
-                path: Path::new(start, &t.path),
-                s_carrot: 0.0,
-                s_projection: 0.0,
-                a: f.a,
-                a_target: f.a,
-                a_floor: f.a_min.max(formation::a_no_overlap(n, rp.radius, f.margin)),
-                phi,
-                hold_phi: phi,
-                vrc: formation::vrc(start, phi, f.a),
-                slots: (1..=n).map(|k| formation::slot(start, phi, f.a, k, n)).collect(),
-                slot_offsets: formation::slot_offsets(n),
-                extent: formation::lateral_extent(n),
-                assignment: switching::Assignment::identity(n, phi),
-                column_blend: 0.0,
-                constrictions: Vec::new(),
-                forgetting: sizing::Forgetting::default(),
-                limits: sizing::Limits::default(),
-                stations: 0..0,
-                station_views: Vec::new(),
-                sense_probe: obstacles::WithinProbes::default(),
-                sense_memo: sizing::SenseMemo::default(),
-                mode: TeamMode::Formation,
-                sensed: Vec::new(),
-                speed_fraction: 1.0,
-                leader_command: (0.0, 0.0),
-                arrived_at: None,
-                progress_s: 0.0,
-                progress_at: 0.0,
-            });
+            teams.push(Team::at_start(ti, t, leader, followers, f, rp.radius));
         }
         let noise = (scenario.noise.wheel_sigma > 0.0).then(|| {
             Normal::new(scenario.noise.wheel_mean, scenario.noise.wheel_sigma).expect("sigma validated finite and > 0")
@@ -169,22 +105,7 @@ impl World {
             obstacles,
             time: 0.0,
             steps: 0,
-            stats: Stats {
-                collisions_robot_robot: 0,
-                collisions_robot_obstacle: 0,
-                min_separation: f64::INFINITY,
-                min_clearance: f64::INFINITY,
-                formed_at: None,
-                formation_error_sq_sum: 0.0,
-                formation_error_samples: 0,
-                formation_error_max: 0.0,
-                waypoint_jump_max: 0.0,
-                heading_error_max: 0.0,
-                drift_max: 0.0,
-                a_min_reached: f64::INFINITY,
-                contacts_rr: Vec::new(),
-                contacts_ro: Vec::new(),
-            },
+            stats: Stats::empty(),
             switch_events: Vec::new(),
             stop: None,
             nominal_geometry,
@@ -366,6 +287,132 @@ impl World {
         for r in &mut self.robots {
             r.probe_field = DistanceProbe::default();
             r.probe_true = DistanceProbe::default();
+        }
+    }
+}
+
+impl Robot {
+    /// A robot of team `team` at rest at `p` (x, y, theta), its estimate on its true pose and its
+    /// adaptive layers at the nominal model (`bound`: the kinematic estimates' projection interval).
+    fn at_rest(team: usize, role: Role, p: [f64; 3], nominal: Geometry, bound: f64, mass: &MassParams) -> Self {
+        let pose = Pose::new(p[0], p[1], p[2]);
+        Robot {
+            team,
+            role,
+            pose,
+            estimate: pose,
+            heading: Some(pose.heading()),
+            estimate_heading: Some(pose.heading()),
+            wheels: [0.0; 2],
+            v: 0.0,
+            omega: 0.0,
+            command: (0.0, 0.0),
+            command_override: None,
+            wheel_command: [0.0; 2],
+            torque: [0.0; 2],
+            target: pose.pos(),
+            waypoint: pose.pos(),
+            waypoint_step: 0.0,
+            force_attractive: DVec2::ZERO,
+            force_repulsive: DVec2::ZERO,
+            force_escape: DVec2::ZERO,
+            error: [0.0; 3],
+            slot: 0,
+            slot_error: 0.0,
+            slot_error_seen: 0.0,
+            kinematic: KinematicEstimates::nominal(nominal, bound),
+            torque_layer: TorqueLayer::new(mass),
+            path_length: 0.0,
+            escaping: false,
+            trail: std::collections::VecDeque::from([pose.pos()]),
+            ref_velocity: DVec2::ZERO,
+            motion_heading: control::AngleMemo::default(),
+            ref_heading: None,
+            ref_omega: 0.0,
+            prev_target: None,
+            stuck_time: 0.0,
+            escape_time: 0.0,
+            escape_sign: 1.0,
+            probe_field: DistanceProbe::default(),
+            probe_true: DistanceProbe::default(),
+            fix_step: [0.0; 3],
+            fix_steps_left: 0,
+        }
+    }
+}
+
+impl Team {
+    /// Team `ti` of the scenario, `t`, at its start: the formation at full size on the leader's
+    /// pose, each follower on the slot of its number, nothing sensed yet.
+    fn at_start(
+        ti: usize,
+        t: &scenario::Team,
+        leader: usize,
+        followers: Vec<usize>,
+        f: &scenario::FormationParams,
+        radius: f64,
+    ) -> Self {
+        let n = followers.len();
+        let phi = wrap(t.leader[2]);
+        let start = DVec2::new(t.leader[0], t.leader[1]);
+        Team {
+            name: if t.name.is_empty() {
+                format!("team {}", ti + 1)
+            } else {
+                t.name.clone()
+            },
+            leader,
+            followers,
+            path: Path::new(start, &t.path),
+            s_carrot: 0.0,
+            s_projection: 0.0,
+            a: f.a,
+            a_target: f.a,
+            a_floor: f.a_min.max(formation::a_no_overlap(n, radius, f.margin)),
+            phi,
+            hold_phi: phi,
+            vrc: formation::vrc(start, phi, f.a),
+            slots: (1..=n).map(|k| formation::slot(start, phi, f.a, k, n)).collect(),
+            slot_offsets: formation::slot_offsets(n),
+            extent: formation::lateral_extent(n),
+            assignment: switching::Assignment::identity(n, phi),
+            column_blend: 0.0,
+            constrictions: Vec::new(),
+            forgetting: sizing::Forgetting::default(),
+            limits: sizing::Limits::default(),
+            stations: 0..0,
+            station_views: Vec::new(),
+            sense_probe: obstacles::WithinProbes::default(),
+            sense_memo: sizing::SenseMemo::default(),
+            mode: TeamMode::Formation,
+            sensed: Vec::new(),
+            speed_fraction: 1.0,
+            leader_command: (0.0, 0.0),
+            arrived_at: None,
+            progress_s: 0.0,
+            progress_at: 0.0,
+        }
+    }
+}
+
+impl Stats {
+    /// Nothing counted yet.
+    fn empty() -> Self {
+        Stats {
+            collisions_robot_robot: 0,
+            collisions_robot_obstacle: 0,
+            min_separation: f64::INFINITY,
+            min_clearance: f64::INFINITY,
+            formed_at: None,
+            formation_error_sq_sum: 0.0,
+            formation_error_samples: 0,
+            formation_error_max: 0.0,
+            waypoint_jump_max: 0.0,
+            heading_error_max: 0.0,
+            drift_max: 0.0,
+            a_min_reached: f64::INFINITY,
+            contacts_rr: Vec::new(),
+            contacts_ro: Vec::new(),
         }
     }
 }

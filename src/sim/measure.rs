@@ -6,6 +6,13 @@ use super::{Role, SETTLE_TIMEOUT, StopReason, TeamMode, World, diagnosis, format
 impl World {
     /// Collisions, separations and formation error on the true poses.
     pub(super) fn measure(&mut self) {
+        self.measure_contacts();
+        self.measure_clearances();
+        self.measure_formation();
+    }
+
+    /// Robot-robot separations and contacts on the true poses (a contact counts once per episode).
+    fn measure_contacts(&mut self) {
         let rp = &self.scenario.robot;
         let radius = rp.radius;
         self.positions.clear();
@@ -54,6 +61,12 @@ impl World {
             .filter(|c| st.contacts_rr.binary_search(c).is_err())
             .count();
         self.contacts_scratch = std::mem::replace(&mut st.contacts_rr, contacts);
+    }
+
+    /// Each robot's clearance to the nearest obstacle, and robot-obstacle contacts.
+    fn measure_clearances(&mut self) {
+        let radius = self.scenario.robot.radius;
+        let st = &mut self.stats;
         let mut ob_contacts = std::mem::take(&mut self.contacts_ro_scratch);
         ob_contacts.clear();
         // Only a robot that may be closer than the closest approach so far (or touching) needs the query.
@@ -79,8 +92,14 @@ impl World {
             .filter(|c| st.contacts_ro.binary_search(c).is_err())
             .count();
         self.contacts_ro_scratch = std::mem::replace(&mut st.contacts_ro, ob_contacts);
+    }
 
-        // Formation error: each follower against its slot placed on the leader's true pose.
+    /// Each follower's slot error, the formed time, the drift, the smoothness maxima and the formation
+    /// error's running sums.
+    fn measure_formation(&mut self) {
+        let radius = self.scenario.robot.radius;
+        let st = &mut self.stats;
+        // Each follower against its slot placed on the leader's true pose.
         let spacing = self.scenario.formation.column_pitch(radius);
         let mut all_formed = true;
         let mut sq = 0.0;

@@ -6,6 +6,7 @@
 //! `validate.rs` itself.
 
 use super::GOVERNOR_STOP;
+use super::scenario::Scenario;
 use rand::Rng;
 use std::f64::consts::PI;
 
@@ -223,78 +224,374 @@ pub const LEADER_MIN_SPEED_FRACTION: FieldRange = FieldRange::closed(0.0, 1.0);
 /// `leader.stall_time`.
 pub const LEADER_STALL_TIME: FieldRange = FieldRange::closed(1.0, 1e6);
 
-/// Every field of this file by its dotted key (what `--set` takes), in the schema's order.
-pub const ALL: &[(&str, FieldRange)] = &[
-    ("dt", DT),
-    ("duration", DURATION),
-    ("robot.radius", ROBOT_RADIUS),
-    ("robot.wheel_radius", ROBOT_WHEEL_RADIUS),
-    ("robot.wheel_separation", ROBOT_WHEEL_SEPARATION),
-    ("robot.max_v", ROBOT_MAX_V),
-    ("robot.max_omega", ROBOT_MAX_OMEGA),
-    ("robot.max_accel", ROBOT_MAX_ACCEL),
-    ("robot.max_alpha", ROBOT_MAX_ALPHA),
-    ("robot.mass_body", ROBOT_MASS_BODY),
-    ("robot.mass_wheel", ROBOT_MASS_WHEEL),
-    ("robot.inertia_body", ROBOT_INERTIA_BODY),
-    ("robot.inertia_wheel", ROBOT_INERTIA_WHEEL),
-    ("robot.inertia_wheel_diameter", ROBOT_INERTIA_WHEEL_DIAMETER),
-    ("robot.com_offset", ROBOT_COM_OFFSET),
-    ("plant.wheel_radius_scale", PLANT_WHEEL_RADIUS_SCALE),
-    ("plant.wheel_separation_scale", PLANT_WHEEL_SEPARATION_SCALE),
-    ("plant.mass_scale", PLANT_MASS_SCALE),
-    ("plant.inertia_scale", PLANT_INERTIA_SCALE),
-    ("plant.disturbance_torque", PLANT_DISTURBANCE_TORQUE),
-    ("plant.disturbance_amplitude", PLANT_DISTURBANCE_AMPLITUDE),
-    ("plant.disturbance_frequency", PLANT_DISTURBANCE_FREQUENCY),
-    ("formation.a", FORMATION_A),
-    ("formation.resize_rate", FORMATION_RESIZE_RATE),
-    ("formation.restore_rate", FORMATION_RESTORE_RATE),
-    ("formation.margin", FORMATION_MARGIN),
-    ("formation.switch_threshold", FORMATION_SWITCH_THRESHOLD),
-    ("formation.switch_hysteresis", FORMATION_SWITCH_HYSTERESIS),
-    ("formation.switch_heading_weight", FORMATION_SWITCH_HEADING_WEIGHT),
-    ("formation.switch_interval", FORMATION_SWITCH_INTERVAL),
-    ("formation.column_spacing", FORMATION_COLUMN_SPACING),
-    ("formation.formed_tolerance", FORMATION_FORMED_TOLERANCE),
-    ("sensing.detection_radius", SENSING_DETECTION_RADIUS),
-    ("sensing.station_spacing", SENSING_STATION_SPACING),
-    ("potential.k_a", POTENTIAL_K_A),
-    ("potential.k_r", POTENTIAL_K_R),
-    ("potential.d0", POTENTIAL_D0),
-    ("potential.eps", POTENTIAL_EPS),
-    ("potential.max_step", POTENTIAL_MAX_STEP),
-    ("potential.rho_min", POTENTIAL_RHO_MIN),
-    ("potential.stuck_distance", POTENTIAL_STUCK_DISTANCE),
-    ("potential.stuck_time", POTENTIAL_STUCK_TIME),
-    ("potential.lead_time", POTENTIAL_LEAD_TIME),
-    ("control.k1", CONTROL_K1),
-    ("control.k2", CONTROL_K2),
-    ("control.k3", CONTROL_K3),
-    ("control.motion_gain", CONTROL_MOTION_GAIN),
-    ("control.gamma1", CONTROL_GAMMA1),
-    ("control.gamma2", CONTROL_GAMMA2),
-    ("control.adapt_radius", CONTROL_ADAPT_RADIUS),
-    ("control.estimate_bound", CONTROL_ESTIMATE_BOUND),
-    ("control.k_d", CONTROL_K_D),
-    ("control.gamma_p", CONTROL_GAMMA_P),
-    ("control.gamma3", CONTROL_GAMMA3),
-    ("control.gamma4", CONTROL_GAMMA4),
-    ("control.gamma_d", CONTROL_GAMMA_D),
-    ("control.sign_eps", CONTROL_SIGN_EPS),
-    ("control.leakage", CONTROL_LEAKAGE),
-    ("control.still_speed", CONTROL_STILL_SPEED),
-    ("control.far_distance", CONTROL_FAR_DISTANCE),
-    ("control.reference_filter", CONTROL_REFERENCE_FILTER),
-    ("noise.wheel_mean", NOISE_WHEEL_MEAN),
-    ("noise.wheel_sigma", NOISE_WHEEL_SIGMA),
-    ("noise.fix_rate", NOISE_FIX_RATE),
-    ("noise.fix_sigma", NOISE_FIX_SIGMA),
-    ("noise.fix_heading_sigma", NOISE_FIX_HEADING_SIGMA),
-    ("noise.fix_gain", NOISE_FIX_GAIN),
-    ("leader.lookahead", LEADER_LOOKAHEAD),
-    ("leader.goal_tolerance", LEADER_GOAL_TOLERANCE),
-    ("leader.lag_slow", LEADER_LAG_SLOW),
-    ("leader.min_speed_fraction", LEADER_MIN_SPEED_FRACTION),
-    ("leader.stall_time", LEADER_STALL_TIME),
+/// One field with a constant range: its dotted key (what `--set` takes), its range, and how to read it.
+#[derive(Clone, Copy)]
+pub struct Field {
+    pub key: &'static str,
+    pub range: FieldRange,
+    pub get: fn(&Scenario) -> f64,
+}
+
+/// Every field of this file, in the schema's order: what validation checks.
+pub const ALL: &[Field] = &[
+    Field {
+        key: "dt",
+        range: DT,
+        get: |s| s.dt,
+    },
+    Field {
+        key: "duration",
+        range: DURATION,
+        get: |s| s.duration,
+    },
+    Field {
+        key: "robot.radius",
+        range: ROBOT_RADIUS,
+        get: |s| s.robot.radius,
+    },
+    Field {
+        key: "robot.wheel_radius",
+        range: ROBOT_WHEEL_RADIUS,
+        get: |s| s.robot.wheel_radius,
+    },
+    Field {
+        key: "robot.wheel_separation",
+        range: ROBOT_WHEEL_SEPARATION,
+        get: |s| s.robot.wheel_separation,
+    },
+    Field {
+        key: "robot.max_v",
+        range: ROBOT_MAX_V,
+        get: |s| s.robot.max_v,
+    },
+    Field {
+        key: "robot.max_omega",
+        range: ROBOT_MAX_OMEGA,
+        get: |s| s.robot.max_omega,
+    },
+    Field {
+        key: "robot.max_accel",
+        range: ROBOT_MAX_ACCEL,
+        get: |s| s.robot.max_accel,
+    },
+    Field {
+        key: "robot.max_alpha",
+        range: ROBOT_MAX_ALPHA,
+        get: |s| s.robot.max_alpha,
+    },
+    Field {
+        key: "robot.mass_body",
+        range: ROBOT_MASS_BODY,
+        get: |s| s.robot.mass_body,
+    },
+    Field {
+        key: "robot.mass_wheel",
+        range: ROBOT_MASS_WHEEL,
+        get: |s| s.robot.mass_wheel,
+    },
+    Field {
+        key: "robot.inertia_body",
+        range: ROBOT_INERTIA_BODY,
+        get: |s| s.robot.inertia_body,
+    },
+    Field {
+        key: "robot.inertia_wheel",
+        range: ROBOT_INERTIA_WHEEL,
+        get: |s| s.robot.inertia_wheel,
+    },
+    Field {
+        key: "robot.inertia_wheel_diameter",
+        range: ROBOT_INERTIA_WHEEL_DIAMETER,
+        get: |s| s.robot.inertia_wheel_diameter,
+    },
+    Field {
+        key: "robot.com_offset",
+        range: ROBOT_COM_OFFSET,
+        get: |s| s.robot.com_offset,
+    },
+    Field {
+        key: "plant.wheel_radius_scale",
+        range: PLANT_WHEEL_RADIUS_SCALE,
+        get: |s| s.plant.wheel_radius_scale,
+    },
+    Field {
+        key: "plant.wheel_separation_scale",
+        range: PLANT_WHEEL_SEPARATION_SCALE,
+        get: |s| s.plant.wheel_separation_scale,
+    },
+    Field {
+        key: "plant.mass_scale",
+        range: PLANT_MASS_SCALE,
+        get: |s| s.plant.mass_scale,
+    },
+    Field {
+        key: "plant.inertia_scale",
+        range: PLANT_INERTIA_SCALE,
+        get: |s| s.plant.inertia_scale,
+    },
+    Field {
+        key: "plant.disturbance_torque",
+        range: PLANT_DISTURBANCE_TORQUE,
+        get: |s| s.plant.disturbance_torque,
+    },
+    Field {
+        key: "plant.disturbance_amplitude",
+        range: PLANT_DISTURBANCE_AMPLITUDE,
+        get: |s| s.plant.disturbance_amplitude,
+    },
+    Field {
+        key: "plant.disturbance_frequency",
+        range: PLANT_DISTURBANCE_FREQUENCY,
+        get: |s| s.plant.disturbance_frequency,
+    },
+    Field {
+        key: "formation.a",
+        range: FORMATION_A,
+        get: |s| s.formation.a,
+    },
+    Field {
+        key: "formation.resize_rate",
+        range: FORMATION_RESIZE_RATE,
+        get: |s| s.formation.resize_rate,
+    },
+    Field {
+        key: "formation.restore_rate",
+        range: FORMATION_RESTORE_RATE,
+        get: |s| s.formation.restore_rate,
+    },
+    Field {
+        key: "formation.margin",
+        range: FORMATION_MARGIN,
+        get: |s| s.formation.margin,
+    },
+    Field {
+        key: "formation.switch_threshold",
+        range: FORMATION_SWITCH_THRESHOLD,
+        get: |s| s.formation.switch_threshold,
+    },
+    Field {
+        key: "formation.switch_hysteresis",
+        range: FORMATION_SWITCH_HYSTERESIS,
+        get: |s| s.formation.switch_hysteresis,
+    },
+    Field {
+        key: "formation.switch_heading_weight",
+        range: FORMATION_SWITCH_HEADING_WEIGHT,
+        get: |s| s.formation.switch_heading_weight,
+    },
+    Field {
+        key: "formation.switch_interval",
+        range: FORMATION_SWITCH_INTERVAL,
+        get: |s| s.formation.switch_interval,
+    },
+    Field {
+        key: "formation.column_spacing",
+        range: FORMATION_COLUMN_SPACING,
+        get: |s| s.formation.column_spacing,
+    },
+    Field {
+        key: "formation.formed_tolerance",
+        range: FORMATION_FORMED_TOLERANCE,
+        get: |s| s.formation.formed_tolerance,
+    },
+    Field {
+        key: "sensing.detection_radius",
+        range: SENSING_DETECTION_RADIUS,
+        get: |s| s.sensing.detection_radius,
+    },
+    Field {
+        key: "sensing.station_spacing",
+        range: SENSING_STATION_SPACING,
+        get: |s| s.sensing.station_spacing,
+    },
+    Field {
+        key: "potential.k_a",
+        range: POTENTIAL_K_A,
+        get: |s| s.potential.k_a,
+    },
+    Field {
+        key: "potential.k_r",
+        range: POTENTIAL_K_R,
+        get: |s| s.potential.k_r,
+    },
+    Field {
+        key: "potential.d0",
+        range: POTENTIAL_D0,
+        get: |s| s.potential.d0,
+    },
+    Field {
+        key: "potential.eps",
+        range: POTENTIAL_EPS,
+        get: |s| s.potential.eps,
+    },
+    Field {
+        key: "potential.max_step",
+        range: POTENTIAL_MAX_STEP,
+        get: |s| s.potential.max_step,
+    },
+    Field {
+        key: "potential.rho_min",
+        range: POTENTIAL_RHO_MIN,
+        get: |s| s.potential.rho_min,
+    },
+    Field {
+        key: "potential.stuck_distance",
+        range: POTENTIAL_STUCK_DISTANCE,
+        get: |s| s.potential.stuck_distance,
+    },
+    Field {
+        key: "potential.stuck_time",
+        range: POTENTIAL_STUCK_TIME,
+        get: |s| s.potential.stuck_time,
+    },
+    Field {
+        key: "potential.lead_time",
+        range: POTENTIAL_LEAD_TIME,
+        get: |s| s.potential.lead_time,
+    },
+    Field {
+        key: "control.k1",
+        range: CONTROL_K1,
+        get: |s| s.control.k1,
+    },
+    Field {
+        key: "control.k2",
+        range: CONTROL_K2,
+        get: |s| s.control.k2,
+    },
+    Field {
+        key: "control.k3",
+        range: CONTROL_K3,
+        get: |s| s.control.k3,
+    },
+    Field {
+        key: "control.motion_gain",
+        range: CONTROL_MOTION_GAIN,
+        get: |s| s.control.motion_gain,
+    },
+    Field {
+        key: "control.gamma1",
+        range: CONTROL_GAMMA1,
+        get: |s| s.control.gamma1,
+    },
+    Field {
+        key: "control.gamma2",
+        range: CONTROL_GAMMA2,
+        get: |s| s.control.gamma2,
+    },
+    Field {
+        key: "control.adapt_radius",
+        range: CONTROL_ADAPT_RADIUS,
+        get: |s| s.control.adapt_radius,
+    },
+    Field {
+        key: "control.estimate_bound",
+        range: CONTROL_ESTIMATE_BOUND,
+        get: |s| s.control.estimate_bound,
+    },
+    Field {
+        key: "control.k_d",
+        range: CONTROL_K_D,
+        get: |s| s.control.k_d,
+    },
+    Field {
+        key: "control.gamma_p",
+        range: CONTROL_GAMMA_P,
+        get: |s| s.control.gamma_p,
+    },
+    Field {
+        key: "control.gamma3",
+        range: CONTROL_GAMMA3,
+        get: |s| s.control.gamma3,
+    },
+    Field {
+        key: "control.gamma4",
+        range: CONTROL_GAMMA4,
+        get: |s| s.control.gamma4,
+    },
+    Field {
+        key: "control.gamma_d",
+        range: CONTROL_GAMMA_D,
+        get: |s| s.control.gamma_d,
+    },
+    Field {
+        key: "control.sign_eps",
+        range: CONTROL_SIGN_EPS,
+        get: |s| s.control.sign_eps,
+    },
+    Field {
+        key: "control.leakage",
+        range: CONTROL_LEAKAGE,
+        get: |s| s.control.leakage,
+    },
+    Field {
+        key: "control.still_speed",
+        range: CONTROL_STILL_SPEED,
+        get: |s| s.control.still_speed,
+    },
+    Field {
+        key: "control.far_distance",
+        range: CONTROL_FAR_DISTANCE,
+        get: |s| s.control.far_distance,
+    },
+    Field {
+        key: "control.reference_filter",
+        range: CONTROL_REFERENCE_FILTER,
+        get: |s| s.control.reference_filter,
+    },
+    Field {
+        key: "noise.wheel_mean",
+        range: NOISE_WHEEL_MEAN,
+        get: |s| s.noise.wheel_mean,
+    },
+    Field {
+        key: "noise.wheel_sigma",
+        range: NOISE_WHEEL_SIGMA,
+        get: |s| s.noise.wheel_sigma,
+    },
+    Field {
+        key: "noise.fix_rate",
+        range: NOISE_FIX_RATE,
+        get: |s| s.noise.fix_rate,
+    },
+    Field {
+        key: "noise.fix_sigma",
+        range: NOISE_FIX_SIGMA,
+        get: |s| s.noise.fix_sigma,
+    },
+    Field {
+        key: "noise.fix_heading_sigma",
+        range: NOISE_FIX_HEADING_SIGMA,
+        get: |s| s.noise.fix_heading_sigma,
+    },
+    Field {
+        key: "noise.fix_gain",
+        range: NOISE_FIX_GAIN,
+        get: |s| s.noise.fix_gain,
+    },
+    Field {
+        key: "leader.lookahead",
+        range: LEADER_LOOKAHEAD,
+        get: |s| s.leader.lookahead,
+    },
+    Field {
+        key: "leader.goal_tolerance",
+        range: LEADER_GOAL_TOLERANCE,
+        get: |s| s.leader.goal_tolerance,
+    },
+    Field {
+        key: "leader.lag_slow",
+        range: LEADER_LAG_SLOW,
+        get: |s| s.leader.lag_slow,
+    },
+    Field {
+        key: "leader.min_speed_fraction",
+        range: LEADER_MIN_SPEED_FRACTION,
+        get: |s| s.leader.min_speed_fraction,
+    },
+    Field {
+        key: "leader.stall_time",
+        range: LEADER_STALL_TIME,
+        get: |s| s.leader.stall_time,
+    },
 ];

@@ -12,8 +12,18 @@ impl Scenario {
     /// Checks every field against its documented range and the scene against degeneracies.
     pub fn validate(&self, source_name: &str) -> Result<(), ScenarioError> {
         let v = Validator { source: source_name };
-        v.within("dt", self.dt, ranges::DT)?;
-        v.within("duration", self.duration, ranges::DURATION)?;
+        self.check_fields(&v)?;
+        self.check_safety_bounds(&v)?;
+        self.check_scene(&v)
+    }
+
+    /// Every field against its range ([`ranges`], or one that depends on another field), and the
+    /// formation method against the registry.
+    fn check_fields(&self, v: &Validator<'_>) -> Result<(), ScenarioError> {
+        // Every field whose range is a constant, from the one list of them.
+        for field in ranges::ALL {
+            v.within(field.key, (field.get)(self), field.range)?;
+        }
         let steps = (self.duration / self.dt).ceil();
         if steps > MAX_STEPS {
             return Err(v.err(
@@ -33,91 +43,8 @@ impl Scenario {
             }
         }
         let r = &self.robot;
-        v.within("robot.radius", r.radius, ranges::ROBOT_RADIUS)?;
-        v.within("robot.wheel_radius", r.wheel_radius, ranges::ROBOT_WHEEL_RADIUS)?;
-        v.within(
-            "robot.wheel_separation",
-            r.wheel_separation,
-            ranges::ROBOT_WHEEL_SEPARATION,
-        )?;
-        v.within("robot.max_v", r.max_v, ranges::ROBOT_MAX_V)?;
-        v.within("robot.max_omega", r.max_omega, ranges::ROBOT_MAX_OMEGA)?;
-        v.within("robot.max_accel", r.max_accel, ranges::ROBOT_MAX_ACCEL)?;
-        v.within("robot.max_alpha", r.max_alpha, ranges::ROBOT_MAX_ALPHA)?;
-        v.within("robot.mass_body", r.mass_body, ranges::ROBOT_MASS_BODY)?;
-        v.within("robot.mass_wheel", r.mass_wheel, ranges::ROBOT_MASS_WHEEL)?;
-        v.within("robot.inertia_body", r.inertia_body, ranges::ROBOT_INERTIA_BODY)?;
-        v.within("robot.inertia_wheel", r.inertia_wheel, ranges::ROBOT_INERTIA_WHEEL)?;
-        v.within(
-            "robot.inertia_wheel_diameter",
-            r.inertia_wheel_diameter,
-            ranges::ROBOT_INERTIA_WHEEL_DIAMETER,
-        )?;
-        v.within("robot.com_offset", r.com_offset, ranges::ROBOT_COM_OFFSET)?;
-        let p = &self.plant;
-        v.within(
-            "plant.wheel_radius_scale",
-            p.wheel_radius_scale,
-            ranges::PLANT_WHEEL_RADIUS_SCALE,
-        )?;
-        v.within(
-            "plant.wheel_separation_scale",
-            p.wheel_separation_scale,
-            ranges::PLANT_WHEEL_SEPARATION_SCALE,
-        )?;
-        v.within("plant.mass_scale", p.mass_scale, ranges::PLANT_MASS_SCALE)?;
-        v.within("plant.inertia_scale", p.inertia_scale, ranges::PLANT_INERTIA_SCALE)?;
-        v.within(
-            "plant.disturbance_torque",
-            p.disturbance_torque,
-            ranges::PLANT_DISTURBANCE_TORQUE,
-        )?;
-        v.within(
-            "plant.disturbance_amplitude",
-            p.disturbance_amplitude,
-            ranges::PLANT_DISTURBANCE_AMPLITUDE,
-        )?;
-        v.within(
-            "plant.disturbance_frequency",
-            p.disturbance_frequency,
-            ranges::PLANT_DISTURBANCE_FREQUENCY,
-        )?;
         let f = &self.formation;
-        v.within("formation.a", f.a, ranges::FORMATION_A)?;
         v.range("formation.a_min", f.a_min, Open(0.0), Closed(f.a))?;
-        v.within("formation.resize_rate", f.resize_rate, ranges::FORMATION_RESIZE_RATE)?;
-        v.within("formation.restore_rate", f.restore_rate, ranges::FORMATION_RESTORE_RATE)?;
-        v.within("formation.margin", f.margin, ranges::FORMATION_MARGIN)?;
-        v.within(
-            "formation.switch_threshold",
-            f.switch_threshold,
-            ranges::FORMATION_SWITCH_THRESHOLD,
-        )?;
-        v.within(
-            "formation.switch_hysteresis",
-            f.switch_hysteresis,
-            ranges::FORMATION_SWITCH_HYSTERESIS,
-        )?;
-        v.within(
-            "formation.switch_heading_weight",
-            f.switch_heading_weight,
-            ranges::FORMATION_SWITCH_HEADING_WEIGHT,
-        )?;
-        v.within(
-            "formation.switch_interval",
-            f.switch_interval,
-            ranges::FORMATION_SWITCH_INTERVAL,
-        )?;
-        v.within(
-            "formation.column_spacing",
-            f.column_spacing,
-            ranges::FORMATION_COLUMN_SPACING,
-        )?;
-        v.within(
-            "formation.formed_tolerance",
-            f.formed_tolerance,
-            ranges::FORMATION_FORMED_TOLERANCE,
-        )?;
         if method::find(&f.method).is_none() {
             return Err(v.err(
                 "formation.method",
@@ -126,74 +53,21 @@ impl Scenario {
         }
         method::check_params(self).map_err(|(field, message)| v.err(&field, &message))?;
         let s = &self.sensing;
-        v.within(
-            "sensing.detection_radius",
-            s.detection_radius,
-            ranges::SENSING_DETECTION_RADIUS,
-        )?;
         v.range(
             "sensing.safe_range",
             s.safe_range,
             Closed(0.0),
             Closed(s.detection_radius),
         )?;
-        v.within(
-            "sensing.station_spacing",
-            s.station_spacing,
-            ranges::SENSING_STATION_SPACING,
-        )?;
-        let pf = &self.potential;
-        v.within("potential.k_a", pf.k_a, ranges::POTENTIAL_K_A)?;
-        v.within("potential.k_r", pf.k_r, ranges::POTENTIAL_K_R)?;
-        v.within("potential.d0", pf.d0, ranges::POTENTIAL_D0)?;
-        v.within("potential.eps", pf.eps, ranges::POTENTIAL_EPS)?;
-        v.within("potential.max_step", pf.max_step, ranges::POTENTIAL_MAX_STEP)?;
-        v.within("potential.rho_min", pf.rho_min, ranges::POTENTIAL_RHO_MIN)?;
-        v.within(
-            "potential.stuck_distance",
-            pf.stuck_distance,
-            ranges::POTENTIAL_STUCK_DISTANCE,
-        )?;
-        v.within("potential.stuck_time", pf.stuck_time, ranges::POTENTIAL_STUCK_TIME)?;
-        v.within("potential.lead_time", pf.lead_time, ranges::POTENTIAL_LEAD_TIME)?;
-        let c = &self.control;
-        v.within("control.k1", c.k1, ranges::CONTROL_K1)?;
-        v.within("control.k2", c.k2, ranges::CONTROL_K2)?;
-        v.within("control.k3", c.k3, ranges::CONTROL_K3)?;
-        v.within("control.motion_gain", c.motion_gain, ranges::CONTROL_MOTION_GAIN)?;
-        v.within("control.gamma1", c.gamma1, ranges::CONTROL_GAMMA1)?;
-        v.within("control.gamma2", c.gamma2, ranges::CONTROL_GAMMA2)?;
-        v.within("control.adapt_radius", c.adapt_radius, ranges::CONTROL_ADAPT_RADIUS)?;
-        v.within(
-            "control.estimate_bound",
-            c.estimate_bound,
-            ranges::CONTROL_ESTIMATE_BOUND,
-        )?;
-        v.within("control.k_d", c.k_d, ranges::CONTROL_K_D)?;
-        v.within("control.gamma_p", c.gamma_p, ranges::CONTROL_GAMMA_P)?;
-        v.within("control.gamma3", c.gamma3, ranges::CONTROL_GAMMA3)?;
-        v.within("control.gamma4", c.gamma4, ranges::CONTROL_GAMMA4)?;
-        v.within("control.gamma_d", c.gamma_d, ranges::CONTROL_GAMMA_D)?;
-        v.within("control.sign_eps", c.sign_eps, ranges::CONTROL_SIGN_EPS)?;
-        v.within("control.leakage", c.leakage, ranges::CONTROL_LEAKAGE)?;
-        v.within("control.still_speed", c.still_speed, ranges::CONTROL_STILL_SPEED)?;
-        v.within("control.far_distance", c.far_distance, ranges::CONTROL_FAR_DISTANCE)?;
-        v.within(
-            "control.reference_filter",
-            c.reference_filter,
-            ranges::CONTROL_REFERENCE_FILTER,
-        )?;
-        let n = &self.noise;
-        v.within("noise.wheel_mean", n.wheel_mean, ranges::NOISE_WHEEL_MEAN)?;
-        v.within("noise.wheel_sigma", n.wheel_sigma, ranges::NOISE_WHEEL_SIGMA)?;
-        v.within("noise.fix_rate", n.fix_rate, ranges::NOISE_FIX_RATE)?;
-        v.within("noise.fix_sigma", n.fix_sigma, ranges::NOISE_FIX_SIGMA)?;
-        v.within(
-            "noise.fix_heading_sigma",
-            n.fix_heading_sigma,
-            ranges::NOISE_FIX_HEADING_SIGMA,
-        )?;
-        v.within("noise.fix_gain", n.fix_gain, ranges::NOISE_FIX_GAIN)?;
+        let l = &self.leader;
+        v.range("leader.speed", l.speed, Open(0.0), Closed(r.max_v))?;
+        v.range("leader.lag_stop", l.lag_stop, Open(l.lag_slow), Closed(100.0))?;
+        Ok(())
+    }
+
+    /// What the safety layer can hold: the time step, the constant slip and the disturbance.
+    fn check_safety_bounds(&self, v: &Validator<'_>) -> Result<(), ScenarioError> {
+        let (r, pf, n) = (&self.robot, &self.potential, &self.noise);
         // What the safety layer can hold: a time step and a constant slip beyond these would let the speed
         // governor be overshot, and the validator says so instead of the run colliding.
         let radius_scale = self.plant.wheel_radius_scale;
@@ -271,19 +145,12 @@ impl Scenario {
                 ),
             ));
         }
-        let l = &self.leader;
-        v.range("leader.speed", l.speed, Open(0.0), Closed(r.max_v))?;
-        v.within("leader.lookahead", l.lookahead, ranges::LEADER_LOOKAHEAD)?;
-        v.within("leader.goal_tolerance", l.goal_tolerance, ranges::LEADER_GOAL_TOLERANCE)?;
-        v.within("leader.lag_slow", l.lag_slow, ranges::LEADER_LAG_SLOW)?;
-        v.range("leader.lag_stop", l.lag_stop, Open(l.lag_slow), Closed(100.0))?;
-        v.within(
-            "leader.min_speed_fraction",
-            l.min_speed_fraction,
-            ranges::LEADER_MIN_SPEED_FRACTION,
-        )?;
-        v.within("leader.stall_time", l.stall_time, ranges::LEADER_STALL_TIME)?;
+        Ok(())
+    }
 
+    /// The scene: teams and their paths, obstacles, and the robots' start poses.
+    fn check_scene(&self, v: &Validator<'_>) -> Result<(), ScenarioError> {
+        let r = &self.robot;
         if self.teams.is_empty() {
             return Err(v.err(
                 "teams",
