@@ -19,7 +19,7 @@ def root() -> pathlib.Path:
 def cli() -> str:
     """The `vrcsim` binary: $VRCSIM_BIN, else the repository's release build. A missing binary fails
     the tests that need it (build it with `cargo build --release --no-default-features`)."""
-    path = pathlib.Path(os.environ.get("VRCSIM_BIN", ROOT / "target" / "release" / "vrcsim"))
+    path = pathlib.Path(os.environ.get("VRCSIM_BIN", ROOT / "target" / "release" / "vrcsim")).resolve()
     assert path.is_file(), (
         f"{path} is missing: build the CLI with `cargo build --release --no-default-features` "
         "or point VRCSIM_BIN at one"
