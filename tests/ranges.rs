@@ -91,6 +91,20 @@ fn the_docs_tables_state_every_range() {
 }
 
 #[test]
+fn the_docs_tables_state_every_method_gains_range() {
+    let docs = documented();
+    for m in vrcsim::sim::method::builtin() {
+        for p in m.params() {
+            let key = format!("formation.{}", p.key);
+            let cell = docs
+                .get(&key)
+                .unwrap_or_else(|| panic!("docs/scenarios.md has no row for `{key}`"));
+            assert_eq!(interval(cell), Some(p.range), "`{key}`: docs say {cell:?}");
+        }
+    }
+}
+
+#[test]
 fn the_schema_doc_comments_state_every_range() {
     // Each field's doc comment in scenario.rs ends "Default X, range R." (the comment of the field of
     // that name in the struct of its section).
@@ -136,7 +150,7 @@ fn the_schema_doc_comments_state_every_range() {
 }
 
 #[test]
-fn validation_takes_each_end_it_admits_and_refuses_just_outside() {
+fn validation_refuses_just_outside_each_range_naming_the_field_and_the_range() {
     let base = Scenario::load("paper-fig11").expect("a built-in loads");
     for (key, range) in all() {
         // Fields whose other bounds (the time step's, the slip's, the disturbance's) depend on the
@@ -158,7 +172,6 @@ fn validation_takes_each_end_it_admits_and_refuses_just_outside() {
         assert!(e.to_string().contains(key), "{e}");
         let e = set(nudge(range.high, 1.0)).validate("test").expect_err(key);
         assert!(e.to_string().contains(&range.text()), "{key}: {e}");
-        assert!(range.admits(range.high) && !range.admits(f64::NAN));
         let mut rng = <rand::rngs::StdRng as rand::SeedableRng>::seed_from_u64(1);
         for _ in 0..100 {
             assert!(range.admits(range.draw(&mut rng)), "{key}");

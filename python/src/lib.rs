@@ -93,29 +93,43 @@ struct World {
 }
 
 impl World {
-    fn check_robot(&self, i: usize) -> PyResult<()> {
-        let n = self.world.robots.len();
-        if i < n {
-            Ok(())
-        } else {
-            Err(PyIndexError::new_err(format!(
-                "robot {i} does not exist: this world has robots 0 to {}",
-                n - 1
-            )))
-        }
-    }
-
-    fn advance(&mut self, n: Option<u64>) {
-        let start = Instant::now();
+    /// Steps `n` times (to the end with `None`) without holding Python's interpreter lock, in chunks
+    /// between which a pending signal (Ctrl-C) is raised.
+    fn advance(&mut self, py: Python<'_>, n: Option<u64>) -> PyResult<()> {
+        const CHUNK: u64 = 10_000;
         let mut left = n;
         while !self.world.finished() && left.is_none_or(|k| k > 0) {
-            self.world.step();
-            if let Some(t) = self.telemetry.as_mut() {
-                t.record(&self.world);
-            }
-            left = left.map(|k| k - 1);
+            let chunk = left.map_or(CHUNK, |k| k.min(CHUNK));
+            let (world, telemetry) = (&mut self.world, &mut self.telemetry);
+            let elapsed = py.detach(|| {
+                let start = Instant::now();
+                for _ in 0..chunk {
+                    if world.finished() {
+                        break;
+                    }
+                    world.step();
+                    if let Some(t) = telemetry.as_mut() {
+                        t.record(world);
+                    }
+                }
+                start.elapsed().as_secs_f64()
+            });
+            self.wall += elapsed;
+            left = left.map(|k| k - chunk);
+            py.check_signals()?;
         }
-        self.wall += start.elapsed().as_secs_f64();
+        Ok(())
+    }
+
+    /// `i` as a robot index of this world, or the error Python expects.
+    fn robot_index(&self, i: i64) -> PyResult<usize> {
+        let n = self.world.robots.len();
+        usize::try_from(i).ok().filter(|&i| i < n).ok_or_else(|| {
+            PyIndexError::new_err(format!(
+                "robot {i} does not exist: this world has robots 0 to {}",
+                n - 1
+            ))
+        })
     }
 
     fn pose_array<'py>(&self, py: Python<'py>, estimated: bool) -> Bound<'py, PyArray2<f64>> {
@@ -151,14 +165,24 @@ impl World {
 
     /// Advances by `n` steps of `dt` (fewer if the run ends first); returns whether it has ended.
     #[pyo3(signature = (n = 1))]
-    fn step(&mut self, n: u64) -> bool {
-        self.advance(Some(n));
-        self.world.finished()
+    fn step(&mut self, py: Python<'_>, n: i64) -> PyResult<bool> {
+        let n = u64::try_from(n).map_err(|_| PyValueError::new_err(format!("step({n}): n must be 0 or more")))?;
+        if n == 1 && self.telemetry.is_none() {
+            // One step is quicker than releasing the lock for it.
+            if !self.world.finished() {
+                let start = Instant::now();
+                self.world.step();
+                self.wall += start.elapsed().as_secs_f64();
+            }
+        } else {
+            self.advance(py, Some(n))?;
+        }
+        Ok(self.world.finished())
     }
 
     /// Runs to the end (goal, blocked, stalled or out of time).
-    fn run(&mut self) {
-        self.advance(None);
+    fn run(&mut self, py: Python<'_>) -> PyResult<()> {
+        self.advance(py, None)
     }
 
     /// Simulated time, s.
@@ -338,6 +362,17 @@ impl World {
                 followers.len()
             )));
         }
+        // Every row is checked before any command is set, so a bad row leaves no command behind.
+        for (k, row) in a.outer_iter().enumerate() {
+            let (v, omega) = (row[0], row[1]);
+            let leave = v.is_nan() && omega.is_nan();
+            let usable = v.is_finite() && omega.is_finite();
+            if !(leave || usable) {
+                return Err(PyValueError::new_err(format!(
+                    "commands row {k} is ({v}, {omega}): give two finite numbers, or NaN twice to leave that follower to its controller"
+                )));
+            }
+        }
         for (row, &i) in a.outer_iter().zip(&followers) {
             let (v, omega) = (row[0], row[1]);
             if v.is_nan() && omega.is_nan() {
@@ -418,15 +453,15 @@ impl World {
     /// Drives robot `i` at (v m/s, omega rad/s) for the next step in place of its controller; the
     /// speed governor still applies unless `governed=False`.
     #[pyo3(signature = (i, v, omega, governed = true))]
-    fn set_command(&mut self, i: usize, v: f64, omega: f64, governed: bool) -> PyResult<()> {
-        self.check_robot(i)?;
+    fn set_command(&mut self, i: i64, v: f64, omega: f64, governed: bool) -> PyResult<()> {
+        let i = self.robot_index(i)?;
         self.world.set_command(i, v, omega, governed).map_err(value_error)
     }
 
     /// Adds (dv m/s, domega rad/s) to what robot `i`'s own controller asks for the next step (a
     /// residual); the limits and the speed governor apply as to any command.
-    fn add_command(&mut self, i: usize, dv: f64, domega: f64) -> PyResult<()> {
-        self.check_robot(i)?;
+    fn add_command(&mut self, i: i64, dv: f64, domega: f64) -> PyResult<()> {
+        let i = self.robot_index(i)?;
         self.world.add_command(i, dv, domega).map_err(value_error)
     }
 

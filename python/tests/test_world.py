@@ -164,10 +164,49 @@ def test_retune_changes_a_gain_without_a_reset():
 
 
 def test_set_commands_drives_every_follower_and_nan_leaves_one_alone():
-    w = vrcsim.World("paper-fig7")
+    w, plain = vrcsim.World("paper-fig7"), vrcsim.World("paper-fig7")
     before = w.poses()
     w.set_commands([[0.0, 2.0], [np.nan, np.nan]])
     w.step()
+    plain.step()
     after = w.poses()
-    assert after[1, 2] - before[1, 2] > 0.0
+    assert after[1, 2] - before[1, 2] > 0.0, "follower 1 turned as told"
+    assert np.array_equal(after[2], plain.poses()[2]), "follower 2 drove as its controller does"
     assert vrcsim.methods() == ["vrc", "l-psi", "consensus"]
+
+
+def test_a_bad_row_of_commands_sets_none_of_them():
+    w, plain = vrcsim.World("paper-fig7"), vrcsim.World("paper-fig7")
+    with pytest.raises(ValueError, match="row 1"):
+        w.set_commands([[0.0, 2.0], [0.1, np.inf]])
+    with pytest.raises(ValueError, match="row 0"):
+        w.set_commands([[np.nan, 0.0], [0.1, 0.0]])
+    w.step()
+    plain.step()
+    assert np.array_equal(w.poses(), plain.poses())
+
+
+def test_negative_indices_and_counts_raise_what_python_expects():
+    w = vrcsim.World("paper-fig7")
+    with pytest.raises(IndexError, match="robots 0 to 2"):
+        w.set_command(-1, 0.0, 0.0)
+    with pytest.raises(IndexError):
+        w.add_command(3, 0.0, 0.0)
+    with pytest.raises(ValueError, match="0 or more"):
+        w.step(-1)
+    assert w.step(0) is False and w.steps == 0
+
+
+def test_the_example_notebook_runs_cell_by_cell(root):
+    # The notebook's code cells, run in order in one namespace as a kernel would (no Jupyter needed).
+    import matplotlib
+
+    matplotlib.use("Agg")
+    notebook = json.loads((root / "examples" / "python" / "quickstart.ipynb").read_text())
+    namespace: dict = {}
+    cells = [c for c in notebook["cells"] if c["cell_type"] == "code"]
+    assert len(cells) >= 3
+    for cell in cells:
+        exec(compile("".join(cell["source"]), "quickstart.ipynb", "exec"), namespace)
+    assert namespace["s"]["stop_reason"] == "goal_reached"
+    assert [m for m, *_ in namespace["rows"]] == vrcsim.methods()

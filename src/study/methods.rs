@@ -2,7 +2,8 @@
 //! ([`crate::sim::method::all`]) on the same scenarios, robots, noise and safety layer, several seeds
 //! each, and what a reader compares methods by: collisions, the closest approach, the formation error
 //! (RMS and largest over the whole run), the re-form time after the first turn, the time spent out of
-//! formation once formed, the followers' path and the elapsed time.
+//! formation (the approach to the slots at the start included), the followers' path and the elapsed
+//! time.
 
 use crate::report::{Recording, SAMPLE_INTERVAL_S, TURN_ONSET_RAD, record};
 use crate::sim::method;

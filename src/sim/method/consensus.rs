@@ -8,8 +8,9 @@
 //! `consensus.projection` ahead of the axle). The leader drives its path and does not listen; its place
 //! is where it is. The offsets `c` are the slots of VRc's shape (moved `projection` along the leader's
 //! heading for a follower), so at a gap the shape shrinks and forms a column as VRc's does. Without a
-//! feed-forward of the leader's motion, the followers lag a moving leader by about `v_L / (gain (N +
-//! 1))`.
+//! feed-forward of the leader's motion, each follower lags a leader driving straight at `v_L` by
+//! `v_L / gain` in steady state (the terms between followers cancel in pairs; the leader's alone is left
+//! to carry the motion).
 
 use super::{Drive, FollowerView, FormationMethod, Param};
 use crate::sim::DVec2;

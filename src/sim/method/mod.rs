@@ -2,8 +2,10 @@
 //!
 //! Every method shares the rest of the step: the team stage's shape (the VRc polygon of size `a`, shrunk
 //! for a gap and blended into a column, with the slots assigned by `formation.switching`), the safety
-//! stage's repulsion and speed governor, the robot's limits, the adaptive layers, the plant and the
-//! odometry. A method differs only in what it asks of each follower:
+//! stage's repulsion and speed governor, the robot's limits, the kinematic layer (its `motion` law
+//! adapts on every robot; the `paper` law adapts on the tracking error, so only where a follower tracks
+//! its slot), the torque layer, the plant and the odometry. A method differs only in what it asks of
+//! each follower:
 //!
 //! - [`Drive::Slot`]: track the follower's slot through the potential field's safe waypoint with the
 //!   tracking controller (Kanayama, SPEC 5-6). This is the paper's VRc method ([`vrc`]).
@@ -150,9 +152,9 @@ pub fn register(method: Arc<dyn FormationMethod>) -> Result<(), String> {
     Ok(())
 }
 
-/// Checks every built-in method's fields: the name of the field and its valid range on a miss.
+/// Checks every registered method's fields: the name of the field and its valid range on a miss.
 pub(crate) fn check_params(s: &Scenario) -> Result<(), (String, String)> {
-    for m in builtin() {
+    for m in all() {
         for p in m.params() {
             let x = (p.get)(s);
             if !p.range.admits(x) {
@@ -198,12 +200,19 @@ impl World {
     /// velocity plus the safety stage's repulsion (the field's displacement at the tracking
     /// controller's along-track gain K1, clamped to `potential.max_step` as the waypoint is), mapped to
     /// body speeds, as its command for this step under the robot's limits and the governor. A
-    /// caller's command ([`World::set_command`]) is left alone.
+    /// caller's command ([`World::set_command`]) is left alone; a caller's residual
+    /// ([`World::add_command`]) is added to the method's command. A velocity or projection that is not
+    /// a finite number (a projection not above zero) stops the follower for the step.
     pub(super) fn drive_by_method(&mut self, i: usize, dt: f64) {
         let Role::Follower(fi) = self.robots[i].role else {
             return;
         };
-        if self.method.tracks_slots() || self.robots[i].command_override.is_some() {
+        let residual = match self.robots[i].command_override {
+            Some(o) if !o.residual => return,
+            Some(o) => (o.v, o.omega),
+            None => (0.0, 0.0),
+        };
+        if self.method.tracks_slots() {
             return;
         }
         let team_idx = self.robots[i].team;
@@ -226,10 +235,14 @@ impl World {
         let robot = &self.robots[i];
         let away = (robot.force_repulsive + robot.force_escape).clamp_length_max(s.potential.max_step);
         let u = velocity + away * s.control.k1;
-        let (v, omega) = unicycle_from_point(u, self.seen_heading(i), projection.max(1e-3));
+        let (v, omega) = if velocity.is_finite() && projection.is_finite() && projection > 0.0 {
+            unicycle_from_point(u, self.seen_heading(i), projection)
+        } else {
+            (0.0, 0.0)
+        };
         self.robots[i].command_override = Some(CommandOverride {
-            v,
-            omega,
+            v: v + residual.0,
+            omega: omega + residual.1,
             governed: true,
             residual: false,
         });
