@@ -555,7 +555,7 @@ pub fn turn_study_figure(
 
 /// The method study's figure of one scenario (`vrcsim study methods --out DIR`): the map, the leader's
 /// path and every robot's trajectory under each method of `recs` (one colour per method, as the legend
-/// says), with each method's robots where the run ended.
+/// says, each narrower than the one before), with each method's robots where the run ended.
 pub fn methods_figure(
     off: &mut Offscreen,
     scenario: &str,
@@ -592,9 +592,12 @@ pub fn methods_figure(
     let radius = first.world.scenario.robot.radius as f32;
     for (k, rec) in recs.iter().enumerate() {
         let color = COLORS[k % COLORS.len()];
+        // Each method's lines are narrower than the one's before, so where methods drive the same way
+        // every colour still shows.
+        let width = 1.5 + 1.5 * (recs.len() - 1 - k) as f32;
         for i in 0..rec.world.robots.len() {
             let path: Vec<Vec2> = rec.samples.iter().map(|s| v2(s.robots[i].pos)).collect();
-            scene.push_polyline(&path, false, 1.5, color);
+            scene.push_polyline(&path, false, width, color);
         }
         if let Some(last) = rec.samples.last() {
             for r in &last.robots {
