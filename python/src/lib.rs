@@ -10,7 +10,7 @@ use pyo3::exceptions::{PyIndexError, PyValueError};
 use pyo3::prelude::*;
 use std::time::Instant;
 use vrcsim::sim::scenario::{BUILTINS, Scenario, apply_overrides};
-use vrcsim::sim::telemetry::{ROBOT_COLUMNS, Summary, TEAM_COLUMNS, robot_values, team_values};
+use vrcsim::sim::telemetry::{Summary, TEAM_COLUMNS, column_names, robot_values, team_values};
 use vrcsim::sim::{Role, World as CoreWorld, generated};
 
 /// A scenario error as Python's `ValueError`, with the message the CLI prints.
@@ -28,17 +28,12 @@ struct Telemetry {
 
 impl Telemetry {
     fn new(w: &CoreWorld) -> Self {
-        let mut names = vec!["t".to_owned()];
-        for i in 0..w.robots.len() {
-            names.extend(ROBOT_COLUMNS.iter().map(|c| format!("r{i}_{c}")));
-        }
-        for j in 0..w.teams.len() {
-            names.extend(
-                TEAM_COLUMNS[..TEAM_COLUMNS.len() - 1]
-                    .iter()
-                    .map(|c| format!("team{j}_{c}")),
-            );
-        }
+        // The CSV's columns but the teams' assignments, which are kept as rows of slots.
+        let assignment = format!("_{}", TEAM_COLUMNS[TEAM_COLUMNS.len() - 1]);
+        let names: Vec<String> = column_names(w)
+            .into_iter()
+            .filter(|n| !(n.starts_with("team") && n.ends_with(&assignment)))
+            .collect();
         let mut t = Self {
             columns: vec![Vec::new(); names.len()],
             names,

@@ -41,21 +41,22 @@ pub const ROBOT_COLUMNS: &[&str] = &[
 /// Per-team CSV columns, in order (prefixed `team{j}_`).
 pub const TEAM_COLUMNS: &[&str] = &["a", "vrc_x", "vrc_y", "phi", "column", "assignment"];
 
-/// The header row (with its newline).
-pub fn csv_header(w: &World) -> String {
-    let mut s = String::from("t");
+/// Every CSV column's name, in order: `t`, each robot's [`ROBOT_COLUMNS`], each team's
+/// [`TEAM_COLUMNS`].
+pub fn column_names(w: &World) -> Vec<String> {
+    let mut names = vec!["t".to_owned()];
     for i in 0..w.robots.len() {
-        for c in ROBOT_COLUMNS {
-            let _ = write!(s, ",r{i}_{c}");
-        }
+        names.extend(ROBOT_COLUMNS.iter().map(|c| format!("r{i}_{c}")));
     }
     for j in 0..w.teams.len() {
-        for c in TEAM_COLUMNS {
-            let _ = write!(s, ",team{j}_{c}");
-        }
+        names.extend(TEAM_COLUMNS.iter().map(|c| format!("team{j}_{c}")));
     }
-    s.push('\n');
-    s
+    names
+}
+
+/// The header row (with its newline).
+pub fn csv_header(w: &World) -> String {
+    column_names(w).join(",") + "\n"
 }
 
 /// Robot `r`'s values in the order of [`ROBOT_COLUMNS`].
