@@ -189,28 +189,35 @@ impl Recording {
     }
 
     /// Seconds from the turn's onset (the leader's heading reference first [`TURN_ONSET_RAD`] from its
-    /// start) until every follower has stayed within `formed_tolerance` of its slot for
-    /// [`REFORM_HOLD_S`]; `None` if there is no turn or it never re-forms.
+    /// start) until the formation re-forms for good: the start of the last stretch over which every
+    /// follower stays within `formed_tolerance` of its slot to the end of the turn's window
+    /// ([`Self::turn_window`]), if that stretch lasts at least
+    /// [`REFORM_HOLD_S`]. A hold that a later switch breaks does not count. `None` if there is no turn
+    /// or it never re-forms within the window.
     pub fn reform_time(&self) -> Option<f64> {
         let phi0 = self.samples.first()?.phi;
         let onset = self
             .samples
             .iter()
             .position(|s| wrap(s.phi - phi0).abs() >= TURN_ONSET_RAD)?;
-        let tol = self.world.scenario.formation.formed_tolerance;
         let t0 = self.samples[onset].time;
-        let mut inside_since: Option<f64> = None;
-        for s in &self.samples[onset..] {
-            if s.robots.iter().all(|r| r.slot_error < tol) {
-                let since = *inside_since.get_or_insert(s.time);
-                if s.time - since >= REFORM_HOLD_S {
-                    return Some(since - t0);
-                }
-            } else {
-                inside_since = None;
-            }
-        }
-        None
+        let window = self.turn_window(onset);
+        let tol = self.world.scenario.formation.formed_tolerance;
+        Some(last_hold(window, tol, t0)? - t0)
+    }
+
+    /// The samples from `onset` to the first size change after it or the run's `elapsed_s` (the
+    /// leader at its goal), whichever comes first: a resize moves the slots for reasons of its own,
+    /// and once the leader stands at the goal the followers' drift (which no controller sees) is all
+    /// that moves them, so either closes the window a turn's re-forming is measured in.
+    pub fn turn_window(&self, onset: usize) -> &[Sample] {
+        let a0 = self.samples[onset].a;
+        let arrived = self.summary.elapsed_s.unwrap_or(f64::INFINITY);
+        let end = self.samples[onset..]
+            .iter()
+            .position(|s| (s.a - a0).abs() > 1e-6 * a0.max(1e-3) || s.time > arrived + 1e-9)
+            .map_or(self.samples.len(), |k| onset + k);
+        &self.samples[onset..end]
     }
 
     /// Total path length of the followers, m.
@@ -222,6 +229,22 @@ impl Recording {
     pub fn collisions(&self) -> usize {
         self.summary.collisions_robot_robot + self.summary.collisions_robot_obstacle
     }
+}
+
+/// The time from which every follower stays within `tol` of its slot to the end of `window`, counted
+/// from no earlier than `not_before`, if that lasts at least [`REFORM_HOLD_S`] (to the window's last
+/// sample).
+pub fn last_hold(window: &[Sample], tol: f64, not_before: f64) -> Option<f64> {
+    let end = window.last()?.time;
+    let outside = window
+        .iter()
+        .rposition(|s| s.robots.iter().any(|r| r.slot_error >= tol));
+    let since = match outside {
+        Some(k) => window.get(k + 1)?.time,
+        None => window[0].time,
+    }
+    .max(not_before);
+    (end - since >= REFORM_HOLD_S - 1e-9).then_some(since)
 }
 
 fn median(v: &mut [f64]) -> Option<f64> {
@@ -253,7 +276,9 @@ pub struct PaperRuns {
     pub fig7_paper: Recording,
     pub fig11: Recording,
     pub experiment: Recording,
-    /// The turn study's hairpin (two followers, turning left), with `predictive` and with `off`: Fig 13.
+    /// The turn study's hairpin (two followers, turning left) at the paper's sharp corners (the leader
+    /// turns on the spot), with `predictive` and with `off`: Fig 13. On the leader's default arcs the
+    /// formation is carried round and `predictive` keeps the slots, so the two runs would be the same.
     pub hairpin: Recording,
     pub hairpin_off: Recording,
     /// The built-in `mismatch`: the adaptive estimates against the plant's values.
@@ -270,7 +295,7 @@ impl PaperRuns {
             side: Side::Left,
             followers: 2,
             seed: 1,
-            corner_radius_m: crate::sim::scenario::LeaderParams::default().corner_radius,
+            corner_radius_m: 0.0,
         };
         Ok(Self {
             fig7: record_builtin("paper-fig7", &[], "switching = predictive")?,

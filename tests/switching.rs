@@ -359,3 +359,40 @@ fn retuning_the_corner_radius_rebuilds_the_path_where_the_leader_is() {
         "{s:?}"
     );
 }
+
+#[test]
+fn re_forming_counts_the_last_hold_so_a_later_switch_that_breaks_the_formation_shows() {
+    use vrcsim::report::{REFORM_HOLD_S, TURN_ONSET_RAD, record_builtin};
+    use vrcsim::sim::robot::wrap;
+    // On paper-fig7's arc the formation holds its slots through the turn, then the paper's literal
+    // rule mirrors the assignment at the end of the arc and sends both followers across.
+    let off = record_builtin("paper-fig7", &["formation.switching=off"], "off").unwrap();
+    let paper = record_builtin("paper-fig7", &["formation.switching=paper"], "paper").unwrap();
+    assert_eq!(paper.summary.switch_events, 1);
+    let (t_off, t_paper) = (off.reform_time().unwrap(), paper.reform_time().unwrap());
+    assert!(t_paper > t_off + 3.0, "paper {t_paper} s against off {t_off} s");
+    // From the re-forming to the end of the turn's window every follower stays within tolerance.
+    for rec in [&off, &paper] {
+        let phi0 = rec.samples[0].phi;
+        let onset = rec
+            .samples
+            .iter()
+            .position(|s| wrap(s.phi - phi0).abs() >= TURN_ONSET_RAD)
+            .unwrap();
+        let t0 = rec.samples[onset].time;
+        let window = rec.turn_window(onset);
+        let tol = rec.world.scenario.formation.formed_tolerance;
+        let since = t0 + rec.reform_time().unwrap();
+        assert!(window.last().unwrap().time - since >= REFORM_HOLD_S - 1e-9);
+        assert!(
+            window
+                .iter()
+                .filter(|s| s.time >= since)
+                .all(|s| s.robots.iter().all(|r| r.slot_error < tol))
+        );
+        // ... and the sample before it, if the window has one, is outside (the earliest such start).
+        if let Some(before) = window.iter().rev().find(|s| s.time < since - 1e-9) {
+            assert!(before.robots.iter().any(|r| r.slot_error >= tol), "{}", rec.label);
+        }
+    }
+}

@@ -9,7 +9,7 @@
 //! Every case starts formed (followers on their slots) from `paper-fig11`'s robot, gains and noise, on an
 //! empty map.
 
-use crate::report::{REFORM_HOLD_S, Recording, SAMPLE_INTERVAL_S, record};
+use crate::report::{Recording, SAMPLE_INTERVAL_S, last_hold, record};
 use crate::sim::formation;
 use crate::sim::robot::wrap;
 use crate::sim::scenario::{LeaderParams, Scenario, ScenarioError, Switching, Team};
@@ -165,8 +165,8 @@ pub struct TurnRun {
     pub case: TurnCase,
     pub mode: Switching,
     /// Seconds from the turn's onset (the leader's heading [`ONSET_FRACTION`] of the way round) until
-    /// every follower has stayed within `formed_tolerance` of its slot for [`REFORM_HOLD_S`]; `None`
-    /// if it never does.
+    /// every follower stays within `formed_tolerance` of its slot to the end of the run, having done so
+    /// for at least [`crate::report::REFORM_HOLD_S`] ([`reform_after`]); `None` if it never does.
     pub reform_s: Option<f64>,
     /// Largest follower-to-slot distance after the formation first formed, m.
     pub slot_error_max_m: f64,
@@ -180,9 +180,10 @@ pub struct TurnRun {
 }
 
 /// Seconds from the sample where the heading reference has first turned by `onset_rad` from its start
-/// until every follower has stayed within `formed_tolerance` of its slot for [`REFORM_HOLD_S`], the
-/// hold starting no earlier than the heading's coming within `onset_rad` of its end (`turn_rad` from
-/// its start): a hairpin re-forms once, after its second corner.
+/// until the formation re-forms for good ([`last_hold`] over the turn's window,
+/// [`Recording::turn_window`]), the hold starting no earlier than the heading's coming within
+/// `onset_rad` of its end (`turn_rad` from its start): a hairpin re-forms once, after its second
+/// corner, and a hold that a later switch breaks does not count.
 pub fn reform_after(rec: &Recording, onset_rad: f64, turn_rad: f64) -> Option<f64> {
     let phi0 = rec.samples.first()?.phi;
     let turned = |s: &crate::report::Sample| wrap(s.phi - phi0).abs();
@@ -193,19 +194,8 @@ pub fn reform_after(rec: &Recording, onset_rad: f64, turn_rad: f64) -> Option<f6
             .position(|s| turned(s) >= turn_rad.min(std::f64::consts::PI) - onset_rad - 1e-9)?;
     let tol = rec.world.scenario.formation.formed_tolerance;
     let t0 = rec.samples[onset].time;
-    let t_round = rec.samples[round].time;
-    let mut inside_since: Option<f64> = None;
-    for s in &rec.samples[onset..] {
-        if s.robots.iter().all(|r| r.slot_error < tol) {
-            let since = inside_since.get_or_insert(s.time).max(t_round);
-            if s.time - since >= REFORM_HOLD_S - 1e-9 {
-                return Some(since - t0);
-            }
-        } else {
-            inside_since = None;
-        }
-    }
-    None
+    let since = last_hold(rec.turn_window(onset), tol, rec.samples[round].time)?;
+    Some(since - t0)
 }
 
 /// Runs one case with one mode.
