@@ -788,3 +788,163 @@ fn the_window_from_kept_panels_matches_the_single_pass() {
         }
     }
 }
+
+/// The timeline bar plus the keyboard shortcuts.
+fn timeline_harness(s: AppState) -> Harness<'static, AppState> {
+    Harness::builder().with_size((1000.0, 60.0)).build_ui_state(
+        |ui, s: &mut AppState| {
+            panels::shortcuts(ui, s);
+            panels::timeline(ui, s);
+        },
+        s,
+    )
+}
+
+/// The World of a fresh run of `paper-fig11` after `steps` steps.
+fn fresh_at(steps: u64) -> World {
+    let mut w = World::new(Scenario::load("paper-fig11").unwrap()).unwrap();
+    while w.steps < steps {
+        w.step();
+    }
+    w
+}
+
+fn pose_bits(w: &World) -> Vec<[u64; 3]> {
+    w.robots
+        .iter()
+        .map(|r| [r.pose.x.to_bits(), r.pose.y.to_bits(), r.pose.theta.to_bits()])
+        .collect()
+}
+
+#[test]
+fn scrubbing_the_timeline_shows_the_state_a_fresh_run_has_at_that_time() {
+    let mut h = timeline_harness(state());
+    for _ in 0..300 {
+        h.state_mut().step_once();
+    }
+    h.run();
+    h.get_by_role_and_label(Role::Slider, "t").set_value_accesskit(1.23);
+    h.run();
+    assert_eq!(h.state().world.steps, 123);
+    assert_eq!(pose_bits(&h.state().world), pose_bits(&fresh_at(123)));
+    assert!(!h.state().playing, "scrubbing pauses");
+    h.key_press(egui::Key::Home);
+    h.run();
+    assert_eq!(h.state().world.steps, 0);
+    h.key_press(egui::Key::End);
+    h.run();
+    assert_eq!(h.state().world.steps, 300);
+    for _ in 0..3 {
+        h.key_press(egui::Key::ArrowLeft);
+        h.run();
+    }
+    assert_eq!(h.state().world.steps, 297);
+    assert_eq!(pose_bits(&h.state().world), pose_bits(&fresh_at(297)));
+    h.key_press(egui::Key::ArrowRight);
+    h.run();
+    assert_eq!(pose_bits(&h.state().world), pose_bits(&fresh_at(298)));
+    // The plots end at the instant shown; the samples after it stay for scrubbing forward.
+    h.state_mut().scrub_to(150);
+    let s = h.state();
+    assert!(s.history.shown().all(|x| x.time <= s.world.time + 1e-12));
+    assert!(s.history.samples.back().unwrap().time > s.world.time);
+}
+
+#[test]
+fn an_edit_at_an_earlier_instant_plays_on_from_there_and_drops_the_old_future() {
+    let mut h = controls_harness(state());
+    for _ in 0..200 {
+        h.state_mut().step_once();
+    }
+    h.state_mut().scrub_to(80);
+    h.get_by_role_and_label(Role::Slider, "K1").set_value_accesskit(7.5);
+    h.run();
+    let s = h.state();
+    assert_eq!(s.world.steps, 80);
+    assert_eq!(s.timeline.end_step(), 80, "what followed the old gain is gone");
+    for _ in 0..40 {
+        h.state_mut().step_once();
+    }
+    // Back to before the edit and forward again: the edit is replayed where it was made.
+    h.state_mut().scrub_to(10);
+    assert_ne!(h.state().world.scenario.control.k1, 7.5);
+    h.state_mut().scrub_to(120);
+    let mut fresh = fresh_at(80);
+    let mut tuned = fresh.scenario.clone();
+    tuned.control.k1 = 7.5;
+    fresh.retune(&tuned).unwrap();
+    while fresh.steps < 120 {
+        fresh.step();
+    }
+    assert_eq!(pose_bits(&h.state().world), pose_bits(&fresh));
+    assert_eq!(
+        h.state().scenario.control.k1,
+        7.5,
+        "the panels show the gain the run had then"
+    );
+}
+
+#[test]
+fn a_pinned_reference_draws_ghosts_and_its_metrics_column_differs_after_a_gain_change() {
+    use vrcsim::app::reference::{GHOST_ALPHA, Metrics};
+    let mut kind = PlotKind::Errors;
+    let mut h = Harness::builder().with_size((1280.0, 720.0)).build_ui_state(
+        move |ui, s: &mut AppState| panels::frame(ui, s, &mut kind, input::MapSource::Placeholder),
+        state(),
+    );
+    for _ in 0..300 {
+        h.state_mut().step_once();
+    }
+    h.run();
+    h.get_by_label("Pin as reference").click();
+    h.run();
+    h.state_mut().wait_background();
+    h.run();
+    let at = |s: &AppState| {
+        s.reference
+            .as_ref()
+            .unwrap()
+            .track()
+            .unwrap()
+            .at(s.world.time)
+            .unwrap()
+            .clone()
+    };
+    // Pinned with nothing changed, the reference is the live run.
+    // (Compared as text: a formation not yet formed has a NaN error on both sides.)
+    let text = |m: Metrics| format!("{m:?}");
+    assert_eq!(text(at(h.state()).metrics), text(Metrics::of(&h.state().world)));
+    let ghosts = |s: &AppState| s.scene().lines.iter().filter(|l| l.color[3] == GHOST_ALPHA).count();
+    // Three trails of 30 segments (3 s at 0.1 s) and the formation's outline at t = 0 and now.
+    assert_eq!(ghosts(h.state()), 3 * 30 + 2 * 3);
+    // A gain change re-runs the live run from t = 0 in the background, to where it was.
+    h.get_by_role_and_label(Role::Slider, "K2").set_value_accesskit(80.0);
+    h.run();
+    assert!(h.state().rerun.is_some());
+    h.state_mut().wait_background();
+    h.run();
+    let s = h.state();
+    assert_eq!((s.world.steps, s.world.scenario.control.k2), (300, 80.0));
+    let mut fresh = s.scenario.clone();
+    fresh.control.k2 = 80.0;
+    let mut w = World::new(fresh).unwrap();
+    while w.steps < 300 {
+        w.step();
+    }
+    assert_eq!(
+        positions(&s.world),
+        positions(&w),
+        "the re-run is a fresh run with the change"
+    );
+    assert_ne!(text(at(s).metrics), text(Metrics::of(&s.world)), "the two runs differ");
+    h.get_by_label("reference");
+    h.get_by_label("Δ");
+    h.get_by_label("control.k2 = 80.0");
+    // A new noise draw keeps the reference; Clear drops it.
+    h.state_mut().set_seed(12);
+    assert!(h.state().reference.is_some());
+    h.run();
+    h.get_by_label("Clear").click();
+    h.run();
+    assert!(h.state().reference.is_none());
+}

@@ -39,14 +39,16 @@ pub mod input;
 pub mod panels;
 pub mod plots;
 pub mod present;
+pub mod reference;
 pub mod state;
+pub mod timeline;
 
 pub use state::AppState;
 
 use crate::render::blit::{Blit, BlitSource};
 use crate::render::egui_paint::{EguiPainter, Screen};
 use crate::render::{GpuContext, GpuError, QuadDraw, Renderer};
-use crate::sim::ScenarioError;
+use crate::sim::{ScenarioError, World};
 use cache::{PanelCache, PanelPaint, UiSchedule, WindowFrame};
 use plots::PlotKind;
 use present::{PresentError, PresentWith, SoftwarePresenter};
@@ -475,7 +477,10 @@ struct NextMap {
 /// 800 x 600 (logical); after frame 20 it is minimised, which reaches the app as a 0 x 0 size (winit's
 /// `Resized(0, 0)`, sent here as the window manager would: Xvfb has none), and stays so for 10 redraws,
 /// none of which may draw; then it is restored and, after frame 30, resized back to the size asked for.
-/// Each step is logged on stderr.
+/// After frame 36 the timeline is scrubbed to half the run so far, and the World shown is checked bit
+/// for bit against a fresh run stepped as far; after frame 40 it goes back to the newest instant and
+/// plays on; after frame 42 the run is pinned as a reference, K2 raised by half and the live run re-run
+/// to where it was, with the reference's ghosts drawn. Each step is logged on stderr.
 #[derive(Debug)]
 struct Exercise {
     /// Redraws left while minimised, once minimised.
@@ -493,6 +498,9 @@ impl App {
 
     /// The `--exercise-window` step due after presented frame `index` (0-based).
     fn exercise_step(&mut self, index: u64) {
+        if self.exercise.is_some() {
+            self.exercise_timeline(index);
+        }
         let (Some(ex), Some(gfx)) = (self.exercise.as_mut(), self.gfx.as_mut()) else {
             return;
         };
@@ -511,6 +519,64 @@ impl App {
                 let (w, h) = self.opts.size;
                 eprintln!("exercise: resize back to {w}x{h}");
                 let _ = gfx.window.request_inner_size(winit::dpi::LogicalSize::new(w, h));
+            }
+            _ => {}
+        }
+    }
+
+    /// The timeline's part of the exercise: scrub back, compare with a fresh run, go back to the end.
+    fn exercise_timeline(&mut self, index: u64) {
+        let st = &mut self.state;
+        match index {
+            36 => {
+                let step = st.timeline.end_step() / 2;
+                st.scrub_to(step);
+                let mut fresh = match World::new(st.timeline.world_at(0).scenario) {
+                    Ok(w) => w,
+                    Err(e) => return eprintln!("exercise: scrub failed: {e}"),
+                };
+                while fresh.steps < step {
+                    fresh.step();
+                }
+                let bits = |w: &World| -> Vec<[u64; 3]> {
+                    let b = |p: &crate::sim::robot::Pose| [p.x.to_bits(), p.y.to_bits(), p.theta.to_bits()];
+                    w.robots.iter().map(|r| b(&r.pose)).collect()
+                };
+                let same = bits(&st.world) == bits(&fresh) && st.world.steps == step;
+                eprintln!(
+                    "exercise: scrubbed to step {step} (t = {:.2} s), poses {} a fresh run",
+                    st.world.time,
+                    if same { "match" } else { "DIFFER FROM" }
+                );
+            }
+            40 => {
+                st.scrub_to(st.timeline.end_step());
+                st.playing = true;
+                eprintln!("exercise: back to step {} and playing", st.world.steps);
+            }
+            42 => {
+                st.pin_reference();
+                st.wait_background();
+                let recorded = st
+                    .reference
+                    .as_ref()
+                    .and_then(|r| r.track())
+                    .map_or(0, |t| t.samples.len());
+                eprintln!("exercise: pinned a reference, {recorded} samples recorded");
+                st.scenario.control.k2 *= 1.5;
+                st.retune();
+                st.wait_background();
+                let ghosts = st
+                    .scene()
+                    .lines
+                    .iter()
+                    .filter(|l| l.color[3] == reference::GHOST_ALPHA)
+                    .count();
+                eprintln!(
+                    "exercise: re-ran to step {} with K2 = {}, {ghosts} ghost lines drawn",
+                    st.world.steps, st.world.scenario.control.k2
+                );
+                st.playing = true;
             }
             _ => {}
         }
@@ -630,13 +696,13 @@ impl App {
         let drawn_ahead = match self.next_map.take() {
             Some(next) if next.camera == self.state.camera => {
                 if run_ui {
-                    let scene = crate::scene::build(&self.state.world, &self.state.view);
+                    let scene = self.state.scene();
                     if scene == next.scene { Ok(()) } else { Err(scene) }
                 } else {
                     Ok(())
                 }
             }
-            _ => Err(crate::scene::build(&self.state.world, &self.state.view)),
+            _ => Err(self.state.scene()),
         };
         // While the user pans, zooms or drags, egui runs every frame and the map drawn ahead is
         // thrown away: none is drawn ahead for the next frame then.
@@ -733,7 +799,7 @@ impl App {
         let t_sim = t.elapsed();
         if draw_ahead {
             // The camera is as this frame's map had it (advancing leaves it be): the map texture fits.
-            let scene = crate::scene::build(&self.state.world, &self.state.view);
+            let scene = self.state.scene();
             let mut encoder = device.create_command_encoder(&wgpu::CommandEncoderDescriptor {
                 label: Some("vrcsim next map"),
             });

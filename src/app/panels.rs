@@ -8,6 +8,7 @@
 
 use super::input;
 use super::plots::{self, PlotKind};
+use super::reference::Metrics;
 use super::state::{AppState, SPEED_RANGE};
 use crate::sim::scenario::BUILTINS;
 use crate::sim::{ControlLevel, KinematicLaw, Localization, Switching, method, ranges};
@@ -28,6 +29,7 @@ pub fn frame(ui: &mut Ui, state: &mut AppState, plot_kind: &mut PlotKind, map: i
     egui::Panel::right("view_metrics").default_size(230.0).show(ui, |ui| {
         ScrollArea::vertical().show(ui, |ui| {
             section(ui, "Metrics", |ui| metrics(ui, state));
+            section(ui, "Reference", |ui| reference(ui, state));
             section(ui, "View", |ui| view(ui, state));
         });
     });
@@ -36,20 +38,38 @@ pub fn frame(ui: &mut Ui, state: &mut AppState, plot_kind: &mut PlotKind, map: i
         .default_size(230.0)
         .min_size(160.0)
         .show(ui, |ui| plots_panel(ui, state, plot_kind));
+    egui::Panel::bottom("timeline").show(ui, |ui| timeline(ui, state));
     egui::CentralPanel::no_frame().show(ui, |ui| input::map_view(ui, state, map));
 }
 
-/// Space: play/pause; R: reset; S: single step; F: fit the view; F12 or P: screenshot. Ignored while
-/// a text field has the keyboard.
+/// Space: play/pause; R: reset; S or right arrow: single step; left arrow: a step back in the
+/// timeline; Home / End: its start / end; F: fit the view; F12 or P: screenshot. Ignored while a
+/// text field has the keyboard.
 pub fn shortcuts(ui: &Ui, state: &mut AppState) {
     if ui.ctx().egui_wants_keyboard_input() {
         return;
+    }
+    let (left, home, end) = ui.input(|i| {
+        (
+            i.key_pressed(egui::Key::ArrowLeft),
+            i.key_pressed(egui::Key::Home),
+            i.key_pressed(egui::Key::End),
+        )
+    });
+    if left {
+        state.step_back();
+    }
+    if home {
+        state.scrub_to(state.timeline.start_step());
+    }
+    if end {
+        state.scrub_to(state.timeline.end_step());
     }
     let (space, r, s, f, shot) = ui.input(|i| {
         (
             i.key_pressed(egui::Key::Space),
             i.key_pressed(egui::Key::R),
-            i.key_pressed(egui::Key::S),
+            i.key_pressed(egui::Key::S) || i.key_pressed(egui::Key::ArrowRight),
             i.key_pressed(egui::Key::F),
             i.key_pressed(egui::Key::F12) || i.key_pressed(egui::Key::P),
         )
@@ -222,9 +242,11 @@ pub fn playback(ui: &mut Ui, state: &mut AppState) {
         }
     }
     ui.label(
-        egui::RichText::new("Space play/pause · S step · R reset · F fit · F12 screenshot")
-            .small()
-            .weak(),
+        egui::RichText::new(
+            "Space play/pause · S/Right step · Left back · Home/End · R reset · F fit · F12 screenshot",
+        )
+        .small()
+        .weak(),
     );
 }
 
@@ -479,7 +501,8 @@ pub fn view(ui: &mut Ui, state: &mut AppState) {
     });
 }
 
-/// Safety and formation metrics of the run so far.
+/// Safety and formation metrics of the run so far; with a pinned reference, the reference's at the
+/// same sim time beside them and the difference (live minus reference).
 pub fn metrics(ui: &mut Ui, state: &AppState) {
     let w = &state.world;
     let st = &w.stats;
@@ -490,35 +513,56 @@ pub fn metrics(ui: &mut Ui, state: &AppState) {
             "–".to_owned()
         }
     };
-    egui::Grid::new("metrics").num_columns(2).striped(true).show(ui, |ui| {
-        let mut row = |k: &str, v: String| {
-            ui.label(k);
-            ui.label(v);
-            ui.end_row();
-        };
-        row("min separation", metres(st.min_separation));
-        row("min clearance", metres(st.min_clearance));
-        row("collisions robot-robot", st.collisions_robot_robot.to_string());
-        row("collisions robot-obstacle", st.collisions_robot_obstacle.to_string());
-        let rms = if st.formation_error_samples > 0 {
-            (st.formation_error_sq_sum / st.formation_error_samples as f64).sqrt()
-        } else {
-            f64::NAN
-        };
-        row("formation error rms", metres(rms));
-        row("formation error max", metres(st.formation_error_max));
-        if w.scenario.noise.localization.dead_reckoned() {
-            let drift_now = w.robots.iter().map(|r| r.drift()).fold(0.0, f64::max);
-            row("drift now / max", format!("{drift_now:.3} / {:.3} m", st.drift_max));
-        }
-        row(
-            "formed at",
-            st.formed_at.map_or("–".to_owned(), |t| format!("{t:.2} s")),
-        );
-        row("a now", crate::scene::sizes_text(w, 3));
-        row("a smallest", metres(st.a_min_reached));
-        row("switch events", w.switch_events.len().to_string());
-    });
+    let value = |x: f64, in_m: bool| if in_m { metres(x) } else { format!("{x:.0}") };
+    let reference = state
+        .reference
+        .as_ref()
+        .and_then(|r| r.track())
+        .and_then(|t| t.at(w.time))
+        .map(|s| s.metrics);
+    let columns = if reference.is_some() { 4 } else { 2 };
+    egui::Grid::new("metrics")
+        .num_columns(columns)
+        .striped(true)
+        .show(ui, |ui| {
+            if reference.is_some() {
+                for h in ["", "live", "reference", "Δ"] {
+                    ui.strong(h);
+                }
+                ui.end_row();
+            }
+            let live = Metrics::of(w);
+            let theirs = reference.map(|m| m.rows());
+            for (k, (name, x, in_m)) in live.rows().into_iter().enumerate() {
+                ui.label(name);
+                ui.label(value(x, in_m));
+                if let Some(rows) = &theirs {
+                    let r = rows[k].1;
+                    ui.label(value(r, in_m));
+                    let d = x - r;
+                    ui.label(if d.is_finite() && d != 0.0 {
+                        format!("{d:+.3}")
+                    } else {
+                        "0".to_owned()
+                    });
+                }
+                ui.end_row();
+            }
+            let mut row = |k: &str, v: String| {
+                ui.label(k);
+                ui.label(v);
+                ui.end_row();
+            };
+            if w.scenario.noise.localization.dead_reckoned() {
+                let drift_now = w.robots.iter().map(|r| r.drift()).fold(0.0, f64::max);
+                row("drift now / max", format!("{drift_now:.3} / {:.3} m", st.drift_max));
+            }
+            row(
+                "formed at",
+                st.formed_at.map_or("–".to_owned(), |t| format!("{t:.2} s")),
+            );
+            row("a now", crate::scene::sizes_text(w, 3));
+        });
     if !w.switch_events.is_empty() {
         let recent: Vec<String> = w
             .switch_events
@@ -529,6 +573,85 @@ pub fn metrics(ui: &mut Ui, state: &AppState) {
             .collect();
         ui.label(format!("latest switches: {}", recent.join(", ")));
     }
+}
+
+/// Reference: pin the current run as the reference, clear it, and what differs from it.
+pub fn reference(ui: &mut Ui, state: &mut AppState) {
+    ui.horizontal(|ui| {
+        if ui
+            .button("Pin as reference")
+            .on_hover_text("keep this run to compare with: a change then re-runs from t = 0")
+            .clicked()
+        {
+            state.pin_reference();
+        }
+        if state.reference.is_some() && ui.button("Clear").clicked() {
+            state.clear_reference();
+        }
+    });
+    if state.rerun.is_some() {
+        ui.label("re-running from t = 0 with the change…");
+    }
+    let Some(r) = &state.reference else {
+        ui.weak("no reference pinned");
+        return;
+    };
+    if r.track().is_none() {
+        ui.label("recording the reference…");
+    }
+    let diff = r.differences(&state.scenario);
+    if diff.is_empty() {
+        ui.weak("same parameters as the reference");
+    } else {
+        ui.label("changed from the reference:");
+        for d in diff.iter().take(6) {
+            ui.monospace(d);
+        }
+        if diff.len() > 6 {
+            ui.weak(format!("and {} more", diff.len() - 6));
+        }
+    }
+}
+
+/// The timeline under the map: a scrubber over the run so far (drag to any past instant; play goes
+/// on from there), the buttons of the arrow keys and Home / End, and what the snapshots hold.
+pub fn timeline(ui: &mut Ui, state: &mut AppState) {
+    let (start, end) = (state.timeline.start_time(), state.timeline.end_time());
+    ui.horizontal(|ui| {
+        if ui.button("|<").on_hover_text("the start (Home)").clicked() {
+            state.scrub_to(state.timeline.start_step());
+        }
+        if ui.button("<").on_hover_text("a step back (left arrow)").clicked() {
+            state.step_back();
+        }
+        if ui.button(">").on_hover_text("a step on (right arrow)").clicked() {
+            state.step_once();
+        }
+        if ui.button(">|").on_hover_text("the newest instant (End)").clicked() {
+            state.scrub_to(state.timeline.end_step());
+        }
+        let mut t = state.world.time;
+        let width = (ui.available_width() - 300.0).max(80.0);
+        ui.spacing_mut().slider_width = width;
+        let scrub = ui.add(
+            Slider::new(&mut t, start..=end.max(start + 1e-9))
+                .text("t")
+                .suffix(" s")
+                .fixed_decimals(2)
+                .clamping(SliderClamping::Always),
+        );
+        if scrub.changed() {
+            state.scrub_to_time(t);
+        }
+        let tl = &state.timeline;
+        ui.weak(format!(
+            "{} snapshots, {:.2} MB, every {:.2} s",
+            tl.snapshot_count(),
+            tl.bytes() as f64 / 1e6,
+            tl.interval_steps() as f64 * state.world.dt()
+        ))
+        .on_hover_text("copies of the run kept for the scrubber, at most 256 MB");
+    });
 }
 
 /// The plots panel: a choice of plot and the plot itself.
@@ -542,5 +665,6 @@ pub fn plots_panel(ui: &mut Ui, state: &AppState, kind: &mut PlotKind) {
         }
     });
     let h = (ui.available_height() - 4.0).max(60.0);
-    plots::plot(ui, &state.history, *kind, h);
+    let reference = state.reference.as_ref().and_then(|r| r.track()).map(|t| &t.history);
+    plots::plot(ui, &state.history, reference, *kind, h);
 }

@@ -45,6 +45,9 @@ pub struct History {
     /// True a1 = 1/r and a2 = L/(2r) of the simulated plant.
     pub a1_true: f64,
     pub a2_true: f64,
+    /// The plots end at this sim time, s: the World's (the timeline may show an earlier instant
+    /// than the newest sample).
+    pub until: f64,
 }
 
 /// Which plot the Plots panel shows.
@@ -91,17 +94,19 @@ impl History {
             teams_total: world.teams.len(),
             a1_true: 1.0 / g.wheel_radius,
             a2_true: g.separation / (2.0 * g.wheel_radius),
+            until: world.time,
         };
         h.sample(world);
         h
     }
 
-    /// Appends the world's current state, dropping the oldest sample when full. A sample at the same
-    /// time as the newest is skipped (nothing moved).
+    /// Appends the world's current state, dropping the oldest sample when full. Samples at or after
+    /// its time (a run played on from an earlier instant of the timeline) are replaced.
     pub fn sample(&mut self, world: &World) {
-        if self.samples.back().is_some_and(|s| s.time >= world.time) {
-            return;
+        while self.samples.back().is_some_and(|s| s.time >= world.time) {
+            self.samples.pop_back();
         }
+        self.until = world.time;
         let robots = (0..self.names.len()).map(|i| RobotSample::of(world, i)).collect();
         if self.samples.len() >= self.capacity {
             self.samples.pop_front();
@@ -124,9 +129,21 @@ impl History {
         })
     }
 
-    /// `f` of every sample against time, thinned to at most `2 * columns` points ([`decimate`]).
-    fn series(&self, columns: usize, f: impl Fn(&Sample) -> f64) -> Vec<[f64; 2]> {
-        decimate(self.samples.iter().map(|s| [s.time, f(s)]).collect(), columns)
+    /// Ends the plots at sim time `t`, s (the samples after it are kept for scrubbing forward).
+    pub fn show_until(&mut self, t: f64) {
+        self.until = t;
+    }
+
+    /// The samples up to [`Self::until`].
+    pub fn shown(&self) -> impl Iterator<Item = &Sample> {
+        self.samples.iter().take_while(|s| s.time <= self.until)
+    }
+
+    /// `f` of every sample up to sim time `until` against time, thinned to at most `2 * columns`
+    /// points ([`decimate`]).
+    fn series(&self, columns: usize, until: f64, f: impl Fn(&Sample) -> f64) -> Vec<[f64; 2]> {
+        let shown = self.samples.iter().take_while(|s| s.time <= until);
+        decimate(shown.map(|s| [s.time, f(s)]).collect(), columns)
     }
 }
 
@@ -251,73 +268,44 @@ fn scale_at_least(points: &[[f64; 2]], size_px: [f64; 2]) -> [f64; 2] {
 }
 
 /// A plot of `kind` filling the width of `ui`, `height` points tall.
-pub fn plot(ui: &mut egui::Ui, history: &History, kind: PlotKind, height: f32) {
-    let (y_label, id) = match kind {
-        PlotKind::Errors => ("error (m, rad)", "plot_errors"),
-        PlotKind::Distances => ("distance (m)", "plot_distances"),
-        PlotKind::Size => ("a (m)", "plot_a"),
-        PlotKind::Speeds => ("v (m/s), ω (rad/s)", "plot_speeds"),
-        PlotKind::Estimates => ("a1 (1/m), a2", "plot_estimates"),
+/// One plotted line: its name, points and colour (egui_plot's own when none).
+type PlotLine = (String, Vec<[f64; 2]>, Option<egui::Color32>);
+
+/// The plot `kind` of `history` up to its [`History::until`]; with a `reference` (a pinned run), its
+/// lines up to the same time beside them, named "ref ...", paler.
+pub fn plot(ui: &mut egui::Ui, history: &History, reference: Option<&History>, kind: PlotKind, height: f32) {
+    let y_label = match kind {
+        PlotKind::Errors => "error (m, rad)",
+        PlotKind::Distances => "distance (m)",
+        PlotKind::Size => "a (m)",
+        PlotKind::Speeds => "v (m/s), ω (rad/s)",
+        PlotKind::Estimates => "a1 (1/m), a2",
     };
-    let newest = history.samples.back().map_or(0.0, |s| s.time);
+    let id = match kind {
+        PlotKind::Errors => "plot_errors",
+        PlotKind::Distances => "plot_distances",
+        PlotKind::Size => "plot_a",
+        PlotKind::Speeds => "plot_speeds",
+        PlotKind::Estimates => "plot_estimates",
+    };
+    let newest = history.shown().last().map_or(0.0, |s| s.time);
     let ppp = f64::from(ui.ctx().pixels_per_point());
     // One bucket per pixel column of the plot (a little less: the axes take some).
     let width_px = (f64::from(ui.available_width()) * ppp).max(1.0);
     let cols = width_px as usize;
-    let mut lines = Vec::new();
-    // Each line's name, points and colour (egui_plot's own when none).
-    let mut add = |name: String, points: Vec<[f64; 2]>, col: Option<egui::Color32>| lines.push((name, points, col));
-    let robots = 0..history.names.len();
-    match kind {
-        PlotKind::Errors => {
-            for i in robots {
-                for (c, comp) in ["x_E", "y_E", "θ_E"].iter().enumerate() {
-                    let col = color(history.colors[i]).gamma_multiply(1.0 - 0.3 * c as f32);
-                    let points = history.series(cols, |s| s.robots[i].error[c]);
-                    add(format!("{} {comp}", history.names[i]), points, Some(col));
-                }
-            }
-        }
-        PlotKind::Distances => {
-            for &i in &history.followers {
-                let points = history.series(cols, |s| s.robots[i].leader_distance);
-                add(
-                    format!("{}–leader", history.names[i]),
-                    points,
-                    Some(color(history.colors[i])),
-                );
-            }
-        }
-        PlotKind::Size => {
-            let teams = history.samples.back().map_or(0, |s| s.a.len());
-            for t in 0..teams {
-                let points = history.series(cols, |s| s.a[t]);
-                add(format!("a team {}", t + 1), points, None);
-            }
-        }
-        PlotKind::Speeds | PlotKind::Estimates => {
-            // Two series a robot, the second a paler shade of its colour.
-            type Of = fn(&RobotSample) -> f64;
-            let pair: [(&str, Of); 2] = if kind == PlotKind::Speeds {
-                [("v", |r| r.v), ("ω", |r| r.omega)]
-            } else {
-                [("a1", |r| r.a1), ("a2", |r| r.a2)]
-            };
-            for i in robots {
-                let col = color(history.colors[i]);
-                for ((name, of), col) in pair.into_iter().zip([col, col.gamma_multiply(0.6)]) {
-                    let points = history.series(cols, |s| of(&s.robots[i]));
-                    add(format!("{} {name}", history.names[i]), points, Some(col));
-                }
-            }
+    let mut lines = plot_lines(history, kind, cols, history.until);
+    if let Some(r) = reference {
+        for (name, points, col) in plot_lines(r, kind, cols, history.until) {
+            let col = col.unwrap_or(egui::Color32::GRAY).gamma_multiply(0.35);
+            lines.push((format!("ref {name}"), points, Some(col)));
         }
     }
     if kind == PlotKind::Estimates {
         let t0 = history.samples.front().map_or(0.0, |s| s.time);
         let a1 = vec![[t0, history.a1_true], [newest, history.a1_true]];
-        add("a1 true (1/r)".to_owned(), a1, Some(egui::Color32::BLACK));
+        lines.push(("a1 true (1/r)".to_owned(), a1, Some(egui::Color32::BLACK)));
         let a2 = vec![[t0, history.a2_true], [newest, history.a2_true]];
-        add("a2 true (L/2r)".to_owned(), a2, Some(egui::Color32::DARK_GRAY));
+        lines.push(("a2 true (L/2r)".to_owned(), a2, Some(egui::Color32::DARK_GRAY)));
     }
     let size_px = [width_px, f64::from(height) * ppp];
     let plot = Plot::new(id)
@@ -343,6 +331,59 @@ pub fn plot(ui: &mut egui::Ui, history: &History, kind: PlotKind, height: f32) {
             });
         }
     });
+}
+
+/// The lines of plot `kind` from `history`'s samples up to sim time `until`.
+fn plot_lines(history: &History, kind: PlotKind, cols: usize, until: f64) -> Vec<PlotLine> {
+    let mut lines = Vec::new();
+    // Each line's name, points and colour (egui_plot's own when none).
+    let mut add = |name: String, points: Vec<[f64; 2]>, col: Option<egui::Color32>| lines.push((name, points, col));
+    let robots = 0..history.names.len();
+    match kind {
+        PlotKind::Errors => {
+            for i in robots {
+                for (c, comp) in ["x_E", "y_E", "θ_E"].iter().enumerate() {
+                    let col = color(history.colors[i]).gamma_multiply(1.0 - 0.3 * c as f32);
+                    let points = history.series(cols, until, |s| s.robots[i].error[c]);
+                    add(format!("{} {comp}", history.names[i]), points, Some(col));
+                }
+            }
+        }
+        PlotKind::Distances => {
+            for &i in &history.followers {
+                let points = history.series(cols, until, |s| s.robots[i].leader_distance);
+                add(
+                    format!("{}–leader", history.names[i]),
+                    points,
+                    Some(color(history.colors[i])),
+                );
+            }
+        }
+        PlotKind::Size => {
+            let teams = history.samples.back().map_or(0, |s| s.a.len());
+            for t in 0..teams {
+                let points = history.series(cols, until, |s| s.a[t]);
+                add(format!("a team {}", t + 1), points, None);
+            }
+        }
+        PlotKind::Speeds | PlotKind::Estimates => {
+            // Two series a robot, the second a paler shade of its colour.
+            type Of = fn(&RobotSample) -> f64;
+            let pair: [(&str, Of); 2] = if kind == PlotKind::Speeds {
+                [("v", |r| r.v), ("ω", |r| r.omega)]
+            } else {
+                [("a1", |r| r.a1), ("a2", |r| r.a2)]
+            };
+            for i in robots {
+                let col = color(history.colors[i]);
+                for ((name, of), col) in pair.into_iter().zip([col, col.gamma_multiply(0.6)]) {
+                    let points = history.series(cols, until, |s| of(&s.robots[i]));
+                    add(format!("{} {name}", history.names[i]), points, Some(col));
+                }
+            }
+        }
+    }
+    lines
 }
 
 #[cfg(test)]
@@ -436,7 +477,7 @@ mod tests {
         let mut all = 0;
         for i in 0..h.names.len() {
             for c in 0..3 {
-                let points = h.series(600, |s| s.robots[i].error[c]);
+                let points = h.series(600, f64::INFINITY, |s| s.robots[i].error[c]);
                 let scale = scale_at_least(&points, size);
                 let thin = simplify(&points, scale, SIMPLIFY_TOLERANCE_PX);
                 assert_eq!(thin.first(), points.first());

@@ -9,6 +9,8 @@
 //! built from the saved file reproduces a reset run step for step.
 
 use super::plots::History;
+use super::reference::{Reference, Rerun};
+use super::timeline::{Edit, Timeline};
 use crate::render::Camera;
 use crate::scene::{Vec2, ViewOptions};
 use crate::sim::scenario::{Obstacle, Scenario, ScenarioError};
@@ -61,6 +63,12 @@ pub struct AppState {
     /// Fit the camera to the world at the next frame (new scenario, or the user asked).
     pub fit_pending: bool,
     pub history: History,
+    /// Snapshots and edits of the run, for the scrubber.
+    pub timeline: Timeline,
+    /// The pinned reference run, if any.
+    pub reference: Option<Reference>,
+    /// The live run re-running from t = 0 after a change made while a reference is pinned.
+    pub rerun: Option<Rerun>,
     pub status: Option<Status>,
     /// Text of the "Open" path field.
     pub open_path: String,
@@ -76,6 +84,7 @@ impl AppState {
     pub fn new(scenario: Scenario, source: &str) -> Result<Self, ScenarioError> {
         let world = World::new(scenario.clone())?;
         let history = History::new(&world);
+        let timeline = Timeline::new(&world);
         let camera = Camera::fit(crate::scene::world_bounds(&world), (800, 600));
         Ok(Self {
             source: source.to_owned(),
@@ -90,6 +99,9 @@ impl AppState {
             fit_pending: true,
             map_origin_px: (0, 0),
             history,
+            timeline,
+            reference: None,
+            rerun: None,
             status: None,
             open_path: String::new(),
             screenshot_requested: false,
@@ -125,6 +137,7 @@ impl AppState {
     /// Advances the World by the real time `real_dt` (s) times the speed: a whole number of steps of
     /// `world.dt()`, the remainder kept for the next frame. Returns the number of steps taken.
     pub fn advance(&mut self, real_dt: f64) -> usize {
+        self.poll_background();
         if !self.playing || self.world.finished() || !(real_dt.is_finite() && real_dt > 0.0) {
             self.accumulator = 0.0;
             return 0;
@@ -136,6 +149,7 @@ impl AppState {
         let steps = (owed.max(0.0) as usize).min(MAX_STEPS_PER_FRAME);
         for _ in 0..steps {
             self.world.step();
+            self.timeline.record(&self.world);
             if self.world.finished() {
                 break;
             }
@@ -153,7 +167,32 @@ impl AppState {
     /// One step of `world.dt()`, paused or not.
     pub fn step_once(&mut self) {
         self.world.step();
+        self.timeline.record(&self.world);
         self.history.sample(&self.world);
+    }
+
+    /// Shows the run at step `step` (clamped to what the timeline holds) and pauses there: the map,
+    /// the metrics and the plots show that instant, and play goes on from it. The panels show the
+    /// tunables the run had then.
+    pub fn scrub_to(&mut self, step: u64) {
+        self.playing = false;
+        self.accumulator = 0.0;
+        let step = step.clamp(self.timeline.start_step(), self.timeline.end_step());
+        if step != self.world.steps {
+            self.world = self.timeline.world_at(step);
+            self.scenario = self.world.scenario.clone();
+        }
+        self.history.show_until(self.world.time);
+    }
+
+    /// [`Self::scrub_to`] the step nearest sim time `t`, s.
+    pub fn scrub_to_time(&mut self, t: f64) {
+        self.scrub_to((t.max(0.0) / self.world.dt()).round() as u64);
+    }
+
+    /// One step back in the timeline (left arrow).
+    pub fn step_back(&mut self) {
+        self.scrub_to(self.world.steps.saturating_sub(1));
     }
 
     pub fn toggle_play(&mut self) {
@@ -165,6 +204,7 @@ impl AppState {
         match World::new(self.scenario.clone()) {
             Ok(w) => {
                 self.history = History::new(&w);
+                self.timeline = Timeline::new(&w);
                 self.world = w;
                 self.accumulator = 0.0;
             }
@@ -175,8 +215,14 @@ impl AppState {
     /// Applies the tunables in `scenario` to the running World without a reset. An invalid
     /// combination is refused: the status line says why and `scenario` goes back to what runs.
     pub fn retune(&mut self) {
+        if self.reference.is_some() {
+            return self.rerun_from_start();
+        }
         match self.world.retune(&self.scenario) {
-            Ok(()) => {}
+            Ok(()) => {
+                let edit = Edit::Retune(Box::new(self.scenario.clone()));
+                self.timeline.edited(&self.world, edit);
+            }
             Err(e) => {
                 self.fail(e.to_string());
                 self.scenario = self.world.scenario.clone();
@@ -190,6 +236,7 @@ impl AppState {
         match World::new(self.scenario.clone()) {
             Ok(w) => {
                 self.history = History::new(&w);
+                self.timeline = Timeline::new(&w);
                 self.world = w;
                 self.accumulator = 0.0;
             }
@@ -198,6 +245,80 @@ impl AppState {
                 self.scenario = previous;
             }
         }
+    }
+
+    /// Pins the current scenario as the reference (replacing any), and starts recording its run.
+    pub fn pin_reference(&mut self) {
+        match Reference::pin(&self.scenario) {
+            Ok(r) => {
+                self.reference = Some(r);
+                self.info("pinned as reference: recording its run".to_owned());
+            }
+            Err(e) => self.fail(e.to_string()),
+        }
+    }
+
+    pub fn clear_reference(&mut self) {
+        self.reference = None;
+        self.rerun = None;
+    }
+
+    /// Re-runs the live run from t = 0 with `scenario` up to where it is, in the background (a change
+    /// made while a reference is pinned: the two runs then differ by the change alone). Paused
+    /// meanwhile; an invalid change is refused as [`Self::retune`] refuses it.
+    fn rerun_from_start(&mut self) {
+        let was_playing = self.rerun.as_ref().map_or(self.playing, |r| r.was_playing);
+        self.rerun = None;
+        match Rerun::start(&self.scenario, self.world.steps, was_playing) {
+            Ok(r) => {
+                self.rerun = Some(r);
+                self.playing = false;
+            }
+            Err(e) => {
+                self.fail(e.to_string());
+                self.scenario = self.world.scenario.clone();
+            }
+        }
+    }
+
+    /// Takes a finished reference recording or re-run.
+    pub fn poll_background(&mut self) {
+        if let Some(r) = self.reference.as_mut() {
+            r.poll();
+        }
+        if let Some(done) = self.rerun.as_mut().and_then(Rerun::take_if_done) {
+            let was_playing = self.rerun.take().is_some_and(|r| r.was_playing);
+            self.install_rerun(done, was_playing);
+        }
+    }
+
+    /// Waits for the reference and any re-run to finish (tests).
+    pub fn wait_background(&mut self) {
+        if let Some(r) = self.reference.as_mut() {
+            r.wait();
+        }
+        if let Some(mut rerun) = self.rerun.take()
+            && let Some(done) = rerun.wait()
+        {
+            self.install_rerun(done, rerun.was_playing);
+        }
+    }
+
+    fn install_rerun(&mut self, (world, timeline, history): (World, Timeline, History), was_playing: bool) {
+        self.world = world;
+        self.timeline = timeline;
+        self.history = history;
+        self.accumulator = 0.0;
+        self.playing = was_playing;
+    }
+
+    /// The map's scene: the World as the view options say, with the reference's ghosts.
+    pub fn scene(&self) -> crate::scene::Scene {
+        let mut scene = crate::scene::build(&self.world, &self.view);
+        if let Some(r) = &self.reference {
+            r.draw_ghosts(&mut scene, self.world.time);
+        }
+        scene
     }
 
     /// Followers in the first team.
@@ -256,7 +377,10 @@ impl AppState {
             }
         }
         match self.world.set_obstacle(i, o.clone()) {
-            Ok(()) => self.scenario.obstacles[i] = o,
+            Ok(()) => {
+                self.timeline.edited(&self.world, Edit::Obstacle(i, o.clone()));
+                self.scenario.obstacles[i] = o;
+            }
             Err(e) => self.fail(e.to_string()),
         }
     }
@@ -268,6 +392,7 @@ impl AppState {
         }
         match self.world.set_goal(i, p) {
             Ok(()) => {
+                self.timeline.edited(&self.world, Edit::Goal(i, p));
                 if let Some(last) = self.scenario.teams[i].path.last_mut() {
                     *last = [p.x, p.y];
                 }
