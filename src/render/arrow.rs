@@ -15,9 +15,7 @@ pub(super) struct ArrowRenderer(Instanced<ArrowInstance>);
 
 impl ArrowRenderer {
     pub fn new(shared: &PipelineShared<'_>) -> Self {
-        let module = shared
-            .device
-            .create_shader_module(wgpu::include_wgsl!("../../shaders/arrow.wgsl"));
+        let module = super::shader::module(shared.device, "arrow.wgsl", include_str!("../../shaders/arrow.wgsl"));
         Self(Instanced::new(
             shared,
             "vrcsim arrow",

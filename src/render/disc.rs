@@ -16,9 +16,7 @@ pub(super) struct DiscRenderer(Instanced<DiscInstance>);
 
 impl DiscRenderer {
     pub fn new(shared: &PipelineShared<'_>) -> Self {
-        let module = shared
-            .device
-            .create_shader_module(wgpu::include_wgsl!("../../shaders/disc.wgsl"));
+        let module = super::shader::module(shared.device, "disc.wgsl", include_str!("../../shaders/disc.wgsl"));
         Self(Instanced::new(
             shared,
             "vrcsim disc",

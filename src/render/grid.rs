@@ -33,9 +33,7 @@ pub(super) struct GridRenderer(Instanced<GridLineInstance>);
 
 impl GridRenderer {
     pub fn new(shared: &PipelineShared<'_>) -> Self {
-        let module = shared
-            .device
-            .create_shader_module(wgpu::include_wgsl!("../../shaders/grid.wgsl"));
+        let module = super::shader::module(shared.device, "grid.wgsl", include_str!("../../shaders/grid.wgsl"));
         Self(Instanced::new(
             shared,
             "vrcsim grid",

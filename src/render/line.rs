@@ -16,9 +16,7 @@ pub(super) struct LineRenderer(Instanced<LineInstance>);
 
 impl LineRenderer {
     pub fn new(shared: &PipelineShared<'_>) -> Self {
-        let module = shared
-            .device
-            .create_shader_module(wgpu::include_wgsl!("../../shaders/line.wgsl"));
+        let module = super::shader::module(shared.device, "line.wgsl", include_str!("../../shaders/line.wgsl"));
         Self(Instanced::new(
             shared,
             "vrcsim line",

@@ -27,9 +27,7 @@ fn kind_code(kind: MarkerKind) -> u32 {
 
 impl MarkerRenderer {
     pub fn new(shared: &PipelineShared<'_>) -> Self {
-        let module = shared
-            .device
-            .create_shader_module(wgpu::include_wgsl!("../../shaders/marker.wgsl"));
+        let module = super::shader::module(shared.device, "marker.wgsl", include_str!("../../shaders/marker.wgsl"));
         Self(Instanced::new(
             shared,
             "vrcsim marker",

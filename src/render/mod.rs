@@ -1,8 +1,8 @@
 //! GPU renderer: turns a [`Scene`] seen through a [`Camera`] into pixels on any `wgpu::TextureView`.
 //!
 //! How it works: [`Renderer`] is long-lived and holds only GPU resources: one pipeline per primitive
-//! kind (each in its own file, paired with `shaders/<same name>.wgsl`, compiled in with
-//! `include_wgsl!`), one instance buffer per kind that grows on demand and is reused every frame, a
+//! kind (each in its own file, paired with `shaders/<same name>.wgsl`, compiled in behind the
+//! shared `shaders/prelude.wgsl` by [`shader::module`]), one instance buffer per kind that grows on demand and is reused every frame, a
 //! single uniform buffer of [`gpu_types::Globals`] and the one bind group that points at it. A frame
 //! is: write the globals, copy each kind's instances into its buffer (`Queue::write_buffer`), then
 //! **one draw per kind** in the scene's layer order (grid, polygons, lines, discs, robots, markers,
@@ -37,6 +37,7 @@ mod line;
 mod marker;
 mod polygon;
 mod robot;
+pub mod shader;
 mod text;
 
 pub use buffer::QuadDraw;

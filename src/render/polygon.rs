@@ -29,9 +29,11 @@ pub(super) struct PolygonRenderer {
 
 impl PolygonRenderer {
     pub fn new(shared: &PipelineShared<'_>) -> Self {
-        let module = shared
-            .device
-            .create_shader_module(wgpu::include_wgsl!("../../shaders/polygon.wgsl"));
+        let module = super::shader::module(
+            shared.device,
+            "polygon.wgsl",
+            include_str!("../../shaders/polygon.wgsl"),
+        );
         let pipeline = shared.pipeline(
             "vrcsim polygon",
             &module,

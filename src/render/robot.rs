@@ -19,9 +19,7 @@ pub(super) struct RobotRenderer(Instanced<RobotInstance>);
 
 impl RobotRenderer {
     pub fn new(shared: &PipelineShared<'_>) -> Self {
-        let module = shared
-            .device
-            .create_shader_module(wgpu::include_wgsl!("../../shaders/robot.wgsl"));
+        let module = super::shader::module(shared.device, "robot.wgsl", include_str!("../../shaders/robot.wgsl"));
         Self(Instanced::new(
             shared,
             "vrcsim robot",
