@@ -948,3 +948,80 @@ fn a_pinned_reference_draws_ghosts_and_its_metrics_column_differs_after_a_gain_c
     h.run();
     assert!(h.state().reference.is_none());
 }
+
+#[test]
+fn a_preview_sweep_gives_the_numbers_vrcsim_sweep_gives_for_the_same_values() {
+    use vrcsim::app::preview::{Preview, PreviewMetric};
+    let s = state();
+    let mut p = Preview::start(&s.scenario, "control.k2").unwrap();
+    assert_eq!(p.values, [20.0, 30.0, 40.0, 50.0, 60.0]);
+    p.wait();
+    let summaries = p.summaries().expect("every run done");
+    let grid: Vec<String> = p.values.iter().map(f64::to_string).collect();
+    let out = std::process::Command::new(env!("CARGO_BIN_EXE_vrcsim"))
+        .args(["sweep", "-s", "paper-fig11", "--no-timing", "--grid"])
+        .arg(format!("control.k2={}", grid.join(",")))
+        .output()
+        .unwrap();
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let csv = String::from_utf8(out.stdout).unwrap();
+    let mut lines = csv.lines();
+    // Cells split at commas outside quotes (a stop's detail is quoted and holds commas).
+    let cells = |line: &str| -> Vec<String> {
+        let (mut out, mut cell, mut quoted) = (Vec::new(), String::new(), false);
+        for c in line.chars() {
+            match c {
+                '"' => quoted = !quoted,
+                ',' if !quoted => out.push(std::mem::take(&mut cell)),
+                _ => cell.push(c),
+            }
+        }
+        out.push(cell);
+        out
+    };
+    let header = cells(lines.next().unwrap());
+    let col = |name: &str| header.iter().position(|h| h == name).unwrap();
+    let rows: Vec<Vec<String>> = lines.map(cells).collect();
+    assert_eq!(rows.len(), 5);
+    for (row, summary) in rows.iter().zip(&summaries) {
+        for (name, metric) in [
+            ("formation_error_rms_m", PreviewMetric::FormationErrorRms),
+            ("min_separation_m", PreviewMetric::ClosestApproach),
+            ("elapsed_s", PreviewMetric::ElapsedTime),
+        ] {
+            let theirs: Option<f64> = row[col(name)].parse().ok();
+            assert_eq!(metric.of(summary), theirs, "{name} at k2 = {}", row[col("control.k2")]);
+        }
+        assert_eq!(row[col("steps")], summary.steps.to_string());
+    }
+    assert!(
+        summaries
+            .iter()
+            .all(|s| s.formation_error_rms_m.is_some() && s.reached_goal)
+    );
+    // The chart's points are those numbers.
+    let pts = p.points(PreviewMetric::ClosestApproach);
+    assert_eq!(pts.len(), 5);
+    assert_eq!(pts[2].1, summaries[2].min_separation_m);
+}
+
+#[test]
+fn a_preview_is_cancelled_with_no_threads_left_when_the_scenario_changes() {
+    let mut s = state();
+    s.preview_key = "formation.a";
+    s.start_preview();
+    let running = s.preview.as_ref().unwrap().running();
+    assert!(running.load(std::sync::atomic::Ordering::SeqCst) >= 1);
+    s.open("u-turn");
+    assert!(s.preview.is_none());
+    assert_eq!(
+        running.load(std::sync::atomic::Ordering::SeqCst),
+        0,
+        "no preview thread runs on"
+    );
+    // A value picked from a preview goes to the running World as a slider's would, and the panel
+    // previews the parameter last moved.
+    s.set_value("potential.d0", 1.5);
+    assert_eq!(s.world.scenario.potential.d0, 1.5);
+    assert_eq!(s.preview_key, "potential.d0");
+}

@@ -39,6 +39,7 @@ pub mod input;
 pub mod panels;
 pub mod plots;
 pub mod present;
+pub mod preview;
 pub mod reference;
 pub mod state;
 pub mod timeline;
@@ -480,7 +481,8 @@ struct NextMap {
 /// After frame 36 the timeline is scrubbed to half the run so far, and the World shown is checked bit
 /// for bit against a fresh run stepped as far; after frame 40 it goes back to the newest instant and
 /// plays on; after frame 42 the run is pinned as a reference, K2 raised by half and the live run re-run
-/// to where it was, with the reference's ghosts drawn. Each step is logged on stderr.
+/// to where it was, with the reference's ghosts drawn; after frame 44 a preview of K2 runs to its end.
+/// Each step is logged on stderr.
 #[derive(Debug)]
 struct Exercise {
     /// Redraws left while minimised, once minimised.
@@ -577,6 +579,23 @@ impl App {
                     st.world.steps, st.world.scenario.control.k2
                 );
                 st.playing = true;
+            }
+            44 => {
+                st.start_preview();
+                if let Some(p) = st.preview.as_mut() {
+                    p.wait();
+                    let shown: Vec<String> = p
+                        .points(st.preview_metric)
+                        .iter()
+                        .map(|(v, m)| format!("{v}: {}", m.map_or("n/a".to_owned(), |m| format!("{m:.3}"))))
+                        .collect();
+                    eprintln!(
+                        "exercise: previewed {} at {} values ({})",
+                        p.key,
+                        shown.len(),
+                        shown.join(", ")
+                    );
+                }
             }
             _ => {}
         }

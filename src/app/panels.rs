@@ -8,6 +8,7 @@
 
 use super::input;
 use super::plots::{self, PlotKind};
+use super::preview::PreviewMetric;
 use super::reference::Metrics;
 use super::state::{AppState, SPEED_RANGE};
 use crate::sim::scenario::BUILTINS;
@@ -30,6 +31,7 @@ pub fn frame(ui: &mut Ui, state: &mut AppState, plot_kind: &mut PlotKind, map: i
         ScrollArea::vertical().show(ui, |ui| {
             section(ui, "Metrics", |ui| metrics(ui, state));
             section(ui, "Reference", |ui| reference(ui, state));
+            section(ui, "Preview", |ui| preview(ui, state));
             section(ui, "View", |ui| view(ui, state));
         });
     });
@@ -610,6 +612,65 @@ pub fn reference(ui: &mut Ui, state: &mut AppState) {
         if diff.len() > 6 {
             ui.weak(format!("and {} more", diff.len() - 6));
         }
+    }
+}
+
+/// What-if preview: a parameter, a metric, a small sweep around the parameter's value in the
+/// background, and its chart (the current value marked; a click on the chart sets the value nearest
+/// the click).
+pub fn preview(ui: &mut Ui, state: &mut AppState) {
+    egui::ComboBox::from_label("parameter")
+        .selected_text(state.preview_key)
+        .height(400.0)
+        .show_ui(ui, |ui| {
+            for f in ranges::ALL {
+                ui.selectable_value(&mut state.preview_key, f.key, f.key);
+            }
+        });
+    egui::ComboBox::from_label("metric")
+        .selected_text(state.preview_metric.label())
+        .show_ui(ui, |ui| {
+            for m in PreviewMetric::ALL {
+                ui.selectable_value(&mut state.preview_metric, m, m.label());
+            }
+        });
+    if ui
+        .button("Preview")
+        .on_hover_text("run the scenario to its end at five values around this one, in the background")
+        .clicked()
+    {
+        state.start_preview();
+    }
+    let Some(p) = &state.preview else {
+        return;
+    };
+    let (done, all) = p.progress();
+    ui.weak(format!("{}: {done} of {all} runs done", p.key));
+    let points: Vec<[f64; 2]> = p
+        .points(state.preview_metric)
+        .into_iter()
+        .filter_map(|(v, m)| Some([v, m?]))
+        .collect();
+    let (key, current) = (p.key, p.current);
+    let shown = egui_plot::Plot::new("preview_chart")
+        .height(140.0)
+        .allow_drag(false)
+        .allow_zoom(false)
+        .allow_scroll(false)
+        .x_axis_label(key)
+        .show(ui, |plot| {
+            plot.vline(egui_plot::VLine::new("current", current));
+            plot.line(egui_plot::Line::new(state.preview_metric.label(), points.clone()));
+            plot.points(egui_plot::Points::new("runs", points.clone()).radius(4.0));
+            plot.pointer_coordinate()
+        });
+    if shown.response.clicked()
+        && let Some(at) = shown.inner
+        && let Some(nearest) = points
+            .iter()
+            .min_by(|a, b| (a[0] - at.x).abs().total_cmp(&(b[0] - at.x).abs()))
+    {
+        state.set_value(key, nearest[0]);
     }
 }
 

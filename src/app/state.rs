@@ -9,6 +9,7 @@
 //! built from the saved file reproduces a reset run step for step.
 
 use super::plots::History;
+use super::preview::{Preview, PreviewMetric};
 use super::reference::{Reference, Rerun};
 use super::timeline::{Edit, Timeline};
 use crate::render::Camera;
@@ -69,6 +70,10 @@ pub struct AppState {
     pub reference: Option<Reference>,
     /// The live run re-running from t = 0 after a change made while a reference is pinned.
     pub rerun: Option<Rerun>,
+    /// The what-if preview of one parameter, and what the Preview panel has chosen.
+    pub preview: Option<Preview>,
+    pub preview_key: &'static str,
+    pub preview_metric: PreviewMetric,
     pub status: Option<Status>,
     /// Text of the "Open" path field.
     pub open_path: String,
@@ -102,6 +107,9 @@ impl AppState {
             timeline,
             reference: None,
             rerun: None,
+            preview: None,
+            preview_key: "control.k2",
+            preview_metric: PreviewMetric::FormationErrorRms,
             status: None,
             open_path: String::new(),
             screenshot_requested: false,
@@ -215,6 +223,13 @@ impl AppState {
     /// Applies the tunables in `scenario` to the running World without a reset. An invalid
     /// combination is refused: the status line says why and `scenario` goes back to what runs.
     pub fn retune(&mut self) {
+        // The Preview panel follows the slider last moved: the first field that differs.
+        if let Some(f) = crate::sim::ranges::ALL
+            .iter()
+            .find(|f| (f.get)(&self.scenario).to_bits() != (f.get)(&self.world.scenario).to_bits())
+        {
+            self.preview_key = f.key;
+        }
         if self.reference.is_some() {
             return self.rerun_from_start();
         }
@@ -235,6 +250,8 @@ impl AppState {
     pub fn rebuild(&mut self, previous: Scenario) {
         match World::new(self.scenario.clone()) {
             Ok(w) => {
+                // The preview's runs were of the scenario before the edit.
+                self.preview = None;
                 self.history = History::new(&w);
                 self.timeline = Timeline::new(&w);
                 self.world = w;
@@ -319,6 +336,26 @@ impl AppState {
             r.draw_ghosts(&mut scene, self.world.time);
         }
         scene
+    }
+
+    /// Starts a preview of `preview_key` around its value (replacing any).
+    pub fn start_preview(&mut self) {
+        self.preview = None;
+        match Preview::start(&self.scenario, self.preview_key) {
+            Ok(p) => self.preview = Some(p),
+            Err(e) => self.fail(e.to_string()),
+        }
+    }
+
+    /// Sets `key` to `value` in the tuned scenario and applies it as a slider would.
+    pub fn set_value(&mut self, key: &str, value: f64) {
+        match crate::sim::scenario::apply_overrides(&self.scenario, &[format!("{key}={value}")], "preview") {
+            Ok(s) => {
+                self.scenario = s;
+                self.retune();
+            }
+            Err(e) => self.fail(e.to_string()),
+        }
     }
 
     /// Followers in the first team.
