@@ -360,6 +360,11 @@ impl<W: Write + Seek> Recorder<W> {
         Ok(())
     }
 
+    /// Writes `/map` again from `world` (an obstacle or a goal was moved during the run).
+    pub fn map(&mut self, world: &World) -> Result<(), McapError> {
+        self.write(0, world.time, &map_message(world))
+    }
+
     /// Writes the world's state now: one message on each of `/robots`, `/formation` and `/summary`.
     pub fn record(&mut self, w: &World) -> Result<(), McapError> {
         self.write(1, w.time, &poses_message(w))?;

@@ -1025,3 +1025,51 @@ fn a_preview_is_cancelled_with_no_threads_left_when_the_scenario_changes() {
     assert_eq!(s.world.scenario.potential.d0, 1.5);
     assert_eq!(s.preview_key, "potential.d0");
 }
+
+#[test]
+fn the_run_so_far_exports_as_mcap_with_its_edits_replayed() {
+    let mut s = state();
+    for _ in 0..300 {
+        s.step_once();
+    }
+    s.move_obstacle(0, glam::DVec2::new(0.0, 0.05));
+    assert!(s.status.as_ref().is_none_or(|m| !m.error), "{:?}", s.status);
+    for _ in 0..100 {
+        s.step_once();
+    }
+    let dir = tempfile::tempdir().expect("a temp dir");
+    let path = dir.path().join("run.mcap");
+    s.export_mcap(&path).unwrap();
+    let bytes = std::fs::read(&path).unwrap();
+    let mut counts = std::collections::BTreeMap::<String, usize>::new();
+    let mut last_robots = serde_json::Value::Null;
+    let mut maps = Vec::new();
+    for message in mcap::MessageStream::new(&bytes).unwrap() {
+        let message = message.unwrap();
+        *counts.entry(message.channel.topic.clone()).or_default() += 1;
+        let body: serde_json::Value = serde_json::from_slice(&message.data).unwrap();
+        match message.channel.topic.as_str() {
+            "/robots" => last_robots = body,
+            "/map" => maps.push(message.log_time),
+            _ => {}
+        }
+    }
+    // Every third step (30 a simulated second at dt = 0.01) from 0 to 399, and the last, 400.
+    assert_eq!(counts["/robots"], 134 + 1);
+    assert_eq!(counts["/summary"], counts["/robots"]);
+    assert_eq!(
+        maps,
+        [0, 3_000_000_000],
+        "the map at the start and again where the obstacle moved"
+    );
+    // The last poses are the live World's, bit for bit (serde_json writes f64 exactly).
+    let poses = last_robots["poses"].as_array().unwrap();
+    for (p, r) in poses.iter().zip(&s.world.robots) {
+        assert_eq!(p["position"]["x"].as_f64().unwrap(), r.pose.x);
+        assert_eq!(p["position"]["y"].as_f64().unwrap(), r.pose.y);
+    }
+    // A wrong extension is refused and writes nothing.
+    let bad = dir.path().join("run.csv");
+    assert!(s.export_mcap(&bad).unwrap_err().contains("must end in .mcap"));
+    assert!(!bad.exists());
+}

@@ -199,6 +199,24 @@ pub fn scenario(ui: &mut Ui, state: &mut AppState) {
             }
         }
     });
+    ui.horizontal(|ui| {
+        ui.add(
+            egui::TextEdit::singleline(&mut state.mcap_path)
+                .hint_text("file to export")
+                .desired_width(170.0),
+        );
+        if ui
+            .button("Export MCAP")
+            .on_hover_text("the run so far, with every edit, for Foxglove")
+            .clicked()
+        {
+            let path = std::path::PathBuf::from(&state.mcap_path);
+            match state.export_mcap(&path) {
+                Ok(()) => state.info(format!("exported {}", path.display())),
+                Err(e) => state.fail(e),
+            }
+        }
+    });
     if let Some(st) = &state.status {
         let color = if st.error {
             ui.visuals().error_fg_color

@@ -79,6 +79,8 @@ pub struct AppState {
     pub open_path: String,
     /// Text of the "Save as TOML" path field.
     pub save_path: String,
+    /// Text of the "Export MCAP" path field.
+    pub mcap_path: String,
     /// Set by the panels (key F12 or the button); the window writes a PNG of its next frame.
     pub screenshot_requested: bool,
     pub drag: Option<DragTarget>,
@@ -94,6 +96,7 @@ impl AppState {
         Ok(Self {
             source: source.to_owned(),
             save_path: default_save_path(&scenario, source),
+            mcap_path: default_save_path(&scenario, source).replace("-tuned.toml", "-run.mcap"),
             scenario,
             world,
             view: ViewOptions::default(),
@@ -393,6 +396,43 @@ impl AppState {
     /// so a crash never leaves half a file and a reader never sees one.
     pub fn save_toml(&self, path: &Path) -> std::io::Result<()> {
         crate::atomic::write_atomically(path, self.scenario.to_toml().as_bytes())
+    }
+
+    /// Writes the run so far, from its start to the newest instant of the timeline, as an MCAP file
+    /// (the topics of `vrcsim run --mcap`, at 30 messages a simulated second and the last step), by
+    /// replaying the timeline with its edits: `/map` again after each obstacle or goal moved.
+    /// Atomic: a failed export leaves no file.
+    pub fn export_mcap(&self, path: &Path) -> Result<(), String> {
+        if path.extension().is_none_or(|e| e != "mcap") {
+            return Err(format!("{}: an MCAP file must end in .mcap", path.display()));
+        }
+        let named = |e: &dyn std::fmt::Display| format!("{}: cannot export: {e}", path.display());
+        let file = crate::atomic::AtomicFile::create(path).map_err(|e| named(&e))?;
+        let start = self.timeline.world_at(self.timeline.start_step());
+        let mut rec = crate::foxglove::Recorder::new(file, &start).map_err(|e| named(&e))?;
+        let every = ((1.0 / (30.0 * start.dt())).round() as u64).max(1);
+        let end = self.timeline.end_step();
+        let mut failed = None;
+        self.timeline.replay(|w, edited| {
+            if failed.is_some() {
+                return;
+            }
+            let mut write = || -> Result<(), crate::foxglove::McapError> {
+                if edited {
+                    rec.map(w)?;
+                }
+                if w.steps.is_multiple_of(every) || w.steps == end || w.finished() {
+                    rec.record(w)?;
+                }
+                Ok(())
+            };
+            failed = write().err();
+        });
+        if let Some(e) = failed {
+            return Err(named(&e));
+        }
+        let file = rec.finish().map_err(|e| named(&e))?;
+        file.commit().map_err(|e| named(&e))
     }
 
     /// Moves `scenario.obstacles[i]` by `delta` (m) in the running World (no restart); refused, with

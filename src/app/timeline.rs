@@ -132,6 +132,27 @@ impl Timeline {
         }
     }
 
+    /// Replays the run from its first snapshot to the newest recorded step with its edits, calling
+    /// `each` with the World before every step and at the end, and whether an edit was applied at
+    /// that step. Returns the World at the newest step.
+    pub fn replay(&self, mut each: impl FnMut(&World, bool)) -> World {
+        let mut w = self.snapshots[0].clone();
+        let mut e = 0;
+        loop {
+            let mut edited = false;
+            while let Some((_, edit)) = self.edits.get(e).filter(|(s, _)| *s == w.steps) {
+                edit.apply(&mut w);
+                edited = true;
+                e += 1;
+            }
+            each(&w, edited);
+            if w.steps >= self.end_step || w.finished() {
+                return w;
+            }
+            w.step();
+        }
+    }
+
     /// First and last recorded steps.
     pub fn start_step(&self) -> u64 {
         self.snapshots.first().map_or(0, |w| w.steps)
