@@ -52,6 +52,17 @@ fn plant_model(s: &Scenario) -> (Geometry, Geometry, MassParams, MassParams) {
     (nominal_geometry, plant_geometry, nominal_mass, plant_mass)
 }
 
+/// What a goal team's plan depends on besides the map and its goal: a change of any replans it.
+fn plan_inputs(s: &Scenario) -> (&scenario::PlannerParams, [f64; 4], bool, f64) {
+    let f = &s.formation;
+    (
+        &s.planner,
+        [f.a, f.a_min, f.margin, s.robot.radius],
+        f.column_fallback,
+        s.leader.corner_radius,
+    )
+}
+
 /// Steps between two trail points at time step `dt`.
 pub(super) fn trail_every(dt: f64) -> u64 {
     (TRAIL_INTERVAL / dt).round().max(1.0) as u64
@@ -135,6 +146,8 @@ impl World {
             team_members: Vec::new(),
             settle_since: None,
             trail_every: trail_every(scenario_dt),
+            map_generation: 0,
+            routes_generation: 0,
         };
         w.stats.a_min_reached = w.teams.iter().map(|t| t.a).fold(f64::INFINITY, f64::min);
         w.measure();
@@ -168,7 +181,15 @@ impl World {
         if s.leader.corner_radius != self.scenario.leader.corner_radius {
             self.round_paths(s.leader.corner_radius);
         }
+        let replan = plan_inputs(&s) != plan_inputs(&self.scenario);
         self.scenario = s;
+        if replan {
+            for ti in 0..self.teams.len() {
+                if self.teams[ti].goal.is_some() {
+                    self.replan_from_here(ti);
+                }
+            }
+        }
         Ok(())
     }
 
@@ -176,6 +197,10 @@ impl World {
     /// carried over to the same place on the new path, and the turns planned on the old one dropped.
     fn round_paths(&mut self, corner_radius: f64) {
         for (t, spec) in self.teams.iter_mut().zip(&self.scenario.teams) {
+            if spec.goal.is_some() {
+                // A goal team's corners are the planner's; `retune` replans it.
+                continue;
+            }
             let start = DVec2::new(spec.leader[0], spec.leader[1]);
             let old_projection = t.path.point_at(t.s_projection);
             let old_carrot = t.path.point_at(t.s_carrot);
@@ -218,6 +243,8 @@ impl World {
         self.scenario = s;
         self.obstacles = ObstacleSet::new(&self.scenario.obstacles);
         self.map_changed();
+        // The plans follow the drag at once, also in a run the old map had blocked.
+        self.replan_if_map_changed();
         Ok(())
     }
 
@@ -277,10 +304,33 @@ impl World {
         Ok(())
     }
 
-    /// Moves team `team`'s goal (its path's last point) to `goal` while the run goes on; a leader that
-    /// had arrived drives on to the new goal.
+    /// Moves team `team`'s goal (its path's last point, or the `goal` it plans to) to `goal` while the
+    /// run goes on; a leader that had arrived drives on to the new goal. A goal team replans from
+    /// where its leader is; a goal no path reaches is refused, the World left as it was.
     pub fn set_goal(&mut self, team: usize, goal: DVec2) -> Result<(), ScenarioError> {
         let mut s = self.scenario.clone();
+        if let Some(spec) = s.teams.get_mut(team)
+            && spec.goal.is_some()
+        {
+            spec.goal = Some([goal.x, goal.y]);
+            s.validate("edited scenario")?;
+            let t = &self.teams[team];
+            let here = self.seen_pose(t.leader).pos();
+            let req = super::route::request(&s, t.followers.len(), here, goal);
+            super::planner::plan(&self.obstacles, &req).map_err(|e| ScenarioError::Invalid {
+                source_name: "edit".to_owned(),
+                field: format!("teams[{team}].goal"),
+                message: e.to_string(),
+            })?;
+            self.scenario = s;
+            self.teams[team].goal = Some(goal);
+            self.replan_from_here(team);
+            self.teams[team].arrived_at = None;
+            if self.stop == Some(StopReason::GoalReached) {
+                self.stop = None;
+            }
+            return Ok(());
+        }
         let Some(last) = s.teams.get_mut(team).and_then(|t| t.path.last_mut()) else {
             return Err(ScenarioError::Invalid {
                 source_name: "edit".to_owned(),
@@ -310,8 +360,10 @@ impl World {
         Ok(())
     }
 
-    /// Drops what was measured against the map (station views, distance probes).
+    /// Drops what was measured against the map (station views, distance probes) and advances the
+    /// map's generation, so the goal teams replan at the next step.
     pub(super) fn map_changed(&mut self) {
+        self.map_generation += 1;
         for t in &mut self.teams {
             t.forget_stations();
             t.sense_probe = obstacles::WithinProbes::default();
@@ -398,7 +450,14 @@ impl Team {
             },
             leader,
             followers,
-            path: Path::rounded(start, &t.path, corner_radius),
+            // A goal team's path is planned once the map is built (`World::plan_at_start`).
+            path: if t.goal.is_some() {
+                Path::new(start, &[])
+            } else {
+                Path::rounded(start, &t.path, corner_radius)
+            },
+            goal: t.goal.map(DVec2::from),
+            plan: None,
             s_carrot: 0.0,
             s_projection: 0.0,
             a: f.a,

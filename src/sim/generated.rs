@@ -10,7 +10,12 @@
 //! - `formation-100`: one leader with 100 followers on a 101-gon (a = 8 m, optimal switching) among
 //!   [`OBSTACLES`] obstacles.
 //!
-//! Both start from `paper-fig11`'s gains, robot and noise.
+//! - `maze-N` (N = 2 to [`MAX_MAZE_CELLS`]): an N x N maze of [`MAZE_CELL`] m cells (`maze-20` is
+//!   50 x 50 m) with walls [`MAZE_WALL`] m thick, a perfect maze from a seeded depth-first search
+//!   with a room of 2 x 2 cells opened at each end; one team starts in the lower-left room with a
+//!   `goal` in the upper-right one and plans its way there (`sim::planner`).
+//!
+//! All start from `paper-fig11`'s gains, robot and noise.
 
 use super::formation;
 use super::scenario::{MAX_ROBOTS, MapRect, Obstacle, Scenario, Switching, Team};
@@ -20,6 +25,10 @@ use super::{DVec2, ScenarioError};
 pub fn by_name(name: &str) -> Option<Result<Scenario, ScenarioError>> {
     if name == "formation-100" {
         return Some(wide_formation());
+    }
+    if let Some(cells) = name.strip_prefix("maze-") {
+        let n: usize = cells.parse().ok()?;
+        return (2..=MAX_MAZE_CELLS).contains(&n).then(|| maze(n));
     }
     let n: usize = name.strip_prefix("swarm-")?.parse().ok()?;
     (3..=MAX_ROBOTS).contains(&n).then(|| swarm(n))
@@ -35,7 +44,128 @@ pub const FAMILIES: &[(&str, &str)] = &[
         "formation-100",
         "one leader with 100 followers on a 101-gon among 50 obstacles",
     ),
+    (
+        "maze-N",
+        "an N x N maze of 2.5 m cells (N = 2 to 80; maze-20 is 50 x 50 m): the leader plans its way to a goal",
+    ),
 ];
+
+/// A maze cell's side, m: a corridor 2.3 m wide between walls, where `paper-fig11`'s triangle fits
+/// at full size only near the middle.
+pub const MAZE_CELL: f64 = 2.5;
+/// A maze wall's thickness, m.
+pub const MAZE_WALL: f64 = 0.2;
+/// The most cells a side of a generated maze has (200 m).
+pub const MAX_MAZE_CELLS: usize = 80;
+/// The seed of every generated maze's layout.
+const MAZE_SEED: u64 = 22;
+
+/// The walls of an `n` x `n` maze of `cell` m cells with its lower-left corner at the origin: a
+/// perfect maze (one way between any two cells) from a depth-first search seeded by `seed`, the 2 x 2
+/// cells at each end opened into a room. Each line of walls is one rectangle per unbroken run,
+/// `wall` m thick and `wall / 2` longer at each end so that corners close.
+pub fn maze_walls(n: usize, cell: f64, wall: f64, seed: u64) -> Vec<Obstacle> {
+    use rand::{Rng, SeedableRng};
+    // east[y][x]: the wall east of cell (x, y); north[y][x]: the wall north of it.
+    let mut east = vec![vec![true; n]; n];
+    let mut north = vec![vec![true; n]; n];
+    let mut rng = rand_chacha::ChaCha12Rng::seed_from_u64(seed);
+    let mut seen = vec![vec![false; n]; n];
+    let mut stack = vec![(0usize, 0usize)];
+    seen[0][0] = true;
+    while let Some(&(x, y)) = stack.last() {
+        let mut next = Vec::with_capacity(4);
+        if x + 1 < n && !seen[y][x + 1] {
+            next.push((x + 1, y));
+        }
+        if x > 0 && !seen[y][x - 1] {
+            next.push((x - 1, y));
+        }
+        if y + 1 < n && !seen[y + 1][x] {
+            next.push((x, y + 1));
+        }
+        if y > 0 && !seen[y - 1][x] {
+            next.push((x, y - 1));
+        }
+        if next.is_empty() {
+            stack.pop();
+            continue;
+        }
+        let (nx, ny) = next[rng.random_range(0..next.len())];
+        match (nx.cmp(&x), ny.cmp(&y)) {
+            (std::cmp::Ordering::Greater, _) => east[y][x] = false,
+            (std::cmp::Ordering::Less, _) => east[y][nx] = false,
+            (_, std::cmp::Ordering::Greater) => north[y][x] = false,
+            _ => north[ny][x] = false,
+        }
+        seen[ny][nx] = true;
+        stack.push((nx, ny));
+    }
+    // The rooms at both ends.
+    for (x, y) in [(0, 0), (n.saturating_sub(2), n.saturating_sub(2))] {
+        if x + 1 < n && y + 1 < n {
+            east[y][x] = false;
+            east[y + 1][x] = false;
+            north[y][x] = false;
+            north[y][x + 1] = false;
+        }
+    }
+    let rect = |a: DVec2, b: DVec2| {
+        let (lo, hi) = (a.min(b) - wall / 2.0, a.max(b) + wall / 2.0);
+        Obstacle::Polygon {
+            points: vec![[lo.x, lo.y], [hi.x, lo.y], [hi.x, hi.y], [lo.x, hi.y]],
+        }
+    };
+    let mut walls = Vec::new();
+    // Horizontal lines y = k cell (k = 0 the south border, n the north one), then vertical ones.
+    for horizontal in [true, false] {
+        for k in 0..=n {
+            let mut run: Option<usize> = None;
+            for i in 0..=n {
+                let present = i < n && (k == 0 || k == n || if horizontal { north[k - 1][i] } else { east[i][k - 1] });
+                match (present, run) {
+                    (true, None) => run = Some(i),
+                    (false, Some(from)) => {
+                        let (a, b) = if horizontal {
+                            (DVec2::new(from as f64, k as f64), DVec2::new(i as f64, k as f64))
+                        } else {
+                            (DVec2::new(k as f64, from as f64), DVec2::new(k as f64, i as f64))
+                        };
+                        walls.push(rect(a * cell, b * cell));
+                        run = None;
+                    }
+                    _ => {}
+                }
+            }
+        }
+    }
+    walls
+}
+
+/// `maze-N`: an `n` x `n` maze ([`maze_walls`]) and one team of a leader and two followers planning
+/// from the lower-left room to the upper-right one.
+pub fn maze(n: usize) -> Result<Scenario, ScenarioError> {
+    let mut s = base(
+        &format!("maze-{n}"),
+        "a generated maze: the leader plans a path to its goal and the formation follows it",
+    )?;
+    let side = n as f64 * MAZE_CELL;
+    s.obstacles = maze_walls(n, MAZE_CELL, MAZE_WALL, MAZE_SEED);
+    let room = MAZE_CELL.min(side / 2.0);
+    let leader = DVec2::new(room * 1.4, room);
+    let mut t = team(leader, s.formation.a, 2, 0.0);
+    t.path.clear();
+    t.goal = Some([side - room, side - room]);
+    s.teams.push(t);
+    s.map = Some(MapRect {
+        min: [-1.0, -1.0],
+        max: [side + 1.0, side + 1.0],
+    });
+    // Long enough for the formation to walk every corridor of the maze at the leader's speed.
+    s.duration = (n * n) as f64 * MAZE_CELL / s.leader.speed + 120.0;
+    s.validate(&s.name.clone())?;
+    Ok(s)
+}
 
 /// Obstacles on every scaling map.
 pub const OBSTACLES: usize = 50;
@@ -150,5 +280,6 @@ fn team(leader: DVec2, a: f64, followers: usize, length: f64) -> Team {
             })
             .collect(),
         path: vec![[leader.x + length, leader.y]],
+        goal: None,
     }
 }

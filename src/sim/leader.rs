@@ -52,6 +52,62 @@ impl Segment {
     }
 }
 
+/// The arc [`Path::rounded`] puts at one corner of a sharp path: a circle of radius `r` about
+/// `centre`, from the angle `start_angle` turning by `bend` per sample, `steps` samples.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct CornerArc {
+    pub centre: DVec2,
+    pub r: f64,
+    start_angle: f64,
+    bend: f64,
+    steps: usize,
+}
+
+impl CornerArc {
+    /// The arc of `radius` at corner `i` of the sharp path through `pts` (`1..pts.len() - 1`), within
+    /// the room the corner has; `None` where the corner stays sharp (no turn, or no room).
+    pub fn at(pts: &[DVec2], i: usize, radius: f64) -> Option<Self> {
+        let last = pts.len() - 1;
+        let (a, b, c) = (pts[i - 1], pts[i], pts[i + 1]);
+        let (d_in, d_out) = ((b - a).normalize(), (c - b).normalize());
+        let turn = d_in.angle_to(d_out);
+        let half_tan = (turn.abs() * 0.5).tan();
+        if turn.abs() < 1e-6 {
+            return None;
+        }
+        let share = |end: bool| if end { 1.0 } else { 0.5 };
+        let room = (a.distance(b) * share(i == 1)).min(b.distance(c) * share(i + 1 == last));
+        let t = (radius * half_tan).min(room).min(ARC_CUT_RADII * radius);
+        let r = t / half_tan;
+        if r < 1e-6 {
+            return None;
+        }
+        let from = b - d_in * t;
+        let centre = from + d_in.perp() * turn.signum() * r;
+        let steps = (turn.abs() / ARC_STEP_DEG.to_radians()).ceil().max(1.0) as usize;
+        Some(Self {
+            centre,
+            r,
+            start_angle: (from - centre).to_angle(),
+            bend: turn / steps as f64,
+            steps,
+        })
+    }
+
+    /// The arc's sample points, first to last, each with the arc's radius and the bend of the chord
+    /// from it to the next (0 after the last).
+    pub fn samples(&self) -> impl Iterator<Item = (DVec2, f64, f64)> + '_ {
+        (0..=self.steps).map(|k| {
+            let angle = self.start_angle + self.bend * k as f64;
+            (
+                self.centre + DVec2::from_angle(angle) * self.r,
+                self.r,
+                if k < self.steps { self.bend } else { 0.0 },
+            )
+        })
+    }
+}
+
 impl Path {
     /// The path from `start` through `points` (a first point equal to `start` is not repeated), its
     /// corners sharp.
@@ -66,42 +122,27 @@ impl Path {
     /// at most [`ARC_CUT_RADII`] radii of either; where that is less than the arc needs, its radius is
     /// less. A radius of 0 keeps the corners sharp, and so does a path that doubles back on itself.
     pub fn rounded(start: DVec2, points: &[[f64; 2]], radius: f64) -> Self {
+        if radius <= 0.0 {
+            return Self::new(start, points);
+        }
+        Self::rounded_each(start, points, |_| radius)
+    }
+
+    /// [`Self::rounded`] with a radius of its own at each corner: `radius(i)` for the corner at point
+    /// `i` of the sharp path from `start` (`1..` its last point; the planner rounds a corner less where
+    /// a full arc would cut into a narrower passage than the corner's).
+    pub fn rounded_each(start: DVec2, points: &[[f64; 2]], radius: impl Fn(usize) -> f64) -> Self {
         let sharp = Self::new(start, points);
         let pts = &sharp.points;
-        if radius <= 0.0 || pts.len() < 3 {
+        if pts.len() < 3 {
             return sharp;
         }
         let last = pts.len() - 1;
         let mut out = vec![(pts[0], 0.0, 0.0)];
         for i in 1..last {
-            let (a, b, c) = (pts[i - 1], pts[i], pts[i + 1]);
-            let (d_in, d_out) = ((b - a).normalize(), (c - b).normalize());
-            let turn = d_in.angle_to(d_out);
-            let half_tan = (turn.abs() * 0.5).tan();
-            if turn.abs() < 1e-6 {
-                out.push((b, 0.0, 0.0));
-                continue;
-            }
-            let share = |end: bool| if end { 1.0 } else { 0.5 };
-            let room = (a.distance(b) * share(i == 1)).min(b.distance(c) * share(i + 1 == last));
-            let t = (radius * half_tan).min(room).min(ARC_CUT_RADII * radius);
-            let r = t / half_tan;
-            if r < 1e-6 {
-                out.push((b, 0.0, 0.0));
-                continue;
-            }
-            let from = b - d_in * t;
-            let centre = from + d_in.perp() * turn.signum() * r;
-            let steps = (turn.abs() / ARC_STEP_DEG.to_radians()).ceil().max(1.0) as usize;
-            let start_angle = (from - centre).to_angle();
-            let bend = turn / steps as f64;
-            for k in 0..=steps {
-                let angle = start_angle + bend * k as f64;
-                out.push((
-                    centre + DVec2::from_angle(angle) * r,
-                    r,
-                    if k < steps { bend } else { 0.0 },
-                ));
+            match CornerArc::at(pts, i, radius(i)) {
+                Some(arc) => out.extend(arc.samples()),
+                None => out.push((pts[i], 0.0, 0.0)),
             }
         }
         out.push((pts[last], 0.0, 0.0));

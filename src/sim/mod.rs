@@ -34,11 +34,13 @@ pub mod leader;
 mod measure;
 pub mod method;
 pub mod obstacles;
+pub mod planner;
 mod plant;
 pub mod potential;
 pub mod random;
 pub mod ranges;
 pub mod robot;
+mod route;
 mod safety;
 pub mod scenario;
 pub mod sizing;
@@ -227,6 +229,11 @@ pub struct Team {
     pub leader: usize,
     pub followers: Vec<usize>,
     pub path: Path,
+    /// The scenario's `goal`, for a team whose leader plans its path (`route`); `None` for a team
+    /// that follows the scenario's `path`.
+    pub goal: Option<DVec2>,
+    /// The plan `path` was made from (a goal team's, while a path reaches its goal).
+    pub plan: Option<planner::Plan>,
     /// Arc length of the carrot and of the leader's projection on the path, m.
     pub s_carrot: f64,
     pub s_projection: f64,
@@ -411,17 +418,24 @@ pub struct World {
     settle_since: Option<f64>,
     /// Steps between two trail points: [`trail_every`] of the scenario's `dt`.
     trail_every: u64,
+    /// Advanced by every change of the obstacles ([`World::map_generation`]).
+    map_generation: u64,
+    /// The generation the goal teams' plans were made on.
+    routes_generation: u64,
 }
 
 impl World {
     /// A world at t = 0 from a scenario; the scenario is validated first.
     pub fn new(scenario: Scenario) -> Result<Self, ScenarioError> {
-        scenario.validate(if scenario.name.is_empty() {
-            "scenario"
+        let source = if scenario.name.is_empty() {
+            "scenario".to_owned()
         } else {
-            &scenario.name
-        })?;
-        Ok(Self::new_unchecked(scenario))
+            scenario.name.clone()
+        };
+        scenario.validate(&source)?;
+        let mut w = Self::new_unchecked(scenario);
+        w.plan_at_start(&source)?;
+        Ok(w)
     }
 
     pub fn dt(&self) -> f64 {
@@ -473,6 +487,7 @@ impl World {
         }
         let dt = self.scenario.dt;
         self.see();
+        self.replan_if_map_changed();
         for ti in 0..self.teams.len() {
             self.update_team(ti, dt);
         }

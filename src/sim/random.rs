@@ -249,6 +249,7 @@ pub fn random_scenario(seed: u64, spread: Spread) -> Scenario {
             leader: [path[0].x, path[0].y, leader_heading],
             followers,
             path: path[1..].iter().map(|p| [p.x, p.y]).collect(),
+            goal: None,
         });
         paths.push(path);
     }

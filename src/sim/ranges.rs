@@ -228,6 +228,13 @@ pub const CONTROL_HEADING_RATE: FieldRange = FieldRange::closed(0.0, 1.0);
 /// `leader.stall_time`.
 pub const LEADER_STALL_TIME: FieldRange = FieldRange::closed(1.0, 1e6);
 
+/// `planner.resolution`.
+pub const PLANNER_RESOLUTION: FieldRange = FieldRange::closed(0.02, 2.0);
+/// `planner.shrink_cost`.
+pub const PLANNER_SHRINK_COST: FieldRange = FieldRange::closed(1.0, 1000.0);
+/// `planner.column_cost`.
+pub const PLANNER_COLUMN_COST: FieldRange = FieldRange::closed(1.0, 1000.0);
+
 /// One field with a constant range: its dotted key (what `--set` takes), its range, and how to read it.
 #[derive(Clone, Copy)]
 pub struct Field {
@@ -607,5 +614,20 @@ pub const ALL: &[Field] = &[
         key: "leader.corner_radius",
         range: LEADER_CORNER_RADIUS,
         get: |s| s.leader.corner_radius,
+    },
+    Field {
+        key: "planner.resolution",
+        range: PLANNER_RESOLUTION,
+        get: |s| s.planner.resolution,
+    },
+    Field {
+        key: "planner.shrink_cost",
+        range: PLANNER_SHRINK_COST,
+        get: |s| s.planner.shrink_cost,
+    },
+    Field {
+        key: "planner.column_cost",
+        range: PLANNER_COLUMN_COST,
+        get: |s| s.planner.column_cost,
     },
 ];

@@ -83,6 +83,8 @@ pub struct Scenario {
     pub noise: NoiseParams,
     #[serde(default)]
     pub leader: LeaderParams,
+    #[serde(default)]
+    pub planner: PlannerParams,
     /// Formations on the map: each a leader with its path and its followers.
     #[serde(default)]
     pub teams: Vec<Team>,
@@ -728,6 +730,32 @@ impl Default for LeaderParams {
     }
 }
 
+/// The leader's planner (`sim::planner`), for teams that give a `goal` instead of a `path`.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct PlannerParams {
+    /// Side of the planning grid's cells, m: the plan keeps its clearances to within this (see
+    /// `sim::planner`). Default 0.1, range [0.02, 2].
+    pub resolution: f64,
+    /// What a metre of path costs where the formation fits only shrunk below `formation.a`, in metres
+    /// of path where it fits at full size: how far the plan detours to keep the full size. Default 4,
+    /// range [1, 1000].
+    pub shrink_cost: f64,
+    /// What a metre of path costs where only the column fits, likewise; at least `shrink_cost`.
+    /// Default 16, range [1, 1000].
+    pub column_cost: f64,
+}
+
+impl Default for PlannerParams {
+    fn default() -> Self {
+        Self {
+            resolution: 0.1,
+            shrink_cost: 4.0,
+            column_cost: 16.0,
+        }
+    }
+}
+
 /// One formation: a leader following a path, and its followers.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -739,8 +767,14 @@ pub struct Team {
     pub leader: [f64; 3],
     /// Follower start poses [x, y, heading]; follower k (1-based) is assigned slot k at the start. At least one.
     pub followers: Vec<[f64; 3]>,
-    /// The leader's path [[x, y], ...], m; it starts from the leader's start. At least one point.
+    /// The leader's path [[x, y], ...], m; it starts from the leader's start. At least one point,
+    /// unless the team gives `goal` instead.
+    #[serde(default)]
     pub path: Vec<[f64; 2]>,
+    /// Where the leader plans its own path to, [x, y] m, in place of `path` (`sim::planner`): on the
+    /// map's obstacles, replanned whenever they change. Give `path` or `goal`, not both.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub goal: Option<[f64; 2]>,
 }
 
 /// The built-in scenarios, embedded so they work from any directory: (name, TOML text). Read them
@@ -765,6 +799,7 @@ pub const BUILTINS: &[(&str, &str)] = &[
     ),
     ("swarm-8", include_str!("../../assets/scenarios/swarm-8.toml")),
     ("two-teams", include_str!("../../assets/scenarios/two-teams.toml")),
+    ("planner-maze", include_str!("../../assets/scenarios/planner-maze.toml")),
 ];
 
 impl Scenario {

@@ -62,6 +62,73 @@ impl Scenario {
         let l = &self.leader;
         v.range("leader.speed", l.speed, Open(0.0), Closed(r.max_v))?;
         v.range("leader.lag_stop", l.lag_stop, Open(l.lag_slow), Closed(100.0))?;
+        let p = &self.planner;
+        v.range(
+            "planner.column_cost",
+            p.column_cost,
+            Closed(p.shrink_cost),
+            Closed(1000.0),
+        )?;
+        Ok(())
+    }
+
+    /// A team's `goal`: a coordinate on the map (`[map]`, where the scenario gives one).
+    fn check_goal(&self, v: &Validator<'_>, field: &str, g: [f64; 2]) -> Result<(), ScenarioError> {
+        v.coord(field, g[0])?;
+        v.coord(field, g[1])?;
+        if let Some(m) = &self.map
+            && (g[0] < m.min[0] || g[0] > m.max[0] || g[1] < m.min[1] || g[1] > m.max[1])
+        {
+            return Err(v.err(
+                field,
+                &format!(
+                    "({}, {}) is outside the map [{}, {}] x [{}, {}] m: move the goal onto it or widen [map]",
+                    g[0], g[1], m.min[0], m.max[0], m.min[1], m.max[1]
+                ),
+            ));
+        }
+        Ok(())
+    }
+
+    /// Every goal with room for its leader (`robot.radius + formation.margin` from every obstacle),
+    /// and a planning grid of at most `planner::MAX_CELLS` cells where a team plans.
+    fn check_goal_room(&self, v: &Validator<'_>, shapes: &super::obstacles::ObstacleSet) -> Result<(), ScenarioError> {
+        let need = self.robot.radius + self.formation.margin;
+        for (ti, t) in self.teams.iter().enumerate() {
+            let Some(g) = t.goal else { continue };
+            if let Some((k, d)) = shapes.nearest(DVec2::from(g))
+                && d < need
+            {
+                return Err(v.err(
+                    &format!("teams[{ti}].goal"),
+                    &format!(
+                        "({}, {}) is {} obstacles[{k}] ({:.3} m from its boundary); the leader needs {need:.3} m of \
+                         room (robot.radius + formation.margin): move the goal into the open",
+                        g[0],
+                        g[1],
+                        if d < 0.0 { "inside" } else { "too close to" },
+                        d.abs()
+                    ),
+                ));
+            }
+        }
+        if self.teams.iter().any(|t| t.goal.is_some()) {
+            let (min, max) = super::route::planning_area(self);
+            let h = self.planner.resolution;
+            let cells = super::planner::grid::ClearanceGrid::cells(min, max, h);
+            if cells > super::planner::MAX_CELLS {
+                return Err(v.err(
+                    "planner.resolution",
+                    &format!(
+                        "the planning grid over {:.1} x {:.1} m at {h} m cells would have {cells:.3e} cells, more \
+                         than {:e}: raise planner.resolution or give a smaller [map]",
+                        max.x - min.x,
+                        max.y - min.y,
+                        super::planner::MAX_CELLS
+                    ),
+                ));
+            }
+        }
         Ok(())
     }
 
@@ -180,8 +247,23 @@ impl Scenario {
                 v.pose(&name, *fp)?;
                 starts.push((name, [fp[0], fp[1]]));
             }
-            if t.path.is_empty() {
-                return Err(v.err(&format!("{base}.path"), "empty: give at least one point [x, y]"));
+            match (t.path.is_empty(), t.goal) {
+                (true, None) => {
+                    return Err(v.err(
+                        &format!("{base}.path"),
+                        "empty: give at least one point [x, y], or a `goal = [x, y]` for the leader to plan a path to",
+                    ));
+                }
+                (false, Some(_)) => {
+                    return Err(v.err(
+                        &base,
+                        "gives both `path` and `goal`: give `path` for the leader to follow, or `goal` for it to plan its own path to",
+                    ));
+                }
+                _ => {}
+            }
+            if let Some(g) = t.goal {
+                self.check_goal(v, &format!("{base}.goal"), g)?;
             }
             for (k, p) in t.path.iter().enumerate() {
                 let name = format!("{base}.path[{k}]");
@@ -233,6 +315,7 @@ impl Scenario {
         }
         // Start poses: no robot inside or touching an obstacle, no two robots overlapping.
         let shapes = super::obstacles::ObstacleSet::new(&self.obstacles);
+        self.check_goal_room(v, &shapes)?;
         for (name, p) in &starts {
             let pt = DVec2::new(p[0], p[1]);
             if let Some((idx, clearance)) = shapes.nearest(pt)

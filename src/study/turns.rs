@@ -153,6 +153,7 @@ pub fn turn_scenario(case: &TurnCase, mode: Switching) -> Result<Scenario, Scena
             })
             .collect(),
         path,
+        goal: None,
     }];
     s.validate(&s.name.clone())?;
     Ok(s)
