@@ -1,6 +1,6 @@
 //! `World::step` benchmarks: `paper-fig11` (3 robots, dynamic controller, odometry noise) and the
 //! scaling maps of `vrcsim bench` (teams of three among 50 obstacles), reported per step and, through
-//! criterion's throughput, per robot-step.
+//! criterion's throughput, per robot-step; and one plan of the leader's planner through a 50 x 50 m maze.
 
 use criterion::{BatchSize, Criterion, Throughput, criterion_group, criterion_main};
 use std::hint::black_box;
@@ -41,5 +41,17 @@ fn world_step(c: &mut Criterion) {
     }
 }
 
-criterion_group!(benches, world_step);
+/// Times one plan through the 50 x 50 m maze of `vrcsim bench` (grid, search, shortcuts, corners).
+fn plan_maze(c: &mut Criterion) {
+    let maze = Scenario::load(bench::PLAN_MAZE).expect("generated");
+    let (obstacles, req) = bench::plan_request(&maze).expect("a goal team");
+    let mut group = c.benchmark_group("planner");
+    group.sample_size(20);
+    group.bench_function(bench::PLAN_MAZE, |b| {
+        b.iter(|| black_box(vrcsim::sim::planner::plan(&obstacles, &req).expect("the maze is solvable")))
+    });
+    group.finish();
+}
+
+criterion_group!(benches, world_step, plan_maze);
 criterion_main!(benches);

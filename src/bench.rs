@@ -1,7 +1,12 @@
 //! What `vrcsim bench` and `benches/sim.rs` measure: the benchmark maps ([`crate::sim::generated`]:
-//! `swarm-N` for each of [`SCALES`] and `formation-100`) and the timing of [`World::step`] over them.
+//! `swarm-N` for each of [`SCALES`] and `formation-100`) and the timing of [`World::step`] over them,
+//! and the leader's planner on the generated maze [`PLAN_MAZE`] ([`time_plan`]).
 //! Timing lives here, outside [`crate::sim`], which never sees a clock.
 
+use crate::sim::DVec2;
+use crate::sim::obstacles::ObstacleSet;
+use crate::sim::planner::{self, Request};
+use crate::sim::route;
 use crate::sim::scenario::Scenario;
 use crate::sim::{ScenarioError, World};
 use serde::Serialize;
@@ -53,6 +58,65 @@ pub fn time_steps(scenario: &Scenario, min_time: Duration, repeats: usize) -> Re
         steps_per_second,
         ns_per_robot_step: 1e9 / (steps_per_second * robots as f64),
     })
+}
+
+/// The maze the planner is timed on: `maze-20`, 50 x 50 m.
+pub const PLAN_MAZE: &str = "maze-20";
+
+/// The planner's speed on one scenario's first goal team.
+#[derive(Clone, Debug, Serialize, PartialEq)]
+pub struct PlanFigure {
+    pub scenario: String,
+    /// The planning area's width and height, m.
+    pub area_m: [f64; 2],
+    /// Cells of its planning grid.
+    pub cells: usize,
+    /// Median wall time of one plan, from the obstacles to the rounded path, ms.
+    pub milliseconds: f64,
+    /// The planned path's length, m, and its corners.
+    pub path_m: f64,
+    pub corners: usize,
+}
+
+/// What the planner is asked for `scenario`'s first team with a `goal`, from its leader's start, and
+/// the obstacles it plans on; `None` where no team has a goal.
+pub fn plan_request(scenario: &Scenario) -> Option<(ObstacleSet, Request)> {
+    let team = scenario.teams.iter().find(|t| t.goal.is_some())?;
+    let start = DVec2::new(team.leader[0], team.leader[1]);
+    let goal = DVec2::from(team.goal.expect("found by its goal"));
+    let req = route::request(scenario, team.followers.len(), start, goal);
+    Some((ObstacleSet::new(&scenario.obstacles), req))
+}
+
+/// Times the planner on [`plan_request`]`(scenario)`: `repeats` plans, the median reported. `None`
+/// where no team has a goal.
+pub fn time_plan(scenario: &Scenario, repeats: usize) -> Result<Option<PlanFigure>, ScenarioError> {
+    let Some((obstacles, req)) = plan_request(scenario) else {
+        return Ok(None);
+    };
+    let mut times = Vec::with_capacity(repeats);
+    let mut last = None;
+    for _ in 0..repeats.max(1) {
+        let begin = Instant::now();
+        let plan = planner::plan(&obstacles, &req).map_err(|e| ScenarioError::Invalid {
+            source_name: scenario.name.clone(),
+            field: "teams.goal".to_owned(),
+            message: e.to_string(),
+        })?;
+        let path = plan.path();
+        times.push(begin.elapsed().as_secs_f64() * 1e3);
+        last = Some((plan, path));
+    }
+    let (plan, path) = last.expect("at least one plan");
+    let span = req.max - req.min;
+    Ok(Some(PlanFigure {
+        scenario: scenario.name.clone(),
+        area_m: [span.x, span.y],
+        cells: planner::grid::ClearanceGrid::cells(req.min, req.max, req.resolution) as usize,
+        milliseconds: median(&mut times),
+        path_m: path.length(),
+        corners: plan.waypoints.len().saturating_sub(1),
+    }))
 }
 
 /// The median of `values` (NaN-free), sorting them.

@@ -1,17 +1,18 @@
 //! `vrcsim bench`: simulation steps per second on `paper-fig11` and on the scaling maps (10 to 10000
 //! robots among 50 obstacles, and one formation of 100 followers), and, with the `gpu` feature, offscreen
-//! frames per second at 800x600 end to end (step, draw, readback, PNG encode and write).
+//! frames per second at 800x600 end to end (step, draw, readback, PNG encode and write), and the
+//! leader's planner on a 50 x 50 m maze (`maze-20`).
 
 use super::{CliError, CliResult};
 use clap::Args;
 use serde::Serialize;
 use std::time::Duration;
-use vrcsim::bench::{self, SimFigure};
+use vrcsim::bench::{self, PlanFigure, SimFigure};
 use vrcsim::sim::Scenario;
 
 #[derive(Args, Debug)]
 pub struct BenchArgs {
-    /// Print one JSON object: {"sim": [...], "render": {...}}.
+    /// Print one JSON object: {"sim": [...], "plan": [...], "render": {...}}.
     #[arg(long)]
     pub json: bool,
     /// Seconds each timed repetition runs for at least.
@@ -34,6 +35,7 @@ pub struct BenchArgs {
 #[derive(Serialize)]
 struct Report {
     sim: Vec<SimFigure>,
+    plan: Vec<PlanFigure>,
     render: Option<RenderFigure>,
 }
 
@@ -66,12 +68,20 @@ pub fn run(args: &BenchArgs) -> CliResult {
         }
         sim.push(bench::time_steps(s, min_time, args.repeats as usize).map_err(CliError::failure)?);
     }
+    if !args.json {
+        eprintln!("timing the planner on {}...", bench::PLAN_MAZE);
+    }
+    let maze = Scenario::load(bench::PLAN_MAZE).map_err(CliError::failure)?;
+    let plan: Vec<PlanFigure> = bench::time_plan(&maze, args.repeats as usize)
+        .map_err(CliError::failure)?
+        .into_iter()
+        .collect();
     let render = if args.no_render {
         None
     } else {
         render_figure(args.frames as usize)?
     };
-    let report = Report { sim, render };
+    let report = Report { sim, plan, render };
     if args.json {
         let text = serde_json::to_string(&report).map_err(CliError::failure)?;
         return super::print_stdout(&format!("{text}\n"));
@@ -81,6 +91,12 @@ pub fn run(args: &BenchArgs) -> CliResult {
         out += &format!(
             "{:<16} {:>7}   {:>12.0}  {:>12.1}\n",
             f.scenario, f.robots, f.steps_per_second, f.ns_per_robot_step
+        );
+    }
+    for p in &report.plan {
+        out += &format!(
+            "planner on {} ({:.0} x {:.0} m, {} cells): {:.1} ms a plan ({:.1} m, {} corners)\n",
+            p.scenario, p.area_m[0], p.area_m[1], p.cells, p.milliseconds, p.path_m, p.corners
         );
     }
     match &report.render {

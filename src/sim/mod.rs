@@ -40,7 +40,7 @@ pub mod potential;
 pub mod random;
 pub mod ranges;
 pub mod robot;
-mod route;
+pub mod route;
 mod safety;
 pub mod scenario;
 pub mod sizing;

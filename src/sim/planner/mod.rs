@@ -16,8 +16,9 @@
 //!    as far as those costs say to keep the better one.
 //! 4. **Shortcuts.** The chain of cell centres is pulled straight: from each kept point, the next one
 //!    is the farthest along the chain that a straight segment reaches through passable cells at no
-//!    more cost than the chain between them (every cell the segment touches is walked). The leader
-//!    gets a few long segments instead of a staircase, and none through a narrower class.
+//!    more cost than the chain between them and through no narrower class than the chain passes
+//!    there (every cell the segment touches is walked). The leader gets long segments instead of a
+//!    staircase; round an obstacle's corner, where the inflated corner is an arc, a few short ones.
 //! 5. **Corners.** The path follower rounds each corner into an arc of `leader.corner_radius`; an
 //!    arc cuts inside its corner, so at each corner the radius is halved until the arc's chords
 //!    cross no cell narrower than the two segments beside it (0, a sharp corner, always passes).
@@ -333,20 +334,29 @@ impl Judge<'_> {
     }
 
     /// `points` pulled straight (step 4 of the module's list): the first and last kept, and from each
-    /// kept point the farthest next one whose segment costs no more than the chain to it.
+    /// kept point the farthest next one whose segment costs no more than the chain to it and touches
+    /// no class narrower than the chain does.
     fn shortcut(&self, points: &[DVec2]) -> Vec<DVec2> {
+        // Per point: the chain's cost up to it; per edge: the narrowest class it touches.
         let mut along = vec![0.0];
+        let mut edge = Vec::with_capacity(points.len());
         for w in points.windows(2) {
-            let c = self.segment(w[0], w[1]).map_or(f64::INFINITY, |(c, _)| c);
+            let (c, p) = self.segment(w[0], w[1]).unwrap_or((f64::INFINITY, Passage::Column));
             along.push(along.last().expect("starts with 0") + c);
+            edge.push(p);
         }
         let mut out = vec![points[0]];
         let mut i = 0;
         while i + 1 < points.len() {
             let mut j = i + 1;
+            let mut worst = edge[i];
             while j + 1 < points.len() {
+                let chain = worst.max(edge[j]);
                 match self.segment(points[i], points[j + 1]) {
-                    Some((c, _)) if c <= along[j + 1] - along[i] + 1e-9 => j += 1,
+                    Some((c, p)) if p <= chain && c <= along[j + 1] - along[i] + 1e-9 => {
+                        worst = chain;
+                        j += 1;
+                    }
                     _ => break,
                 }
             }
