@@ -500,20 +500,24 @@ pub fn build(world: &World, view: &ViewOptions) -> Scene {
     }
     if view.path {
         for (t, spec) in world.teams.iter().zip(&world.scenario.teams) {
-            // The path the leader follows (its corners rounded), with a dot on each waypoint given.
+            // The path the leader follows (its corners rounded), with a dot on each waypoint given or,
+            // for a team that plans, on each corner of its plan.
             let pts: Vec<Vec2> = t.path.points.iter().map(|p| v2(*p)).collect();
             scene.push_polyline(&pts, false, 1.5, palette::PATH);
-            for p in &spec.path {
+            let given = spec.path.iter().map(|p| glam::DVec2::from(*p));
+            let planned = t.plan.iter().flat_map(|plan| plan.waypoints.iter().copied());
+            for p in given.chain(planned) {
                 scene.markers.push(Marker {
-                    pos: Vec2::new(p[0] as f32, p[1] as f32),
+                    pos: v2(p),
                     kind: MarkerKind::Dot,
                     size_px: 6.0,
                     color: palette::PATH,
                 });
             }
-            if let Some(end) = pts.last() {
+            // The goal: where the path ends, or where a team that no path takes there plans to.
+            if let Some(end) = t.goal.map(v2).or(pts.last().copied()) {
                 scene.markers.push(Marker {
-                    pos: *end,
+                    pos: end,
                     kind: MarkerKind::Square,
                     size_px: 10.0,
                     color: palette::PATH,

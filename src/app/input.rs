@@ -1,7 +1,8 @@
 //! The map area: shows the scene texture and turns the mouse into camera moves and scene edits.
 //!
 //! Right or middle drag pans, the wheel zooms about the cursor (the world point under it stays put),
-//! left drag moves an obstacle (polygon or disc) or a team's goal, the last point of its path. Moves
+//! left drag moves an obstacle (polygon or disc) or a team's goal (its `goal`, or the last point of
+//! its path), and a left click places the goal of a team that plans its path (`AppState::click`). Moves
 //! edit the scenario and the running World alike (the run goes on, as it would for a gain); a move that
 //! would put a robot's start, or a robot where it is now, inside an obstacle is refused and the status
 //! line says so.
@@ -77,6 +78,11 @@ pub fn map_view(ui: &mut egui::Ui, state: &mut AppState, source: MapSource) {
     }
     if response.drag_stopped() {
         state.drag = None;
+    }
+    if response.clicked_by(egui::PointerButton::Primary)
+        && let Some(p) = response.interact_pointer_pos()
+    {
+        state.click(state.pixel_to_world(to_px(p)));
     }
     // The world point under the pointer, in the map's bottom-left corner.
     if response.hovered() {

@@ -37,7 +37,7 @@ pub struct Status {
 pub enum DragTarget {
     /// `scenario.obstacles[i]`.
     Obstacle(usize),
-    /// The last path point of `scenario.teams[i]`.
+    /// The goal of `scenario.teams[i]`: its `goal`, or its path's last point.
     Goal(usize),
 }
 
@@ -69,6 +69,8 @@ pub struct AppState {
     /// Set by the panels (key F12 or the button); the window writes a PNG of its next frame.
     pub screenshot_requested: bool,
     pub drag: Option<DragTarget>,
+    /// The team a click places the goal of ([`Self::click`]): the one whose goal was last moved.
+    pub goal_team: usize,
 }
 
 impl AppState {
@@ -94,6 +96,7 @@ impl AppState {
             open_path: String::new(),
             screenshot_requested: false,
             drag: None,
+            goal_team: 0,
         })
     }
 
@@ -261,25 +264,46 @@ impl AppState {
         }
     }
 
-    /// Puts team `i`'s goal (last path point) at `p` (m) in the running World (no restart).
+    /// Puts team `i`'s goal (its `goal`, which it replans to, or its last path point) at `p` (m) in
+    /// the running World (no restart).
     pub fn move_goal(&mut self, i: usize, p: glam::DVec2) {
-        if self.scenario.teams.get(i).is_none_or(|t| t.path.is_empty()) {
+        let Some(t) = self.scenario.teams.get(i) else { return };
+        if t.path.is_empty() && t.goal.is_none() {
             return;
         }
         match self.world.set_goal(i, p) {
             Ok(()) => {
-                if let Some(last) = self.scenario.teams[i].path.last_mut() {
+                let t = &mut self.scenario.teams[i];
+                if let Some(g) = &mut t.goal {
+                    *g = [p.x, p.y];
+                } else if let Some(last) = t.path.last_mut() {
                     *last = [p.x, p.y];
                 }
+                self.goal_team = i;
             }
             Err(e) => self.fail(e.to_string()),
+        }
+    }
+
+    /// A left click (no drag) at world point `p`: the goal of the planning team last moved (the first
+    /// one at the start) goes there and its leader replans. Does nothing in a scenario whose teams
+    /// all follow written paths, where a stray click would move a path's end.
+    pub fn click(&mut self, p: glam::DVec2) {
+        let planning = |i: usize| self.scenario.teams.get(i).is_some_and(|t| t.goal.is_some());
+        let team = if planning(self.goal_team) {
+            Some(self.goal_team)
+        } else {
+            (0..self.scenario.teams.len()).find(|&i| planning(i))
+        };
+        if let Some(i) = team {
+            self.move_goal(i, p);
         }
     }
 
     /// What a left-press at world point `p` grabs: a goal within `grab_m`, else the obstacle under it.
     pub fn hit_test(&self, p: glam::DVec2, grab_m: f64) -> Option<DragTarget> {
         let goal = self.scenario.teams.iter().enumerate().find_map(|(i, t)| {
-            let g = t.path.last()?;
+            let g = t.goal.as_ref().or(t.path.last())?;
             (glam::DVec2::new(g[0], g[1]).distance(p) <= grab_m).then_some(DragTarget::Goal(i))
         });
         goal.or_else(|| {

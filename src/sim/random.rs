@@ -1,12 +1,13 @@
 //! Seeded random scenarios for robustness checks (issue 7): valid scenarios with obstacle fields,
 //! start poses, leader paths, gains and noise within their documented ranges, 1 to 8 followers, and a
-//! free corridor along the path at least as wide as the minimal formation (or the column). Used by
+//! free corridor along the path at least as wide as the minimal formation (or the column); about a
+//! third of the teams give only their path's end as a `goal` and plan their own way. Used by
 //! `tests/robustness.rs` and by `vrcsim safety` (the 2000-scenario collision and reach check CI runs in release).
 
 use super::formation;
 use super::obstacles::ObstacleSet;
 use super::scenario::{ControlLevel, KinematicLaw, Localization, Obstacle, PlantParams, Scenario, Switching, Team};
-use super::{DVec2, StopReason, World, method, ranges};
+use super::{DVec2, StopReason, World, method, planner, ranges, route};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha12Rng;
 use std::f64::consts::PI;
@@ -67,6 +68,12 @@ const DT_RANGE: std::ops::Range<f64> = 0.005..0.05;
 
 /// Mixed into the seed for the formation method's own random stream.
 const METHOD_STREAM: u64 = 0x6d65_7468_6f64;
+
+/// Mixed into the seed for the stream that picks the goal-only teams.
+const GOAL_STREAM: u64 = 0x676f_616c;
+
+/// The share of teams that give only their path's end as a `goal` and plan their own way there.
+const GOAL_SHARE: f64 = 0.3;
 
 /// How many times a team's path is drawn for a goal clear of the other teams' paths.
 const PLACE_TRIES: usize = 200;
@@ -317,9 +324,34 @@ pub fn random_scenario(seed: u64, spread: Spread) -> Scenario {
     s.duration = length / s.leader.speed * 3.0 + 30.0;
     s.teams = team_specs;
     s.obstacles = obstacles;
+    goal_only_teams(&mut s, seed);
     s.validate("generator")
         .unwrap_or_else(|e| panic!("seed {seed}: the generator made an invalid scenario: {e}"));
     s
+}
+
+/// Turns about [`GOAL_SHARE`] of the teams (picked from a stream of their own, so every other draw is
+/// what it is without them) into goal-only teams: their path's end becomes their `goal` and the
+/// leader plans its way there (`sim::planner`). A team whose goal the planner cannot reach on the
+/// drawn map (its corridor is a little narrower than a column with the grid's slack) keeps its path.
+fn goal_only_teams(s: &mut Scenario, seed: u64) {
+    let mut rng = ChaCha12Rng::seed_from_u64(seed ^ GOAL_STREAM);
+    let obstacles = ObstacleSet::new(&s.obstacles);
+    for ti in 0..s.teams.len() {
+        if !rng.random_bool(GOAL_SHARE) {
+            continue;
+        }
+        let t = &s.teams[ti];
+        let goal = *t.path.last().expect("a drawn path has points");
+        let start = DVec2::new(t.leader[0], t.leader[1]);
+        let mut planned = s.clone();
+        planned.teams[ti].path.clear();
+        planned.teams[ti].goal = Some(goal);
+        let req = route::request(&planned, t.followers.len(), start, DVec2::from(goal));
+        if planner::plan(&obstacles, &req).is_ok() {
+            *s = planned;
+        }
+    }
 }
 
 /// `part / whole`, 1 when `whole` is 0.

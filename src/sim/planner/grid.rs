@@ -47,12 +47,13 @@ impl ClearanceGrid {
             for iy in y0..y1 {
                 for ix in x0..x1 {
                     let c = min + (DVec2::new(ix as f64, iy as f64) + 0.5) * h;
-                    if shape.box_distance(c) >= reach {
+                    let cell = &mut clearance[iy * nx + ix];
+                    // The box distance bounds the shape's distance from below: a cell already
+                    // nearer another shape (where walls meet) or out of reach is not measured.
+                    if shape.box_distance(c) >= f64::from(*cell) {
                         continue;
                     }
-                    let d = shape.closest(c).signed_distance as f32;
-                    let cell = &mut clearance[iy * nx + ix];
-                    *cell = cell.min(d);
+                    *cell = cell.min(shape.closest(c).signed_distance as f32);
                 }
             }
         }

@@ -252,8 +252,9 @@ pub fn plan(obstacles: &ObstacleSet, req: &Request) -> Result<Plan, PlanError> {
             obstacle,
         });
     }
-    // Past the full-size clearance (and the slack) every cell is `Full`: nothing farther matters.
-    let grid = ClearanceGrid::build(obstacles, req.min, req.max, h, fp.full + 2.0 * h);
+    // Past the full-size clearance and the slack every cell is `Full`: nothing farther matters.
+    let reach = fp.full + h * std::f64::consts::FRAC_1_SQRT_2 + 1e-3;
+    let grid = ClearanceGrid::build(obstacles, req.min, req.max, h, reach);
     let outside = |what, at| PlanError::Outside {
         what,
         at,

@@ -14,17 +14,19 @@ pub fn astar(grid: &ClearanceGrid, cost: &[Option<f32>], start: usize, goal: usi
     let diagonal = h * std::f64::consts::SQRT_2;
     let (gx, gy) = ((goal % grid.nx) as i64, (goal / grid.nx) as i64);
     let least = cost.iter().flatten().fold(f32::INFINITY, |m, &c| m.min(c)).min(1.0);
-    let heuristic = |i: usize| {
-        let (dx, dy) = (((i % grid.nx) as i64 - gx).abs(), ((i / grid.nx) as i64 - gy).abs());
+    let heuristic = |x: i64, y: i64| {
+        let (dx, dy) = ((x - gx).abs(), (y - gy).abs());
         let (lo, hi) = (dx.min(dy) as f64, dx.max(dy) as f64);
         (lo * diagonal + (hi - lo) * h) * f64::from(least)
     };
+    let xy = |i: usize| ((i % grid.nx) as i64, (i / grid.nx) as i64);
     let mut g = vec![f64::INFINITY; cost.len()];
     let mut came = vec![u32::MAX; cost.len()];
     let mut open = BinaryHeap::new();
     g[start] = 0.0;
     // Non-negative f64s order as their bit patterns do.
-    open.push(Reverse((heuristic(start).to_bits(), start as u32)));
+    let (sx, sy) = xy(start);
+    open.push(Reverse((heuristic(sx, sy).to_bits(), start as u32)));
     while let Some(Reverse((f, i))) = open.pop() {
         let i = i as usize;
         if i == goal {
@@ -37,10 +39,10 @@ pub fn astar(grid: &ClearanceGrid, cost: &[Option<f32>], start: usize, goal: usi
             chain.reverse();
             return Some(chain);
         }
-        if f64::from_bits(f) > g[i] + heuristic(i) + 1e-9 {
+        let (x, y) = xy(i);
+        if f64::from_bits(f) > g[i] + heuristic(x, y) + 1e-9 {
             continue;
         }
-        let (x, y) = ((i % grid.nx) as i64, (i / grid.nx) as i64);
         for (dx, dy) in [(1, 0), (-1, 0), (0, 1), (0, -1), (1, 1), (1, -1), (-1, 1), (-1, -1)] {
             let (qx, qy) = (x + dx, y + dy);
             if qx < 0 || qy < 0 || qx >= nx || qy >= ny {
@@ -53,7 +55,7 @@ pub fn astar(grid: &ClearanceGrid, cost: &[Option<f32>], start: usize, goal: usi
             if through < g[j] {
                 g[j] = through;
                 came[j] = i as u32;
-                open.push(Reverse(((through + heuristic(j)).to_bits(), j as u32)));
+                open.push(Reverse(((through + heuristic(qx, qy)).to_bits(), j as u32)));
             }
         }
     }
