@@ -515,7 +515,7 @@ pub fn build(world: &World, view: &ViewOptions) -> Scene {
                 });
             }
             // The goal: where the path ends, or where a team that no path takes there plans to.
-            if let Some(end) = t.goal.map(v2).or(pts.last().copied()) {
+            if let Some(end) = t.goal.map(v2).or_else(|| pts.last().copied()) {
                 scene.markers.push(Marker {
                     pos: end,
                     kind: MarkerKind::Square,

@@ -182,8 +182,14 @@ fn a_dragged_obstacle_replans_and_one_that_closes_the_way_blocks_with_the_reason
     // Open it again: the team goes on, and gets there.
     w.set_obstacle(5, wall_a_top(5.4, 7.4)).unwrap();
     assert!(w.stop.is_none() && !w.teams[0].mode.is_blocked());
+    assert!(w.teams[0].arrived_at.is_none(), "stopped short is not arrived");
     w.run_to_end();
     assert_eq!(w.stop, Some(StopReason::GoalReached));
+    let leader = w.robots[w.teams[0].leader].pose.pos();
+    assert!(
+        leader.distance(DVec2::new(14.0, 5.0)) < 0.3,
+        "the leader is at {leader}"
+    );
 }
 
 #[test]

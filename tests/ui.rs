@@ -268,6 +268,36 @@ fn dragging_edits_the_running_world_without_restarting_it() {
 }
 
 #[test]
+fn a_click_places_a_planning_teams_goal_and_its_plan_follows() {
+    let mut s = AppState::load("planner-maze").expect("a built-in loads");
+    s.playing = false;
+    let before = s.world.teams[0].plan.clone().expect("a goal team has a plan");
+    let goal = vrcsim::sim::DVec2::new(8.0, 2.0);
+    s.click(goal);
+    assert_eq!(s.scenario.teams[0].goal, Some([8.0, 2.0]));
+    assert_eq!(s.world.teams[0].path.end(), goal);
+    assert_ne!(s.world.teams[0].plan.clone().expect("replanned"), before);
+    // The plan's corners are drawn on the map.
+    let scene = vrcsim::scene::build(&s.world, &s.view);
+    let corner = s.world.teams[0].plan.as_ref().unwrap().waypoints[0];
+    assert!(
+        scene
+            .markers
+            .iter()
+            .any(|m| (m.pos.x - corner.x as f32).abs() < 1e-4 && (m.pos.y - corner.y as f32).abs() < 1e-4)
+    );
+    // A click inside a wall is refused on the status line and moves nothing.
+    s.click(vrcsim::sim::DVec2::new(5.0, 2.0));
+    assert_eq!(s.scenario.teams[0].goal, Some([8.0, 2.0]));
+    assert!(s.status.is_some());
+    // Where every team follows a written path, a click moves no path's end.
+    let mut p = state();
+    let path = p.scenario.teams[0].path.clone();
+    p.click(vrcsim::sim::DVec2::new(0.0, 0.0));
+    assert_eq!(p.scenario.teams[0].path, path);
+}
+
+#[test]
 fn whole_window_lays_out_and_sizes_the_map_camera() {
     let mut kind = PlotKind::Errors;
     let mut h = Harness::builder().with_size((1280.0, 720.0)).build_ui_state(

@@ -184,11 +184,7 @@ impl World {
         let replan = plan_inputs(&s) != plan_inputs(&self.scenario);
         self.scenario = s;
         if replan {
-            for ti in 0..self.teams.len() {
-                if self.teams[ti].goal.is_some() {
-                    self.replan_from_here(ti);
-                }
-            }
+            self.replan_goal_teams();
         }
         Ok(())
     }
@@ -317,15 +313,16 @@ impl World {
             let t = &self.teams[team];
             let here = self.seen_pose(t.leader).pos();
             let req = super::route::request(&s, t.followers.len(), here, goal);
-            super::planner::plan(&self.obstacles, &req).map_err(|e| ScenarioError::Invalid {
+            let plan = super::planner::plan(&self.obstacles, &req).map_err(|e| ScenarioError::Invalid {
                 source_name: "edit".to_owned(),
                 field: format!("teams[{team}].goal"),
                 message: e.to_string(),
             })?;
             self.scenario = s;
             self.teams[team].goal = Some(goal);
-            self.replan_from_here(team);
+            self.install_plan(team, plan);
             self.teams[team].arrived_at = None;
+            self.unblock(team);
             if self.stop == Some(StopReason::GoalReached) {
                 self.stop = None;
             }

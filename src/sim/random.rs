@@ -337,10 +337,8 @@ pub fn random_scenario(seed: u64, spread: Spread) -> Scenario {
 fn goal_only_teams(s: &mut Scenario, seed: u64) {
     let mut rng = ChaCha12Rng::seed_from_u64(seed ^ GOAL_STREAM);
     let obstacles = ObstacleSet::new(&s.obstacles);
-    for ti in 0..s.teams.len() {
-        if !rng.random_bool(GOAL_SHARE) {
-            continue;
-        }
+    let picked: Vec<usize> = (0..s.teams.len()).filter(|_| rng.random_bool(GOAL_SHARE)).collect();
+    for ti in picked {
         let t = &s.teams[ti];
         let goal = *t.path.last().expect("a drawn path has points");
         let start = DVec2::new(t.leader[0], t.leader[1]);

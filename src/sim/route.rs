@@ -85,10 +85,7 @@ impl World {
     /// Plans every goal team's path from its leader's start (the World being built); the first team
     /// whose goal no path reaches is an error naming its `goal`.
     pub(super) fn plan_at_start(&mut self, source: &str) -> Result<(), ScenarioError> {
-        for ti in 0..self.teams.len() {
-            if self.teams[ti].goal.is_none() {
-                continue;
-            }
+        for ti in self.goal_teams() {
             let start = self.robots[self.teams[ti].leader].pose.pos();
             self.plan_team(ti, start).map_err(|e| ScenarioError::Invalid {
                 source_name: source.to_owned(),
@@ -107,12 +104,22 @@ impl World {
         if self.routes_generation == self.map_generation {
             return;
         }
+        self.replan_goal_teams();
+    }
+
+    /// Replans every goal team from where its leader is ([`Self::replan_from_here`]).
+    pub(super) fn replan_goal_teams(&mut self) {
         self.routes_generation = self.map_generation;
-        for ti in 0..self.teams.len() {
-            if self.teams[ti].goal.is_some() {
-                self.replan_from_here(ti);
-            }
+        for ti in self.goal_teams() {
+            self.replan_from_here(ti);
         }
+    }
+
+    /// The indices of the teams that plan their paths.
+    fn goal_teams(&self) -> Vec<usize> {
+        (0..self.teams.len())
+            .filter(|&ti| self.teams[ti].goal.is_some())
+            .collect()
     }
 
     /// Replans goal team `ti` from where its leader sees itself now (its goal, the map or the
@@ -122,14 +129,12 @@ impl World {
         match self.plan_team(ti, here) {
             Ok(()) => {
                 let t = &mut self.teams[ti];
-                // A team the old map blocked goes on: sizing blocks it again if a gap still does.
-                if t.mode.is_blocked() {
-                    t.mode = TeamMode::Formation;
-                    if matches!(self.stop, Some(StopReason::Blocked(_))) {
-                        self.stop = None;
-                        self.settle_since = None;
-                    }
+                // A leader that stopped short (a map that blocked it ended its path where it stood)
+                // has not arrived.
+                if t.path.length() > self.scenario.leader.goal_tolerance {
+                    t.arrived_at = None;
                 }
+                self.unblock(ti);
             }
             Err(e) => {
                 let t = &mut self.teams[ti];
@@ -141,18 +146,38 @@ impl World {
         }
     }
 
+    /// A goal team that has a path again goes on where the old map or goal had blocked it, and a
+    /// run its block had ended runs on: sizing blocks it again if a gap still does.
+    pub(super) fn unblock(&mut self, ti: usize) {
+        let t = &mut self.teams[ti];
+        if t.mode.is_blocked() {
+            t.mode = TeamMode::Formation;
+            // Only a stop this team's block made (`check_stop` names the team first).
+            let own = format!("{}: ", t.name);
+            if matches!(&self.stop, Some(StopReason::Blocked(why)) if why.starts_with(&own)) {
+                self.stop = None;
+                self.settle_since = None;
+            }
+        }
+    }
+
     /// Plans team `ti`'s path from `start` to its goal and gives it to the leader (its progress
     /// along the path starting again at 0).
     fn plan_team(&mut self, ti: usize, start: DVec2) -> Result<(), PlanError> {
         let t = &self.teams[ti];
         let goal = t.goal.expect("only goal teams are planned");
         let req = request(&self.scenario, t.followers.len(), start, goal);
-        let plan: Plan = planner::plan(&self.obstacles, &req)?;
+        let plan = planner::plan(&self.obstacles, &req)?;
+        self.install_plan(ti, plan);
+        Ok(())
+    }
+
+    /// Gives goal team `ti` the path of `plan` (its progress along the path starting again at 0).
+    pub(super) fn install_plan(&mut self, ti: usize, plan: Plan) {
         let t = &mut self.teams[ti];
         t.path = plan.path();
         t.plan = Some(plan);
         t.reset_progress(self.time);
-        Ok(())
     }
 }
 

@@ -370,29 +370,40 @@ impl Judge<'_> {
     /// The arc radius at each point of `polyline` (step 5): `leader.corner_radius`, halved until the
     /// arc's chords touch no class narrower than the two segments beside the corner, 0 at the ends.
     fn corner_radii(&self, polyline: &[DVec2]) -> Vec<f64> {
-        let mut radii = vec![0.0; polyline.len()];
-        for i in 1..polyline.len().saturating_sub(1) {
-            let legs = [(i - 1, i), (i, i + 1)]
-                .iter()
-                .filter_map(|&(a, b)| self.segment(polyline[a], polyline[b]))
-                .map(|(_, p)| p)
-                .fold(Passage::Full, Passage::max);
-            let mut r = self.req.corner_radius;
-            while r > 0.0 {
-                let Some(arc) = CornerArc::at(polyline, i, r) else {
-                    break;
-                };
-                let chords: Vec<DVec2> = arc.samples().map(|(p, _, _)| p).collect();
-                let fits = chords
-                    .windows(2)
-                    .all(|w| self.segment(w[0], w[1]).is_some_and(|(_, p)| p <= legs));
-                if fits {
-                    break;
+        let last = polyline.len().saturating_sub(1);
+        (0..polyline.len())
+            .map(|i| {
+                if i == 0 || i == last {
+                    0.0
+                } else {
+                    self.corner_radius(polyline, i)
                 }
-                r = if r * 0.5 >= MIN_ARC_RADIUS { r * 0.5 } else { 0.0 };
+            })
+            .collect()
+    }
+
+    /// The radius of corner `i` of `polyline` (step 5): `leader.corner_radius`, halved until the
+    /// arc's chords touch no class narrower than the two segments beside the corner.
+    fn corner_radius(&self, polyline: &[DVec2], i: usize) -> f64 {
+        let legs = [(i - 1, i), (i, i + 1)]
+            .iter()
+            .filter_map(|&(a, b)| self.segment(polyline[a], polyline[b]))
+            .map(|(_, p)| p)
+            .fold(Passage::Full, Passage::max);
+        let mut r = self.req.corner_radius;
+        while r > 0.0 {
+            let Some(arc) = CornerArc::at(polyline, i, r) else {
+                break;
+            };
+            let chords: Vec<DVec2> = arc.samples().map(|(p, _, _)| p).collect();
+            let fits = chords
+                .windows(2)
+                .all(|w| self.segment(w[0], w[1]).is_some_and(|(_, p)| p <= legs));
+            if fits {
+                break;
             }
-            radii[i] = r;
+            r = if r * 0.5 >= MIN_ARC_RADIUS { r * 0.5 } else { 0.0 };
         }
-        radii
+        r
     }
 }
