@@ -419,10 +419,10 @@ pub fn robot_name(world: &World, i: usize) -> String {
 
 /// What the camera fits by default: the scenario's map, or everything in it plus 1 m.
 pub fn world_bounds(world: &World) -> Bounds {
-    if let Some(m) = &world.scenario.map {
+    if let Some((min, max)) = world.scenario.map.as_ref().and_then(|m| m.bounds()) {
         return Bounds {
-            min: Vec2::new(m.min[0] as f32, m.min[1] as f32),
-            max: Vec2::new(m.max[0] as f32, m.max[1] as f32),
+            min: Vec2::new(min[0] as f32, min[1] as f32),
+            max: Vec2::new(max[0] as f32, max[1] as f32),
         };
     }
     let mut pts: Vec<Vec2> = world.robots.iter().map(|r| v2(r.pose.pos())).collect();
@@ -479,9 +479,17 @@ pub fn build(world: &World, view: &ViewOptions) -> Scene {
         });
     }
     if view.obstacles {
-        for o in &world.obstacles.shapes {
+        for (i, o) in world.obstacles.shapes.iter().enumerate() {
             if let Some(points) = o.polygon() {
                 let pts: Vec<Vec2> = points.iter().map(|p| v2(*p)).collect();
+                // An image map's rectangles are filled only: their edges inside a wall are no edge of it.
+                if world.obstacles.is_map_cell(i) {
+                    scene.polygons.push(FilledPolygon {
+                        points: pts,
+                        fill: palette::OBSTACLE_FILL,
+                    });
+                    continue;
+                }
                 scene.polygons.push(FilledPolygon {
                     points: pts.clone(),
                     fill: palette::OBSTACLE_FILL,

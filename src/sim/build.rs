@@ -101,7 +101,7 @@ impl World {
         let noise = (scenario.noise.wheel_sigma > 0.0).then(|| {
             Normal::new(scenario.noise.wheel_mean, scenario.noise.wheel_sigma).expect("sigma validated finite and > 0")
         });
-        let obstacles = ObstacleSet::new(&scenario.obstacles);
+        let obstacles = ObstacleSet::with_map(&scenario.obstacles, scenario.map_image());
         let n = robots.len();
         let scenario_dt = scenario.dt;
         let fix_every = fix_every(&scenario.noise, scenario_dt);
@@ -216,7 +216,7 @@ impl World {
             });
         }
         self.scenario = s;
-        self.obstacles = ObstacleSet::new(&self.scenario.obstacles);
+        self.obstacles = ObstacleSet::with_map(&self.scenario.obstacles, self.scenario.map_image());
         self.map_changed();
         Ok(())
     }

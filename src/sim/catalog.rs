@@ -1,16 +1,19 @@
 //! Where a scenario comes from: a built-in (its TOML embedded in the binary), a generated family
 //! ([`generated`], built as a value), or a TOML file on disk (size-checked). [`Scenario::load`] and
 //! [`load_with_overrides`] resolve a name or path here, in that order, so `swarm-8` stays the hand-made
-//! built-in.
+//! built-in. An image map is read after any `--set` overrides (which may name another image), its
+//! paths relative to the scenario file ([`mapfile`]; a built-in's reach its embedded assets).
 
 use super::generated;
+use super::mapfile::{self, Base};
 use super::scenario::{MAX_FILE_BYTES, Scenario, ScenarioError, apply_overrides};
 use std::path::Path;
 
 impl Scenario {
     /// A built-in or generated scenario by name, or a TOML file by path; parsed and validated.
     pub fn load(name_or_path: &str) -> Result<Self, ScenarioError> {
-        let (s, source) = resolve(name_or_path)?;
+        let (mut s, source, base) = resolve(name_or_path)?;
+        s.load_map(&base, &source)?;
         s.validate(&source)?;
         Ok(s)
     }
@@ -18,22 +21,33 @@ impl Scenario {
 
 /// Loads `name_or_path`, applies `--set` overrides (dotted TOML paths), then validates.
 pub fn load_with_overrides(name_or_path: &str, sets: &[String]) -> Result<Scenario, ScenarioError> {
-    let (base, source) = resolve(name_or_path)?;
-    let s = apply_overrides(&base, sets, &source)?;
+    let (parsed, source, base) = resolve(name_or_path)?;
+    let mut s = apply_overrides(&parsed, sets, &source)?;
+    s.load_map(&base, &source)?;
     s.validate(&source)?;
     Ok(s)
 }
 
-/// The scenario `name_or_path` names, parsed but not validated, and the name its messages use.
-fn resolve(name_or_path: &str) -> Result<(Scenario, String), ScenarioError> {
+/// The scenario `name_or_path` names, parsed but not validated, the name its messages use and where
+/// its map's paths start.
+fn resolve(name_or_path: &str) -> Result<(Scenario, String, Base), ScenarioError> {
     if let Some(builtin) = Scenario::builtin(name_or_path) {
-        return builtin;
+        let (s, source) = builtin?;
+        return Ok((s, source, Base::Builtin));
     }
     if let Some(generated) = generated::by_name(name_or_path) {
-        return Ok((generated?, format!("generated scenario `{name_or_path}`")));
+        return Ok((
+            generated?,
+            format!("generated scenario `{name_or_path}`"),
+            Base::Builtin,
+        ));
     }
     let text = read_file(name_or_path)?;
-    Ok((Scenario::from_toml(&text, name_or_path)?, name_or_path.to_owned()))
+    Ok((
+        Scenario::from_toml(&text, name_or_path)?,
+        name_or_path.to_owned(),
+        mapfile::Base::of_file(name_or_path),
+    ))
 }
 
 /// A scenario file's text: an unknown name that does not look like a path is [`ScenarioError::Unknown`],

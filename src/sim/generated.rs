@@ -13,7 +13,7 @@
 //! Both start from `paper-fig11`'s gains, robot and noise.
 
 use super::formation;
-use super::scenario::{MAX_ROBOTS, MapRect, Obstacle, Scenario, Switching, Team};
+use super::scenario::{MAX_ROBOTS, MapParams, Obstacle, Scenario, Switching, Team};
 use super::{DVec2, ScenarioError};
 
 /// The generated scenario called `name`, if there is one (`None` for any other name).
@@ -121,10 +121,7 @@ fn frame_start(s: &mut Scenario) {
             max = max.max(DVec2::from(*center));
         }
     }
-    s.map = Some(MapRect {
-        min: (min - 3.0).to_array(),
-        max: (max + 3.0).to_array(),
-    });
+    s.map = Some(MapParams::rect((min - 3.0).to_array(), (max + 3.0).to_array()));
 }
 
 fn base(name: &str, description: &str) -> Result<Scenario, ScenarioError> {

@@ -3,8 +3,16 @@
 //! Polygons (convex or not) are kept as closed parry `Polyline` boundaries, which answer distance and
 //! ray queries for any simple polygon; inside/outside is an even-odd test on the vertices. Circles are
 //! parry `Ball`s. Queries take and return f64 (the sim's precision); parry works in f32, which is ample
-//! for clearances (metres, millimetre accuracy).
+//! for clearances (metres, millimetre accuracy). An image map's occupied cells come as axis-aligned
+//! rectangles ([`super::occupancy`]), answered exactly in f64 (a box's distance and ray are a clamp and
+//! a slab test).
+//!
+//! A set of more than [`INDEXED_ABOVE`] obstacles answers its queries through a uniform grid over the
+//! obstacles' boxes ([`ShapeIndex`]); smaller sets scan every obstacle in index order, skipping by
+//! bounding box, which is faster for a few and is what every hand-written scenario uses.
 
+use super::occupancy::OccupancyMap;
+use super::shape_index::ShapeIndex;
 use glam::DVec2;
 use parry2d::glamx::Vec2;
 use parry2d::query::{PointQuery, Ray, RayCast};
@@ -24,8 +32,18 @@ pub enum Obstacle {
 /// One obstacle's parry shape plus what the sim needs to test containment and bound it cheaply.
 #[derive(Clone)]
 enum Shape {
-    Polygon { boundary: Polyline, points: Vec<DVec2> },
-    Circle { ball: Ball, center: DVec2 },
+    Polygon {
+        boundary: Polyline,
+        points: Vec<DVec2>,
+    },
+    Circle {
+        ball: Ball,
+        center: DVec2,
+    },
+    /// An axis-aligned box, its corners counter-clockwise from the lower-left (`min`).
+    Rect {
+        corners: [DVec2; 4],
+    },
 }
 
 #[derive(Clone)]
@@ -81,6 +99,17 @@ impl ObstacleShape {
         }
     }
 
+    /// The axis-aligned box from `min` to `max` (an image map's rectangle; `min < max`).
+    pub fn rect(min: DVec2, max: DVec2) -> Self {
+        Self {
+            shape: Shape::Rect {
+                corners: [min, DVec2::new(max.x, min.y), max, DVec2::new(min.x, max.y)],
+            },
+            min,
+            max,
+        }
+    }
+
     /// Lower bound on the distance from `p` to this obstacle (0 inside the bounding box).
     pub fn box_distance(&self, p: DVec2) -> f64 {
         let d = (self.min - p).max(p - self.max).max(DVec2::ZERO);
@@ -101,6 +130,7 @@ impl ObstacleShape {
         match &self.shape {
             Shape::Polygon { points, .. } => point_in_polygon(points, p),
             Shape::Circle { ball, center } => p.distance(*center) <= f64::from(ball.radius),
+            Shape::Rect { .. } => self.box_distance(p) == 0.0,
         }
     }
 
@@ -126,7 +156,59 @@ impl ObstacleShape {
                     signed_distance: len - r,
                 }
             }
+            Shape::Rect { .. } => self.rect_closest(p),
         }
+    }
+
+    /// [`Self::closest`] of a box: the clamped point outside, the nearest side's foot inside.
+    fn rect_closest(&self, p: DVec2) -> Closest {
+        let q = p.clamp(self.min, self.max);
+        if q != p {
+            return Closest {
+                point: q,
+                signed_distance: p.distance(q),
+            };
+        }
+        let sides = [p.x - self.min.x, self.max.x - p.x, p.y - self.min.y, self.max.y - p.y];
+        let (k, depth) = sides
+            .iter()
+            .copied()
+            .enumerate()
+            .fold((0, f64::INFINITY), |b, (k, d)| if d < b.1 { (k, d) } else { b });
+        let point = match k {
+            0 => DVec2::new(self.min.x, p.y),
+            1 => DVec2::new(self.max.x, p.y),
+            2 => DVec2::new(p.x, self.min.y),
+            _ => DVec2::new(p.x, self.max.y),
+        };
+        Closest {
+            point,
+            signed_distance: -depth,
+        }
+    }
+
+    /// [`Self::ray`] of a box (slab test): the entry from outside, the exit from inside.
+    fn rect_ray(&self, origin: DVec2, dir: DVec2, max: f64) -> Option<f64> {
+        let (mut near, mut far) = (f64::NEG_INFINITY, f64::INFINITY);
+        for (o, d, lo, hi) in [
+            (origin.x, dir.x, self.min.x, self.max.x),
+            (origin.y, dir.y, self.min.y, self.max.y),
+        ] {
+            if d == 0.0 {
+                if o < lo || o > hi {
+                    return None;
+                }
+            } else {
+                let (a, b) = ((lo - o) / d, (hi - o) / d);
+                near = near.max(a.min(b));
+                far = far.min(a.max(b));
+            }
+        }
+        if near > far || far < 0.0 {
+            return None;
+        }
+        let t = if near >= 0.0 { near } else { far };
+        (t <= max).then_some(t)
     }
 
     /// Distance along the unit direction `dir` from `origin` to the boundary, if hit within `max`.
@@ -140,6 +222,7 @@ impl ObstacleShape {
                 let ray = Ray::new(to32(origin - *center), to32(dir));
                 ball.cast_local_ray(&ray, max as f32, true).map(f64::from)
             }
+            Shape::Rect { .. } => self.rect_ray(origin, dir, max),
         }
     }
 
@@ -147,6 +230,7 @@ impl ObstacleShape {
     pub fn polygon(&self) -> Option<&[DVec2]> {
         match &self.shape {
             Shape::Polygon { points, .. } => Some(points),
+            Shape::Rect { corners } => Some(corners),
             Shape::Circle { .. } => None,
         }
     }
@@ -155,7 +239,7 @@ impl ObstacleShape {
     pub fn circle(&self) -> Option<(DVec2, f64)> {
         match &self.shape {
             Shape::Circle { ball, center } => Some((*center, f64::from(ball.radius))),
-            Shape::Polygon { .. } => None,
+            Shape::Polygon { .. } | Shape::Rect { .. } => None,
         }
     }
 }
@@ -222,21 +306,77 @@ pub struct WithinProbes {
     each: Vec<DistanceProbe>,
 }
 
-/// All obstacles of a map.
+/// Sets of more obstacles than this answer their queries through a [`ShapeIndex`].
+pub const INDEXED_ABOVE: usize = 64;
+
+/// All obstacles of a map: the scenario's own (`[[obstacles]]`, first, in their order), then an image
+/// map's rectangles.
 #[derive(Clone, Default)]
 pub struct ObstacleSet {
     pub shapes: Vec<ObstacleShape>,
+    /// How many of `shapes` are the scenario's `[[obstacles]]`; the rest are the image map's.
+    pub listed: usize,
+    /// The grid over the shapes' boxes, for sets of more than [`INDEXED_ABOVE`].
+    index: Option<ShapeIndex>,
 }
 
 impl ObstacleSet {
     pub fn new(obstacles: &[Obstacle]) -> Self {
+        Self::with_map(obstacles, None)
+    }
+
+    /// The scenario's `obstacles` and, after them, the occupied rectangles of `map`.
+    pub fn with_map(obstacles: &[Obstacle], map: Option<&OccupancyMap>) -> Self {
+        let mut shapes: Vec<ObstacleShape> = obstacles.iter().map(ObstacleShape::new).collect();
+        if let Some(map) = map {
+            let aligned = map.axis_aligned();
+            shapes.extend(map.rect_corners().map(|c| {
+                if aligned {
+                    ObstacleShape::rect(c[0], c[2])
+                } else {
+                    ObstacleShape::new(&Obstacle::Polygon {
+                        points: c.iter().map(|p| [p.x, p.y]).collect(),
+                    })
+                }
+            }));
+        }
+        let index = (shapes.len() > INDEXED_ABOVE)
+            .then(|| ShapeIndex::new(&shapes.iter().map(|s| (s.min, s.max)).collect::<Vec<_>>()));
         Self {
-            shapes: obstacles.iter().map(ObstacleShape::new).collect(),
+            shapes,
+            listed: obstacles.len(),
+            index,
+        }
+    }
+
+    /// Whether obstacle `i` is one of the image map's rectangles (not a `[[obstacles]]` entry).
+    pub fn is_map_cell(&self, i: usize) -> bool {
+        i >= self.listed
+    }
+
+    /// Calls `f(i)` for every obstacle that may lie in the box `lo`-`hi` (all of them without an
+    /// index, in index order; with one, those its cells there list, in no set order).
+    pub fn for_each_candidate(&self, lo: DVec2, hi: DVec2, mut f: impl FnMut(usize)) {
+        match &self.index {
+            Some(index) => {
+                index.for_each_in_box(lo, lo, hi, f);
+            }
+            None => (0..self.shapes.len()).for_each(&mut f),
         }
     }
 
     /// The obstacle nearest to `p`: (index, signed distance to its boundary).
     pub fn nearest(&self, p: DVec2) -> Option<(usize, f64)> {
+        if let Some(index) = &self.index {
+            return index.nearest(p, |i, best| {
+                let s = &self.shapes[i];
+                if s.box_distance(p) > best {
+                    f64::INFINITY
+                } else {
+                    s.closest(p).signed_distance
+                }
+            });
+        }
         let mut best: Option<(usize, f64)> = None;
         for (i, s) in self.shapes.iter().enumerate() {
             if let Some((_, d)) = best
@@ -267,17 +407,24 @@ impl ObstacleSet {
             return;
         }
         let mut lower = f64::INFINITY;
-        for (i, s) in self.shapes.iter().enumerate() {
+        let mut visit = |i: usize, s: &ObstacleShape| {
             let b = s.box_distance(p);
             if b > range {
                 lower = lower.min(b);
-                continue;
+                return;
             }
             let c = s.closest(p);
             lower = lower.min(c.signed_distance);
             if c.signed_distance <= range {
                 f(i, c);
             }
+        };
+        match &self.index {
+            Some(index) => {
+                let beyond = index.for_each_in_box(p, p - range, p + range, |i| visit(i, &self.shapes[i]));
+                lower = lower.min(beyond);
+            }
+            None => self.shapes.iter().enumerate().for_each(|(i, s)| visit(i, s)),
         }
         probe.set(p, lower);
     }
@@ -296,12 +443,15 @@ impl ObstacleSet {
         }
         let slack = probe_slack(p);
         let mut lower = f64::INFINITY;
-        for (i, (s, probe)) in self.shapes.iter().zip(&mut probes.each).enumerate() {
+        let first = out.len();
+        let each = &mut probes.each;
+        let mut visit = |i: usize, s: &ObstacleShape| {
             let b = s.box_distance(p);
             if b > range {
                 lower = lower.min(b);
-                continue;
+                return;
             }
+            let probe = &mut each[i];
             let inside = match probe.within(p, range, slack) {
                 Some(inside) => {
                     lower = lower.min(probe.bound(p) - slack);
@@ -317,20 +467,35 @@ impl ObstacleSet {
             if inside {
                 out.push(i);
             }
+        };
+        match &self.index {
+            Some(index) => {
+                let beyond = index.for_each_in_box(p, p - range, p + range, |i| visit(i, &self.shapes[i]));
+                lower = lower.min(beyond);
+                out[first..].sort_unstable();
+            }
+            None => self.shapes.iter().enumerate().for_each(|(i, s)| visit(i, s)),
         }
         probes.map.set(p, lower);
     }
 
-    /// Calls `f(index, closest)` for every obstacle whose boundary is within `range` of `p`.
+    /// Calls `f(index, closest)` for every obstacle whose boundary is within `range` of `p` (in index
+    /// order for a set without an index).
     pub fn for_each_within(&self, p: DVec2, range: f64, mut f: impl FnMut(usize, Closest)) {
-        for (i, s) in self.shapes.iter().enumerate() {
+        let mut visit = |i: usize, s: &ObstacleShape| {
             if s.box_distance(p) > range {
-                continue;
+                return;
             }
             let c = s.closest(p);
             if c.signed_distance <= range {
                 f(i, c);
             }
+        };
+        match &self.index {
+            Some(index) => {
+                index.for_each_in_box(p, p - range, p + range, |i| visit(i, &self.shapes[i]));
+            }
+            None => self.shapes.iter().enumerate().for_each(|(i, s)| visit(i, s)),
         }
     }
 
@@ -357,7 +522,12 @@ impl ObstacleSet {
 
     /// Whether `p` is inside any obstacle.
     pub fn contains(&self, p: DVec2) -> bool {
-        self.shapes.iter().any(|s| s.box_distance(p) == 0.0 && s.contains(p))
+        let mut inside = false;
+        self.for_each_candidate(p, p, |i| {
+            let s = &self.shapes[i];
+            inside = inside || (s.box_distance(p) == 0.0 && s.contains(p));
+        });
+        inside
     }
 }
 
@@ -428,86 +598,6 @@ pub fn signed_area(points: &[DVec2]) -> f64 {
         })
         .sum::<f64>()
         * 0.5
-}
-
-/// What makes a polygon unusable as an obstacle, if anything: repeated vertices, zero area, or edges
-/// that cross (self-intersecting polygons have no well-defined inside).
-pub fn polygon_defect(points: &[[f64; 2]]) -> Option<String> {
-    let pts: Vec<DVec2> = points.iter().map(|p| DVec2::new(p[0], p[1])).collect();
-    let n = pts.len();
-    for i in 0..n {
-        if pts[i].distance(pts[(i + 1) % n]) < 1e-9 {
-            return Some(format!("vertices {i} and {} are the same point", (i + 1) % n));
-        }
-    }
-    if let Some((i, j)) = crossing_edges(&pts) {
-        return Some(format!(
-            "the polygon intersects itself (edge {i}-{} crosses edge {j}-{}); list the vertices in boundary order",
-            (i + 1) % n,
-            (j + 1) % n
-        ));
-    }
-    if signed_area(&pts).abs() < 1e-9 {
-        return Some("the polygon has zero area (its vertices are collinear)".to_owned());
-    }
-    None
-}
-
-/// The first pair of non-adjacent edges (edge k runs from vertex k to k+1) that cross, if any. Edges are
-/// bucketed in a uniform grid of about n cells over the polygon's bounding box and only edges sharing a
-/// cell are compared, so a polygon of 100 000 vertices is checked in well under a second.
-fn crossing_edges(pts: &[DVec2]) -> Option<(usize, usize)> {
-    let n = pts.len();
-    let lo = pts.iter().copied().fold(DVec2::splat(f64::INFINITY), DVec2::min);
-    let hi = pts.iter().copied().fold(DVec2::splat(f64::NEG_INFINITY), DVec2::max);
-    let side = (n as f64).sqrt().ceil().max(1.0) as usize;
-    let span = (hi - lo).max(DVec2::splat(1e-12));
-    let cell_of = |p: DVec2| {
-        let c = ((p - lo) / span * side as f64).floor();
-        (
-            (c.x.max(0.0) as usize).min(side - 1),
-            (c.y.max(0.0) as usize).min(side - 1),
-        )
-    };
-    let mut cells: Vec<Vec<usize>> = vec![Vec::new(); side * side];
-    for k in 0..n {
-        let (a, b) = (cell_of(pts[k]), cell_of(pts[(k + 1) % n]));
-        for cx in a.0.min(b.0)..=a.0.max(b.0) {
-            for cy in a.1.min(b.1)..=a.1.max(b.1) {
-                cells[cy * side + cx].push(k);
-            }
-        }
-    }
-    let mut found: Option<(usize, usize)> = None;
-    for edges in &cells {
-        for (x, &i) in edges.iter().enumerate() {
-            for &j in &edges[x + 1..] {
-                let (i, j) = (i.min(j), i.max(j));
-                // Adjacent edges share a vertex; skip them.
-                if j == i + 1 || (i == 0 && j == n - 1) {
-                    continue;
-                }
-                if segments_cross(pts[i], pts[(i + 1) % n], pts[j], pts[(j + 1) % n])
-                    && found.is_none_or(|f| (i, j) < f)
-                {
-                    found = Some((i, j));
-                }
-            }
-        }
-    }
-    found
-}
-
-fn cross(o: DVec2, a: DVec2, b: DVec2) -> f64 {
-    (a - o).perp_dot(b - o)
-}
-
-fn segments_cross(a: DVec2, b: DVec2, c: DVec2, d: DVec2) -> bool {
-    let d1 = cross(c, d, a);
-    let d2 = cross(c, d, b);
-    let d3 = cross(a, b, c);
-    let d4 = cross(a, b, d);
-    ((d1 > 0.0 && d2 < 0.0) || (d1 < 0.0 && d2 > 0.0)) && ((d3 > 0.0 && d4 < 0.0) || (d3 < 0.0 && d4 > 0.0))
 }
 
 #[cfg(test)]
@@ -690,58 +780,5 @@ mod tests {
                 }
             }
         }
-    }
-
-    #[test]
-    fn defects_are_named() {
-        assert!(
-            polygon_defect(&[[0.0, 0.0], [1.0, 1.0], [1.0, 0.0], [0.0, 1.0]])
-                .unwrap()
-                .contains("intersects itself")
-        );
-        assert!(
-            polygon_defect(&[[0.0, 0.0], [1.0, 0.0], [2.0, 0.0]])
-                .unwrap()
-                .contains("zero area")
-        );
-        assert!(
-            polygon_defect(&[[0.0, 0.0], [0.0, 0.0], [2.0, 1.0]])
-                .unwrap()
-                .contains("same point")
-        );
-        assert!(polygon_defect(&[[0.0, 0.0], [1.0, 0.0], [1.0, 1.0]]).is_none());
-    }
-
-    /// A circle of `n` vertices; with `swap`, two neighbouring vertices half-way round exchanged, which
-    /// makes exactly one pair of edges cross.
-    fn big_polygon(n: usize, swap: bool) -> Vec<[f64; 2]> {
-        let mut v: Vec<[f64; 2]> = (0..n)
-            .map(|k| {
-                let a = k as f64 * std::f64::consts::TAU / n as f64;
-                [a.cos(), a.sin()]
-            })
-            .collect();
-        if swap {
-            v.swap(n / 2, n / 2 + 1);
-        }
-        v
-    }
-
-    #[test]
-    fn self_intersection_is_found_in_large_polygons_too() {
-        assert!(polygon_defect(&big_polygon(100_000, false)).is_none());
-        let e = polygon_defect(&big_polygon(100_000, true)).unwrap();
-        assert!(e.contains("edge 49999-50000 crosses edge 50001-50002"), "{e}");
-        // A comb: long teeth spanning the whole width, one tooth bent across its neighbour.
-        let mut comb = vec![[0.0, 0.0]];
-        for t in 0..500 {
-            let y = t as f64 * 2.0;
-            comb.extend([[100.0, y], [100.0, y + 1.0], [1.0, y + 1.0], [1.0, y + 2.0]]);
-        }
-        comb.push([0.0, 1000.0]);
-        assert!(polygon_defect(&comb).is_none());
-        // Vertex 502 is the outer end of tooth 125; raised, its edge back crosses the next tooth.
-        comb[502][1] += 1.5;
-        assert!(polygon_defect(&comb).unwrap().contains("intersects itself"));
     }
 }

@@ -83,6 +83,10 @@ impl FieldRange {
 pub const DT: FieldRange = FieldRange::open_low(0.0, 0.1);
 /// `duration`.
 pub const DURATION: FieldRange = FieldRange::open_low(0.0, 1e6);
+/// `map.resolution` (and a map_server YAML's `resolution`), m per pixel.
+pub const MAP_RESOLUTION: FieldRange = FieldRange::open_low(0.0, 100.0);
+/// `map.occupied_thresh` and `map.free_thresh` (and a YAML's).
+pub const MAP_THRESH: FieldRange = FieldRange::closed(0.0, 1.0);
 /// `robot.radius`.
 pub const ROBOT_RADIUS: FieldRange = FieldRange::closed(0.01, 5.0);
 /// `robot.wheel_radius`.

@@ -78,23 +78,29 @@ pub struct StationView {
 }
 
 impl StationView {
-    /// Casts the station's rays (`caps` from [`SizingInput::caps`]) against every obstacle.
+    /// Casts the station's rays (`caps` from [`SizingInput::caps`]) against every obstacle that may
+    /// lie within their reach (all of a small map), the hits in obstacle order.
     pub fn measure(obstacles: &ObstacleSet, point: DVec2, dir: DVec2, caps: (f64, f64)) -> Self {
         let left_dir = dir.perp();
-        let hits = obstacles
-            .shapes
-            .iter()
-            .enumerate()
-            .filter_map(|(i, shape)| {
+        let (left_end, right_end) = (point + left_dir * caps.0, point - left_dir * caps.1);
+        let mut hits = Vec::new();
+        obstacles.for_each_candidate(
+            point.min(left_end).min(right_end),
+            point.max(left_end).max(right_end),
+            |i| {
+                let shape = &obstacles.shapes[i];
                 let hit = StationHit {
                     obstacle: i as u32,
                     inside: shape.contains(point),
                     left: shape.ray(point, left_dir, caps.0).unwrap_or(f64::INFINITY),
                     right: shape.ray(point, -left_dir, caps.1).unwrap_or(f64::INFINITY),
                 };
-                (hit.inside || hit.left.is_finite() || hit.right.is_finite()).then_some(hit)
-            })
-            .collect();
+                if hit.inside || hit.left.is_finite() || hit.right.is_finite() {
+                    hits.push(hit);
+                }
+            },
+        );
+        hits.sort_unstable_by_key(|h| h.obstacle);
         Self { point, dir, hits }
     }
 }

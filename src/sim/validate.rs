@@ -35,12 +35,7 @@ impl Scenario {
             ));
         }
         if let Some(m) = &self.map {
-            for (i, c) in m.min.iter().chain(m.max.iter()).enumerate() {
-                v.coord(if i < 2 { "map.min" } else { "map.max" }, *c)?;
-            }
-            if m.min[0] >= m.max[0] || m.min[1] >= m.max[1] {
-                return Err(v.err("map", "min must be below and left of max"));
-            }
+            check_map(m, v)?;
         }
         let r = &self.robot;
         let f = &self.formation;
@@ -220,7 +215,7 @@ impl Scenario {
                         v.coord(&format!("{base}.points"), p[0])?;
                         v.coord(&format!("{base}.points"), p[1])?;
                     }
-                    if let Some(msg) = super::obstacles::polygon_defect(points) {
+                    if let Some(msg) = super::polygon_check::polygon_defect(points) {
                         return Err(v.err(&format!("{base}.points"), &msg));
                     }
                 }
@@ -232,16 +227,25 @@ impl Scenario {
             }
         }
         // Start poses: no robot inside or touching an obstacle, no two robots overlapping.
-        let shapes = super::obstacles::ObstacleSet::new(&self.obstacles);
+        let shapes = super::obstacles::ObstacleSet::with_map(&self.obstacles, self.map_image());
         for (name, p) in &starts {
             let pt = DVec2::new(p[0], p[1]);
             if let Some((idx, clearance)) = shapes.nearest(pt)
                 && clearance < r.radius
             {
+                let what = if shapes.is_map_cell(idx) {
+                    let c = &shapes.shapes[idx];
+                    format!(
+                        "the map image's occupied cells ([{:.2}, {:.2}] to [{:.2}, {:.2}])",
+                        c.min.x, c.min.y, c.max.x, c.max.y
+                    )
+                } else {
+                    format!("obstacles[{idx}]")
+                };
                 return Err(v.err(
                     name,
                     &format!(
-                        "robot starts {} obstacles[{idx}] (centre {:.3} m from its boundary, body radius {} m); move it out",
+                        "robot starts {} {what} (centre {:.3} m from its boundary, body radius {} m); move it out",
                         if clearance < 0.0 { "inside" } else { "touching" },
                         clearance.abs(),
                         r.radius
@@ -287,6 +291,47 @@ impl Scenario {
         }
         Ok(())
     }
+}
+
+/// `[map]`: the rectangle (both corners or neither), the image keys' ranges, and the image read.
+fn check_map(m: &MapParams, v: &Validator<'_>) -> Result<(), ScenarioError> {
+    match (m.min, m.max) {
+        (Some(min), Some(max)) => {
+            for (i, c) in min.iter().chain(max.iter()).enumerate() {
+                v.coord(if i < 2 { "map.min" } else { "map.max" }, *c)?;
+            }
+            if min[0] >= max[0] || min[1] >= max[1] {
+                return Err(v.err("map", "min must be below and left of max"));
+            }
+        }
+        (None, None) => {}
+        _ => return Err(v.err("map", "give both `min` and `max`, or neither")),
+    }
+    if let Some(r) = m.resolution {
+        v.within("map.resolution", r, ranges::MAP_RESOLUTION)?;
+    }
+    for (key, t) in [
+        ("map.occupied_thresh", m.occupied_thresh),
+        ("map.free_thresh", m.free_thresh),
+    ] {
+        if let Some(t) = t {
+            v.within(key, t, ranges::MAP_THRESH)?;
+        }
+    }
+    if !m.has_image() {
+        if let Some(key) = m.image_key_written() {
+            return Err(v.err(
+                &format!("map.{key}"),
+                "an image key without `image` (or `yaml`): name the image",
+            ));
+        }
+    } else if m.loaded.is_none() {
+        return Err(v.err(
+            if m.yaml.is_some() { "map.yaml" } else { "map.image" },
+            "the image is not read: load the scenario with `Scenario::load` (or call `Scenario::load_map`)",
+        ));
+    }
+    Ok(())
 }
 
 #[derive(Clone, Copy)]
