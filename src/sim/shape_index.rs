@@ -166,7 +166,7 @@ impl ShapeIndex {
     /// shape not visited, at least.
     pub fn for_each_in_box(&self, p: DVec2, lo: DVec2, hi: DVec2, mut f: impl FnMut(usize)) -> f64 {
         let Some(q) = self.cells_of(lo, hi) else {
-            return lo.distance(p).min(hi.distance(p)).max(self.clearance_outside(p));
+            return self.clearance_outside(p);
         };
         for y in q.y0..=q.y1 {
             for x in q.x0..=q.x1 {
@@ -261,7 +261,14 @@ mod tests {
             .map(|_| {
                 let a = DVec2::new(rng.random_range(-20.0..20.0), rng.random_range(-5.0..30.0));
                 let size = DVec2::new(rng.random_range(0.01..3.0), rng.random_range(0.01..0.5));
-                (a, a + if rng.random_bool(0.5) { size } else { size.yx() })
+                (
+                    a,
+                    a + if rng.random_bool(0.5) {
+                        size
+                    } else {
+                        DVec2::new(size.y, size.x)
+                    },
+                )
             })
             .collect()
     }
