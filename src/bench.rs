@@ -1,6 +1,7 @@
 //! What `vrcsim bench` and `benches/sim.rs` measure: the benchmark maps ([`crate::sim::generated`]:
-//! `swarm-N` for each of [`SCALES`] and `formation-100`) and the timing of [`World::step`] over them.
-//! Timing lives here, outside [`crate::sim`], which never sees a clock.
+//! `swarm-N` for each of [`SCALES`] and `formation-100`), the image map [`MAP_SCENARIO`], and the
+//! timing of [`World::step`] over them and of loading the map. Timing lives here, outside
+//! [`crate::sim`], which never sees a clock.
 
 use crate::sim::scenario::Scenario;
 use crate::sim::{ScenarioError, World};
@@ -11,6 +12,86 @@ pub use crate::sim::generated::{OBSTACLES, swarm, wide_formation};
 
 /// Robot counts of the scaling maps `vrcsim bench` runs.
 pub const SCALES: [usize; 4] = [10, 100, 1000, 10_000];
+
+/// The built-in whose image map [`write_rough_maze`] roughens: 1000 x 1000 pixels (a 50 m maze).
+pub const MAP_SCENARIO: &str = "maze";
+
+/// The file names [`write_rough_maze`] writes.
+pub const ROUGH_MAZE: (&str, &str) = ("rough-maze.toml", "rough-maze.png");
+
+/// Writes into `dir` the built-in maze with walls as a scanned map has them, and a scenario on it
+/// ([`ROUGH_MAZE`]); returns the scenario's path. Each free pixel beside a wall is occupied with
+/// probability 1/2 (a fixed seed), so the walls' edges are ragged by a pixel (5 cm) and their pixels
+/// make thousands of rectangles (the clean maze makes 61), while the corridors stay as wide.
+pub fn write_rough_maze(dir: &std::path::Path) -> Result<std::path::PathBuf, String> {
+    use rand::{Rng, SeedableRng};
+    let base = Scenario::load(MAP_SCENARIO).map_err(|e| e.to_string())?;
+    let m = base.map_image().ok_or("the maze has an image map")?;
+    let (w, h) = (m.width, m.height);
+    let mut rng = rand_chacha::ChaCha12Rng::seed_from_u64(22);
+    let mut pixels = vec![255u8; w * h];
+    for row in 0..h {
+        for col in 0..w {
+            let beside = |dc: isize, dr: isize| {
+                let (c, r) = (col as isize + dc, row as isize + dr);
+                c >= 0 && r >= 0 && (c as usize) < w && (r as usize) < h && m.is_occupied(c as usize, r as usize)
+            };
+            let wall = m.is_occupied(col, row)
+                || ((beside(1, 0) || beside(-1, 0) || beside(0, 1) || beside(0, -1)) && rng.random_bool(0.5));
+            // Image rows run down from the top; map rows up from the bottom.
+            if wall {
+                pixels[(h - 1 - row) * w + col] = 0;
+            }
+        }
+    }
+    let image = image::GrayImage::from_raw(w as u32, h as u32, pixels).ok_or("one byte per pixel")?;
+    image.save(dir.join(ROUGH_MAZE.1)).map_err(|e| e.to_string())?;
+    let mut s = base.clone();
+    s.name = "rough-maze".to_owned();
+    s.map = Some(crate::sim::scenario::MapParams {
+        image: Some(ROUGH_MAZE.1.to_owned()),
+        resolution: Some(m.params.resolution),
+        origin: Some(m.params.origin),
+        ..Default::default()
+    });
+    let path = dir.join(ROUGH_MAZE.0);
+    std::fs::write(&path, s.to_toml()).map_err(|e| e.to_string())?;
+    Ok(path)
+}
+
+/// How long an image map takes to become a World.
+#[derive(Clone, Debug, Serialize, PartialEq)]
+pub struct MapLoadFigure {
+    pub scenario: String,
+    /// The image's pixels (width x height).
+    pub cells: usize,
+    /// The rectangles its occupied pixels became.
+    pub rectangles: usize,
+    /// Median seconds from the scenario's name to a World: reading and decoding the image, the
+    /// rectangles, validation and the obstacle index.
+    pub load_seconds: f64,
+}
+
+/// Times loading `name` (a scenario with an image map, a name or a path) into a World, `repeats`
+/// times; the median.
+pub fn time_map_load(name: &str, repeats: usize) -> Result<MapLoadFigure, ScenarioError> {
+    let mut times = Vec::with_capacity(repeats);
+    let mut last = None;
+    for _ in 0..repeats.max(1) {
+        let start = Instant::now();
+        let world = World::new(Scenario::load(name)?)?;
+        times.push(start.elapsed().as_secs_f64());
+        last = Some(world);
+    }
+    let world = last.expect("at least one repetition");
+    let map = world.scenario.map_image();
+    Ok(MapLoadFigure {
+        scenario: world.scenario.name.clone(),
+        cells: map.map_or(0, |m| m.width * m.height),
+        rectangles: map.map_or(0, |m| m.rects.len()),
+        load_seconds: median(&mut times),
+    })
+}
 
 /// Simulation speed on one scenario.
 #[derive(Clone, Debug, Serialize, PartialEq)]
@@ -96,6 +177,19 @@ mod tests {
             w.step();
         }
         assert_eq!(w.stats.collisions_robot_robot, 0);
+    }
+
+    #[test]
+    fn the_rough_maze_has_thousands_of_rectangles_and_runs_clean() {
+        let dir = tempfile::tempdir().expect("a temporary folder");
+        let path = write_rough_maze(dir.path()).expect("written");
+        let s = Scenario::load(path.to_str().expect("UTF-8")).expect("it loads");
+        let rects = s.map_image().expect("an image map").rects.len();
+        assert!(rects > 2000, "{rects} rectangles");
+        let mut w = World::new(s).expect("it builds");
+        w.run_to_end();
+        assert!(w.elapsed().is_some(), "the goal is not reached: {:?}", w.stop);
+        assert_eq!(w.stats.collisions_robot_obstacle + w.stats.collisions_robot_robot, 0);
     }
 
     #[test]

@@ -1,17 +1,18 @@
-//! `vrcsim bench`: simulation steps per second on `paper-fig11` and on the scaling maps (10 to 10000
-//! robots among 50 obstacles, and one formation of 100 followers), and, with the `gpu` feature, offscreen
+//! `vrcsim bench`: simulation steps per second on `paper-fig11`, on the scaling maps (10 to 10000
+//! robots among 50 obstacles, and one formation of 100 followers) and on the 1000 x 1000 image maps
+//! `maze` and a rough-walled copy of it (and their load times), and, with the `gpu` feature, offscreen
 //! frames per second at 800x600 end to end (step, draw, readback, PNG encode and write).
 
 use super::{CliError, CliResult};
 use clap::Args;
 use serde::Serialize;
 use std::time::Duration;
-use vrcsim::bench::{self, SimFigure};
+use vrcsim::bench::{self, MapLoadFigure, SimFigure};
 use vrcsim::sim::Scenario;
 
 #[derive(Args, Debug)]
 pub struct BenchArgs {
-    /// Print one JSON object: {"sim": [...], "render": {...}}.
+    /// Print one JSON object: {"sim": [...], "maps": [...], "render": {...}}.
     #[arg(long)]
     pub json: bool,
     /// Seconds each timed repetition runs for at least.
@@ -34,6 +35,7 @@ pub struct BenchArgs {
 #[derive(Serialize)]
 struct Report {
     sim: Vec<SimFigure>,
+    maps: Vec<MapLoadFigure>,
     render: Option<RenderFigure>,
 }
 
@@ -59,6 +61,12 @@ pub fn run(args: &BenchArgs) -> CliResult {
     if args.max_robots >= 101 {
         scenarios.push(bench::wide_formation().map_err(CliError::failure)?);
     }
+    // The rough maze is written to a temporary folder (removed when `dir` drops) and read from there.
+    let dir = tempfile::tempdir().map_err(CliError::failure)?;
+    let rough = bench::write_rough_maze(dir.path()).map_err(|e| CliError::failure(anyhow::anyhow!(e)))?;
+    let rough = rough.to_string_lossy().into_owned();
+    scenarios.push(Scenario::load(bench::MAP_SCENARIO).map_err(CliError::from)?);
+    scenarios.push(Scenario::load(&rough).map_err(CliError::from)?);
     let mut sim = Vec::new();
     for s in &scenarios {
         if !args.json {
@@ -66,12 +74,19 @@ pub fn run(args: &BenchArgs) -> CliResult {
         }
         sim.push(bench::time_steps(s, min_time, args.repeats as usize).map_err(CliError::failure)?);
     }
+    let mut maps = Vec::new();
+    for name in [bench::MAP_SCENARIO, &rough] {
+        if !args.json {
+            eprintln!("loading {name}...");
+        }
+        maps.push(bench::time_map_load(name, args.repeats as usize).map_err(CliError::failure)?);
+    }
     let render = if args.no_render {
         None
     } else {
         render_figure(args.frames as usize)?
     };
-    let report = Report { sim, render };
+    let report = Report { sim, maps, render };
     if args.json {
         let text = serde_json::to_string(&report).map_err(CliError::failure)?;
         return super::print_stdout(&format!("{text}\n"));
@@ -81,6 +96,12 @@ pub fn run(args: &BenchArgs) -> CliResult {
         out += &format!(
             "{:<16} {:>7}   {:>12.0}  {:>12.1}\n",
             f.scenario, f.robots, f.steps_per_second, f.ns_per_robot_step
+        );
+    }
+    for m in &report.maps {
+        out += &format!(
+            "image map {} ({} pixels, {} rectangles): loads in {:.3} s\n",
+            m.scenario, m.cells, m.rectangles, m.load_seconds
         );
     }
     match &report.render {
