@@ -71,7 +71,8 @@ pub fn shortcuts(ui: &Ui, state: &mut AppState) {
     }
 }
 
-/// A `.toml` file dropped on the window opens as the scenario.
+/// A `.toml` file dropped on the window opens as the scenario; an image (PNG, PGM) or a map_server YAML
+/// file as the current scenario's map.
 pub fn dropped_files(ui: &Ui, state: &mut AppState) {
     let dropped = ui.input(|i| i.raw.dropped_files.first().map(|f| f.path().to_owned()));
     if let Some(path) = dropped {
@@ -141,7 +142,7 @@ pub fn scenario(ui: &mut Ui, state: &mut AppState) {
     ui.horizontal(|ui| {
         ui.add(
             egui::TextEdit::singleline(&mut state.open_path)
-                .hint_text("path/to/scenario.toml")
+                .hint_text("scenario.toml or map.png/.yaml")
                 .desired_width(190.0),
         );
         if ui.button("Open").clicked() {
@@ -149,7 +150,11 @@ pub fn scenario(ui: &mut Ui, state: &mut AppState) {
             state.open(&p);
         }
     });
-    ui.label(egui::RichText::new("or drop a .toml file on the window").small().weak());
+    ui.label(
+        egui::RichText::new("or drop a .toml, .png, .pgm or .yaml file on the window")
+            .small()
+            .weak(),
+    );
     ui.horizontal(|ui| {
         let label = ui.label("Seed");
         let mut seed = state.scenario.seed;

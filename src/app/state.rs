@@ -11,9 +11,21 @@
 use super::plots::History;
 use crate::render::Camera;
 use crate::scene::{Vec2, ViewOptions};
-use crate::sim::scenario::{Obstacle, Scenario, ScenarioError};
+use crate::sim::mapfile::Base;
+use crate::sim::scenario::{MapParams, Obstacle, Scenario, ScenarioError};
 use crate::sim::{World, formation};
 use std::path::Path;
+
+/// The resolution an image opened on its own (no YAML) is read at, m per pixel: map_server's usual.
+pub const OPENED_IMAGE_RESOLUTION: f64 = 0.05;
+
+/// Whether `path` names an image map (or a map_server YAML file) rather than a scenario, by its extension.
+pub fn is_map_file(path: &str) -> bool {
+    let ext = Path::new(path)
+        .extension()
+        .map(|e| e.to_string_lossy().to_ascii_lowercase());
+    matches!(ext.as_deref(), Some("png" | "pgm" | "ppm" | "pbm" | "yaml" | "yml"))
+}
 
 /// Slowest and fastest playback, multiples of real time.
 pub const SPEED_RANGE: (f64, f64) = (0.25, 16.0);
@@ -106,10 +118,16 @@ impl AppState {
         Self::new(s, name_or_path)
     }
 
-    /// Replaces the scenario with `name_or_path` (keeps view options and speed); reports errors in
-    /// the status line and keeps the current run.
+    /// Replaces the scenario with `name_or_path` (keeps view options and speed), or, for an image or a
+    /// map_server YAML file ([`is_map_file`]), the current scenario's map (`with_map`); reports
+    /// errors in the status line and keeps the current run.
     pub fn open(&mut self, name_or_path: &str) {
-        match Self::load(name_or_path) {
+        let next = if is_map_file(name_or_path) {
+            self.with_map(name_or_path)
+        } else {
+            Self::load(name_or_path)
+        };
+        match next {
             Ok(next) => {
                 let (view, speed, playing) = (self.view, self.speed, self.playing);
                 *self = next;
@@ -120,6 +138,30 @@ impl AppState {
             }
             Err(e) => self.fail(e.to_string()),
         }
+    }
+
+    /// The current scenario on the image map at `path` (a YAML file's keys, or an image read at
+    /// [`OPENED_IMAGE_RESOLUTION`] from the world's origin), as a new run; the teams and
+    /// `[[obstacles]]` stay. Refused where a robot would start in a wall.
+    fn with_map(&self, path: &str) -> Result<Self, ScenarioError> {
+        let mut s = self.scenario.clone();
+        s.map = Some(if path.ends_with(".yaml") || path.ends_with(".yml") {
+            MapParams {
+                yaml: Some(path.to_owned()),
+                ..MapParams::default()
+            }
+        } else {
+            MapParams {
+                image: Some(path.to_owned()),
+                resolution: Some(OPENED_IMAGE_RESOLUTION),
+                ..MapParams::default()
+            }
+        });
+        // The path is as given (absolute from a drop, else from the working directory).
+        s.load_map(&Base::Dir(std::path::PathBuf::new()), path)?;
+        s.validate(path)?;
+        let source = self.source.clone();
+        Self::new(s, &source)
     }
 
     /// Advances the World by the real time `real_dt` (s) times the speed: a whole number of steps of
