@@ -156,7 +156,15 @@ fn obstacles_near(w: &World, at: DVec2) -> Option<String> {
     let named: Vec<String> = near
         .iter()
         .take(NAMED_OBSTACLES)
-        .map(|(k, d, _)| format!("obstacles.{k} ({d:.2} m away)"))
+        .map(|(k, d, dir)| {
+            if w.obstacles.is_map_cell(*k) {
+                // An image map's rectangle has no name: the wall's point nearest the leader says where.
+                let p = at + *dir * (d + radius);
+                format!("the map's wall at ({:.2}, {:.2}) ({d:.2} m away)", p.x, p.y)
+            } else {
+                format!("obstacles.{k} ({d:.2} m away)")
+            }
+        })
         .collect();
     match near.as_slice() {
         [] => None,

@@ -209,11 +209,11 @@ pub fn check_params(p: &ImageParams) -> Result<(), (String, String)> {
     }
     let [x, y, yaw] = p.origin;
     for c in [x, y] {
-        if !(c.abs() <= MAX_COORD) {
+        if c.is_nan() || c.abs() > MAX_COORD {
             return Err(("origin".to_owned(), format!("{c} is not within {MAX_COORD:e} m")));
         }
     }
-    if !(yaw.abs() <= MAX_ANGLE) {
+    if yaw.is_nan() || yaw.abs() > MAX_ANGLE {
         return Err(("origin".to_owned(), format!("yaw {yaw} is not within {MAX_ANGLE} rad")));
     }
     Ok(())
