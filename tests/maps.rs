@@ -24,8 +24,11 @@ fn pgm(rows: &[&str]) -> Vec<u8> {
     out
 }
 
-/// Writes `files` (name, bytes) and `scenario.toml` into a fresh folder and returns it.
-fn folder(files: &[(&str, &[u8])], scenario: &str) -> tempfile::TempDir {
+/// A file's name and bytes.
+type File<'a> = (&'a str, &'a [u8]);
+
+/// Writes `files` and `scenario.toml` into a fresh folder and returns it.
+fn folder(files: &[File], scenario: &str) -> tempfile::TempDir {
     let dir = tempfile::tempdir().expect("a temporary folder");
     for (name, bytes) in files {
         std::fs::write(dir.path().join(name), bytes).expect("writable");
@@ -177,7 +180,7 @@ fn png_header(width: u32, height: u32) -> Vec<u8> {
 fn bad_images_exit_2_naming_the_file_and_the_problem() {
     let map = "[map]\nimage = \"m.png\"\nresolution = 0.05";
     let huge = png_header(100_000, 100_000);
-    let cases: [(&str, &[(&str, &[u8])], &str); 5] = [
+    let cases: [(&str, &[File], &str); 5] = [
         ("missing", &[], "cannot read map image"),
         (
             "not an image",

@@ -428,4 +428,25 @@ mod tests {
         assert_eq!(s.followers(), 5);
         assert_eq!(s.world.robots.len(), s.scenario.robot_count());
     }
+
+    #[test]
+    fn an_opened_image_becomes_the_map_and_a_missing_one_is_reported() {
+        let mut s = state();
+        let listed = s.scenario.obstacles.len();
+        let path = concat!(env!("CARGO_MANIFEST_DIR"), "/assets/maps/office.png");
+        assert!(is_map_file(path) && !is_map_file("x.toml"));
+        s.open(path);
+        assert!(s.world.obstacles.shapes.len() > listed + 20, "{:?}", s.status);
+        assert_eq!(s.world.obstacles.listed, listed, "the scenario's obstacles stay");
+        let m = s.scenario.map_image().expect("the image is the map");
+        assert_eq!(m.params.resolution, OPENED_IMAGE_RESOLUTION);
+        let before = s.world.obstacles.shapes.len();
+        s.open("no/such/map.png");
+        assert_eq!(s.world.obstacles.shapes.len(), before, "the run is kept");
+        assert!(
+            format!("{:?}", s.status).contains("cannot read map image"),
+            "{:?}",
+            s.status
+        );
+    }
 }
