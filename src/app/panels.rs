@@ -142,7 +142,7 @@ pub fn scenario(ui: &mut Ui, state: &mut AppState) {
     ui.horizontal(|ui| {
         ui.add(
             egui::TextEdit::singleline(&mut state.open_path)
-                .hint_text("scenario.toml or map.png/.yaml")
+                .hint_text("scenario or map path")
                 .desired_width(190.0),
         );
         if ui.button("Open").clicked() {

@@ -4,12 +4,12 @@
 use super::control::{KinematicEstimates, TorqueLayer};
 use super::dynamics::MassParams;
 use super::leader::Path;
-use super::obstacles::{DistanceProbe, ObstacleSet};
+use super::obstacle_set::{DistanceProbe, ObstacleSet};
 use super::robot::{Geometry, Pose, wrap};
 use super::spatial::Grid;
 use super::{
     CommandOverride, DVec2, Localization, Robot, Role, Scenario, ScenarioError, Stats, StopReason, TRAIL_INTERVAL,
-    Team, TeamMode, World, control, formation, method, obstacles, scenario, sizing, switching,
+    Team, TeamMode, World, control, formation, method, obstacle_set, obstacles, scenario, sizing, switching,
 };
 use rand::SeedableRng;
 use rand_chacha::ChaCha12Rng;
@@ -314,7 +314,7 @@ impl World {
     pub(super) fn map_changed(&mut self) {
         for t in &mut self.teams {
             t.forget_stations();
-            t.sense_probe = obstacles::WithinProbes::default();
+            t.sense_probe = obstacle_set::WithinProbes::default();
         }
         for r in &mut self.robots {
             r.probe_field = DistanceProbe::default();
@@ -417,7 +417,7 @@ impl Team {
             limits: sizing::Limits::default(),
             stations: 0..0,
             station_views: Vec::new(),
-            sense_probe: obstacles::WithinProbes::default(),
+            sense_probe: obstacle_set::WithinProbes::default(),
             sense_memo: sizing::SenseMemo::default(),
             mode: TeamMode::Formation,
             sensed: Vec::new(),

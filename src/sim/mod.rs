@@ -34,6 +34,7 @@ pub mod leader;
 pub mod mapfile;
 mod measure;
 pub mod method;
+pub mod obstacle_set;
 pub mod obstacles;
 pub mod occupancy;
 mod plant;
@@ -57,7 +58,7 @@ use control::{KinematicEstimates, TorqueLayer};
 use dynamics::MassParams;
 pub use glam::DVec2;
 use leader::Path;
-use obstacles::{DistanceProbe, ObstacleSet};
+use obstacle_set::{DistanceProbe, ObstacleSet};
 use rand_chacha::ChaCha12Rng;
 use rand_distr::Normal;
 use robot::{Geometry, Pose};
@@ -264,7 +265,7 @@ pub struct Team {
     /// Station `k` (arc length `k * station_spacing`) as measured against the map, filled on first use.
     station_views: Vec<sizing::StationView>,
     /// Bounds the leader's distance to the map, so sensing is skipped where nothing is in range.
-    sense_probe: obstacles::WithinProbes,
+    sense_probe: obstacle_set::WithinProbes,
     /// The last sizing that changed no constriction, so that an identical one is skipped.
     sense_memo: sizing::SenseMemo,
     pub mode: TeamMode,

@@ -4,7 +4,7 @@
 //! `tests/robustness.rs` and by `vrcsim safety` (the 2000-scenario collision and reach check CI runs in release).
 
 use super::formation;
-use super::obstacles::ObstacleSet;
+use super::obstacle_set::ObstacleSet;
 use super::scenario::{ControlLevel, KinematicLaw, Localization, Obstacle, PlantParams, Scenario, Switching, Team};
 use super::{DVec2, StopReason, World, method, ranges};
 use rand::{Rng, SeedableRng};

@@ -6,14 +6,12 @@
 //! [`apply_overrides`], which edits the fully-defaulted TOML tree by dotted path and re-validates.
 
 pub use super::obstacles::Obstacle;
-pub use super::occupancy::MapMode;
 use super::occupancy::OccupancyMap;
+pub use super::occupancy::{MapMode, MapParams};
 use super::{DISTURBANCE_HELD, DISTURBANCE_LEARNT, GOVERNOR_STOP, MAX_TURN_PER_STEP};
-use glam::DVec2;
 use serde::{Deserialize, Serialize};
 use std::f64::consts::PI;
 use std::fmt;
-use std::sync::Arc;
 
 /// Why a scenario was rejected: where it came from, which field, what is wrong.
 #[derive(Debug, thiserror::Error)]
@@ -103,101 +101,6 @@ fn d_duration() -> f64 {
 }
 fn d_seed() -> u64 {
     1
-}
-
-/// The map (`[map]`): the rectangle drawn and, optionally, an occupancy image whose occupied pixels are
-/// obstacles, read with the ROS map_server's conventions ([`super::occupancy`]). The image's keys are
-/// written here (`image` with `resolution`, ...) or come from a map_server YAML file (`yaml`); paths are
-/// relative to the scenario file. `docs/scenarios.md` lists the keys, defaults and ranges.
-#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct MapParams {
-    /// Lower-left corner [x, y] of the drawn map, m. Default: the image's extent, or the bounding box of
-    /// everything plus 1 m.
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub min: Option<[f64; 2]>,
-    /// Upper-right corner [x, y], m (given with `min`).
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub max: Option<[f64; 2]>,
-    /// Occupancy image (PNG or PGM), relative to the scenario file.
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub image: Option<String>,
-    /// A map_server YAML file naming the image and its keys, relative to the scenario file (instead of
-    /// `image` and its keys here).
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub yaml: Option<String>,
-    /// Side of one pixel, m (required with `image`).
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub resolution: Option<f64>,
-    /// World pose [x m, y m, yaw rad] of the image's lower-left corner. Default [0, 0, 0].
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub origin: Option<[f64; 3]>,
-    /// White is occupied, black free. Default false.
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub negate: Option<bool>,
-    /// Occupancy above which a pixel is an obstacle. Default 0.65.
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub occupied_thresh: Option<f64>,
-    /// Occupancy below which a pixel is free (the rest is unknown, free space here too). Default 0.196.
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub free_thresh: Option<f64>,
-    /// How pixel values become occupancy: `trinary` (default), `scale` or `raw`.
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub mode: Option<MapMode>,
-    /// The image, read ([`Scenario::load`] reads it; `None` until then or without one).
-    #[serde(skip)]
-    pub loaded: Option<Arc<OccupancyMap>>,
-}
-
-impl MapParams {
-    /// A drawn rectangle and nothing else.
-    pub fn rect(min: [f64; 2], max: [f64; 2]) -> Self {
-        Self {
-            min: Some(min),
-            max: Some(max),
-            ..Self::default()
-        }
-    }
-
-    /// The first of the image's keys written here (`resolution`, `origin`, ...), if any: a YAML file
-    /// gives them instead, and without an image they mean nothing.
-    pub fn image_key_written(&self) -> Option<&'static str> {
-        [
-            ("resolution", self.resolution.is_some()),
-            ("origin", self.origin.is_some()),
-            ("negate", self.negate.is_some()),
-            ("occupied_thresh", self.occupied_thresh.is_some()),
-            ("free_thresh", self.free_thresh.is_some()),
-            ("mode", self.mode.is_some()),
-        ]
-        .into_iter()
-        .find_map(|(k, set)| set.then_some(k))
-    }
-
-    /// Whether `other` reads the same image the same way (every key but the drawn rectangle).
-    pub fn same_image(&self, other: &Self) -> bool {
-        (&self.image, &self.yaml, self.resolution, self.origin, self.negate)
-            == (&other.image, &other.yaml, other.resolution, other.origin, other.negate)
-            && (self.occupied_thresh, self.free_thresh, self.mode)
-                == (other.occupied_thresh, other.free_thresh, other.mode)
-    }
-
-    /// Whether the map names an image (directly or through a YAML file).
-    pub fn has_image(&self) -> bool {
-        self.image.is_some() || self.yaml.is_some()
-    }
-
-    /// The drawn rectangle (min, max): as given, else the loaded image's extent.
-    pub fn bounds(&self) -> Option<([f64; 2], [f64; 2])> {
-        if let (Some(min), Some(max)) = (self.min, self.max) {
-            return Some((min, max));
-        }
-        let m = self.loaded.as_ref()?;
-        let c = m.corners();
-        let lo = c.iter().copied().fold(DVec2::splat(f64::INFINITY), DVec2::min);
-        let hi = c.iter().copied().fold(DVec2::splat(f64::NEG_INFINITY), DVec2::max);
-        Some(([lo.x, lo.y], [hi.x, hi.y]))
-    }
 }
 
 /// Nominal robot: what the controllers believe (SPEC 1). Kobuki-like defaults.

@@ -17,7 +17,7 @@
 //! constriction along the heading it was seen with), so `a` is restored only after the whole formation is
 //! through, never while a follower is still between the obstacles (Figure 10's failure).
 
-use super::obstacles::{ObstacleSet, WithinProbes};
+use super::obstacle_set::{ObstacleSet, WithinProbes};
 use glam::DVec2;
 
 /// A remembered narrow place.

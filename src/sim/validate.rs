@@ -227,7 +227,7 @@ impl Scenario {
             }
         }
         // Start poses: no robot inside or touching an obstacle, no two robots overlapping.
-        let shapes = super::obstacles::ObstacleSet::with_map(&self.obstacles, self.map_image());
+        let shapes = super::obstacle_set::ObstacleSet::with_map(&self.obstacles, self.map_image());
         for (name, p) in &starts {
             let pt = DVec2::new(p[0], p[1]);
             if let Some((idx, clearance)) = shapes.nearest(pt)
