@@ -4,7 +4,7 @@
 
 use std::process::Command;
 use vrcsim::sim::generated::{MAZE_CELL, MAZE_WALL, maze_walls};
-use vrcsim::sim::obstacles::ObstacleSet;
+use vrcsim::sim::obstacle_set::ObstacleSet;
 use vrcsim::sim::planner::{self, Footprint, Passage, PlanError, Request};
 use vrcsim::sim::scenario::{Obstacle, Scenario};
 use vrcsim::sim::{DVec2, StopReason, TeamMode, World};
@@ -251,10 +251,7 @@ fn bad_goals_are_refused_with_what_is_wrong_and_how_to_fix_it() {
 #[test]
 fn an_oversized_planning_grid_is_refused() {
     let mut s = Scenario::load("planner-maze").unwrap();
-    s.map = Some(vrcsim::sim::scenario::MapRect {
-        min: [-500.0, -500.0],
-        max: [500.0, 500.0],
-    });
+    s.map = Some(vrcsim::sim::scenario::MapParams::rect([-500.0, -500.0], [500.0, 500.0]));
     let e = World::new(s).err().expect("refused").to_string();
     assert!(e.contains("planner.resolution") && e.contains("cells"), "{e}");
     let req = request(DVec2::ZERO, DVec2::ONE, DVec2::splat(-500.0), DVec2::splat(500.0));

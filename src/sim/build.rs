@@ -4,12 +4,12 @@
 use super::control::{KinematicEstimates, TorqueLayer};
 use super::dynamics::MassParams;
 use super::leader::Path;
-use super::obstacles::{DistanceProbe, ObstacleSet};
+use super::obstacle_set::{DistanceProbe, ObstacleSet};
 use super::robot::{Geometry, Pose, wrap};
 use super::spatial::Grid;
 use super::{
     CommandOverride, DVec2, Localization, Robot, Role, Scenario, ScenarioError, Stats, StopReason, TRAIL_INTERVAL,
-    Team, TeamMode, World, control, formation, method, obstacles, scenario, sizing, switching,
+    Team, TeamMode, World, control, formation, method, obstacle_set, obstacles, scenario, sizing, switching,
 };
 use rand::SeedableRng;
 use rand_chacha::ChaCha12Rng;
@@ -112,7 +112,7 @@ impl World {
         let noise = (scenario.noise.wheel_sigma > 0.0).then(|| {
             Normal::new(scenario.noise.wheel_mean, scenario.noise.wheel_sigma).expect("sigma validated finite and > 0")
         });
-        let obstacles = ObstacleSet::new(&scenario.obstacles);
+        let obstacles = ObstacleSet::with_map(&scenario.obstacles, scenario.map_image());
         let n = robots.len();
         let scenario_dt = scenario.dt;
         let fix_every = fix_every(&scenario.noise, scenario_dt);
@@ -237,7 +237,7 @@ impl World {
             });
         }
         self.scenario = s;
-        self.obstacles = ObstacleSet::new(&self.scenario.obstacles);
+        self.obstacles = ObstacleSet::with_map(&self.scenario.obstacles, self.scenario.map_image());
         self.map_changed();
         // The plans follow the drag at once, also in a run the old map had blocked.
         self.replan_if_map_changed();
@@ -363,7 +363,7 @@ impl World {
         self.map_generation += 1;
         for t in &mut self.teams {
             t.forget_stations();
-            t.sense_probe = obstacles::WithinProbes::default();
+            t.sense_probe = obstacle_set::WithinProbes::default();
         }
         for r in &mut self.robots {
             r.probe_field = DistanceProbe::default();
@@ -473,7 +473,7 @@ impl Team {
             limits: sizing::Limits::default(),
             stations: 0..0,
             station_views: Vec::new(),
-            sense_probe: obstacles::WithinProbes::default(),
+            sense_probe: obstacle_set::WithinProbes::default(),
             sense_memo: sizing::SenseMemo::default(),
             mode: TeamMode::Formation,
             sensed: Vec::new(),

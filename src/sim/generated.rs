@@ -18,7 +18,7 @@
 //! All start from `paper-fig11`'s gains, robot and noise.
 
 use super::formation;
-use super::scenario::{MAX_ROBOTS, MapRect, Obstacle, Scenario, Switching, Team};
+use super::scenario::{MAX_ROBOTS, MapParams, Obstacle, Scenario, Switching, Team};
 use super::{DVec2, ScenarioError};
 
 /// The generated scenario called `name`, if there is one (`None` for any other name).
@@ -157,10 +157,7 @@ pub fn maze(n: usize) -> Result<Scenario, ScenarioError> {
     t.path.clear();
     t.goal = Some([side - room, side - room]);
     s.teams.push(t);
-    s.map = Some(MapRect {
-        min: [-1.0, -1.0],
-        max: [side + 1.0, side + 1.0],
-    });
+    s.map = Some(MapParams::rect([-1.0, -1.0], [side + 1.0, side + 1.0]));
     // Long enough for the formation to walk every corridor of the maze at the leader's speed.
     s.duration = (n * n) as f64 * MAZE_CELL / s.leader.speed + 120.0;
     s.validate(&s.name.clone())?;
@@ -251,10 +248,7 @@ fn frame_start(s: &mut Scenario) {
             max = max.max(DVec2::from(*center));
         }
     }
-    s.map = Some(MapRect {
-        min: (min - 3.0).to_array(),
-        max: (max + 3.0).to_array(),
-    });
+    s.map = Some(MapParams::rect((min - 3.0).to_array(), (max + 3.0).to_array()));
 }
 
 fn base(name: &str, description: &str) -> Result<Scenario, ScenarioError> {

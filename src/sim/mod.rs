@@ -31,11 +31,15 @@ pub mod dynamics;
 pub mod formation;
 pub mod generated;
 pub mod leader;
+pub mod mapfile;
 mod measure;
 pub mod method;
+pub mod obstacle_set;
 pub mod obstacles;
+pub mod occupancy;
 pub mod planner;
 mod plant;
+mod polygon_check;
 pub mod potential;
 pub mod random;
 pub mod ranges;
@@ -43,6 +47,7 @@ pub mod robot;
 pub mod route;
 mod safety;
 pub mod scenario;
+pub mod shape_index;
 pub mod sizing;
 pub mod spatial;
 pub mod switching;
@@ -55,7 +60,7 @@ use control::{KinematicEstimates, TorqueLayer};
 use dynamics::MassParams;
 pub use glam::DVec2;
 use leader::Path;
-use obstacles::{DistanceProbe, ObstacleSet};
+use obstacle_set::{DistanceProbe, ObstacleSet};
 use rand_chacha::ChaCha12Rng;
 use rand_distr::Normal;
 use robot::{Geometry, Pose};
@@ -267,7 +272,7 @@ pub struct Team {
     /// Station `k` (arc length `k * station_spacing`) as measured against the map, filled on first use.
     station_views: Vec<sizing::StationView>,
     /// Bounds the leader's distance to the map, so sensing is skipped where nothing is in range.
-    sense_probe: obstacles::WithinProbes,
+    sense_probe: obstacle_set::WithinProbes,
     /// The last sizing that changed no constriction, so that an identical one is skipped.
     sense_memo: sizing::SenseMemo,
     pub mode: TeamMode,

@@ -3,7 +3,10 @@
 //! Polygons (convex or not) are kept as closed parry `Polyline` boundaries, which answer distance and
 //! ray queries for any simple polygon; inside/outside is an even-odd test on the vertices. Circles are
 //! parry `Ball`s. Queries take and return f64 (the sim's precision); parry works in f32, which is ample
-//! for clearances (metres, millimetre accuracy).
+//! for clearances (metres, millimetre accuracy). An image map's occupied cells come as axis-aligned
+//! rectangles ([`super::occupancy`]), answered exactly in f64 (a box's distance and ray are a clamp and
+//! a slab test). A map's obstacles together, and the queries over all of them, are
+//! [`super::obstacle_set`].
 
 use glam::DVec2;
 use parry2d::glamx::Vec2;
@@ -24,8 +27,18 @@ pub enum Obstacle {
 /// One obstacle's parry shape plus what the sim needs to test containment and bound it cheaply.
 #[derive(Clone)]
 enum Shape {
-    Polygon { boundary: Polyline, points: Vec<DVec2> },
-    Circle { ball: Ball, center: DVec2 },
+    Polygon {
+        boundary: Polyline,
+        points: Vec<DVec2>,
+    },
+    Circle {
+        ball: Ball,
+        center: DVec2,
+    },
+    /// An axis-aligned box, its corners counter-clockwise from the lower-left (`min`).
+    Rect {
+        corners: [DVec2; 4],
+    },
 }
 
 #[derive(Clone)]
@@ -81,6 +94,17 @@ impl ObstacleShape {
         }
     }
 
+    /// The axis-aligned box from `min` to `max` (an image map's rectangle; `min < max`).
+    pub fn rect(min: DVec2, max: DVec2) -> Self {
+        Self {
+            shape: Shape::Rect {
+                corners: [min, DVec2::new(max.x, min.y), max, DVec2::new(min.x, max.y)],
+            },
+            min,
+            max,
+        }
+    }
+
     /// Lower bound on the distance from `p` to this obstacle (0 inside the bounding box).
     pub fn box_distance(&self, p: DVec2) -> f64 {
         let d = (self.min - p).max(p - self.max).max(DVec2::ZERO);
@@ -101,6 +125,7 @@ impl ObstacleShape {
         match &self.shape {
             Shape::Polygon { points, .. } => point_in_polygon(points, p),
             Shape::Circle { ball, center } => p.distance(*center) <= f64::from(ball.radius),
+            Shape::Rect { .. } => self.box_distance(p) == 0.0,
         }
     }
 
@@ -126,7 +151,59 @@ impl ObstacleShape {
                     signed_distance: len - r,
                 }
             }
+            Shape::Rect { .. } => self.rect_closest(p),
         }
+    }
+
+    /// [`Self::closest`] of a box: the clamped point outside, the nearest side's foot inside.
+    fn rect_closest(&self, p: DVec2) -> Closest {
+        let q = p.clamp(self.min, self.max);
+        if q != p {
+            return Closest {
+                point: q,
+                signed_distance: p.distance(q),
+            };
+        }
+        let sides = [p.x - self.min.x, self.max.x - p.x, p.y - self.min.y, self.max.y - p.y];
+        let (k, depth) = sides
+            .iter()
+            .copied()
+            .enumerate()
+            .fold((0, f64::INFINITY), |b, (k, d)| if d < b.1 { (k, d) } else { b });
+        let point = match k {
+            0 => DVec2::new(self.min.x, p.y),
+            1 => DVec2::new(self.max.x, p.y),
+            2 => DVec2::new(p.x, self.min.y),
+            _ => DVec2::new(p.x, self.max.y),
+        };
+        Closest {
+            point,
+            signed_distance: -depth,
+        }
+    }
+
+    /// [`Self::ray`] of a box (slab test): the entry from outside, the exit from inside.
+    fn rect_ray(&self, origin: DVec2, dir: DVec2, max: f64) -> Option<f64> {
+        let (mut near, mut far) = (f64::NEG_INFINITY, f64::INFINITY);
+        for (o, d, lo, hi) in [
+            (origin.x, dir.x, self.min.x, self.max.x),
+            (origin.y, dir.y, self.min.y, self.max.y),
+        ] {
+            if d == 0.0 {
+                if o < lo || o > hi {
+                    return None;
+                }
+            } else {
+                let (a, b) = ((lo - o) / d, (hi - o) / d);
+                near = near.max(a.min(b));
+                far = far.min(a.max(b));
+            }
+        }
+        if near > far || far < 0.0 {
+            return None;
+        }
+        let t = if near >= 0.0 { near } else { far };
+        (t <= max).then_some(t)
     }
 
     /// Distance along the unit direction `dir` from `origin` to the boundary, if hit within `max`.
@@ -140,6 +217,7 @@ impl ObstacleShape {
                 let ray = Ray::new(to32(origin - *center), to32(dir));
                 ball.cast_local_ray(&ray, max as f32, true).map(f64::from)
             }
+            Shape::Rect { .. } => self.rect_ray(origin, dir, max),
         }
     }
 
@@ -147,6 +225,7 @@ impl ObstacleShape {
     pub fn polygon(&self) -> Option<&[DVec2]> {
         match &self.shape {
             Shape::Polygon { points, .. } => Some(points),
+            Shape::Rect { corners } => Some(corners),
             Shape::Circle { .. } => None,
         }
     }
@@ -155,209 +234,8 @@ impl ObstacleShape {
     pub fn circle(&self) -> Option<(DVec2, f64)> {
         match &self.shape {
             Shape::Circle { ball, center } => Some((*center, f64::from(ball.radius))),
-            Shape::Polygon { .. } => None,
+            Shape::Polygon { .. } | Shape::Rect { .. } => None,
         }
-    }
-}
-
-/// An exact distance to the nearest obstacle remembered where it was measured. The signed distance to a
-/// union of obstacles changes by at most the distance moved (it is 1-Lipschitz), so the probe gives a
-/// lower bound nearby for free and a query is needed only where that bound is too low to decide.
-#[derive(Clone, Copy, Debug)]
-pub struct DistanceProbe {
-    at: DVec2,
-    distance: f64,
-}
-
-impl Default for DistanceProbe {
-    /// A probe that bounds nothing (the first query measures).
-    fn default() -> Self {
-        Self {
-            at: DVec2::ZERO,
-            distance: f64::NEG_INFINITY,
-        }
-    }
-}
-
-impl DistanceProbe {
-    /// A lower bound on the signed distance from `p` to the nearest obstacle.
-    pub fn bound(&self, p: DVec2) -> f64 {
-        self.distance - p.distance(self.at)
-    }
-
-    /// Remembers `distance` (the exact nearest signed distance, infinite with no obstacles) at `p`.
-    pub fn set(&mut self, p: DVec2, distance: f64) {
-        *self = Self { at: p, distance };
-    }
-
-    /// Whether the signed distance from `p` is at most `range`, where this probe tells by more than
-    /// `slack` either way; `None` where it cannot (or has measured nothing yet).
-    fn within(&self, p: DVec2, range: f64, slack: f64) -> Option<bool> {
-        if self.distance == f64::NEG_INFINITY {
-            return None;
-        }
-        let moved = p.distance(self.at);
-        if self.distance + moved + slack <= range {
-            Some(true)
-        } else if self.distance - moved - slack > range {
-            Some(false)
-        } else {
-            None
-        }
-    }
-}
-
-/// The distances the shapes' queries compute are exact only to parry's f32 precision (about 1e-7 of the
-/// coordinates), so they are 1-Lipschitz only up to that: a probe decides one obstacle's distance
-/// against a range only by a margin far above it (1 mm, plus 1e-5 of the coordinates).
-fn probe_slack(p: DVec2) -> f64 {
-    1e-3 + 1e-5 * p.abs().max_element()
-}
-
-/// The probes of [`ObstacleSet::indices_within`]: one bounding the distance to the whole map and one per
-/// obstacle, so that only the obstacles near the range's edge are measured again as the query point moves.
-#[derive(Clone, Debug, Default)]
-pub struct WithinProbes {
-    map: DistanceProbe,
-    each: Vec<DistanceProbe>,
-}
-
-/// All obstacles of a map.
-#[derive(Clone, Default)]
-pub struct ObstacleSet {
-    pub shapes: Vec<ObstacleShape>,
-}
-
-impl ObstacleSet {
-    pub fn new(obstacles: &[Obstacle]) -> Self {
-        Self {
-            shapes: obstacles.iter().map(ObstacleShape::new).collect(),
-        }
-    }
-
-    /// The obstacle nearest to `p`: (index, signed distance to its boundary).
-    pub fn nearest(&self, p: DVec2) -> Option<(usize, f64)> {
-        let mut best: Option<(usize, f64)> = None;
-        for (i, s) in self.shapes.iter().enumerate() {
-            if let Some((_, d)) = best
-                && s.box_distance(p) >= d
-            {
-                continue;
-            }
-            let d = s.closest(p).signed_distance;
-            if best.is_none_or(|(_, bd)| d < bd) {
-                best = Some((i, d));
-            }
-        }
-        best
-    }
-
-    /// [`Self::for_each_within`], skipped outright where `probe` proves nothing is within `range`; a
-    /// search moves the probe to `p` with a lower bound on the nearest distance found on the way (exact
-    /// distances of the obstacles measured, bounding-box distances of the others).
-    #[inline]
-    pub fn for_each_within_probed(
-        &self,
-        probe: &mut DistanceProbe,
-        p: DVec2,
-        range: f64,
-        mut f: impl FnMut(usize, Closest),
-    ) {
-        if probe.bound(p) > range {
-            return;
-        }
-        let mut lower = f64::INFINITY;
-        for (i, s) in self.shapes.iter().enumerate() {
-            let b = s.box_distance(p);
-            if b > range {
-                lower = lower.min(b);
-                continue;
-            }
-            let c = s.closest(p);
-            lower = lower.min(c.signed_distance);
-            if c.signed_distance <= range {
-                f(i, c);
-            }
-        }
-        probe.set(p, lower);
-    }
-
-    /// Appends to `out` the indices (in order) of the obstacles whose boundary is within `range` of `p`:
-    /// those [`Self::for_each_within`] visits. `probes` (of earlier calls, reset when the map changes)
-    /// skip the query where nothing is within range, and each obstacle's own measurement where
-    /// its last one decides it (see `probe_slack`).
-    #[inline]
-    pub fn indices_within(&self, probes: &mut WithinProbes, p: DVec2, range: f64, out: &mut Vec<usize>) {
-        if probes.map.bound(p) > range {
-            return;
-        }
-        if probes.each.len() != self.shapes.len() {
-            probes.each = vec![DistanceProbe::default(); self.shapes.len()];
-        }
-        let slack = probe_slack(p);
-        let mut lower = f64::INFINITY;
-        for (i, (s, probe)) in self.shapes.iter().zip(&mut probes.each).enumerate() {
-            let b = s.box_distance(p);
-            if b > range {
-                lower = lower.min(b);
-                continue;
-            }
-            let inside = match probe.within(p, range, slack) {
-                Some(inside) => {
-                    lower = lower.min(probe.bound(p) - slack);
-                    inside
-                }
-                None => {
-                    let d = s.closest(p).signed_distance;
-                    probe.set(p, d);
-                    lower = lower.min(d);
-                    d <= range
-                }
-            };
-            if inside {
-                out.push(i);
-            }
-        }
-        probes.map.set(p, lower);
-    }
-
-    /// Calls `f(index, closest)` for every obstacle whose boundary is within `range` of `p`.
-    pub fn for_each_within(&self, p: DVec2, range: f64, mut f: impl FnMut(usize, Closest)) {
-        for (i, s) in self.shapes.iter().enumerate() {
-            if s.box_distance(p) > range {
-                continue;
-            }
-            let c = s.closest(p);
-            if c.signed_distance <= range {
-                f(i, c);
-            }
-        }
-    }
-
-    /// `p` moved straight out until it is `clear` from every obstacle's boundary where the nearest one
-    /// is closer (unchanged elsewhere). One step from the nearest: where two obstacles are both within
-    /// `clear`, the point may stay closer than that to the other.
-    pub fn pushed_clear(&self, p: DVec2, clear: f64) -> DVec2 {
-        let Some((k, d)) = self.nearest(p) else {
-            return p;
-        };
-        if d >= clear {
-            return p;
-        }
-        let c = self.shapes[k].closest(p);
-        let out = (p - c.point).try_normalize().unwrap_or(DVec2::X);
-        let out = if c.signed_distance < 0.0 { -out } else { out };
-        c.point + out * clear
-    }
-
-    /// The point of obstacle `i` closest to `p`.
-    pub fn closest_of(&self, i: usize, p: DVec2) -> Closest {
-        self.shapes[i].closest(p)
-    }
-
-    /// Whether `p` is inside any obstacle.
-    pub fn contains(&self, p: DVec2) -> bool {
-        self.shapes.iter().any(|s| s.box_distance(p) == 0.0 && s.contains(p))
     }
 }
 
@@ -428,86 +306,6 @@ pub fn signed_area(points: &[DVec2]) -> f64 {
         })
         .sum::<f64>()
         * 0.5
-}
-
-/// What makes a polygon unusable as an obstacle, if anything: repeated vertices, zero area, or edges
-/// that cross (self-intersecting polygons have no well-defined inside).
-pub fn polygon_defect(points: &[[f64; 2]]) -> Option<String> {
-    let pts: Vec<DVec2> = points.iter().map(|p| DVec2::new(p[0], p[1])).collect();
-    let n = pts.len();
-    for i in 0..n {
-        if pts[i].distance(pts[(i + 1) % n]) < 1e-9 {
-            return Some(format!("vertices {i} and {} are the same point", (i + 1) % n));
-        }
-    }
-    if let Some((i, j)) = crossing_edges(&pts) {
-        return Some(format!(
-            "the polygon intersects itself (edge {i}-{} crosses edge {j}-{}); list the vertices in boundary order",
-            (i + 1) % n,
-            (j + 1) % n
-        ));
-    }
-    if signed_area(&pts).abs() < 1e-9 {
-        return Some("the polygon has zero area (its vertices are collinear)".to_owned());
-    }
-    None
-}
-
-/// The first pair of non-adjacent edges (edge k runs from vertex k to k+1) that cross, if any. Edges are
-/// bucketed in a uniform grid of about n cells over the polygon's bounding box and only edges sharing a
-/// cell are compared, so a polygon of 100 000 vertices is checked in well under a second.
-fn crossing_edges(pts: &[DVec2]) -> Option<(usize, usize)> {
-    let n = pts.len();
-    let lo = pts.iter().copied().fold(DVec2::splat(f64::INFINITY), DVec2::min);
-    let hi = pts.iter().copied().fold(DVec2::splat(f64::NEG_INFINITY), DVec2::max);
-    let side = (n as f64).sqrt().ceil().max(1.0) as usize;
-    let span = (hi - lo).max(DVec2::splat(1e-12));
-    let cell_of = |p: DVec2| {
-        let c = ((p - lo) / span * side as f64).floor();
-        (
-            (c.x.max(0.0) as usize).min(side - 1),
-            (c.y.max(0.0) as usize).min(side - 1),
-        )
-    };
-    let mut cells: Vec<Vec<usize>> = vec![Vec::new(); side * side];
-    for k in 0..n {
-        let (a, b) = (cell_of(pts[k]), cell_of(pts[(k + 1) % n]));
-        for cx in a.0.min(b.0)..=a.0.max(b.0) {
-            for cy in a.1.min(b.1)..=a.1.max(b.1) {
-                cells[cy * side + cx].push(k);
-            }
-        }
-    }
-    let mut found: Option<(usize, usize)> = None;
-    for edges in &cells {
-        for (x, &i) in edges.iter().enumerate() {
-            for &j in &edges[x + 1..] {
-                let (i, j) = (i.min(j), i.max(j));
-                // Adjacent edges share a vertex; skip them.
-                if j == i + 1 || (i == 0 && j == n - 1) {
-                    continue;
-                }
-                if segments_cross(pts[i], pts[(i + 1) % n], pts[j], pts[(j + 1) % n])
-                    && found.is_none_or(|f| (i, j) < f)
-                {
-                    found = Some((i, j));
-                }
-            }
-        }
-    }
-    found
-}
-
-fn cross(o: DVec2, a: DVec2, b: DVec2) -> f64 {
-    (a - o).perp_dot(b - o)
-}
-
-fn segments_cross(a: DVec2, b: DVec2, c: DVec2, d: DVec2) -> bool {
-    let d1 = cross(c, d, a);
-    let d2 = cross(c, d, b);
-    let d3 = cross(a, b, c);
-    let d4 = cross(a, b, d);
-    ((d1 > 0.0 && d2 < 0.0) || (d1 < 0.0 && d2 > 0.0)) && ((d3 > 0.0 && d4 < 0.0) || (d3 < 0.0 && d4 > 0.0))
 }
 
 #[cfg(test)]
@@ -630,30 +428,6 @@ mod tests {
     }
 
     #[test]
-    fn probed_indices_within_match_the_plain_query() {
-        let set = ObstacleSet::new(&[
-            square(),
-            Obstacle::Circle {
-                center: [3.0, 0.5],
-                radius: 0.7,
-            },
-        ]);
-        let mut probes = WithinProbes::default();
-        let mut found = Vec::new();
-        // A walk past both obstacles, in and out of range of each, in small and large steps.
-        for k in 0..2000 {
-            let t = k as f64 * 0.003;
-            let p =
-                DVec2::new(-2.0 + t, 0.5 + 1.2 * (t * 1.7).sin()) + DVec2::splat(if k % 97 == 0 { 0.5 } else { 0.0 });
-            found.clear();
-            set.indices_within(&mut probes, p, 0.6, &mut found);
-            let mut plain = Vec::new();
-            set.for_each_within(p, 0.6, |i, _| plain.push(i));
-            assert_eq!(found, plain, "at {p}");
-        }
-    }
-
-    #[test]
     fn the_box_decides_only_what_the_even_odd_test_says() {
         let shapes = [
             square(),
@@ -690,58 +464,5 @@ mod tests {
                 }
             }
         }
-    }
-
-    #[test]
-    fn defects_are_named() {
-        assert!(
-            polygon_defect(&[[0.0, 0.0], [1.0, 1.0], [1.0, 0.0], [0.0, 1.0]])
-                .unwrap()
-                .contains("intersects itself")
-        );
-        assert!(
-            polygon_defect(&[[0.0, 0.0], [1.0, 0.0], [2.0, 0.0]])
-                .unwrap()
-                .contains("zero area")
-        );
-        assert!(
-            polygon_defect(&[[0.0, 0.0], [0.0, 0.0], [2.0, 1.0]])
-                .unwrap()
-                .contains("same point")
-        );
-        assert!(polygon_defect(&[[0.0, 0.0], [1.0, 0.0], [1.0, 1.0]]).is_none());
-    }
-
-    /// A circle of `n` vertices; with `swap`, two neighbouring vertices half-way round exchanged, which
-    /// makes exactly one pair of edges cross.
-    fn big_polygon(n: usize, swap: bool) -> Vec<[f64; 2]> {
-        let mut v: Vec<[f64; 2]> = (0..n)
-            .map(|k| {
-                let a = k as f64 * std::f64::consts::TAU / n as f64;
-                [a.cos(), a.sin()]
-            })
-            .collect();
-        if swap {
-            v.swap(n / 2, n / 2 + 1);
-        }
-        v
-    }
-
-    #[test]
-    fn self_intersection_is_found_in_large_polygons_too() {
-        assert!(polygon_defect(&big_polygon(100_000, false)).is_none());
-        let e = polygon_defect(&big_polygon(100_000, true)).unwrap();
-        assert!(e.contains("edge 49999-50000 crosses edge 50001-50002"), "{e}");
-        // A comb: long teeth spanning the whole width, one tooth bent across its neighbour.
-        let mut comb = vec![[0.0, 0.0]];
-        for t in 0..500 {
-            let y = t as f64 * 2.0;
-            comb.extend([[100.0, y], [100.0, y + 1.0], [1.0, y + 1.0], [1.0, y + 2.0]]);
-        }
-        comb.push([0.0, 1000.0]);
-        assert!(polygon_defect(&comb).is_none());
-        // Vertex 502 is the outer end of tooth 125; raised, its edge back crosses the next tooth.
-        comb[502][1] += 1.5;
-        assert!(polygon_defect(&comb).unwrap().contains("intersects itself"));
     }
 }

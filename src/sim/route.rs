@@ -27,8 +27,8 @@ pub fn footprint(s: &Scenario, followers: usize) -> Footprint {
 /// The area a plan stays in: the scenario's `[map]`, or the box around every start, path point, goal
 /// and obstacle, with room for the widest formation to go round the outside.
 pub fn planning_area(s: &Scenario) -> (DVec2, DVec2) {
-    if let Some(m) = &s.map {
-        return (DVec2::from(m.min), DVec2::from(m.max));
+    if let Some((min, max)) = s.map.as_ref().and_then(|m| m.bounds()) {
+        return (DVec2::from(min), DVec2::from(max));
     }
     let mut lo = DVec2::INFINITY;
     let mut hi = DVec2::NEG_INFINITY;

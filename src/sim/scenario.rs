@@ -6,6 +6,8 @@
 //! [`apply_overrides`], which edits the fully-defaulted TOML tree by dotted path and re-validates.
 
 pub use super::obstacles::Obstacle;
+use super::occupancy::OccupancyMap;
+pub use super::occupancy::{MapMode, MapParams};
 use super::{DISTURBANCE_HELD, DISTURBANCE_LEARNT, GOVERNOR_STOP, MAX_TURN_PER_STEP};
 use serde::{Deserialize, Serialize};
 use std::f64::consts::PI;
@@ -64,9 +66,10 @@ pub struct Scenario {
     /// Seed of the run's one RNG (wheel-slip noise). Default 1.
     #[serde(default = "d_seed")]
     pub seed: u64,
-    /// Map rectangle for drawing and sanity checks; default: the bounding box of everything plus 1 m.
+    /// The map: the rectangle drawn (default: the bounding box of everything plus 1 m) and an optional
+    /// occupancy image whose occupied pixels are obstacles.
     #[serde(default)]
-    pub map: Option<MapRect>,
+    pub map: Option<MapParams>,
     #[serde(default)]
     pub robot: RobotParams,
     #[serde(default)]
@@ -100,15 +103,6 @@ fn d_duration() -> f64 {
 }
 fn d_seed() -> u64 {
     1
-}
-
-#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct MapRect {
-    /// Lower-left corner [x, y], m.
-    pub min: [f64; 2],
-    /// Upper-right corner [x, y], m.
-    pub max: [f64; 2],
 }
 
 /// Nominal robot: what the controllers believe (SPEC 1). Kobuki-like defaults.
@@ -800,6 +794,8 @@ pub const BUILTINS: &[(&str, &str)] = &[
     ("swarm-8", include_str!("../../assets/scenarios/swarm-8.toml")),
     ("two-teams", include_str!("../../assets/scenarios/two-teams.toml")),
     ("planner-maze", include_str!("../../assets/scenarios/planner-maze.toml")),
+    ("office", include_str!("../../assets/scenarios/office.toml")),
+    ("maze", include_str!("../../assets/scenarios/maze.toml")),
 ];
 
 impl Scenario {
@@ -873,6 +869,11 @@ impl Scenario {
         DISTURBANCE_HELD + DISTURBANCE_LEARNT * self.control.gamma_d.min(1.0)
     }
 
+    /// The map image, read (see [`MapParams::loaded`]).
+    pub fn map_image(&self) -> Option<&OccupancyMap> {
+        self.map.as_ref().and_then(|m| m.loaded.as_deref())
+    }
+
     /// Number of robots over all teams.
     pub fn robot_count(&self) -> usize {
         self.teams.iter().map(|t| 1 + t.followers.len()).sum()
@@ -882,7 +883,9 @@ impl Scenario {
 /// Applies `KEY=VALUE` overrides to a scenario by dotted path into its fully-defaulted TOML tree
 /// (`formation.a=0.8`, `teams.0.path.1.0=3`). VALUE is read as a TOML value (number, bool, array,
 /// string), and a bare word that is not valid TOML is taken as a string (`formation.switching=off`).
-/// An integer is accepted where the field holds a float. The result is NOT validated.
+/// An integer is accepted where the field holds a float. The map image `base` has read is kept where
+/// the overrides leave the image's keys as they are (else [`Scenario::load_map`] must read it again).
+/// The result is NOT validated.
 pub fn apply_overrides(base: &Scenario, sets: &[String], source_name: &str) -> Result<Scenario, ScenarioError> {
     if sets.is_empty() {
         return Ok(base.clone());
@@ -952,10 +955,16 @@ pub fn apply_overrides(base: &Scenario, sets: &[String], source_name: &str) -> R
         };
         *node = value;
     }
-    root.try_into().map_err(|e: toml::de::Error| ScenarioError::Parse {
+    let mut s: Scenario = root.try_into().map_err(|e: toml::de::Error| ScenarioError::Parse {
         source_name: format!("{source_name} with --set overrides"),
         message: e.to_string().trim_end().to_owned(),
-    })
+    })?;
+    if let (Some(old), Some(new)) = (&base.map, &mut s.map)
+        && old.same_image(new)
+    {
+        new.loaded.clone_from(&old.loaded);
+    }
+    Ok(s)
 }
 
 fn parse_value(raw: &str) -> toml::Value {

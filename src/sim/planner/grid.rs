@@ -9,7 +9,7 @@
 //! and cells farther than `reach` from everything are left at `reach` (every passage class is
 //! decided within it).
 
-use super::super::obstacles::ObstacleSet;
+use super::super::obstacle_set::ObstacleSet;
 use glam::DVec2;
 
 /// Clearances at cell centres over a rectangle of the map.

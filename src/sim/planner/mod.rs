@@ -31,7 +31,7 @@ pub mod grid;
 mod search;
 
 use super::leader::{CornerArc, Path};
-use super::obstacles::ObstacleSet;
+use super::obstacle_set::ObstacleSet;
 use glam::DVec2;
 use grid::ClearanceGrid;
 
