@@ -1,4 +1,4 @@
-//! The `vrcsim` command line (DESIGN.md's contract): `run`, `sweep`, `scenarios`, `bench`, and with the
+//! The `vrcsim` command line (the README's commands): `run`, `sweep`, `scenarios`, `bench`, and with the
 //! `gpu` / `app` features the renderer, the figures and the window.
 //!
 //! Exit codes: 0 success, 2 bad usage or bad input (the message names the file, field and problem),

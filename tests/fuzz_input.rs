@@ -1,4 +1,4 @@
-//! Fuzzing the scenario parser and the `--set` parser with arbitrary text (proptest; issue 7): never a
+//! Fuzzing the scenario parser and the `--set` parser with arbitrary text (proptest): never a
 //! panic, and every rejection names the problem (the source or the assignment, and what is wrong).
 
 use proptest::prelude::*;

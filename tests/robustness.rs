@@ -1,4 +1,4 @@
-//! Robustness of the simulation core over random scenarios (issue 7): a seeded generator of valid
+//! Robustness of the simulation core over random scenarios: a seeded generator of valid
 //! scenarios, property tests over them (no panic, everything finite, speed limits, bounded estimates),
 //! the collision-free claim measured over many scenarios, and a soak of `u-turn` driven back and forth.
 //!

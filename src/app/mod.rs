@@ -31,7 +31,7 @@
 //! `Outdated`/`Lost` surfaces are reconfigured and the frame skipped, `Timeout`/`Occluded` skip it.
 //! The software presenter follows the window's size when it next draws, and does not draw at 0 x 0.
 //! The instance is created with the event loop's display handle, which GL (EGL) needs for a window
-//! surface under X11 (PITFALLS.md).
+//! surface under X11.
 
 pub mod cache;
 pub mod capture;

@@ -1,4 +1,4 @@
-//! Tracking and adaptive controllers (SPEC 6-8).
+//! Tracking and adaptive controllers (docs/METHOD.md §6-8).
 //!
 //! - Kanayama tracking (eq 20) of the safe waypoint: `v_f = v_w cos(theta_E) + K1 x_E`,
 //!   `omega_f = omega_w + K2 v_w y_E + K3 sin(theta_E)`, saturated to the robot's limits.

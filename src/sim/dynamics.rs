@@ -1,4 +1,4 @@
-//! The differential-drive dynamic model (eq 6, standard form of SPEC 1):
+//! The differential-drive dynamic model (eq 6, standard form of docs/METHOD.md §1):
 //! `M dv/dt + V v + tau_d = tau`, state `v = [w_r, w_l]` (wheel angular speeds, rad/s).
 //!
 //! `M11 = M22 = (r/L)^2 (m (L/2)^2 + I) + I_w`, `M12 = M21 = (r/L)^2 (m (L/2)^2 - I)`,

@@ -1,4 +1,4 @@
-//! The VRc formation (eq 9-11, SPEC 3): a virtual centre a distance `a` behind the leader, followers on
+//! The VRc formation (eq 9-11, docs/METHOD.md §3): a virtual centre a distance `a` behind the leader, followers on
 //! the regular (N+1)-gon of circumradius `a` around it, and the column used when a gap is too narrow.
 
 use glam::DVec2;

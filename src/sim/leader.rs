@@ -1,4 +1,4 @@
-//! The leader's path (SPEC 10): a polyline with a carrot point moving along it at the leader's speed,
+//! The leader's path (docs/METHOD.md §10): a polyline with a carrot point moving along it at the leader's speed,
 //! never more than `lookahead` ahead of the leader's projection on the path.
 
 use glam::DVec2;

@@ -1,4 +1,4 @@
-//! The measurement stage of a step (SPEC 10): collisions, separations and the formation error on the
+//! The measurement stage of a step (docs/METHOD.md §11): collisions, separations and the formation error on the
 //! true poses, and whether the run stops (goal, blocked, stalled, duration).
 
 use super::{Role, SETTLE_TIMEOUT, StopReason, TeamMode, World, diagnosis, formation, spatial};

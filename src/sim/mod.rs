@@ -1,7 +1,7 @@
 //! The simulation core: a [`World`] built from a validated [`Scenario`] (`build`), advanced only by
 //! [`World::step`]. Pure Rust on glam + parry2d + rand; no GPU, window, UI or wall clock.
 //!
-//! One step (SPEC 1-10) is a sequence of stages, each in its own file:
+//! One step (docs/METHOD.md §1-10) is a sequence of stages, each in its own file:
 //! 1. `team`: each team's leader senses obstacles and the formation size `a` follows what the gaps
 //!    allow (`sizing`), rate-limited, with the column fallback or a stop when nothing fits; the VRc and
 //!    the slots are placed (`formation`) and followers are (re)assigned to slots (`switching`); the
@@ -175,7 +175,7 @@ pub struct Robot {
     pub torque_layer: TorqueLayer,
     /// Distance driven (true), m.
     pub path_length: f64,
-    /// In a local-minimum escape (SPEC 5).
+    /// In a local-minimum escape (docs/METHOD.md §5).
     pub escaping: bool,
     /// Past true positions, one every `TRAIL_INTERVAL` s, at most `TRAIL_LENGTH` (oldest first).
     pub trail: std::collections::VecDeque<DVec2>,

@@ -1,4 +1,4 @@
-//! Static obstacles as parry2d shapes, and the geometric queries the sim asks of them (SPEC 4, 5).
+//! Static obstacles as parry2d shapes, and the geometric queries the sim asks of them (docs/METHOD.md §4, 5).
 //!
 //! Polygons (convex or not) are kept as closed parry `Polyline` boundaries, which answer distance and
 //! ray queries for any simple polygon; inside/outside is an even-odd test on the vertices. Circles are

@@ -1,4 +1,4 @@
-//! The plant stage of a step (SPEC 7-8): the disturbance torque, the wheels (instantly, or through the
+//! The plant stage of a step (docs/METHOD.md §7-8): the disturbance torque, the wheels (instantly, or through the
 //! dynamic model and the torque layer), wheel slip on the true pose, dead reckoning on the estimate,
 //! and the absolute fixes of `fused` localization.
 

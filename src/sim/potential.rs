@@ -1,4 +1,4 @@
-//! Potential field (eq 14, 15, SPEC 5): attraction to the target, repulsion from everything closer than
+//! Potential field (eq 14, 15, docs/METHOD.md §5): attraction to the target, repulsion from everything closer than
 //! `d0`, and the safe waypoint they give.
 
 use glam::DVec2;

@@ -1,4 +1,4 @@
-//! Seeded random scenarios for robustness checks (issue 7): valid scenarios with obstacle fields,
+//! Seeded random scenarios for robustness checks: valid scenarios with obstacle fields,
 //! start poses, leader paths, gains and noise within their documented ranges, 1 to 8 followers, and a
 //! free corridor along the path at least as wide as the minimal formation (or the column); about a
 //! third of the teams give only their path's end as a `goal` and plan their own way. Used by

@@ -1,4 +1,4 @@
-//! The safety stage of a step (SPEC 5): the potential field (attraction to the target, repulsion from
+//! The safety stage of a step (docs/METHOD.md §5): the potential field (attraction to the target, repulsion from
 //! everything within `d0`), the escape from local minima, the detour round a follower's own leader,
 //! the safe waypoint and the speed governor.
 
@@ -17,7 +17,7 @@ impl World {
         self.grid.rebuild(&self.positions);
     }
 
-    /// The safety stage for robot `i` (SPEC 5): the potential field's attraction to its target and
+    /// The safety stage for robot `i` (docs/METHOD.md §5): the potential field's attraction to its target and
     /// repulsion from what is within `d0`, the escape from a local minimum, the safe waypoint (moved at
     /// a bounded speed), and the speed governor's caps, returned as fractions of `robot.max_v`
     /// (forwards, backwards) for the tracking stage.
@@ -114,7 +114,7 @@ impl World {
                 }
             }
         }
-        // Obstacles within `d0` repel the robot from where it will be `lead_time` ahead (SPEC 5 with a
+        // Obstacles within `d0` repel the robot from where it will be `lead_time` ahead (docs/METHOD.md §5 with a
         // lead): a robot heading at a wall is pushed off earlier, one moving away from it later, which
         // damps the wall-to-wall swing of a nonholonomic robot in a narrow passage. The governor still
         // brakes on the clearance where the robot is.

@@ -105,7 +105,7 @@ fn d_seed() -> u64 {
     1
 }
 
-/// Nominal robot: what the controllers believe (SPEC 1). Kobuki-like defaults.
+/// Nominal robot: what the controllers believe (docs/METHOD.md §1). Kobuki-like defaults.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct RobotParams {
@@ -204,7 +204,7 @@ impl Default for PlantParams {
     }
 }
 
-/// Slot-assignment policy when the leader turns (SPEC 9).
+/// Slot-assignment policy when the leader turns (docs/METHOD.md §9).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
 pub enum Switching {
@@ -242,7 +242,7 @@ impl fmt::Display for Switching {
     }
 }
 
-/// VRc formation and its variable size (SPEC 3, 4, 9).
+/// VRc formation and its variable size (docs/METHOD.md §3, 4, 9).
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct FormationParams {
@@ -355,7 +355,7 @@ impl Default for FormationParams {
     }
 }
 
-/// The leader's obstacle sensing (SPEC 4).
+/// The leader's obstacle sensing (docs/METHOD.md §4).
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct SensingParams {
@@ -380,7 +380,7 @@ impl Default for SensingParams {
     }
 }
 
-/// Potential field (SPEC 5, eq 14-15).
+/// Potential field (docs/METHOD.md §5, eq 14-15).
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct PotentialParams {
@@ -424,7 +424,7 @@ impl Default for PotentialParams {
     }
 }
 
-/// Controller level (SPEC 8).
+/// Controller level (docs/METHOD.md §8).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
 pub enum ControlLevel {
@@ -486,7 +486,7 @@ impl fmt::Display for KinematicLaw {
     }
 }
 
-/// Tracking and adaptive controllers (SPEC 6-8).
+/// Tracking and adaptive controllers (docs/METHOD.md §6-8).
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct ControlParams {
@@ -606,7 +606,7 @@ impl Default for ControlParams {
     }
 }
 
-/// Which pose the controllers see (SPEC 2).
+/// Which pose the controllers see (docs/METHOD.md §2).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
 pub enum Localization {
@@ -641,7 +641,7 @@ impl fmt::Display for Localization {
     }
 }
 
-/// Wheel slip and localisation (SPEC 2, eq 2-3).
+/// Wheel slip and localisation (docs/METHOD.md §2, eq 2-3).
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct NoiseParams {
@@ -677,7 +677,7 @@ impl Default for NoiseParams {
     }
 }
 
-/// The leader's path following (SPEC 10).
+/// The leader's path following (docs/METHOD.md §10).
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct LeaderParams {

@@ -1,4 +1,4 @@
-//! Variable formation size (SPEC 4, Figure 4, conditions 1-5): what `a` a gap allows.
+//! Variable formation size (docs/METHOD.md §4, Figure 4, conditions 1-5): what `a` a gap allows.
 //!
 //! The leader senses obstacles whose boundary is within its detection radius `d_r`. At stations at the
 //! multiples of `station_spacing` of arc length along its path, from the last one at or behind its

@@ -1,4 +1,4 @@
-//! Formation switching (SPEC 9, Figure 5): which follower tracks which slot.
+//! Formation switching (docs/METHOD.md §9, Figure 5): which follower tracks which slot.
 //!
 //! `paper` mirrors the assignment (slot k <-> N+1-k) whenever the leader's heading has turned by
 //! `switch_threshold` since the slots were last assigned, so followers swap sides instead of crossing
@@ -82,7 +82,7 @@ impl Assignment {
         }
     }
 
-    /// `predictive` (SPEC 9): plans each turn of the leader's path as the carrot reaches its first
+    /// `predictive` (docs/METHOD.md §9): plans each turn of the leader's path as the carrot reaches its first
     /// corner, before the heading has turned; returns true when the assignment changed.
     ///
     /// It places the formation where it will stand again ([`meeting_point`]: the leader on the path

@@ -1,4 +1,4 @@
-//! The team stage of a step (SPEC 2-4, 9): the leader senses the gaps ahead and the formation size
+//! The team stage of a step (docs/METHOD.md §2-4, 9): the leader senses the gaps ahead and the formation size
 //! follows what they allow (`sizing`), the VRc and the slots are placed and the followers (re)assigned
 //! (`formation`, `switching`), and the leader's carrot advances along its path (`leader`).
 
@@ -24,7 +24,7 @@ impl World {
         self.advance_carrot(ti, dt, worst);
     }
 
-    /// Sizing (SPEC 4): the leader measures stations along the path ahead of its projection, the
+    /// Sizing (docs/METHOD.md §4): the leader measures stations along the path ahead of its projection, the
     /// constrictions are remembered and forgotten, the team's mode (polygon, column, blocked) follows,
     /// and `a` and the column blend move towards what the gaps allow.
     fn size_team(&mut self, ti: usize, dt: f64, frame: &formation::Frame, heading: DVec2) {
@@ -128,7 +128,7 @@ impl World {
         team.column_blend += (blend_target - team.column_blend).clamp(-dt, dt);
     }
 
-    /// VRc, slots and switching (SPEC 3, 9): the slots placed on the leader's frame (blended toward the
+    /// VRc, slots and switching (docs/METHOD.md §3, 9): the slots placed on the leader's frame (blended toward the
     /// column), the followers (re)assigned, and each follower's target moved continuously toward its
     /// goal. Returns how far the follower farthest from its goal lags, m (what slows the leader).
     fn place_slots(&mut self, ti: usize, dt: f64, frame: &formation::Frame, heading: DVec2) -> f64 {
@@ -231,7 +231,7 @@ impl World {
         worst
     }
 
-    /// The leader's carrot (SPEC 10): it advances along the path at the cruise speed, slowed while a
+    /// The leader's carrot (docs/METHOD.md §10): it advances along the path at the cruise speed, slowed while a
     /// follower lags `worst` m behind its goal and on an arc where a slot would outrun its follower, and
     /// stops where the team is blocked.
     fn advance_carrot(&mut self, ti: usize, dt: f64, worst: f64) {

@@ -1,4 +1,4 @@
-//! What a run reports (SPEC 11): per-step CSV rows and the run summary (`vrcsim run --json`).
+//! What a run reports (docs/METHOD.md §11): per-step CSV rows and the run summary (`vrcsim run --json`).
 //!
 //! The CSV is wide by default: one row per step, a fixed group of columns per robot (`r{i}_...`) and
 //! per team (`team{j}_...`). The long layout ([`CsvLayout::Long`]) has one row per step and robot

@@ -1,4 +1,4 @@
-//! The tracking stage of a step (SPEC 6-7): each robot's reference motion and heading, Kanayama's law
+//! The tracking stage of a step (docs/METHOD.md §6-7): each robot's reference motion and heading, Kanayama's law
 //! toward its safe waypoint under the robot's limits and the governor's caps, the adaptive kinematic
 //! law and the wheel commands.
 
@@ -6,7 +6,7 @@ use super::robot::wrap;
 use super::{KinematicLaw, Role, World, control};
 
 impl World {
-    /// The tracking stage for robot `i` (SPEC 6-7): the waypoint's reference motion, Kanayama's law
+    /// The tracking stage for robot `i` (docs/METHOD.md §6-7): the waypoint's reference motion, Kanayama's law
     /// (eq 20) toward the safe waypoint, the limits and the governor's caps `(fwd, back)`, the adaptive
     /// kinematic law and the wheel commands. `k_ref` is the reference filter's gain `dt /
     /// (reference_filter + dt)` (1 without).
@@ -22,7 +22,7 @@ impl World {
         let robot = &mut self.robots[i];
         let waypoint = robot.waypoint;
 
-        // Reference motion of the waypoint (SPEC 6): the target's filtered velocity.
+        // Reference motion of the waypoint (docs/METHOD.md §6): the target's filtered velocity.
         if role != Role::Leader {
             let vt = match robot.prev_target {
                 Some(prev) => (target - prev) / dt,
@@ -102,7 +102,7 @@ impl World {
         };
         let (pv, pom) = robot.command;
         // Speed governor: nothing ahead closer than d0 is approached faster than its clearance allows,
-        // so a robot whose heading cannot turn away in time slows instead of hitting (SPEC 5's waypoint
+        // so a robot whose heading cannot turn away in time slows instead of hitting (docs/METHOD.md §5's waypoint
         // alone cannot stop a nonholonomic robot).
         // The governor has the last word: it brakes harder than `max_accel` when an object is closer than
         // the robot could stop in (within d0 a robot at speed may need more than d0 to stop).

@@ -8,7 +8,7 @@
 //! each follower:
 //!
 //! - [`Drive::Slot`]: track the follower's slot through the potential field's safe waypoint with the
-//!   tracking controller (Kanayama, SPEC 5-6). This is the paper's VRc method ([`vrc`]).
+//!   tracking controller (Kanayama, docs/METHOD.md §5-6). This is the paper's VRc method ([`vrc`]).
 //! - [`Drive::Velocity`]: move a control point `projection` ahead of the follower at a velocity. The
 //!   safety stage's repulsion is added to it, and the near-identity map of the Robotarium's
 //!   `create_si_to_uni_mapping` turns it into body speeds: `v = h . u`, `omega = (h_perp . u) /

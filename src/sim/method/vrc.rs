@@ -1,5 +1,5 @@
 //! The paper's method: every follower tracks its slot of the polygon around the Virtual Robot's Center
-//! (SPEC 3), through the potential field's safe waypoint (SPEC 5) with Kanayama's tracking law (SPEC 6).
+//! (docs/METHOD.md §3), through the potential field's safe waypoint (docs/METHOD.md §5) with Kanayama's tracking law (docs/METHOD.md §6).
 //! The team stage does the rest: the size follows the gaps, the slots blend into a column, the
 //! switching rule reassigns them, and the `predictive` rule aims each follower at its slot after a turn.
 

@@ -1,4 +1,4 @@
-//! The leader's planner (issue 22): a path from the leader to its team's `goal` on the map, for the
+//! The leader's planner: a path from the leader to its team's `goal` on the map, for the
 //! path follower (`leader::Path`) to drive like a path written in the scenario.
 //!
 //! How it plans:
