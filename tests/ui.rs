@@ -1038,7 +1038,7 @@ fn a_preview_sweep_gives_the_numbers_vrcsim_sweep_gives_for_the_same_values() {
 #[test]
 fn a_preview_is_cancelled_with_no_threads_left_when_the_scenario_changes() {
     let mut s = state();
-    s.preview_key = "formation.a";
+    s.preview_key = "formation.a".to_owned();
     s.start_preview();
     let running = s.preview.as_ref().unwrap().running();
     assert!(running.load(std::sync::atomic::Ordering::SeqCst) >= 1);
@@ -1102,4 +1102,27 @@ fn the_run_so_far_exports_as_mcap_with_its_edits_replayed() {
     let bad = dir.path().join("run.csv");
     assert!(s.export_mcap(&bad).unwrap_err().contains("must end in .mcap"));
     assert!(!bad.exists());
+}
+
+#[test]
+fn v_on_a_slider_previews_that_slider_s_own_field() {
+    let mut kind = PlotKind::Errors;
+    let mut h = Harness::builder().with_size((1280.0, 2000.0)).build_ui_state(
+        move |ui, s: &mut AppState| panels::frame(ui, s, &mut kind, input::MapSource::Placeholder),
+        state(),
+    );
+    h.run();
+    h.get_by_role_and_label(Role::Slider, "d0").hover();
+    h.run();
+    h.key_press(egui::Key::V);
+    h.run();
+    let s = h.state_mut();
+    assert_eq!(s.preview_key, "potential.d0");
+    let p = s.preview.as_mut().expect("a preview started");
+    assert_eq!(p.key, "potential.d0");
+    let d0 = s.scenario.potential.d0;
+    assert_eq!(p.current, d0);
+    assert!(p.values.contains(&d0) && p.values.len() == 5, "{:?}", p.values);
+    p.wait();
+    assert_eq!(p.progress(), (5, 5));
 }

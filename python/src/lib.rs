@@ -9,8 +9,8 @@ use numpy::{IntoPyArray, PyArray1, PyArray2, PyReadonlyArray2};
 use pyo3::exceptions::{PyIndexError, PyValueError};
 use pyo3::prelude::*;
 use std::time::Instant;
-use vrcsim::sim::scenario::{BUILTINS, Scenario, apply_overrides};
 use vrcsim::sim::mapfile::Base;
+use vrcsim::sim::scenario::{BUILTINS, Scenario, apply_overrides};
 use vrcsim::sim::telemetry::{Summary, TEAM_COLUMNS, column_names, robot_values, team_values};
 use vrcsim::sim::{Role, World as CoreWorld, generated};
 
@@ -72,7 +72,8 @@ fn load(source: &str, overrides: &[String]) -> PyResult<Scenario> {
         let base = Scenario::from_toml(source, "scenario text").map_err(value_error)?;
         let mut s = apply_overrides(&base, overrides, "scenario text").map_err(value_error)?;
         // An image map's paths in TOML text are relative to the working directory.
-        s.load_map(&Base::Dir(".".into()), "scenario text").map_err(value_error)?;
+        s.load_map(&Base::Dir(".".into()), "scenario text")
+            .map_err(value_error)?;
         s
     } else {
         vrcsim::sim::catalog::load_with_overrides(source, overrides).map_err(value_error)?

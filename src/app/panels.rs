@@ -6,10 +6,10 @@
 //! (scenario, seed, followers) rebuilds the World. [`frame`] lays out the whole window: controls on
 //! the left, view and metrics on the right, plots at the bottom, the map in the middle.
 
+use super::compare;
+pub use super::compare::{metrics, preview, reference, timeline};
 use super::input;
 use super::plots::{self, PlotKind};
-use super::preview::PreviewMetric;
-use super::reference::Metrics;
 use super::state::{AppState, SPEED_RANGE};
 use crate::sim::scenario::BUILTINS;
 use crate::sim::{ControlLevel, KinematicLaw, Localization, Switching, method, ranges};
@@ -42,6 +42,7 @@ pub fn frame(ui: &mut Ui, state: &mut AppState, plot_kind: &mut PlotKind, map: i
         .show(ui, |ui| plots_panel(ui, state, plot_kind));
     egui::Panel::bottom("timeline").show(ui, |ui| timeline(ui, state));
     egui::CentralPanel::no_frame().show(ui, |ui| input::map_view(ui, state, map));
+    compare::take_preview_request(ui, state);
 }
 
 /// Space: play/pause; R: reset; S or right arrow: single step; left arrow: a step back in the
@@ -121,29 +122,32 @@ fn section(ui: &mut Ui, title: &str, body: impl FnOnce(&mut Ui)) {
     CollapsingHeader::new(title).default_open(true).show(ui, body);
 }
 
-/// A slider over a field's valid range (`sim::ranges`) with its unit; true when the user changed it.
-fn slider(ui: &mut Ui, value: &mut f64, range: RangeInclusive<f64>, label: &str, unit: &str) -> bool {
-    ui.add(
+/// A slider over field `key`'s valid range (`sim::ranges`) with its unit, which offers a preview of
+/// the field ([`compare::request_preview`]); true when the user changed it.
+fn slider(ui: &mut Ui, key: &str, value: &mut f64, range: RangeInclusive<f64>, label: &str, unit: &str) -> bool {
+    let r = ui.add(
         Slider::new(value, range)
             .text(label)
             .suffix(unit)
             .clamping(SliderClamping::Always),
-    )
-    .changed()
+    );
+    compare::request_preview(ui, &r, key);
+    r.changed()
 }
 
 /// [`slider`] on a logarithmic scale, for ranges spanning decades (gains up to 1e4).
-fn log_slider(ui: &mut Ui, value: &mut f64, range: RangeInclusive<f64>, label: &str, unit: &str) -> bool {
+fn log_slider(ui: &mut Ui, key: &str, value: &mut f64, range: RangeInclusive<f64>, label: &str, unit: &str) -> bool {
     let smallest = (*range.end() * 1e-6).max(1e-9);
-    ui.add(
+    let r = ui.add(
         Slider::new(value, range)
             .text(label)
             .suffix(unit)
             .logarithmic(true)
             .smallest_positive(smallest)
             .clamping(SliderClamping::Always),
-    )
-    .changed()
+    );
+    compare::request_preview(ui, &r, key);
+    r.changed()
 }
 
 /// Scenario: pick a built-in, open a file, seed, reset, save.
@@ -279,14 +283,22 @@ pub fn playback(ui: &mut Ui, state: &mut AppState) {
 pub fn formation(ui: &mut Ui, state: &mut AppState) {
     let f = &mut state.scenario.formation;
     let mut tuned = false;
-    if slider(ui, &mut f.a, ranges::FORMATION_A.slider(), "a (nominal size)", " m") {
+    if slider(
+        ui,
+        "formation.a",
+        &mut f.a,
+        ranges::FORMATION_A.slider(),
+        "a (nominal size)",
+        " m",
+    ) {
         f.a_min = f.a_min.min(f.a);
         tuned = true;
     }
     let a = f.a;
-    tuned |= slider(ui, &mut f.a_min, 0.01..=a, "a_min", " m");
+    tuned |= slider(ui, "formation.a_min", &mut f.a_min, 0.01..=a, "a_min", " m");
     tuned |= slider(
         ui,
+        "formation.resize_rate",
         &mut f.resize_rate,
         ranges::FORMATION_RESIZE_RATE.slider(),
         "resize rate",
@@ -294,6 +306,7 @@ pub fn formation(ui: &mut Ui, state: &mut AppState) {
     );
     tuned |= slider(
         ui,
+        "formation.restore_rate",
         &mut f.restore_rate,
         ranges::FORMATION_RESTORE_RATE.slider(),
         "restore rate",
@@ -310,6 +323,7 @@ pub fn formation(ui: &mut Ui, state: &mut AppState) {
     let span = ranges::FORMATION_SWITCH_THRESHOLD.slider();
     if slider(
         ui,
+        "formation.switch_threshold",
         &mut deg,
         span.start().to_degrees()..=span.end().to_degrees(),
         "switch threshold",
@@ -320,6 +334,7 @@ pub fn formation(ui: &mut Ui, state: &mut AppState) {
     }
     tuned |= slider(
         ui,
+        "leader.corner_radius",
         &mut state.scenario.leader.corner_radius,
         0.0..=5.0,
         "leader's corner radius",
@@ -356,7 +371,14 @@ pub fn controller(ui: &mut Ui, state: &mut AppState) {
     if let Some(m) = method::find(&state.scenario.formation.method) {
         for p in m.params() {
             let mut x = (p.get)(&state.scenario);
-            if slider(ui, &mut x, p.range.slider(), p.label, p.unit) {
+            if slider(
+                ui,
+                &format!("formation.{}", p.key),
+                &mut x,
+                p.range.slider(),
+                p.label,
+                p.unit,
+            ) {
                 (p.set)(&mut state.scenario, x);
                 tuned = true;
             }
@@ -376,11 +398,12 @@ pub fn controller(ui: &mut Ui, state: &mut AppState) {
             tuned |= ui.radio_value(&mut c.kinematic_law, law, law.to_string()).changed();
         }
     });
-    tuned |= slider(ui, &mut c.k1, ranges::CONTROL_K1.slider(), "K1", " 1/s");
-    tuned |= log_slider(ui, &mut c.k2, ranges::CONTROL_K2.slider(), "K2", " 1/m²");
-    tuned |= slider(ui, &mut c.k3, ranges::CONTROL_K3.slider(), "K3", " 1/s");
+    tuned |= slider(ui, "control.k1", &mut c.k1, ranges::CONTROL_K1.slider(), "K1", " 1/s");
+    tuned |= log_slider(ui, "control.k2", &mut c.k2, ranges::CONTROL_K2.slider(), "K2", " 1/m²");
+    tuned |= slider(ui, "control.k3", &mut c.k3, ranges::CONTROL_K3.slider(), "K3", " 1/s");
     tuned |= slider(
         ui,
+        "control.heading_rate",
         &mut c.heading_rate,
         ranges::CONTROL_HEADING_RATE.slider(),
         "heading rate",
@@ -390,6 +413,7 @@ pub fn controller(ui: &mut Ui, state: &mut AppState) {
         KinematicLaw::Motion => {
             tuned |= slider(
                 ui,
+                "control.motion_gain",
                 &mut c.motion_gain,
                 ranges::CONTROL_MOTION_GAIN.slider(),
                 "motion gain",
@@ -397,23 +421,60 @@ pub fn controller(ui: &mut Ui, state: &mut AppState) {
             )
         }
         KinematicLaw::Paper => {
-            tuned |= log_slider(ui, &mut c.gamma1, ranges::CONTROL_GAMMA1.slider(), "γ1", " 1/m³");
-            tuned |= log_slider(ui, &mut c.gamma2, ranges::CONTROL_GAMMA2.slider(), "γ2", "");
+            tuned |= log_slider(
+                ui,
+                "control.gamma1",
+                &mut c.gamma1,
+                ranges::CONTROL_GAMMA1.slider(),
+                "γ1",
+                " 1/m³",
+            );
+            tuned |= log_slider(
+                ui,
+                "control.gamma2",
+                &mut c.gamma2,
+                ranges::CONTROL_GAMMA2.slider(),
+                "γ2",
+                "",
+            );
         }
         KinematicLaw::Off => {}
     }
-    tuned |= slider(ui, &mut c.k_d, ranges::CONTROL_K_D.slider(), "K_d", " N m s/rad");
+    tuned |= slider(
+        ui,
+        "control.k_d",
+        &mut c.k_d,
+        ranges::CONTROL_K_D.slider(),
+        "K_d",
+        " N m s/rad",
+    );
     tuned |= log_slider(
         ui,
+        "control.gamma_p",
         &mut c.gamma_p,
         ranges::CONTROL_GAMMA_P.slider(),
         "Γ (torque layer)",
         "",
     );
-    tuned |= log_slider(ui, &mut c.gamma3, ranges::CONTROL_GAMMA3.slider(), "γ3", "");
-    tuned |= log_slider(ui, &mut c.gamma4, ranges::CONTROL_GAMMA4.slider(), "γ4", "");
     tuned |= log_slider(
         ui,
+        "control.gamma3",
+        &mut c.gamma3,
+        ranges::CONTROL_GAMMA3.slider(),
+        "γ3",
+        "",
+    );
+    tuned |= log_slider(
+        ui,
+        "control.gamma4",
+        &mut c.gamma4,
+        ranges::CONTROL_GAMMA4.slider(),
+        "γ4",
+        "",
+    );
+    tuned |= log_slider(
+        ui,
+        "control.gamma_d",
         &mut c.gamma_d,
         ranges::CONTROL_GAMMA_D.slider(),
         "γ_d (steady torque)",
@@ -428,11 +489,26 @@ pub fn controller(ui: &mut Ui, state: &mut AppState) {
 pub fn potential(ui: &mut Ui, state: &mut AppState) {
     let p = &mut state.scenario.potential;
     let mut tuned = false;
-    tuned |= slider(ui, &mut p.k_a, ranges::POTENTIAL_K_A.slider(), "K_a", "");
-    tuned |= log_slider(ui, &mut p.k_r, ranges::POTENTIAL_K_R.slider(), "K_r", " m³");
-    tuned |= slider(ui, &mut p.d0, ranges::POTENTIAL_D0.slider(), "d0", " m");
     tuned |= slider(
         ui,
+        "potential.k_a",
+        &mut p.k_a,
+        ranges::POTENTIAL_K_A.slider(),
+        "K_a",
+        "",
+    );
+    tuned |= log_slider(
+        ui,
+        "potential.k_r",
+        &mut p.k_r,
+        ranges::POTENTIAL_K_R.slider(),
+        "K_r",
+        " m³",
+    );
+    tuned |= slider(ui, "potential.d0", &mut p.d0, ranges::POTENTIAL_D0.slider(), "d0", " m");
+    tuned |= slider(
+        ui,
+        "potential.lead_time",
         &mut p.lead_time,
         ranges::POTENTIAL_LEAD_TIME.slider(),
         "obstacle lead",
@@ -449,6 +525,7 @@ pub fn noise(ui: &mut Ui, state: &mut AppState) {
     let mut tuned = false;
     tuned |= slider(
         ui,
+        "noise.wheel_mean",
         &mut n.wheel_mean,
         ranges::NOISE_WHEEL_MEAN.slider(),
         "wheel noise mean",
@@ -456,6 +533,7 @@ pub fn noise(ui: &mut Ui, state: &mut AppState) {
     );
     tuned |= log_slider(
         ui,
+        "noise.wheel_sigma",
         &mut n.wheel_sigma,
         ranges::NOISE_WHEEL_SIGMA.slider(),
         "wheel noise σ",
@@ -469,16 +547,38 @@ pub fn noise(ui: &mut Ui, state: &mut AppState) {
         }
     });
     if n.localization == Localization::Fused {
-        tuned |= log_slider(ui, &mut n.fix_rate, ranges::NOISE_FIX_RATE.slider(), "fix rate", " Hz");
-        tuned |= log_slider(ui, &mut n.fix_sigma, ranges::NOISE_FIX_SIGMA.slider(), "fix σ", " m");
         tuned |= log_slider(
             ui,
+            "noise.fix_rate",
+            &mut n.fix_rate,
+            ranges::NOISE_FIX_RATE.slider(),
+            "fix rate",
+            " Hz",
+        );
+        tuned |= log_slider(
+            ui,
+            "noise.fix_sigma",
+            &mut n.fix_sigma,
+            ranges::NOISE_FIX_SIGMA.slider(),
+            "fix σ",
+            " m",
+        );
+        tuned |= log_slider(
+            ui,
+            "noise.fix_heading_sigma",
             &mut n.fix_heading_sigma,
             ranges::NOISE_FIX_HEADING_SIGMA.slider(),
             "fix heading σ",
             " rad",
         );
-        tuned |= slider(ui, &mut n.fix_gain, ranges::NOISE_FIX_GAIN.slider(), "fix gain", "");
+        tuned |= slider(
+            ui,
+            "noise.fix_gain",
+            &mut n.fix_gain,
+            ranges::NOISE_FIX_GAIN.slider(),
+            "fix gain",
+            "",
+        );
     }
     if tuned {
         state.retune();
@@ -523,218 +623,6 @@ pub fn view(ui: &mut Ui, state: &mut AppState) {
                 ui.end_row();
             }
         }
-    });
-}
-
-/// Safety and formation metrics of the run so far; with a pinned reference, the reference's at the
-/// same sim time beside them and the difference (live minus reference).
-pub fn metrics(ui: &mut Ui, state: &AppState) {
-    let w = &state.world;
-    let st = &w.stats;
-    let metres = |x: f64| {
-        if x.is_finite() {
-            format!("{x:.3} m")
-        } else {
-            "–".to_owned()
-        }
-    };
-    let value = |x: f64, in_m: bool| if in_m { metres(x) } else { format!("{x:.0}") };
-    let reference = state
-        .reference
-        .as_ref()
-        .and_then(|r| r.track())
-        .and_then(|t| t.at(w.time))
-        .map(|s| s.metrics);
-    let columns = if reference.is_some() { 4 } else { 2 };
-    egui::Grid::new("metrics")
-        .num_columns(columns)
-        .striped(true)
-        .show(ui, |ui| {
-            if reference.is_some() {
-                for h in ["", "live", "reference", "Δ"] {
-                    ui.strong(h);
-                }
-                ui.end_row();
-            }
-            let live = Metrics::of(w);
-            let theirs = reference.map(|m| m.rows());
-            for (k, (name, x, in_m)) in live.rows().into_iter().enumerate() {
-                ui.label(name);
-                ui.label(value(x, in_m));
-                if let Some(rows) = &theirs {
-                    let r = rows[k].1;
-                    ui.label(value(r, in_m));
-                    let d = x - r;
-                    ui.label(if d.is_finite() && d != 0.0 {
-                        format!("{d:+.3}")
-                    } else {
-                        "0".to_owned()
-                    });
-                }
-                ui.end_row();
-            }
-            let mut row = |k: &str, v: String| {
-                ui.label(k);
-                ui.label(v);
-                ui.end_row();
-            };
-            if w.scenario.noise.localization.dead_reckoned() {
-                let drift_now = w.robots.iter().map(|r| r.drift()).fold(0.0, f64::max);
-                row("drift now / max", format!("{drift_now:.3} / {:.3} m", st.drift_max));
-            }
-            row(
-                "formed at",
-                st.formed_at.map_or("–".to_owned(), |t| format!("{t:.2} s")),
-            );
-            row("a now", crate::scene::sizes_text(w, 3));
-        });
-    if !w.switch_events.is_empty() {
-        let recent: Vec<String> = w
-            .switch_events
-            .iter()
-            .rev()
-            .take(5)
-            .map(|e| format!("{:.2} s", e.time))
-            .collect();
-        ui.label(format!("latest switches: {}", recent.join(", ")));
-    }
-}
-
-/// Reference: pin the current run as the reference, clear it, and what differs from it.
-pub fn reference(ui: &mut Ui, state: &mut AppState) {
-    ui.horizontal(|ui| {
-        if ui
-            .button("Pin as reference")
-            .on_hover_text("keep this run to compare with: a change then re-runs from t = 0")
-            .clicked()
-        {
-            state.pin_reference();
-        }
-        if state.reference.is_some() && ui.button("Clear").clicked() {
-            state.clear_reference();
-        }
-    });
-    if state.rerun.is_some() {
-        ui.label("re-running from t = 0 with the change…");
-    }
-    let Some(r) = &state.reference else {
-        ui.weak("no reference pinned");
-        return;
-    };
-    if r.track().is_none() {
-        ui.label("recording the reference…");
-    }
-    let diff = r.differences(&state.scenario);
-    if diff.is_empty() {
-        ui.weak("same parameters as the reference");
-    } else {
-        ui.label("changed from the reference:");
-        for d in diff.iter().take(6) {
-            ui.monospace(d);
-        }
-        if diff.len() > 6 {
-            ui.weak(format!("and {} more", diff.len() - 6));
-        }
-    }
-}
-
-/// What-if preview: a parameter, a metric, a small sweep around the parameter's value in the
-/// background, and its chart (the current value marked; a click on the chart sets the value nearest
-/// the click).
-pub fn preview(ui: &mut Ui, state: &mut AppState) {
-    egui::ComboBox::from_label("parameter")
-        .selected_text(state.preview_key)
-        .height(400.0)
-        .show_ui(ui, |ui| {
-            for f in ranges::ALL {
-                ui.selectable_value(&mut state.preview_key, f.key, f.key);
-            }
-        });
-    egui::ComboBox::from_label("metric")
-        .selected_text(state.preview_metric.label())
-        .show_ui(ui, |ui| {
-            for m in PreviewMetric::ALL {
-                ui.selectable_value(&mut state.preview_metric, m, m.label());
-            }
-        });
-    if ui
-        .button("Preview")
-        .on_hover_text("run the scenario to its end at five values around this one, in the background")
-        .clicked()
-    {
-        state.start_preview();
-    }
-    let Some(p) = &state.preview else {
-        return;
-    };
-    let (done, all) = p.progress();
-    ui.weak(format!("{}: {done} of {all} runs done", p.key));
-    let points: Vec<[f64; 2]> = p
-        .points(state.preview_metric)
-        .into_iter()
-        .filter_map(|(v, m)| Some([v, m?]))
-        .collect();
-    let (key, current) = (p.key, p.current);
-    let shown = egui_plot::Plot::new("preview_chart")
-        .height(140.0)
-        .allow_drag(false)
-        .allow_zoom(false)
-        .allow_scroll(false)
-        .x_axis_label(key)
-        .show(ui, |plot| {
-            plot.vline(egui_plot::VLine::new("current", current));
-            plot.line(egui_plot::Line::new(state.preview_metric.label(), points.clone()));
-            plot.points(egui_plot::Points::new("runs", points.clone()).radius(4.0));
-            plot.pointer_coordinate()
-        });
-    if shown.response.clicked()
-        && let Some(at) = shown.inner
-        && let Some(nearest) = points
-            .iter()
-            .min_by(|a, b| (a[0] - at.x).abs().total_cmp(&(b[0] - at.x).abs()))
-    {
-        state.set_value(key, nearest[0]);
-    }
-}
-
-/// The timeline under the map: a scrubber over the run so far (drag to any past instant; play goes
-/// on from there), the buttons of the arrow keys and Home / End, and what the snapshots hold.
-pub fn timeline(ui: &mut Ui, state: &mut AppState) {
-    let (start, end) = (state.timeline.start_time(), state.timeline.end_time());
-    ui.horizontal(|ui| {
-        if ui.button("|<").on_hover_text("the start (Home)").clicked() {
-            state.scrub_to(state.timeline.start_step());
-        }
-        if ui.button("<").on_hover_text("a step back (left arrow)").clicked() {
-            state.step_back();
-        }
-        if ui.button(">").on_hover_text("a step on (right arrow)").clicked() {
-            state.step_once();
-        }
-        if ui.button(">|").on_hover_text("the newest instant (End)").clicked() {
-            state.scrub_to(state.timeline.end_step());
-        }
-        let mut t = state.world.time;
-        let width = (ui.available_width() - 300.0).max(80.0);
-        ui.spacing_mut().slider_width = width;
-        let scrub = ui.add(
-            Slider::new(&mut t, start..=end.max(start + 1e-9))
-                .text("t")
-                .suffix(" s")
-                .fixed_decimals(2)
-                .clamping(SliderClamping::Always),
-        );
-        if scrub.changed() {
-            state.scrub_to_time(t);
-        }
-        let tl = &state.timeline;
-        ui.weak(format!(
-            "{} snapshots, {:.2} MB, every {:.2} s",
-            tl.snapshot_count(),
-            tl.bytes() as f64 / 1e6,
-            tl.interval_steps() as f64 * state.world.dt()
-        ))
-        .on_hover_text("copies of the run kept for the scrubber, at most 256 MB");
     });
 }
 

@@ -7,7 +7,7 @@
 //! least one), so the window keeps a core; they take the values in turn from a shared counter and
 //! stop at the next step once the preview is dropped (a new scenario, a rebuilt run, a new preview).
 
-use crate::sim::ranges::Field;
+use crate::sim::ranges::FieldRange;
 use crate::sim::scenario::{Scenario, ScenarioError, apply_overrides};
 use crate::sim::telemetry::Summary;
 use crate::sim::{World, ranges};
@@ -55,10 +55,10 @@ impl PreviewMetric {
     }
 }
 
-/// The values a preview of `field` at `current` runs: [`FACTORS`] of it kept inside the field's
+/// The values a preview of a field with `range` at `current` runs: [`FACTORS`] of it kept inside the
 /// range, or (at 0) five points from the range's low end up to 1, or its high end if lower.
-pub fn values_around(field: &Field, current: f64) -> Vec<f64> {
-    let r = field.range.slider();
+pub fn values_around(range: &FieldRange, current: f64) -> Vec<f64> {
+    let r = range.slider();
     let (lo, hi) = (*r.start(), *r.end());
     let mut v: Vec<f64> = if current == 0.0 {
         let top = hi.min(lo.max(0.0) + 1.0);
@@ -75,9 +75,21 @@ pub fn values_around(field: &Field, current: f64) -> Vec<f64> {
 /// Each value's run: its summary once done, or why it could not run.
 type Results = Mutex<Vec<Option<Result<Summary, String>>>>;
 
+/// The range and value in `s` of the numeric field `key`: one of [`ranges::ALL`], or a parameter of
+/// `s`'s formation method as `formation.<its key>`.
+pub fn field_of(s: &Scenario, key: &str) -> Option<(FieldRange, f64)> {
+    if let Some(f) = ranges::ALL.iter().find(|f| f.key == key) {
+        return Some((f.range, (f.get)(s)));
+    }
+    let m = crate::sim::method::find(&s.formation.method)?;
+    let own = key.strip_prefix("formation.")?;
+    let p = m.params().iter().find(|p| p.key == own)?;
+    Some((p.range, (p.get)(s)))
+}
+
 /// A preview sweep in progress or done.
 pub struct Preview {
-    pub key: &'static str,
+    pub key: String,
     pub values: Vec<f64>,
     /// The parameter's value when the preview started.
     pub current: f64,
@@ -90,18 +102,15 @@ pub struct Preview {
 }
 
 impl Preview {
-    /// Starts the runs of `key` (a field of [`ranges::ALL`]) around its value in `base`.
+    /// Starts the runs of `key` around its value in `base`: a field of [`ranges::ALL`], or a
+    /// parameter of the scenario's formation method (`formation.<its key>`).
     pub fn start(base: &Scenario, key: &str) -> Result<Self, ScenarioError> {
-        let field = ranges::ALL
-            .iter()
-            .find(|f| f.key == key)
-            .ok_or_else(|| ScenarioError::Invalid {
-                source_name: "preview".to_owned(),
-                field: key.to_owned(),
-                message: "not a numeric field of the scenario".to_owned(),
-            })?;
-        let current = (field.get)(base);
-        let values = values_around(field, current);
+        let (range, current) = field_of(base, key).ok_or_else(|| ScenarioError::Invalid {
+            source_name: "preview".to_owned(),
+            field: key.to_owned(),
+            message: "not a numeric field of the scenario nor a parameter of its formation method".to_owned(),
+        })?;
+        let values = values_around(&range, current);
         // Every run's scenario is made first, so a value the scenario refuses is an error now.
         let scenarios: Vec<Scenario> = values
             .iter()
@@ -135,7 +144,7 @@ impl Preview {
             })
             .collect();
         Ok(Self {
-            key: field.key,
+            key: key.to_owned(),
             values,
             current,
             results,

@@ -84,7 +84,7 @@ pub struct AppState {
     pub rerun: Option<Rerun>,
     /// The what-if preview of one parameter, and what the Preview panel has chosen.
     pub preview: Option<Preview>,
-    pub preview_key: &'static str,
+    pub preview_key: String,
     pub preview_metric: PreviewMetric,
     pub status: Option<Status>,
     /// Text of the "Open" path field.
@@ -125,7 +125,7 @@ impl AppState {
             reference: None,
             rerun: None,
             preview: None,
-            preview_key: "control.k2",
+            preview_key: "control.k2".to_owned(),
             preview_metric: PreviewMetric::FormationErrorRms,
             status: None,
             open_path: String::new(),
@@ -276,7 +276,7 @@ impl AppState {
             .iter()
             .find(|f| (f.get)(&self.scenario).to_bits() != (f.get)(&self.world.scenario).to_bits())
         {
-            self.preview_key = f.key;
+            self.preview_key = f.key.to_owned();
         }
         if self.reference.is_some() {
             return self.rerun_from_start();
@@ -389,7 +389,7 @@ impl AppState {
     /// Starts a preview of `preview_key` around its value (replacing any).
     pub fn start_preview(&mut self) {
         self.preview = None;
-        match Preview::start(&self.scenario, self.preview_key) {
+        match Preview::start(&self.scenario, &self.preview_key) {
             Ok(p) => self.preview = Some(p),
             Err(e) => self.fail(e.to_string()),
         }
