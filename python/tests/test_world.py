@@ -18,7 +18,12 @@ def cli_json(cli, *args):
     return json.loads(out.stdout)
 
 
-@pytest.mark.parametrize("name", [n for n in vrcsim.scenarios() if n != "swarm-N" and n != "formation-100"])
+# Every built-in by name, less the generated families' patterns (`swarm-N`, `maze-N`: a name, not a
+# scenario) and `formation-100` (100 followers: slow here, and `vrcsim bench` runs it); `maze-6` stands
+# for the maze family.
+@pytest.mark.parametrize(
+    "name", [n for n in vrcsim.scenarios() if not n.endswith("-N") and n != "formation-100"] + ["maze-6"]
+)
 def test_summary_equals_the_cli_json_for_every_builtin(cli, name):
     w = vrcsim.World(name)
     w.run()
