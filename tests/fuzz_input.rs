@@ -192,7 +192,15 @@ proptest! {
             return assert_named(&e, name);
         }
         prop_assert!(s.duration / s.dt <= vrcsim::sim::scenario::MAX_STEPS, "{sets:?}");
-        let mut w = vrcsim::sim::World::new(s).expect("a validated scenario builds");
+        // A team that plans its path is checked for a way to its goal when the World is built (the
+        // plan needs the map's clearance grid, too costly for every validation): an extreme size or
+        // margin may leave no passage, refused then with the goal named.
+        let plans = s.teams.iter().any(|t| t.goal.is_some());
+        let mut w = match vrcsim::sim::World::new(s) {
+            Ok(w) => w,
+            Err(e) if plans => return assert_named(&e, name),
+            Err(e) => panic!("a validated scenario builds: {e}"),
+        };
         for _ in 0..EXTREME_STEPS {
             w.step();
         }
