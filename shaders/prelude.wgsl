@@ -13,9 +13,9 @@ struct Globals {
 
 @group(0) @binding(0) var<uniform> globals: Globals;
 
-// Whether the target is an `*Srgb` format, set per pipeline (src/render/mod.rs). A constant rather than
-// a uniform: a software rasteriser (llvmpipe) evaluates a branch on a uniform for every pixel, here the
-// three `pow`s of the sRGB decode, where a constant's branch is compiled away.
+// Whether the target is an `*Srgb` format, set per pipeline (src/render/mod.rs). A pipeline constant
+// rather than a uniform, so the branch round the three `pow`s of the sRGB decode is compiled away
+// instead of evaluated for every pixel.
 override SRGB_TARGET: bool = false;
 
 // World metres (y up) to pixels (origin top-left, y down); same formula as Camera::world_to_pixel.

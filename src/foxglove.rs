@@ -43,6 +43,12 @@ const WALL_CLOCK_KEYS: [&str; 2] = ["wall_time_s", "steps_per_second"];
 /// Summary keys whose value, when present, is text (the others are numbers, flags or lists of numbers).
 const TEXT_KEYS: [&str; 3] = ["scenario", "stop_reason", "stop_detail"];
 
+/// The steps between two frames of 1/30 s of simulated time, at least 1: the default rate of
+/// `vrcsim render`'s frames and of the MCAP's messages.
+pub fn steps_per_frame(dt: f64) -> u64 {
+    (1.0 / (30.0 * dt)).round().max(1.0) as u64
+}
+
 /// Writes a run's messages to an MCAP file as the run goes: [`Recorder::record`] after each step kept,
 /// then [`Recorder::finish`].
 pub struct Recorder<W: Write + Seek> {

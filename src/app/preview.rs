@@ -162,10 +162,7 @@ impl Preview {
 
     /// (value, metric) for each run done so far; `None` for a run with no such figure.
     pub fn points(&self, metric: PreviewMetric) -> Vec<(f64, Option<f64>)> {
-        let results = self
-            .results
-            .lock()
-            .expect("a preview worker never panics holding the lock");
+        let results = self.results();
         self.values
             .iter()
             .zip(results.iter())
@@ -178,20 +175,19 @@ impl Preview {
 
     /// Each value's summary, once every run is done.
     pub fn summaries(&self) -> Option<Vec<Summary>> {
-        let results = self
-            .results
-            .lock()
-            .expect("a preview worker never panics holding the lock");
+        let results = self.results();
         results.iter().map(|r| r.as_ref()?.as_ref().ok().cloned()).collect()
     }
 
     /// Runs done, of all.
     pub fn progress(&self) -> (usize, usize) {
-        let results = self
-            .results
-            .lock()
-            .expect("a preview worker never panics holding the lock");
+        let results = self.results();
         (results.iter().filter(|r| r.is_some()).count(), results.len())
+    }
+
+    /// The runs' results so far (workers hold the lock only to write one entry, and never panic there).
+    fn results(&self) -> std::sync::MutexGuard<'_, Vec<Option<Result<Summary, String>>>> {
+        self.results.lock().unwrap_or_else(std::sync::PoisonError::into_inner)
     }
 
     /// Waits for every run (tests).

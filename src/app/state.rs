@@ -455,7 +455,7 @@ impl AppState {
         let file = crate::atomic::AtomicFile::create(path).map_err(|e| named(&e))?;
         let start = self.timeline.world_at(self.timeline.start_step());
         let mut rec = crate::foxglove::Recorder::new(file, &start).map_err(|e| named(&e))?;
-        let every = ((1.0 / (30.0 * start.dt())).round() as u64).max(1);
+        let every = crate::foxglove::steps_per_frame(start.dt());
         let end = self.timeline.end_step();
         let mut failed = None;
         self.timeline.replay(|w, edited| {

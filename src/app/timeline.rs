@@ -118,26 +118,20 @@ impl Timeline {
     pub fn world_at(&self, target: u64) -> World {
         let target = target.clamp(self.start_step(), self.end_step);
         let k = self.snapshots.partition_point(|w| w.steps <= target);
-        let mut w = self.snapshots[k.saturating_sub(1)].clone();
-        let mut e = self.edits.partition_point(|(s, _)| *s < w.steps);
-        loop {
-            while let Some((_, edit)) = self.edits.get(e).filter(|(s, _)| *s == w.steps) {
-                edit.apply(&mut w);
-                e += 1;
-            }
-            if w.steps >= target || w.finished() {
-                return w;
-            }
-            w.step();
-        }
+        self.walk(self.snapshots[k.saturating_sub(1)].clone(), target, |_, _| {})
     }
 
     /// Replays the run from its first snapshot to the newest recorded step with its edits, calling
     /// `each` with the World before every step and at the end, and whether an edit was applied at
     /// that step. Returns the World at the newest step.
-    pub fn replay(&self, mut each: impl FnMut(&World, bool)) -> World {
-        let mut w = self.snapshots[0].clone();
-        let mut e = 0;
+    pub fn replay(&self, each: impl FnMut(&World, bool)) -> World {
+        self.walk(self.snapshots[0].clone(), self.end_step, each)
+    }
+
+    /// Steps `w` (a snapshot) to step `target` (or its run's end), applying each edit at the step it
+    /// was made and calling `each` before every step and at the end.
+    fn walk(&self, mut w: World, target: u64, mut each: impl FnMut(&World, bool)) -> World {
+        let mut e = self.edits.partition_point(|(s, _)| *s < w.steps);
         loop {
             let mut edited = false;
             while let Some((_, edit)) = self.edits.get(e).filter(|(s, _)| *s == w.steps) {
@@ -146,7 +140,7 @@ impl Timeline {
                 e += 1;
             }
             each(&w, edited);
-            if w.steps >= self.end_step || w.finished() {
+            if w.steps >= target || w.finished() {
                 return w;
             }
             w.step();

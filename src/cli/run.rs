@@ -49,11 +49,7 @@ pub struct RunArgs {
     pub json: bool,
 }
 
-/// The steps between two frames of 1/30 s of simulated time, at least 1: the default rate of
-/// `vrcsim render`'s frames and of the MCAP's messages.
-pub fn steps_per_frame(dt: f64) -> u64 {
-    (1.0 / (30.0 * dt)).round().max(1.0) as u64
-}
+pub use vrcsim::foxglove::steps_per_frame;
 
 /// Opens `path` for an atomic write, or exits 2 naming `flag` when it cannot be written.
 fn create(flag: &str, path: &std::path::Path) -> Result<AtomicFile, CliError> {
