@@ -137,6 +137,45 @@ fn csv_is_deterministic_per_seed_and_has_a_header() {
     assert!(no_tmp, "temporary files left behind");
 }
 
+#[test]
+fn scan_csv_records_the_leaders_scans_and_needs_a_lidar() {
+    let dir = tmp("scan-csv");
+    let path = dir.join("scans.csv");
+    let p = path.to_str().unwrap();
+    let out = vrcsim(&[
+        "run",
+        "--scenario",
+        "paper-fig11",
+        "--duration",
+        "1",
+        "--set",
+        "sensing.model=lidar",
+        "--scan-csv",
+        p,
+    ]);
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let text = std::fs::read_to_string(&path).unwrap();
+    let mut lines = text.lines();
+    assert_eq!(lines.next(), Some("t,team,beam,angle_rad,range_m"));
+    let rows: Vec<Vec<&str>> = lines.map(|l| l.split(',').collect()).collect();
+    // Scans at t = 0, 0.1, ..., 0.9 s of 360 beams, one team.
+    assert_eq!(rows.len(), 10 * 360, "{}", &text[..200.min(text.len())]);
+    assert!(rows.iter().all(|r| r.len() == 5 && r[1] == "0"));
+    let hits = rows.iter().filter(|r| !r[4].is_empty()).count();
+    assert!(hits > 0, "paper-fig11's walls are within 4 m of the leader");
+    for r in rows.iter().filter(|r| !r[4].is_empty()) {
+        let range: f64 = r[4].parse().unwrap();
+        assert!((0.0..=4.0).contains(&range), "{r:?}");
+    }
+    // Without a lidar there is nothing to record: exit 2, saying what to set, no file written.
+    let none = dir.join("none.csv");
+    let out = vrcsim(&["run", "--scenario", "paper-fig11", "--scan-csv", none.to_str().unwrap()]);
+    assert_eq!(out.status.code(), Some(2));
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(err.contains("sensing.model=lidar"), "{err}");
+    assert!(!none.exists());
+}
+
 /// Every malformed input exits 2 with a message naming the problem, and never panics.
 #[test]
 fn malformed_inputs_exit_2_with_a_clear_message() {

@@ -138,9 +138,7 @@ fn the_run_on_the_planned_path_reaches_the_goal_at_full_size() {
 
 /// Wall A of `planner-maze` (obstacles 4 and 5) with its upper piece moved to span `y0..y1`.
 fn wall_a_top(y0: f64, y1: f64) -> Obstacle {
-    Obstacle::Polygon {
-        points: vec![[4.9, y0], [5.1, y0], [5.1, y1], [4.9, y1]],
-    }
+    Obstacle::polygon(vec![[4.9, y0], [5.1, y0], [5.1, y1], [4.9, y1]])
 }
 
 #[test]
@@ -238,12 +236,8 @@ fn bad_goals_are_refused_with_what_is_wrong_and_how_to_fix_it() {
     let e = refused(|s| {
         s.obstacles[5] = wall_a_top(5.4, 10.0);
         s.formation.column_fallback = false;
-        s.obstacles[6] = Obstacle::Polygon {
-            points: vec![[10.9, 0.0], [11.1, 0.0], [11.1, 4.2], [10.9, 4.2]],
-        };
-        s.obstacles[7] = Obstacle::Polygon {
-            points: vec![[10.9, 4.5], [11.1, 4.5], [11.1, 10.0], [10.9, 10.0]],
-        };
+        s.obstacles[6] = Obstacle::polygon(vec![[10.9, 0.0], [11.1, 0.0], [11.1, 4.2], [10.9, 4.2]]);
+        s.obstacles[7] = Obstacle::polygon(vec![[10.9, 4.5], [11.1, 4.5], [11.1, 10.0], [10.9, 10.0]]);
     });
     assert!(e.contains("column_fallback on"), "{e}");
 }

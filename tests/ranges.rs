@@ -106,16 +106,31 @@ fn the_docs_tables_state_every_method_gains_range() {
 
 #[test]
 fn the_schema_doc_comments_state_every_range() {
-    // Each field's doc comment in scenario.rs ends "Default X, range R." (the comment of the field of
-    // that name in the struct of its section).
-    let src = std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/src/sim/scenario.rs")).expect("the schema");
+    // Each field's doc comment in the schema (scenario.rs and the sections of `sim::schema`) ends
+    // "Default X, range R." (the comment of the field of that name in the struct of its section).
+    let root = concat!(env!("CARGO_MANIFEST_DIR"), "/src/sim");
+    let mut files = vec![format!("{root}/scenario.rs")];
+    let mut sections: Vec<_> = std::fs::read_dir(format!("{root}/schema"))
+        .expect("the schema's sections")
+        .map(|e| e.expect("a section").path().display().to_string())
+        .collect();
+    sections.sort();
+    files.extend(sections);
+    let src: String = files
+        .iter()
+        .map(|f| std::fs::read_to_string(f).expect("the schema"))
+        .collect::<Vec<_>>()
+        .join("\n");
     let lines: Vec<&str> = src.lines().collect();
     let mut missing = Vec::new();
     for (key, range) in all() {
         let field = key.rsplit('.').next().expect("a key");
         let mut found = false;
         for (k, line) in lines.iter().enumerate() {
-            if line.trim() != format!("pub {field}: f64,") {
+            let declared = ["f64", "u32"]
+                .iter()
+                .any(|t| line.trim() == format!("pub {field}: {t},"));
+            if !declared {
                 continue;
             }
             let comment: String = lines[..k]
@@ -145,7 +160,7 @@ fn the_schema_doc_comments_state_every_range() {
     }
     assert!(
         missing.is_empty(),
-        "scenario.rs's doc comments do not state these ranges: {missing:#?}"
+        "the schema's doc comments do not state these ranges: {missing:#?}"
     );
 }
 

@@ -203,8 +203,8 @@ fn dragging_an_obstacle_moves_it_in_the_scenario() {
     // 20 px right and 10 px up on screen (y down).
     input::drag(&mut s, egui::vec2(20.0, -10.0), None);
     let (
-        vrcsim::sim::scenario::Obstacle::Polygon { points: a },
-        vrcsim::sim::scenario::Obstacle::Polygon { points: b },
+        vrcsim::sim::scenario::Obstacle::Polygon { points: a, .. },
+        vrcsim::sim::scenario::Obstacle::Polygon { points: b, .. },
     ) = (&before, &s.scenario.obstacles[0])
     else {
         panic!("paper-fig11's first obstacle is a polygon");
@@ -231,11 +231,11 @@ fn dragging_edits_the_running_world_without_restarting_it() {
     }
     assert_eq!(s.world.time, time, "a drag must not restart the run");
     assert_eq!(positions(&s.world), poses);
-    let vrcsim::sim::scenario::Obstacle::Polygon { points } = &s.world.scenario.obstacles[2] else {
+    let vrcsim::sim::scenario::Obstacle::Polygon { points, .. } = &s.world.scenario.obstacles[2] else {
         panic!("paper-fig11's third obstacle is a polygon");
     };
     let start = Scenario::load("paper-fig11").expect("built-in");
-    let vrcsim::sim::scenario::Obstacle::Polygon { points: orig } = &start.obstacles[2] else {
+    let vrcsim::sim::scenario::Obstacle::Polygon { points: orig, .. } = &start.obstacles[2] else {
         panic!("a polygon");
     };
     assert!((points[0][0] - orig[0][0] - 20.0 / ppm).abs() < 1e-9, "five 4-px moves");
@@ -253,7 +253,7 @@ fn dragging_edits_the_running_world_without_restarting_it() {
     // An obstacle dragged onto a robot is refused and the World keeps the old one.
     let before = s.world.scenario.obstacles[0].clone();
     let leader = s.world.robots[0].pose.pos();
-    let vrcsim::sim::scenario::Obstacle::Polygon { points } = &before else {
+    let vrcsim::sim::scenario::Obstacle::Polygon { points, .. } = &before else {
         panic!("a polygon");
     };
     let centre = points

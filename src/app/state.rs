@@ -487,7 +487,7 @@ impl AppState {
             return;
         };
         match &mut o {
-            Obstacle::Polygon { points } => {
+            Obstacle::Polygon { points, .. } => {
                 for p in points {
                     p[0] += delta.x;
                     p[1] += delta.y;
@@ -638,10 +638,7 @@ mod tests {
         let mut s = state();
         let before = s.scenario.clone();
         // A huge disc over everything: every robot would start inside it.
-        s.scenario.obstacles.push(Obstacle::Circle {
-            center: [0.0, 0.0],
-            radius: 1000.0,
-        });
+        s.scenario.obstacles.push(Obstacle::circle([0.0, 0.0], 1000.0));
         s.rebuild(before.clone());
         assert_eq!(s.scenario, before);
         assert!(s.status.as_ref().is_some_and(|m| m.error));

@@ -1,4 +1,5 @@
-//! `vrcsim bench`: simulation steps per second on `paper-fig11`, on the scaling maps (10 to 10000
+//! `vrcsim bench`: simulation steps per second on `paper-fig11` (with the oracle's sensing and with
+//! lidar), on `moving-obstacles`, on the scaling maps (10 to 10000
 //! robots among 50 obstacles, and one formation of 100 followers) and on the 1000 x 1000 image maps
 //! `maze` and a rough-walled copy of it (and their load times), the leader's planner on a 50 x 50 m
 //! maze (`maze-20`), and, with the `gpu` feature, offscreen frames per second at 800x600 end to end
@@ -57,6 +58,12 @@ pub fn run(args: &BenchArgs) -> CliResult {
     }
     let min_time = Duration::from_secs_f64(args.min_time);
     let mut scenarios = vec![Scenario::load("paper-fig11").map_err(CliError::from)?];
+    // The same course sensed by lidar (360 beams at 10 Hz on each robot), and the moving obstacles.
+    let mut lidar = scenarios[0].clone();
+    lidar.sensing.model = vrcsim::sim::scenario::SensingModel::Lidar;
+    lidar.name = "paper-fig11-lidar".to_owned();
+    scenarios.push(lidar);
+    scenarios.push(Scenario::load("moving-obstacles").map_err(CliError::from)?);
     for &n in bench::SCALES.iter().filter(|&&n| n <= args.max_robots) {
         scenarios.push(bench::swarm(n).map_err(CliError::failure)?);
     }

@@ -120,10 +120,11 @@ pub fn safety(args: &SafetyArgs) -> CliResult {
     }
     let tally = SafetyTally::run(args.first..args.first + args.scenarios, plant, args.method.as_deref());
     print_stdout(&format!(
-        "{} in {:.1} s\nby method: {}\n",
+        "{} in {:.1} s\nby method: {}\nby world: {}\n",
         tally.report(),
         started.elapsed().as_secs_f64(),
-        tally.method_report()
+        tally.method_report(),
+        tally.world_report()
     ))?;
     if args.list_short {
         let lines: String = tally

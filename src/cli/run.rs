@@ -9,7 +9,8 @@ use std::time::Instant;
 use vrcsim::atomic::AtomicFile;
 use vrcsim::foxglove::Recorder;
 use vrcsim::sim::World;
-use vrcsim::sim::telemetry::{CsvLayout, CsvRecorder, Summary};
+use vrcsim::sim::scenario::SensingModel;
+use vrcsim::sim::telemetry::{CsvLayout, CsvRecorder, ScanRecorder, Summary};
 
 /// `--csv-layout`: how a step is laid out in the CSV.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
@@ -37,6 +38,10 @@ pub struct RunArgs {
     /// The CSV's layout: `wide` (a row per step) or `long` (a row per step and robot).
     #[arg(long, value_name = "LAYOUT", value_enum, default_value_t = Layout::Wide, requires = "csv")]
     pub csv_layout: Layout,
+    /// Write every team leader's lidar scans as CSV to this file (`sensing.model = "lidar"`): a row
+    /// per scan and beam, `t,team,beam,angle_rad,range_m`.
+    #[arg(long, value_name = "FILE")]
+    pub scan_csv: Option<PathBuf>,
     /// Write the run as an MCAP file (Foxglove's schemas, JSON messages) to FILE.mcap.
     #[arg(long, value_name = "FILE")]
     pub mcap: Option<PathBuf>,
@@ -61,11 +66,23 @@ pub fn run(args: &RunArgs) -> CliResult {
         super::check_extension("--mcap", path, "mcap", "an MCAP file")?;
     }
     let scenario = args.scenario.load(args.duration)?;
+    if let Some(path) = &args.scan_csv {
+        super::check_extension("--scan-csv", path, "csv", "CSV")?;
+        if scenario.sensing.model != SensingModel::Lidar {
+            return Err(CliError::input(anyhow::anyhow!(
+                "--scan-csv {}: the scenario's robots sense with sensing.model = \"{}\", which scans nothing; \
+                 give --set sensing.model=lidar",
+                path.display(),
+                scenario.sensing.model
+            )));
+        }
+    }
     let mut csv = args.csv.as_deref().map(|p| create("--csv", p)).transpose()?;
+    let mut scan_csv = args.scan_csv.as_deref().map(|p| create("--scan-csv", p)).transpose()?;
     let mcap_file = args.mcap.as_deref().map(|p| create("--mcap", p)).transpose()?;
     let mut world = World::new(scenario)?;
     let start = Instant::now();
-    if csv.is_none() && mcap_file.is_none() {
+    if csv.is_none() && mcap_file.is_none() && scan_csv.is_none() {
         world.run_to_end();
     } else {
         let layout = match args.csv_layout {
@@ -73,6 +90,7 @@ pub fn run(args: &RunArgs) -> CliResult {
             Layout::Long => CsvLayout::Long,
         };
         let mut rows = CsvRecorder::new(&world, layout, args.csv_every);
+        let mut scans = ScanRecorder::new();
         let mcap_every = args.mcap_every.unwrap_or_else(|| steps_per_frame(world.dt()));
         let mut mcap = mcap_file
             .map(|f| Recorder::new(f, &world))
@@ -82,6 +100,12 @@ pub fn run(args: &RunArgs) -> CliResult {
             if let Some(out) = csv.as_mut() {
                 rows.record(&world);
                 if let Some(text) = rows.take(1 << 20) {
+                    out.write_all(text.as_bytes()).map_err(CliError::failure)?;
+                }
+            }
+            if let Some(out) = scan_csv.as_mut() {
+                scans.record(&world);
+                if let Some(text) = scans.take(1 << 20) {
                     out.write_all(text.as_bytes()).map_err(CliError::failure)?;
                 }
             }
@@ -100,6 +124,11 @@ pub fn run(args: &RunArgs) -> CliResult {
         {
             out.write_all(text.as_bytes()).map_err(CliError::failure)?;
         }
+        if let Some(out) = scan_csv.as_mut()
+            && let Some(text) = scans.take(0)
+        {
+            out.write_all(text.as_bytes()).map_err(CliError::failure)?;
+        }
         if let Some(rec) = mcap {
             rec.finish()
                 .map_err(CliError::failure)?
@@ -108,7 +137,7 @@ pub fn run(args: &RunArgs) -> CliResult {
         }
     }
     let wall = start.elapsed().as_secs_f64();
-    if let Some(out) = csv {
+    for out in [csv, scan_csv].into_iter().flatten() {
         out.commit().map_err(CliError::failure)?;
     }
     let summary = Summary::of(&world, wall);

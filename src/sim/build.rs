@@ -13,6 +13,9 @@ use super::{
 };
 use rand::SeedableRng;
 use rand_chacha::ChaCha12Rng;
+
+/// Mixed into the scenario's seed for the lidar's own noise stream.
+const LIDAR_STREAM: u64 = 0x6c69_6461_7200_0001;
 use rand_distr::Normal;
 
 /// Steps between two absolute fixes of `fused` localization at time step `dt` (at least one).
@@ -116,6 +119,7 @@ impl World {
         let n = robots.len();
         let scenario_dt = scenario.dt;
         let fix_every = fix_every(&scenario.noise, scenario_dt);
+        let lidar_rng = ChaCha12Rng::seed_from_u64(scenario.seed ^ LIDAR_STREAM);
         let mut w = Self {
             rng: ChaCha12Rng::seed_from_u64(scenario.seed),
             scenario,
@@ -146,6 +150,9 @@ impl World {
             team_members: Vec::new(),
             settle_since: None,
             trail_every: trail_every(scenario_dt),
+            scans: Vec::new(),
+            next_scan: 0.0,
+            lidar_rng,
             map_generation: 0,
             routes_generation: 0,
         };
@@ -238,6 +245,7 @@ impl World {
         }
         self.scenario = s;
         self.obstacles = ObstacleSet::with_map(&self.scenario.obstacles, self.scenario.map_image());
+        self.obstacles.set_time(self.time);
         self.map_changed();
         // The plans follow the drag at once, also in a run the old map had blocked.
         self.replan_if_map_changed();
@@ -405,6 +413,7 @@ impl Robot {
             torque_layer: TorqueLayer::new(mass),
             path_length: 0.0,
             escaping: false,
+            giving_way: false,
             trail: std::collections::VecDeque::from([pose.pos()]),
             ref_velocity: DVec2::ZERO,
             motion_heading: control::AngleMemo::default(),
@@ -473,10 +482,12 @@ impl Team {
             limits: sizing::Limits::default(),
             stations: 0..0,
             station_views: Vec::new(),
+            views_first: 0,
             sense_probe: obstacle_set::WithinProbes::default(),
             sense_memo: sizing::SenseMemo::default(),
             mode: TeamMode::Formation,
             sensed: Vec::new(),
+            moving: sizing::MovingNeed::NONE,
             speed_fraction: 1.0,
             leader_command: (0.0, 0.0),
             arrived_at: None,

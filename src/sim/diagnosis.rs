@@ -109,6 +109,15 @@ fn state(w: &World, ti: usize) -> String {
             }
         ));
     }
+    if let Some(at) = t.moving.wait_at {
+        causes.push(format!(
+            "the leader waits for a moving obstacle to clear its path at ({:.2}, {:.2})",
+            at.x, at.y
+        ));
+    }
+    if w.robots.iter().filter(|r| r.team == ti).any(|r| r.giving_way) {
+        causes.push("its robots give way to a moving obstacle".to_owned());
+    }
     if t.speed_fraction < 1.0 {
         let (k, lag) = t
             .followers

@@ -112,9 +112,7 @@ pub fn maze_walls(n: usize, cell: f64, wall: f64, seed: u64) -> Vec<Obstacle> {
     }
     let rect = |a: DVec2, b: DVec2| {
         let (lo, hi) = (a.min(b) - wall / 2.0, a.max(b) + wall / 2.0);
-        Obstacle::Polygon {
-            points: vec![[lo.x, lo.y], [hi.x, lo.y], [hi.x, hi.y], [lo.x, hi.y]],
-        }
+        Obstacle::polygon(vec![[lo.x, lo.y], [hi.x, lo.y], [hi.x, hi.y], [lo.x, hi.y]])
     };
     let mut walls = Vec::new();
     // Horizontal lines y = k cell (k = 0 the south border, n the north one), then vertical ones.
@@ -194,13 +192,13 @@ pub fn swarm(robots: usize) -> Result<Scenario, ScenarioError> {
     let per_gap = OBSTACLES.div_ceil(lanes);
     for k in 0..OBSTACLES {
         let (gap, along) = (k % lanes, k / lanes);
-        s.obstacles.push(Obstacle::Circle {
-            center: [
+        s.obstacles.push(Obstacle::circle(
+            [
                 (along as f64 + 0.5) * width / per_gap as f64,
                 (gap as f64 + 0.5) * LANE_SPACING,
             ],
-            radius: 0.4,
-        });
+            0.4,
+        ));
     }
     frame_start(&mut s);
     s.validate(&s.name.clone())?;
@@ -216,10 +214,8 @@ pub fn wide_formation() -> Result<Scenario, ScenarioError> {
     s.teams.push(team(DVec2::ZERO, s.formation.a, 100, 10_000.0));
     for k in 0..OBSTACLES {
         let side = if k % 2 == 0 { 1.0 } else { -1.0 };
-        s.obstacles.push(Obstacle::Circle {
-            center: [(k / 2) as f64 * 6.0, side * 20.0],
-            radius: 0.4,
-        });
+        s.obstacles
+            .push(Obstacle::circle([(k / 2) as f64 * 6.0, side * 20.0], 0.4));
     }
     frame_start(&mut s);
     s.validate(&s.name.clone())?;

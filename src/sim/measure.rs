@@ -71,13 +71,14 @@ impl World {
         ob_contacts.clear();
         // Only a robot that may be closer than the closest approach so far (or touching) needs the query.
         let need = radius + st.min_clearance.max(0.0);
+        let travel = self.obstacles.travel();
         for (i, p) in self.positions.iter().enumerate() {
             let probe = &mut self.robots[i].probe_true;
-            if probe.bound(*p) >= need {
+            if probe.bound(*p, travel) >= need {
                 continue;
             }
             let nearest = self.obstacles.nearest(*p);
-            probe.set(*p, nearest.map_or(f64::INFINITY, |(_, d)| d));
+            probe.set(*p, nearest.map_or(f64::INFINITY, |(_, d)| d), travel);
             if let Some((oi, d)) = nearest {
                 let clearance = d - radius;
                 st.min_clearance = st.min_clearance.min(clearance);

@@ -31,9 +31,11 @@ pub mod dynamics;
 pub mod formation;
 pub mod generated;
 pub mod leader;
+pub mod lidar;
 pub mod mapfile;
 mod measure;
 pub mod method;
+pub mod motion;
 pub mod obstacle_set;
 pub mod obstacles;
 pub mod occupancy;
@@ -42,11 +44,13 @@ mod plant;
 mod polygon_check;
 pub mod potential;
 pub mod random;
+pub mod random_world;
 pub mod ranges;
 pub mod robot;
 pub mod route;
 mod safety;
 pub mod scenario;
+pub mod schema;
 pub mod shape_index;
 pub mod sizing;
 pub mod spatial;
@@ -177,6 +181,9 @@ pub struct Robot {
     pub path_length: f64,
     /// In a local-minimum escape (docs/METHOD.md §5).
     pub escaping: bool,
+    /// Giving way to a moving obstacle whose sweep is within d0: it steers at its safe waypoint
+    /// (docs/METHOD.md §5.2).
+    pub giving_way: bool,
     /// Past true positions, one every `TRAIL_INTERVAL` s, at most `TRAIL_LENGTH` (oldest first).
     pub trail: std::collections::VecDeque<DVec2>,
     ref_velocity: DVec2,
@@ -269,15 +276,20 @@ pub struct Team {
     limits: sizing::Limits,
     /// `station_views[stations]` are this step's measuring stations along the path ahead.
     stations: std::ops::Range<usize>,
-    /// Station `k` (arc length `k * station_spacing`) as measured against the map, filled on first use.
+    /// Station `views_first + k` (arc length `(views_first + k) station_spacing`) as measured against
+    /// what the leader senses, filled on first use from the first station needed.
     station_views: Vec<sizing::StationView>,
+    views_first: usize,
     /// Bounds the leader's distance to the map, so sensing is skipped where nothing is in range.
     sense_probe: obstacle_set::WithinProbes,
     /// The last sizing that changed no constriction, so that an identical one is skipped.
     sense_memo: sizing::SenseMemo,
     pub mode: TeamMode,
-    /// Obstacles the leader currently senses (indices).
+    /// Obstacles the leader currently senses (indices into what it senses them in: the map, or its
+    /// scan's surfaces with a lidar, [`World::perceived`]).
     pub sensed: Vec<usize>,
+    /// What the moving obstacles the leader senses allow this step, and where one makes it wait.
+    pub moving: sizing::MovingNeed,
     /// Fraction of the cruise speed the leader drives at (lag slowdown).
     pub speed_fraction: f64,
     /// The leader's commanded body speeds of the last step (v m/s, omega rad/s), as the team shares
@@ -308,6 +320,7 @@ impl Team {
     /// Drops the measured stations (the map, the path or the sizing's parameters changed).
     fn forget_stations(&mut self) {
         self.station_views.clear();
+        self.views_first = 0;
         self.sense_memo.forget();
     }
 }
@@ -412,7 +425,7 @@ pub struct World {
     /// The leader's, the followers' and the full-size slots' positions (constriction bookkeeping).
     points_scratch: Vec<DVec2>,
     /// Objects within d0 of the robot being controlled: (clearance, unit direction towards it).
-    near_scratch: Vec<(f64, DVec2)>,
+    near_scratch: Vec<safety::Near>,
     seen: Vec<Pose>,
     positions: Vec<DVec2>,
     /// The formation method `scenario.formation.method` names.
@@ -423,6 +436,12 @@ pub struct World {
     settle_since: Option<f64>,
     /// Steps between two trail points: [`trail_every`] of the scenario's `dt`.
     trail_every: u64,
+    /// Each robot's last scan with `sensing.model = "lidar"` (empty with `oracle`).
+    pub scans: Vec<lidar::Scan>,
+    /// When the next scans are due, s.
+    next_scan: f64,
+    /// The scanners' range noise: a stream of its own, so that a lidar leaves every other draw as it is.
+    lidar_rng: ChaCha12Rng,
     /// Advanced by every change of the obstacles ([`World::map_generation`]).
     map_generation: u64,
     /// The generation the goal teams' plans were made on.
@@ -492,6 +511,7 @@ impl World {
         }
         let dt = self.scenario.dt;
         self.see();
+        self.scan_if_due();
         self.replan_if_map_changed();
         for ti in 0..self.teams.len() {
             self.update_team(ti, dt);

@@ -5,8 +5,13 @@
 //! A set of more than [`INDEXED_ABOVE`] obstacles answers its queries through a uniform grid over the
 //! obstacles' boxes ([`ShapeIndex`]); smaller sets scan every obstacle in index order, skipping by
 //! bounding box, which is faster for a few and is what every hand-written scenario uses.
+//!
+//! Moving obstacles ([`Motion`]) are moved by [`ObstacleSet::set_time`]; the index holds only the
+//! obstacles that stay put, and every query visits the moving ones besides. The distance probes stay
+//! exact bounds: the distance to the union changes by at most the query point's move plus the farthest
+//! any obstacle has moved since (`travel`, which only grows).
 
-use super::obstacles::{Closest, Obstacle, ObstacleShape};
+use super::obstacles::{Closest, Motion, Obstacle, ObstacleShape};
 use super::occupancy::OccupancyMap;
 use super::shape_index::ShapeIndex;
 use glam::DVec2;
@@ -18,6 +23,8 @@ use glam::DVec2;
 pub struct DistanceProbe {
     at: DVec2,
     distance: f64,
+    /// The set's `travel` when the probe was set.
+    travel: f64,
 }
 
 impl Default for DistanceProbe {
@@ -26,28 +33,36 @@ impl Default for DistanceProbe {
         Self {
             at: DVec2::ZERO,
             distance: f64::NEG_INFINITY,
+            travel: 0.0,
         }
     }
 }
 
 impl DistanceProbe {
-    /// A lower bound on the signed distance from `p` to the nearest obstacle.
-    pub fn bound(&self, p: DVec2) -> f64 {
-        self.distance - p.distance(self.at)
+    /// A lower bound on the signed distance from `p` to the nearest obstacle, the obstacles having
+    /// moved `travel` ([`ObstacleSet::travel`]).
+    pub fn bound(&self, p: DVec2, travel: f64) -> f64 {
+        self.distance - p.distance(self.at) - (travel - self.travel)
     }
 
-    /// Remembers `distance` (the exact nearest signed distance, infinite with no obstacles) at `p`.
-    pub fn set(&mut self, p: DVec2, distance: f64) {
-        *self = Self { at: p, distance };
+    /// Remembers `distance` (the exact nearest signed distance, infinite with no obstacles) at `p`, the
+    /// obstacles having moved `travel`.
+    pub fn set(&mut self, p: DVec2, distance: f64, travel: f64) {
+        *self = Self {
+            at: p,
+            distance,
+            travel,
+        };
     }
 
     /// Whether the signed distance from `p` is at most `range`, where this probe tells by more than
-    /// `slack` either way; `None` where it cannot (or has measured nothing yet).
-    fn within(&self, p: DVec2, range: f64, slack: f64) -> Option<bool> {
+    /// `slack` either way, the obstacle having moved at most `travel` in all; `None` where it cannot
+    /// (or has measured nothing yet).
+    fn within(&self, p: DVec2, range: f64, slack: f64, travel: f64) -> Option<bool> {
         if self.distance == f64::NEG_INFINITY {
             return None;
         }
-        let moved = p.distance(self.at);
+        let moved = p.distance(self.at) + (travel - self.travel);
         if self.distance + moved + slack <= range {
             Some(true)
         } else if self.distance - moved - slack > range {
@@ -76,6 +91,16 @@ pub struct WithinProbes {
 /// Sets of more obstacles than this answer their queries through a [`ShapeIndex`].
 pub const INDEXED_ABOVE: usize = 64;
 
+/// One moving obstacle: which shape, how it moves, and where it is now.
+#[derive(Clone, Debug)]
+pub struct Mover {
+    pub shape: usize,
+    pub motion: Motion,
+    /// Its offset from the shape as written, m, and its velocity, m/s, at the set's time.
+    pub offset: DVec2,
+    pub velocity: DVec2,
+}
+
 /// All obstacles of a map: the scenario's own (`[[obstacles]]`, first, in their order), then an image
 /// map's rectangles.
 #[derive(Clone, Default)]
@@ -83,8 +108,19 @@ pub struct ObstacleSet {
     pub shapes: Vec<ObstacleShape>,
     /// How many of `shapes` are the scenario's `[[obstacles]]`; the rest are the image map's.
     pub listed: usize,
-    /// The grid over the shapes' boxes, for sets of more than [`INDEXED_ABOVE`].
+    /// The moving obstacles (some of the `listed` ones), in shape order.
+    pub movers: Vec<Mover>,
+    /// Whether each listed shape moves.
+    moving: Vec<bool>,
+    /// An upper bound on how far any obstacle has moved since the set was made, summed over the steps
+    /// of [`Self::set_time`], m.
+    travel: f64,
+    /// The grid over the boxes of the shapes that stay put (`fixed`), for sets of more than
+    /// [`INDEXED_ABOVE`].
     index: Option<ShapeIndex>,
+    /// The shapes the index holds, by its numbering (empty when every shape stays put: then the index
+    /// numbers the shapes themselves).
+    fixed: Vec<usize>,
 }
 
 impl ObstacleSet {
@@ -101,19 +137,141 @@ impl ObstacleSet {
                 if aligned {
                     ObstacleShape::rect(c[0], c[2])
                 } else {
-                    ObstacleShape::new(&Obstacle::Polygon {
-                        points: c.iter().map(|p| [p.x, p.y]).collect(),
-                    })
+                    ObstacleShape::new(&Obstacle::polygon(c.iter().map(|p| [p.x, p.y]).collect()))
                 }
             }));
         }
+        let moving: Vec<bool> = obstacles.iter().map(|o| o.motion().is_some()).collect();
+        let movers: Vec<Mover> = obstacles
+            .iter()
+            .enumerate()
+            .filter_map(|(i, o)| {
+                o.motion().map(|m| Mover {
+                    shape: i,
+                    motion: m.clone(),
+                    offset: DVec2::ZERO,
+                    velocity: DVec2::ZERO,
+                })
+            })
+            .collect();
+        let fixed: Vec<usize> = if movers.is_empty() {
+            Vec::new()
+        } else {
+            (0..shapes.len())
+                .filter(|&i| !moving.get(i).copied().unwrap_or(false))
+                .collect()
+        };
+        let index = (shapes.len() > INDEXED_ABOVE).then(|| {
+            let boxes: Vec<(DVec2, DVec2)> = if movers.is_empty() {
+                shapes.iter().map(|s| (s.min, s.max)).collect()
+            } else {
+                fixed.iter().map(|&i| (shapes[i].min, shapes[i].max)).collect()
+            };
+            ShapeIndex::new(&boxes)
+        });
+        let mut set = Self {
+            shapes,
+            listed: obstacles.len(),
+            movers,
+            moving,
+            travel: 0.0,
+            index,
+            fixed,
+        };
+        set.set_time(0.0);
+        set.travel = 0.0;
+        set
+    }
+
+    /// A set of shapes that stay put (a range scan's surfaces), all counted as listed.
+    pub fn from_shapes(shapes: Vec<ObstacleShape>) -> Self {
         let index = (shapes.len() > INDEXED_ABOVE)
             .then(|| ShapeIndex::new(&shapes.iter().map(|s| (s.min, s.max)).collect::<Vec<_>>()));
         Self {
+            listed: shapes.len(),
             shapes,
-            listed: obstacles.len(),
             index,
+            ..Self::default()
         }
+    }
+
+    /// The first obstacle a ray from `origin` along the unit `dir` hits within `max`: (index, distance).
+    /// `candidates` are the obstacles that may lie within `max` of `origin` ([`Self::for_each_candidate`]
+    /// over that box, gathered once for many rays from one origin).
+    pub fn cast(&self, candidates: &[usize], origin: DVec2, dir: DVec2, max: f64) -> Option<(usize, f64)> {
+        let mut best: Option<(usize, f64)> = None;
+        let inv = DVec2::new(1.0 / dir.x, 1.0 / dir.y);
+        for &i in candidates {
+            let s = &self.shapes[i];
+            let reach = best.map_or(max, |b| b.1);
+            // Slab test against the bounding box first: most rays miss most boxes.
+            let (t1, t2) = ((s.min - origin) * inv, (s.max - origin) * inv);
+            let near = t1.min(t2).max_element();
+            let far = t1.max(t2).min_element();
+            if near > far || far < 0.0 || near > reach {
+                continue;
+            }
+            if let Some(t) = s.ray(origin, dir, reach)
+                && best.is_none_or(|b| t < b.1)
+            {
+                best = Some((i, t));
+            }
+        }
+        best
+    }
+
+    /// Moves every moving obstacle to where its motion has it at time `t` (s).
+    pub fn set_time(&mut self, t: f64) {
+        let mut step: f64 = 0.0;
+        for m in &mut self.movers {
+            let (offset, velocity) = m.motion.at(t);
+            let delta = offset - m.offset;
+            self.shapes[m.shape].translate(delta);
+            m.offset = offset;
+            m.velocity = velocity;
+            step = step.max(delta.length());
+        }
+        self.travel += step;
+    }
+
+    /// How far any obstacle has moved in all (an upper bound, see [`DistanceProbe`]), m.
+    pub fn travel(&self) -> f64 {
+        self.travel
+    }
+
+    /// Whether obstacle `i` moves.
+    pub fn is_moving(&self, i: usize) -> bool {
+        self.moving.get(i).copied().unwrap_or(false)
+    }
+
+    /// The velocity of obstacle `i`, m/s (zero for one that stays put).
+    pub fn velocity_of(&self, i: usize) -> DVec2 {
+        if !self.is_moving(i) {
+            return DVec2::ZERO;
+        }
+        self.movers
+            .iter()
+            .find(|m| m.shape == i)
+            .map_or(DVec2::ZERO, |m| m.velocity)
+    }
+
+    /// Calls `visit(i)` for the obstacles the index lists in the box `lo`-`hi` (numbered as shapes) and
+    /// for every moving one; returns the index's lower bound on the distance from `p` to those it did
+    /// not list.
+    fn for_each_indexed(
+        &self,
+        index: &ShapeIndex,
+        p: DVec2,
+        lo: DVec2,
+        hi: DVec2,
+        mut visit: impl FnMut(usize),
+    ) -> f64 {
+        if self.fixed.is_empty() {
+            return index.for_each_in_box(p, lo, hi, visit);
+        }
+        let beyond = index.for_each_in_box(p, lo, hi, |j| visit(self.fixed[j]));
+        self.movers.iter().for_each(|m| visit(m.shape));
+        beyond
     }
 
     /// Whether obstacle `i` is one of the image map's rectangles (not a `[[obstacles]]` entry).
@@ -126,7 +284,7 @@ impl ObstacleSet {
     pub fn for_each_candidate(&self, lo: DVec2, hi: DVec2, mut f: impl FnMut(usize)) {
         match &self.index {
             Some(index) => {
-                index.for_each_in_box(lo, lo, hi, f);
+                self.for_each_indexed(index, lo, lo, hi, f);
             }
             None => (0..self.shapes.len()).for_each(&mut f),
         }
@@ -135,14 +293,25 @@ impl ObstacleSet {
     /// The obstacle nearest to `p`: (index, signed distance to its boundary).
     pub fn nearest(&self, p: DVec2) -> Option<(usize, f64)> {
         if let Some(index) = &self.index {
-            return index.nearest(p, |i, best| {
+            let distance = |i: usize, best: f64| {
                 let s = &self.shapes[i];
                 if s.box_distance(p) > best {
                     f64::INFINITY
                 } else {
                     s.closest(p).signed_distance
                 }
-            });
+            };
+            if self.fixed.is_empty() {
+                return index.nearest(p, distance);
+            }
+            let mut best = index.nearest(p, |j, best| distance(self.fixed[j], best));
+            for m in &self.movers {
+                let d = distance(m.shape, best.map_or(f64::INFINITY, |b| b.1));
+                if best.is_none_or(|(_, bd)| d < bd) {
+                    best = Some((m.shape, d));
+                }
+            }
+            return best;
         }
         let mut best: Option<(usize, f64)> = None;
         for (i, s) in self.shapes.iter().enumerate() {
@@ -170,7 +339,7 @@ impl ObstacleSet {
         range: f64,
         mut f: impl FnMut(usize, Closest),
     ) {
-        if probe.bound(p) > range {
+        if probe.bound(p, self.travel) > range {
             return;
         }
         let mut lower = f64::INFINITY;
@@ -188,12 +357,12 @@ impl ObstacleSet {
         };
         match &self.index {
             Some(index) => {
-                let beyond = index.for_each_in_box(p, p - range, p + range, |i| visit(i, &self.shapes[i]));
+                let beyond = self.for_each_indexed(index, p, p - range, p + range, |i| visit(i, &self.shapes[i]));
                 lower = lower.min(beyond);
             }
             None => self.shapes.iter().enumerate().for_each(|(i, s)| visit(i, s)),
         }
-        probe.set(p, lower);
+        probe.set(p, lower, self.travel);
     }
 
     /// Appends to `out` the indices (in order) of the obstacles whose boundary is within `range` of `p`:
@@ -202,7 +371,7 @@ impl ObstacleSet {
     /// its last one decides it (see `probe_slack`).
     #[inline]
     pub fn indices_within(&self, probes: &mut WithinProbes, p: DVec2, range: f64, out: &mut Vec<usize>) {
-        if probes.map.bound(p) > range {
+        if probes.map.bound(p, self.travel) > range {
             return;
         }
         if probes.each.len() != self.shapes.len() {
@@ -212,6 +381,8 @@ impl ObstacleSet {
         let mut lower = f64::INFINITY;
         let first = out.len();
         let each = &mut probes.each;
+        let travel = self.travel;
+        let moving = &self.moving;
         let mut visit = |i: usize, s: &ObstacleShape| {
             let b = s.box_distance(p);
             if b > range {
@@ -219,14 +390,20 @@ impl ObstacleSet {
                 return;
             }
             let probe = &mut each[i];
-            let inside = match probe.within(p, range, slack) {
+            // An obstacle that stays put has not moved, whatever the others did.
+            let moved = if moving.get(i).copied().unwrap_or(false) {
+                travel
+            } else {
+                probe.travel
+            };
+            let inside = match probe.within(p, range, slack, moved) {
                 Some(inside) => {
-                    lower = lower.min(probe.bound(p) - slack);
+                    lower = lower.min(probe.bound(p, moved) - slack);
                     inside
                 }
                 None => {
                     let d = s.closest(p).signed_distance;
-                    probe.set(p, d);
+                    probe.set(p, d, travel);
                     lower = lower.min(d);
                     d <= range
                 }
@@ -237,13 +414,13 @@ impl ObstacleSet {
         };
         match &self.index {
             Some(index) => {
-                let beyond = index.for_each_in_box(p, p - range, p + range, |i| visit(i, &self.shapes[i]));
+                let beyond = self.for_each_indexed(index, p, p - range, p + range, |i| visit(i, &self.shapes[i]));
                 lower = lower.min(beyond);
                 out[first..].sort_unstable();
             }
             None => self.shapes.iter().enumerate().for_each(|(i, s)| visit(i, s)),
         }
-        probes.map.set(p, lower);
+        probes.map.set(p, lower, self.travel);
     }
 
     /// Calls `f(index, closest)` for every obstacle whose boundary is within `range` of `p` (in index
@@ -260,7 +437,7 @@ impl ObstacleSet {
         };
         match &self.index {
             Some(index) => {
-                index.for_each_in_box(p, p - range, p + range, |i| visit(i, &self.shapes[i]));
+                self.for_each_indexed(index, p, p - range, p + range, |i| visit(i, &self.shapes[i]));
             }
             None => self.shapes.iter().enumerate().for_each(|(i, s)| visit(i, s)),
         }
@@ -303,15 +480,60 @@ mod tests {
     use super::*;
 
     #[test]
+    fn queries_follow_the_moving_obstacles_and_probes_stay_bounds() {
+        use crate::sim::motion::Motion;
+        // Enough obstacles for the index, two of them moving across the others.
+        let mut obstacles: Vec<Obstacle> = (0..80)
+            .map(|k| Obstacle::circle([(k % 10) as f64 * 1.5, (k / 10) as f64 * 1.5], 0.3))
+            .collect();
+        obstacles.push(Obstacle::circle([0.7, 0.7], 0.2).with_motion(Some(Motion::Velocity { velocity: [0.4, 0.3] })));
+        obstacles.push(
+            Obstacle::polygon(vec![[5.0, 5.0], [5.6, 5.0], [5.6, 5.4]]).with_motion(Some(Motion::Oscillate {
+                amplitude: [2.0, -1.0],
+                period: 9.0,
+                phase: 0.5,
+            })),
+        );
+        let mut set = ObstacleSet::new(&obstacles);
+        let (mut probes, mut probe) = (WithinProbes::default(), DistanceProbe::default());
+        for k in 0..3000 {
+            let t = k as f64 * 0.01;
+            set.set_time(t);
+            // The same obstacles, placed where they are now and standing still.
+            let now: Vec<Obstacle> = obstacles
+                .iter()
+                .map(|o| {
+                    let (offset, _) = o.motion().map_or((DVec2::ZERO, DVec2::ZERO), |m| m.at(t));
+                    match o {
+                        Obstacle::Circle { center, radius, .. } => {
+                            Obstacle::circle([center[0] + offset.x, center[1] + offset.y], *radius)
+                        }
+                        Obstacle::Polygon { points, .. } => {
+                            Obstacle::polygon(points.iter().map(|p| [p[0] + offset.x, p[1] + offset.y]).collect())
+                        }
+                    }
+                })
+                .collect();
+            let fixed = ObstacleSet::new(&now);
+            let p = DVec2::new(6.0 + 3.0 * (t * 0.7).sin(), 6.0 + 3.0 * (t * 0.4).cos());
+            let (a, b) = (set.nearest(p).expect("obstacles"), fixed.nearest(p).expect("obstacles"));
+            assert!(a.0 == b.0 && (a.1 - b.1).abs() < 1e-5, "at {t}: {a:?} against {b:?}");
+            let (mut found, mut plain, mut probed) = (Vec::new(), Vec::new(), Vec::new());
+            set.indices_within(&mut probes, p, 0.8, &mut found);
+            fixed.for_each_within(p, 0.8, |i, _| plain.push(i));
+            plain.sort_unstable();
+            assert_eq!(found, plain, "at {t}");
+            set.for_each_within_probed(&mut probe, p, 0.8, |i, _| probed.push(i));
+            probed.sort_unstable();
+            assert_eq!(probed, plain, "at {t}");
+        }
+    }
+
+    #[test]
     fn probed_indices_within_match_the_plain_query() {
         let set = ObstacleSet::new(&[
-            Obstacle::Polygon {
-                points: vec![[0.0, 0.0], [1.0, 0.0], [1.0, 1.0], [0.0, 1.0]],
-            },
-            Obstacle::Circle {
-                center: [3.0, 0.5],
-                radius: 0.7,
-            },
+            Obstacle::polygon(vec![[0.0, 0.0], [1.0, 0.0], [1.0, 1.0], [0.0, 1.0]]),
+            Obstacle::circle([3.0, 0.5], 0.7),
         ]);
         let mut probes = WithinProbes::default();
         let mut found = Vec::new();

@@ -1,4 +1,4 @@
-//! Static obstacles as parry2d shapes, and the geometric queries the sim asks of them (docs/METHOD.md §4, 5).
+//! Obstacles as parry2d shapes, and the geometric queries the sim asks of them (docs/METHOD.md §4, 5).
 //!
 //! Polygons (convex or not) are kept as closed parry `Polyline` boundaries, which answer distance and
 //! ray queries for any simple polygon; inside/outside is an even-odd test on the vertices. Circles are
@@ -8,28 +8,72 @@
 //! a slab test). A map's obstacles together, and the queries over all of them, are
 //! [`super::obstacle_set`].
 
+pub use super::motion::Motion;
 use glam::DVec2;
 use parry2d::glamx::Vec2;
 use parry2d::query::{PointQuery, Ray, RayCast};
 use parry2d::shape::{Ball, Polyline};
 use serde::{Deserialize, Serialize};
 
-/// A static obstacle, as a scenario file writes it (`[[obstacles]]`).
+/// An obstacle, as a scenario file writes it (`[[obstacles]]`): its shape and, for one that moves, its
+/// motion (the shape as written is where it starts; see [`Motion`]).
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, tag = "shape", rename_all = "snake_case")]
 pub enum Obstacle {
     /// A simple polygon (convex or not, either winding), at least 3 vertices [[x, y], ...], m.
-    Polygon { points: Vec<[f64; 2]> },
+    Polygon {
+        points: Vec<[f64; 2]>,
+        #[serde(default, skip_serializing_if = "Option::is_none")]
+        motion: Option<Motion>,
+    },
     /// A disc.
-    Circle { center: [f64; 2], radius: f64 },
+    Circle {
+        center: [f64; 2],
+        radius: f64,
+        #[serde(default, skip_serializing_if = "Option::is_none")]
+        motion: Option<Motion>,
+    },
+}
+
+impl Obstacle {
+    /// A polygon that does not move.
+    pub fn polygon(points: Vec<[f64; 2]>) -> Self {
+        Self::Polygon { points, motion: None }
+    }
+
+    /// A disc that does not move.
+    pub fn circle(center: [f64; 2], radius: f64) -> Self {
+        Self::Circle {
+            center,
+            radius,
+            motion: None,
+        }
+    }
+
+    /// How the obstacle moves, if it does.
+    pub fn motion(&self) -> Option<&Motion> {
+        match self {
+            Self::Polygon { motion, .. } | Self::Circle { motion, .. } => motion.as_ref(),
+        }
+    }
+
+    /// The obstacle with `motion`.
+    pub fn with_motion(mut self, m: Option<Motion>) -> Self {
+        match &mut self {
+            Self::Polygon { motion, .. } | Self::Circle { motion, .. } => *motion = m,
+        }
+        self
+    }
 }
 
 /// One obstacle's parry shape plus what the sim needs to test containment and bound it cheaply.
 #[derive(Clone)]
 enum Shape {
+    /// `boundary` is the polygon as first placed; `points` are where it is now, `offset` from there.
     Polygon {
         boundary: Polyline,
         points: Vec<DVec2>,
+        offset: DVec2,
     },
     Circle {
         ball: Ball,
@@ -38,6 +82,10 @@ enum Shape {
     /// An axis-aligned box, its corners counter-clockwise from the lower-left (`min`).
     Rect {
         corners: [DVec2; 4],
+    },
+    /// A line segment (what a range scan saw of a surface), answered exactly in f64: nothing is inside.
+    Segment {
+        ends: [DVec2; 2],
     },
 }
 
@@ -67,7 +115,7 @@ fn to64(p: Vec2) -> DVec2 {
 impl ObstacleShape {
     pub fn new(o: &Obstacle) -> Self {
         match o {
-            Obstacle::Polygon { points } => {
+            Obstacle::Polygon { points, .. } => {
                 let pts: Vec<DVec2> = points.iter().map(|p| DVec2::new(p[0], p[1])).collect();
                 let n = pts.len() as u32;
                 let indices = (0..n).map(|i| [i, (i + 1) % n]).collect();
@@ -75,12 +123,16 @@ impl ObstacleShape {
                 let min = pts.iter().copied().fold(DVec2::splat(f64::INFINITY), DVec2::min);
                 let max = pts.iter().copied().fold(DVec2::splat(f64::NEG_INFINITY), DVec2::max);
                 Self {
-                    shape: Shape::Polygon { boundary, points: pts },
+                    shape: Shape::Polygon {
+                        boundary,
+                        points: pts,
+                        offset: DVec2::ZERO,
+                    },
                     min,
                     max,
                 }
             }
-            Obstacle::Circle { center, radius } => {
+            Obstacle::Circle { center, radius, .. } => {
                 let c = DVec2::new(center[0], center[1]);
                 Self {
                     shape: Shape::Circle {
@@ -105,6 +157,30 @@ impl ObstacleShape {
         }
     }
 
+    /// The segment from `a` to `b` (a scan's surface; `a == b` for a single hit).
+    pub fn segment(a: DVec2, b: DVec2) -> Self {
+        Self {
+            shape: Shape::Segment { ends: [a, b] },
+            min: a.min(b),
+            max: a.max(b),
+        }
+    }
+
+    /// Moves the obstacle by `delta` (a moving obstacle's step).
+    pub fn translate(&mut self, delta: DVec2) {
+        self.min += delta;
+        self.max += delta;
+        match &mut self.shape {
+            Shape::Polygon { points, offset, .. } => {
+                *offset += delta;
+                points.iter_mut().for_each(|p| *p += delta);
+            }
+            Shape::Circle { center, .. } => *center += delta,
+            Shape::Rect { corners } => corners.iter_mut().for_each(|p| *p += delta),
+            Shape::Segment { ends } => ends.iter_mut().for_each(|p| *p += delta),
+        }
+    }
+
     /// Lower bound on the distance from `p` to this obstacle (0 inside the bounding box).
     pub fn box_distance(&self, p: DVec2) -> f64 {
         let d = (self.min - p).max(p - self.max).max(DVec2::ZERO);
@@ -126,14 +202,19 @@ impl ObstacleShape {
             Shape::Polygon { points, .. } => point_in_polygon(points, p),
             Shape::Circle { ball, center } => p.distance(*center) <= f64::from(ball.radius),
             Shape::Rect { .. } => self.box_distance(p) == 0.0,
+            Shape::Segment { .. } => false,
         }
     }
 
     /// Nearest boundary point and signed distance (negative inside).
     pub fn closest(&self, p: DVec2) -> Closest {
         match &self.shape {
-            Shape::Polygon { boundary, points } => {
-                let q = to64(nearest_on_boundary(boundary, to32(p)));
+            Shape::Polygon {
+                boundary,
+                points,
+                offset,
+            } => {
+                let q = to64(nearest_on_boundary(boundary, to32(p - *offset))) + *offset;
                 let d = p.distance(q);
                 let inside = !self.outside_polygon_box(p) && point_in_polygon(points, p);
                 Closest {
@@ -152,6 +233,20 @@ impl ObstacleShape {
                 }
             }
             Shape::Rect { .. } => self.rect_closest(p),
+            Shape::Segment { ends: [a, b] } => {
+                let ab = *b - *a;
+                let len2 = ab.length_squared();
+                let t = if len2 > 0.0 {
+                    ((p - *a).dot(ab) / len2).clamp(0.0, 1.0)
+                } else {
+                    0.0
+                };
+                let point = *a + ab * t;
+                Closest {
+                    point,
+                    signed_distance: p.distance(point),
+                }
+            }
         }
     }
 
@@ -209,8 +304,8 @@ impl ObstacleShape {
     /// Distance along the unit direction `dir` from `origin` to the boundary, if hit within `max`.
     pub fn ray(&self, origin: DVec2, dir: DVec2, max: f64) -> Option<f64> {
         match &self.shape {
-            Shape::Polygon { boundary, .. } => {
-                let ray = Ray::new(to32(origin), to32(dir));
+            Shape::Polygon { boundary, offset, .. } => {
+                let ray = Ray::new(to32(origin - *offset), to32(dir));
                 boundary.cast_local_ray(&ray, max as f32, false).map(f64::from)
             }
             Shape::Circle { ball, center } => {
@@ -218,15 +313,24 @@ impl ObstacleShape {
                 ball.cast_local_ray(&ray, max as f32, true).map(f64::from)
             }
             Shape::Rect { .. } => self.rect_ray(origin, dir, max),
+            Shape::Segment { ends: [a, b] } => segment_ray(*a, *b, origin, dir, max),
         }
     }
 
-    /// The polygon's vertices, or `None` for a circle.
+    /// A segment's ends (a scan's surface), or `None` for any other shape.
+    pub fn segment_ends(&self) -> Option<[DVec2; 2]> {
+        match &self.shape {
+            Shape::Segment { ends } => Some(*ends),
+            _ => None,
+        }
+    }
+
+    /// The polygon's (or box's) vertices, or `None` for a circle or a segment.
     pub fn polygon(&self) -> Option<&[DVec2]> {
         match &self.shape {
             Shape::Polygon { points, .. } => Some(points),
             Shape::Rect { corners } => Some(corners),
-            Shape::Circle { .. } => None,
+            Shape::Circle { .. } | Shape::Segment { .. } => None,
         }
     }
 
@@ -234,9 +338,23 @@ impl ObstacleShape {
     pub fn circle(&self) -> Option<(DVec2, f64)> {
         match &self.shape {
             Shape::Circle { ball, center } => Some((*center, f64::from(ball.radius))),
-            Shape::Polygon { .. } | Shape::Rect { .. } => None,
+            Shape::Polygon { .. } | Shape::Rect { .. } | Shape::Segment { .. } => None,
         }
     }
+}
+
+/// The distance along the unit direction `dir` from `origin` to the segment `a`-`b`, if it is hit within
+/// `max` (a ray along the segment itself does not hit it).
+fn segment_ray(a: DVec2, b: DVec2, origin: DVec2, dir: DVec2, max: f64) -> Option<f64> {
+    let ab = b - a;
+    let denom = dir.perp_dot(ab);
+    if denom.abs() < 1e-12 {
+        return None;
+    }
+    let ao = a - origin;
+    let t = ao.perp_dot(ab) / denom;
+    let u = ao.perp_dot(dir) / denom;
+    ((0.0..=max).contains(&t) && (0.0..=1.0).contains(&u)).then_some(t)
 }
 
 /// Boundaries of at most this many segments are searched by [`nearest_on_boundary`] one segment after
@@ -313,9 +431,7 @@ mod tests {
     use super::*;
 
     fn square() -> Obstacle {
-        Obstacle::Polygon {
-            points: vec![[0.0, 0.0], [1.0, 0.0], [1.0, 1.0], [0.0, 1.0]],
-        }
+        Obstacle::polygon(vec![[0.0, 0.0], [1.0, 0.0], [1.0, 1.0], [0.0, 1.0]])
     }
 
     /// The segment scan against parry's BVH query it stands for: over convex, concave and many-sided
@@ -343,7 +459,7 @@ mod tests {
         let mut rng = rand_chacha::ChaCha12Rng::seed_from_u64(7);
         let (mut same, mut nearer) = (0, 0);
         for points in shapes {
-            let shape = ObstacleShape::new(&Obstacle::Polygon { points: points.clone() });
+            let shape = ObstacleShape::new(&Obstacle::polygon(points.clone()));
             let Shape::Polygon { boundary, .. } = &shape.shape else {
                 unreachable!("a polygon")
             };
@@ -394,18 +510,16 @@ mod tests {
 
     #[test]
     fn non_convex_u_shape_concavity_is_outside() {
-        let u = Obstacle::Polygon {
-            points: vec![
-                [0.0, 0.0],
-                [3.0, 0.0],
-                [3.0, 3.0],
-                [2.0, 3.0],
-                [2.0, 1.0],
-                [1.0, 1.0],
-                [1.0, 3.0],
-                [0.0, 3.0],
-            ],
-        };
+        let u = Obstacle::polygon(vec![
+            [0.0, 0.0],
+            [3.0, 0.0],
+            [3.0, 3.0],
+            [2.0, 3.0],
+            [2.0, 1.0],
+            [1.0, 1.0],
+            [1.0, 3.0],
+            [0.0, 3.0],
+        ]);
         let s = ObstacleShape::new(&u);
         assert!(!s.contains(DVec2::new(1.5, 2.0)));
         assert!(s.contains(DVec2::new(0.5, 2.0)));
@@ -419,10 +533,7 @@ mod tests {
         let t = s.ray(DVec2::new(-1.0, 0.5), DVec2::X, 10.0).unwrap();
         assert!((t - 1.0).abs() < 1e-5);
         assert!(s.ray(DVec2::new(-1.0, 2.5), DVec2::X, 10.0).is_none());
-        let c = ObstacleShape::new(&Obstacle::Circle {
-            center: [5.0, 0.0],
-            radius: 1.0,
-        });
+        let c = ObstacleShape::new(&Obstacle::circle([5.0, 0.0], 1.0));
         let t = c.ray(DVec2::ZERO, DVec2::X, 10.0).unwrap();
         assert!((t - 4.0).abs() < 1e-5);
     }
@@ -431,12 +542,8 @@ mod tests {
     fn the_box_decides_only_what_the_even_odd_test_says() {
         let shapes = [
             square(),
-            Obstacle::Polygon {
-                points: vec![[5.0, 5.0], [6.0, 4.0], [6.433, 4.3], [5.433, 5.3]],
-            },
-            Obstacle::Polygon {
-                points: vec![[0.0, 0.0], [4.0, 0.0], [4.0, 3.0], [2.0, 1.0], [0.0, 3.0]],
-            },
+            Obstacle::polygon(vec![[5.0, 5.0], [6.0, 4.0], [6.433, 4.3], [5.433, 5.3]]),
+            Obstacle::polygon(vec![[0.0, 0.0], [4.0, 0.0], [4.0, 3.0], [2.0, 1.0], [0.0, 3.0]]),
         ];
         for o in &shapes {
             let s = ObstacleShape::new(o);

@@ -8,8 +8,8 @@ use rand::Rng;
 use rand_distr::{Distribution, StandardNormal};
 
 impl World {
-    /// The plant stage for every robot: the wheels and poses move (`move_robot`), the clock advances,
-    /// `fused` localization takes its absolute fixes when they are due, the `motion` law observes the
+    /// The plant stage for every robot: the wheels and poses move (`move_robot`), the clock advances and
+    /// the moving obstacles with it, `fused` localization takes its absolute fixes when they are due, the `motion` law observes the
     /// step, and the trails get a point when one is due.
     pub(super) fn move_robots(&mut self, dt: f64) {
         let tau_d = match self.scenario.control.level {
@@ -21,6 +21,9 @@ impl World {
         }
         self.time = (self.steps + 1) as f64 * dt;
         self.steps += 1;
+        if !self.obstacles.movers.is_empty() {
+            self.obstacles.set_time(self.time);
+        }
         if self.fix_every.is_some_and(|k| self.steps.is_multiple_of(k)) {
             self.fix_estimates();
         }

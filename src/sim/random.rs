@@ -6,6 +6,7 @@
 
 use super::formation;
 use super::obstacle_set::ObstacleSet;
+use super::random_world;
 use super::scenario::{ControlLevel, KinematicLaw, Localization, Obstacle, PlantParams, Scenario, Switching, Team};
 use super::{DVec2, StopReason, World, method, planner, ranges, route};
 use rand::{Rng, SeedableRng};
@@ -58,7 +59,7 @@ fn random_polygon(rng: &mut ChaCha12Rng, c: DVec2, size: f64) -> Obstacle {
             [c.x + r * a.cos(), c.y + r * a.sin()]
         })
         .collect();
-    Obstacle::Polygon { points }
+    Obstacle::polygon(points)
 }
 
 /// Time steps the generator draws, s, capped at the coarsest step the validator accepts for the drawn
@@ -298,10 +299,7 @@ pub fn random_scenario(seed: u64, spread: Spread) -> Scenario {
             )
         };
         let o = if rng.random_bool(0.4) {
-            Obstacle::Circle {
-                center: [centre.x, centre.y],
-                radius: size,
-            }
+            Obstacle::circle([centre.x, centre.y], size)
         } else {
             random_polygon(&mut rng, centre, size)
         };
@@ -324,6 +322,11 @@ pub fn random_scenario(seed: u64, spread: Spread) -> Scenario {
     s.duration = length / s.leader.speed * 3.0 + 30.0;
     s.teams = team_specs;
     s.obstacles = obstacles;
+    let along: Vec<DVec2> = samples.iter().flatten().copied().collect();
+    random_world::add_movers(&mut s, seed, &along, &starts);
+    if s.obstacles.iter().all(|o| o.motion().is_none()) {
+        random_world::draw_sensing(&mut s, seed);
+    }
     goal_only_teams(&mut s, seed);
     s.validate("generator")
         .unwrap_or_else(|e| panic!("seed {seed}: the generator made an invalid scenario: {e}"));
@@ -388,6 +391,25 @@ pub struct SafetyTally {
     pub located_reached: usize,
     /// Per formation method, in the registry's order: (method, runs, reached, located, located_reached).
     pub by_method: Vec<MethodTally>,
+    /// The runs with moving obstacles, and those sensing by lidar.
+    pub moving: WorldTally,
+    pub lidar: WorldTally,
+}
+
+/// The runs of a [`SafetyTally`] in one kind of world: how many, with a collision, reaching the goal.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct WorldTally {
+    pub runs: usize,
+    pub colliding: usize,
+    pub reached: usize,
+}
+
+impl WorldTally {
+    fn add(&mut self, colliding: bool, reached: bool) {
+        self.runs += 1;
+        self.colliding += usize::from(colliding);
+        self.reached += usize::from(reached);
+    }
 }
 
 /// One formation method's share of a [`SafetyTally`].
@@ -453,6 +475,8 @@ impl SafetyTally {
                     located_reached: 0,
                 })
                 .collect(),
+            moving: WorldTally::default(),
+            lidar: WorldTally::default(),
         };
         for seed in seeds {
             let mut scenario = plant.scenario(seed);
@@ -461,6 +485,8 @@ impl SafetyTally {
             }
             let of_method = t.by_method.iter().position(|m| m.method == scenario.formation.method);
             let located = scenario.noise.localization != Localization::Odometry;
+            let moving = scenario.obstacles.iter().any(|o| o.motion().is_some());
+            let lidar = scenario.sensing.model == super::scenario::SensingModel::Lidar;
             let mut w = World::new(scenario).expect("generated scenarios validate");
             w.run_to_end();
             let st = &w.stats;
@@ -469,12 +495,19 @@ impl SafetyTally {
             t.robots += w.robots.len();
             t.collisions_robot_robot += st.collisions_robot_robot;
             t.collisions_robot_obstacle += st.collisions_robot_obstacle;
-            if st.collisions_robot_robot + st.collisions_robot_obstacle > 0 {
+            let colliding = st.collisions_robot_robot + st.collisions_robot_obstacle > 0;
+            if colliding {
                 t.colliding_seeds.push(seed);
             }
             t.min_separation = t.min_separation.min(st.min_separation);
             t.min_clearance = t.min_clearance.min(st.min_clearance);
             let reached = w.elapsed().is_some();
+            if moving {
+                t.moving.add(colliding, reached);
+            }
+            if lidar {
+                t.lidar.add(colliding, reached);
+            }
             t.reached_goal += usize::from(reached);
             t.located += usize::from(located);
             t.located_reached += usize::from(located && reached);
@@ -496,6 +529,21 @@ impl SafetyTally {
             }
         }
         t
+    }
+
+    /// One line for a log: the runs with moving obstacles and those with lidar sensing.
+    pub fn world_report(&self) -> String {
+        let part = |name: &str, w: &WorldTally| {
+            format!(
+                "{} with {name} ({} with a collision, {} reached the goal)",
+                w.runs, w.colliding, w.reached
+            )
+        };
+        format!(
+            "{}; {}",
+            part("moving obstacles", &self.moving),
+            part("lidar sensing", &self.lidar)
+        )
     }
 
     /// One line for a log: counts, collisions and closest approaches.

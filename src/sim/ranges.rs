@@ -151,6 +151,16 @@ pub const FORMATION_FORMED_TOLERANCE: FieldRange = FieldRange::open_low(0.0, 10.
 pub const SENSING_DETECTION_RADIUS: FieldRange = FieldRange::open_low(0.0, 100.0);
 /// `sensing.station_spacing`.
 pub const SENSING_STATION_SPACING: FieldRange = FieldRange::closed(0.01, 10.0);
+/// `sensing.lidar.beams`.
+pub const SENSING_LIDAR_BEAMS: FieldRange = FieldRange::closed(3.0, 4096.0);
+/// `sensing.lidar.fov`.
+pub const SENSING_LIDAR_FOV: FieldRange = FieldRange::open_low(0.0, std::f64::consts::TAU);
+/// `sensing.lidar.max_range`.
+pub const SENSING_LIDAR_MAX_RANGE: FieldRange = FieldRange::open_low(0.0, 100.0);
+/// `sensing.lidar.noise`.
+pub const SENSING_LIDAR_NOISE: FieldRange = FieldRange::closed(0.0, 1.0);
+/// `sensing.lidar.rate`.
+pub const SENSING_LIDAR_RATE: FieldRange = FieldRange::closed(0.1, 1000.0);
 /// `potential.k_a`.
 pub const POTENTIAL_K_A: FieldRange = FieldRange::closed(0.0, 100.0);
 /// `potential.k_r`.
@@ -418,6 +428,31 @@ pub const ALL: &[Field] = &[
         key: "sensing.station_spacing",
         range: SENSING_STATION_SPACING,
         get: |s| s.sensing.station_spacing,
+    },
+    Field {
+        key: "sensing.lidar.beams",
+        range: SENSING_LIDAR_BEAMS,
+        get: |s| f64::from(s.sensing.lidar.beams),
+    },
+    Field {
+        key: "sensing.lidar.fov",
+        range: SENSING_LIDAR_FOV,
+        get: |s| s.sensing.lidar.fov,
+    },
+    Field {
+        key: "sensing.lidar.max_range",
+        range: SENSING_LIDAR_MAX_RANGE,
+        get: |s| s.sensing.lidar.max_range,
+    },
+    Field {
+        key: "sensing.lidar.noise",
+        range: SENSING_LIDAR_NOISE,
+        get: |s| s.sensing.lidar.noise,
+    },
+    Field {
+        key: "sensing.lidar.rate",
+        range: SENSING_LIDAR_RATE,
+        get: |s| s.sensing.lidar.rate,
     },
     Field {
         key: "potential.k_a",

@@ -43,8 +43,8 @@ pub fn planning_area(s: &Scenario) -> (DVec2, DVec2) {
     }
     for o in &s.obstacles {
         match o {
-            Obstacle::Polygon { points } => points.iter().for_each(|p| add(DVec2::from(*p))),
-            Obstacle::Circle { center, radius } => {
+            Obstacle::Polygon { points, .. } => points.iter().for_each(|p| add(DVec2::from(*p))),
+            Obstacle::Circle { center, radius, .. } => {
                 add(DVec2::from(*center) - *radius);
                 add(DVec2::from(*center) + *radius);
             }

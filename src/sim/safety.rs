@@ -4,6 +4,17 @@
 
 use super::{DVec2, GOVERNOR_STOP, Role, Scenario, WAYPOINT_SPEED_FACTOR, World, potential};
 
+/// Something within `d0` of a robot, as the governor reads it.
+#[derive(Clone, Copy, Debug)]
+pub struct Near {
+    /// Clearance, m.
+    pub rho: f64,
+    /// Unit direction from the robot towards it.
+    pub toward: DVec2,
+    /// How fast it closes in on the robot by its own motion, m/s (0 for what stays put or moves away).
+    pub approach: f64,
+}
+
 impl World {
     /// The true positions and the neighbour grid the safety stage reads. Repulsion and the governor work
     /// on what each robot's range sensing measures: the true relative geometry, not the dead-reckoned
@@ -86,10 +97,11 @@ impl World {
             if rho < pf.d0 {
                 // The governor counts every robot: a leader must not run its own follower over.
                 // Robots are kept `2 margin` apart: the governor's stop is that much farther out for them.
-                near.push((
-                    rho - robot_keep,
-                    (positions[j] - q).try_normalize().unwrap_or_else(h_true),
-                ));
+                near.push(Near {
+                    rho: rho - robot_keep,
+                    toward: (positions[j] - q).try_normalize().unwrap_or_else(h_true),
+                    approach: 0.0,
+                });
                 // A leader leaves room-keeping to its own followers; it still avoids other teams.
                 if !(role == Role::Leader && robots[j].team == team_idx) {
                     f_rep +=
@@ -117,38 +129,76 @@ impl World {
         // Obstacles within `d0` repel the robot from where it will be `lead_time` ahead (docs/METHOD.md §5 with a
         // lead): a robot heading at a wall is pushed off earlier, one moving away from it later, which
         // damps the wall-to-wall swing of a nonholonomic robot in a narrow passage. The governor still
-        // brakes on the clearance where the robot is.
+        // brakes on the clearance where the robot is. A moving obstacle counts as the whole way it will
+        // sweep in the robot's reaction time ([`reaction_time`]), for the field and the governor both:
+        // a robot must start to give way before the obstacle is within d0 (docs/METHOD.md §5.2).
         let range = pf.d0 + rp.radius;
         let lead = robots[i].v * pf.lead_time;
         let mut lead_point = None;
-        let obstacles = &self.obstacles;
-        obstacles.for_each_within_probed(&mut self.robots[i].probe_field, q, range + lead.abs(), |k, cl| {
-            if cl.signed_distance <= range {
-                let rho = cl.signed_distance - rp.radius;
-                let toward = (cl.point - q).try_normalize().unwrap_or_else(h_true);
-                near.push((rho, if cl.signed_distance < 0.0 { -toward } else { toward }));
-            }
-            let qp = *lead_point.get_or_insert_with(|| q + h_true() * lead);
-            let at_lead = if lead == 0.0 { cl } else { obstacles.closest_of(k, qp) };
-            let mut away = potential::away_from(qp, at_lead.point);
-            if at_lead.signed_distance < 0.0 {
-                away = -away;
-            }
-            // A follower is repelled from an obstacle only where it is closer to it than its slot is: the
-            // sizing places slots `formation.margin` clear of a gap's walls, and a field reaching `d0`
-            // from them would push every follower off its slot, from wall to wall (the paper's field
-            // departs here, see `docs/scenarios.md`, `[potential]`). A leader keeps the full `d0`.
-            // Beyond `d0` nothing repels, whatever the slot: the slot's clearance is queried only nearer.
-            let rho = at_lead.signed_distance - rp.radius;
-            let reach = if role == Role::Leader || rho >= pf.d0 {
-                pf.d0
-            } else {
-                let slot = obstacles.closest_of(k, target).signed_distance - rp.radius;
-                // (`max` then `min`, not `clamp`: a margin may exceed d0, and then d0 holds.)
-                slot.max(s.formation.margin).min(pf.d0)
-            };
-            f_rep += potential::repulsive(rho, away, pf.k_r, reach, pf.rho_min);
-        });
+        // What robot `i` senses: the map, or its last scan's surfaces.
+        let obstacles = if self.scans.is_empty() {
+            &self.obstacles
+        } else {
+            &self.scans[i].surfaces
+        };
+        let horizon = reaction_time(s);
+        let mut giving_way = false;
+        let moving_reach = obstacles.movers.iter().map(|m| m.velocity.length()).fold(0.0, f64::max) * horizon;
+        obstacles.for_each_within_probed(
+            &mut self.robots[i].probe_field,
+            q,
+            range + lead.abs() + moving_reach,
+            |k, cl| {
+                let velocity = obstacles.velocity_of(k);
+                let moving = velocity != DVec2::ZERO;
+                let cl = if moving {
+                    swept_closest(obstacles, k, q, velocity, horizon)
+                } else {
+                    cl
+                };
+                giving_way |= moving && cl.signed_distance - rp.radius < pf.d0;
+                // Moving obstacles are kept `2 margin` off, as robots are: neither stops for the other.
+                let keep = if moving { robot_keep } else { 0.0 };
+                if cl.signed_distance <= range {
+                    let toward = (cl.point - q).try_normalize().unwrap_or_else(h_true);
+                    let toward = if cl.signed_distance < 0.0 { -toward } else { toward };
+                    near.push(Near {
+                        rho: cl.signed_distance - rp.radius - keep,
+                        toward,
+                        approach: (-velocity.dot(toward)).max(0.0),
+                    });
+                }
+                let qp = *lead_point.get_or_insert_with(|| q + h_true() * lead);
+                let at_lead = if moving {
+                    swept_closest(obstacles, k, qp, velocity, horizon)
+                } else if lead == 0.0 {
+                    cl
+                } else {
+                    obstacles.closest_of(k, qp)
+                };
+                let mut away = potential::away_from(qp, at_lead.point);
+                if at_lead.signed_distance < 0.0 {
+                    away = -away;
+                }
+                // A follower is repelled from an obstacle only where it is closer to it than its slot is: the
+                // sizing places slots `formation.margin` clear of a gap's walls, and a field reaching `d0`
+                // from them would push every follower off its slot, from wall to wall (the paper's field
+                // departs here, see `docs/scenarios.md`, `[potential]`). A leader keeps the full `d0`.
+                // Beyond `d0` nothing repels, whatever the slot: the slot's clearance is queried only nearer.
+                let rho = at_lead.signed_distance - rp.radius - keep;
+                // A moving obstacle repels every robot over the full d0: a follower's slot gives no
+                // lasting clearance from it.
+                let reach = if role == Role::Leader || rho >= pf.d0 || moving {
+                    pf.d0
+                } else {
+                    let slot = obstacles.closest_of(k, target).signed_distance - rp.radius;
+                    // (`max` then `min`, not `clamp`: a margin may exceed d0, and then d0 holds.)
+                    slot.max(s.formation.margin).min(pf.d0)
+                };
+                f_rep += potential::repulsive(rho, away, pf.k_r, reach, pf.rho_min);
+            },
+        );
+        self.robots[i].giving_way = giving_way;
         f_rep
     }
 
@@ -196,10 +246,45 @@ impl World {
     }
 }
 
+/// How long a robot takes to get out of a moving obstacle's way, s: a quarter turn at `robot.max_omega`,
+/// reaching `robot.max_v` at `robot.max_accel`, and the field's `lead_time`.
+pub(super) fn reaction_time(s: &Scenario) -> f64 {
+    let rp = &s.robot;
+    let accelerate = if rp.max_accel > 0.0 {
+        rp.max_v / rp.max_accel
+    } else {
+        0.0
+    };
+    std::f64::consts::FRAC_PI_2 / rp.max_omega + accelerate + s.potential.lead_time
+}
+
+/// Obstacle `k`'s nearest point to `p` over the way it sweeps at `velocity` in the next `horizon` s
+/// (sampled at five times), the point where it will be.
+fn swept_closest(
+    obstacles: &super::obstacle_set::ObstacleSet,
+    k: usize,
+    p: DVec2,
+    velocity: DVec2,
+    horizon: f64,
+) -> super::obstacles::Closest {
+    const SAMPLES: usize = 4;
+    (0..=SAMPLES)
+        .map(|j| {
+            let ahead = velocity * (horizon * j as f64 / SAMPLES as f64);
+            let c = obstacles.closest_of(k, p - ahead);
+            super::obstacles::Closest {
+                point: c.point + ahead,
+                signed_distance: c.signed_distance,
+            }
+        })
+        .min_by(|a, b| a.signed_distance.total_cmp(&b.signed_distance))
+        .expect("at least one sample")
+}
+
 /// Fractions of the speed limit a robot heading along `h` may drive at (forwards, backwards): for every obstacle or
-/// robot closer than d0 (`near`: clearance rho and unit direction towards it, as the potential field
-/// found them) whose direction makes an angle beta with the direction of travel, at most
-/// `(rho - GOVERNOR_STOP) / ((d0 - GOVERNOR_STOP) cos beta)`; objects beside or behind it do not limit.
+/// robot closer than d0 (`near`, as the potential field found them) whose direction makes an angle beta
+/// with the direction of travel, at most `(rho - GOVERNOR_STOP) / ((d0 - GOVERNOR_STOP) cos beta)`;
+/// objects beside or behind it do not limit.
 /// Closer than `GOVERNOR_STOP` the fraction turns negative, `2 (rho - GOVERNOR_STOP) / (d0 -
 /// GOVERNOR_STOP)`: the robot must back off, in proportion to how far inside it is (twice as steeply as it
 /// approaches, which the time step's bound, `Scenario::max_dt`, keeps from overshooting the stop distance
@@ -208,17 +293,31 @@ impl World {
 /// in. The back-off does not shrink with the object's angle: a slip pushing the robot along its heading
 /// closes on an object beside it by the same `cos beta` that the back-off opens, so they balance at a
 /// depth that does not grow as the object moves to the side (`Scenario::max_wheel_mean`).
-pub(super) fn governor(s: &Scenario, h: DVec2, near: &[(f64, DVec2)]) -> (f64, f64) {
+///
+/// A moving obstacle that closes in at `approach` m/s takes that much off the robot's own speed
+/// towards it: the fraction falls by `approach / (max_v max(cos beta, APPROACH_COS_FLOOR))`, and turns
+/// negative (the robot gives way along its heading) where the obstacle alone closes faster than the
+/// clearance allows. Within 60 degrees of the heading this keeps the closing speed to what the
+/// clearance allows; for an obstacle coming from farther to the side, driving away along the heading
+/// opens little of the clearance, and the repulsion steers the robot out of its way instead.
+const APPROACH_COS_FLOOR: f64 = 0.5;
+
+pub(super) fn governor(s: &Scenario, h: DVec2, near: &[Near]) -> (f64, f64) {
     let d0 = s.potential.d0;
+    let max_v = s.robot.max_v;
     let (mut fwd, mut back): (f64, f64) = (1.0, 1.0);
-    for &(rho, toward) in near {
-        let cos_b = h.dot(toward);
-        let inside = rho - GOVERNOR_STOP;
-        let cap = if inside >= 0.0 {
-            (inside / ((d0 - GOVERNOR_STOP) * cos_b.abs().max(1e-6))).min(1.0)
+    for n in near {
+        let cos_b = h.dot(n.toward);
+        let inside = n.rho - GOVERNOR_STOP;
+        let along = cos_b.abs().max(1e-6);
+        let mut cap = if inside >= 0.0 {
+            (inside / ((d0 - GOVERNOR_STOP) * along)).min(1.0)
         } else {
             (2.0 * inside / (d0 - GOVERNOR_STOP)).max(-1.0)
         };
+        if n.approach > 0.0 {
+            cap = (cap - n.approach / (max_v * along.max(APPROACH_COS_FLOOR))).max(-1.0);
+        }
         if cos_b > 0.0 {
             fwd = fwd.min(cap);
         } else {

@@ -16,6 +16,12 @@
 //! until every robot of the team has passed it (its centre more than `radius + margin` beyond the
 //! constriction along the heading it was seen with), so `a` is restored only after the whole formation is
 //! through, never while a follower is still between the obstacles (Figure 10's failure).
+//!
+//! Moving obstacles are not in the stations' views (those are measured once): each step,
+//! [`moving_need`] casts the stations' rays against every sensed moving obstacle where its velocity
+//! puts it when the leader reaches the station, together with the static hits there. What they allow
+//! lowers the target size only while it lasts (nothing is remembered), and a moving obstacle on the
+//! path, or leaving less than one robot's width, makes the leader wait for it (docs/METHOD.md §4.5).
 
 use super::obstacle_set::{ObstacleSet, WithinProbes};
 use glam::DVec2;
@@ -47,6 +53,16 @@ pub struct SizingInput {
 }
 
 impl SizingInput {
+    /// The `a` one side allows with `free` m clear of the path and a lateral extent of `e` per metre
+    /// of `a` (condition 5): infinite where nothing was hit or the side has no follower.
+    pub fn side_allows(&self, free: f64, e: f64) -> f64 {
+        if free.is_finite() && e > 1e-9 {
+            (free - (self.radius + self.margin)) / e
+        } else {
+            f64::INFINITY
+        }
+    }
+
     /// How far each side's ray needs to look (left, right), m: beyond this a side does not constrain.
     pub fn caps(&self) -> (f64, f64) {
         let need = self.radius + self.margin;
@@ -88,6 +104,9 @@ impl StationView {
             point.min(left_end).min(right_end),
             point.max(left_end).max(right_end),
             |i| {
+                if obstacles.is_moving(i) {
+                    return;
+                }
                 let shape = &obstacles.shapes[i];
                 let hit = StationHit {
                     obstacle: i as u32,
@@ -143,14 +162,7 @@ pub fn constrict(inp: &SizingInput, views: &[StationView], sensed: &[usize], out
             sensed.binary_search(&i).is_ok()
         }
     };
-    let need = inp.radius + inp.margin;
-    let side = |free: f64, e: f64| {
-        if free.is_finite() && e > 1e-9 {
-            (free - need) / e
-        } else {
-            f64::INFINITY
-        }
-    };
+    let side = |free: f64, e: f64| inp.side_allows(free, e);
     let mut changed = false;
     for view in views {
         let (mut inside, mut l, mut r) = (false, f64::INFINITY, f64::INFINITY);
@@ -187,6 +199,88 @@ pub fn constrict(inp: &SizingInput, views: &[StationView], sensed: &[usize], out
         }
     }
     changed
+}
+
+/// What the moving obstacles allow at the stations ahead this step ([`moving_need`]).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct MovingNeed {
+    /// The smallest `a` a station allows where a moving obstacle is among its hits (infinite when none).
+    pub a_req: f64,
+    /// Where a moving obstacle will hold the path, or leave less than `robot_width` of it, when the
+    /// leader gets there: the leader waits.
+    pub wait_at: Option<DVec2>,
+}
+
+impl MovingNeed {
+    /// Nothing moving in sight.
+    pub const NONE: Self = Self {
+        a_req: f64::INFINITY,
+        wait_at: None,
+    };
+}
+
+/// [`MovingNeed`] at `views` (the stations ahead, station `k` at arc length `(first + k) spacing`,
+/// the leader's projection at `s_leader`, driving at `speed`): each sensed moving obstacle is moved by
+/// its velocity times the time the leader takes to reach the station (at most `horizon` s), and the
+/// station's rays are cast against it and the static obstacles the leader senses.
+#[allow(clippy::too_many_arguments)]
+pub fn moving_need(
+    obstacles: &ObstacleSet,
+    inp: &SizingInput,
+    views: &[StationView],
+    sensed: &[usize],
+    first: usize,
+    (s_leader, speed, horizon): (f64, f64, f64),
+    robot_width: f64,
+) -> MovingNeed {
+    let mut need = MovingNeed::NONE;
+    let movers: Vec<usize> = sensed.iter().copied().filter(|&i| obstacles.is_moving(i)).collect();
+    if movers.is_empty() {
+        return need;
+    }
+    let caps = inp.caps();
+    let side = |free: f64, e: f64| inp.side_allows(free, e);
+    for (k, view) in views.iter().enumerate() {
+        let s_station = (first + k) as f64 * inp.station_spacing;
+        let t = ((s_station - s_leader).max(0.0) / speed.max(1e-6)).min(horizon);
+        let (mut inside, mut l, mut r, mut moved) = (false, f64::INFINITY, f64::INFINITY, false);
+        let left = view.dir.perp();
+        for &i in &movers {
+            let shape = &obstacles.shapes[i];
+            // The obstacle moved by `v t` is the station moved by `-v t` against it.
+            let at = view.point - obstacles.velocity_of(i) * t;
+            let hit_l = shape.ray(at, left, caps.0);
+            let hit_r = shape.ray(at, -left, caps.1);
+            let holds = shape.contains(at);
+            moved |= holds || hit_l.is_some() || hit_r.is_some();
+            inside |= holds;
+            l = l.min(hit_l.unwrap_or(f64::INFINITY));
+            r = r.min(hit_r.unwrap_or(f64::INFINITY));
+        }
+        if !moved {
+            continue;
+        }
+        // A station inside a static obstacle is skipped, as `constrict` skips it.
+        let mut fixed_inside = false;
+        for h in view
+            .hits
+            .iter()
+            .filter(|h| sensed.binary_search(&(h.obstacle as usize)).is_ok())
+        {
+            fixed_inside |= h.inside;
+            l = l.min(h.left);
+            r = r.min(h.right);
+        }
+        if fixed_inside {
+            continue;
+        }
+        if inside || l + r < robot_width {
+            need.wait_at.get_or_insert(view.point);
+            continue;
+        }
+        need.a_req = need.a_req.min(side(l, inp.extent.0).min(side(r, inp.extent.1)));
+    }
+    need
 }
 
 /// Remembers a [`constrict`] call that changed nothing, so that the next one on the same stations, sensed
@@ -358,12 +452,8 @@ mod tests {
     fn gap(width: f64) -> ObstacleSet {
         let h = width / 2.0;
         ObstacleSet::new(&[
-            Obstacle::Polygon {
-                points: vec![[-1.0, h], [1.0, h], [1.0, h + 1.0], [-1.0, h + 1.0]],
-            },
-            Obstacle::Polygon {
-                points: vec![[-1.0, -h - 1.0], [1.0, -h - 1.0], [1.0, -h], [-1.0, -h]],
-            },
+            Obstacle::polygon(vec![[-1.0, h], [1.0, h], [1.0, h + 1.0], [-1.0, h + 1.0]]),
+            Obstacle::polygon(vec![[-1.0, -h - 1.0], [1.0, -h - 1.0], [1.0, -h], [-1.0, -h]]),
         ])
     }
 

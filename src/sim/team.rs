@@ -57,14 +57,24 @@ impl World {
         let first = (team.s_projection / spacing) as usize;
         let last = ((team.s_projection + s.sensing.safe_range).min(team.path.length() + 1e-9) / spacing) as usize;
         let last = last.max(first);
-        while team.station_views.len() <= last {
-            let at = team.station_views.len() as f64 * spacing;
+        // What the leader senses: the map, or its last scan's surfaces.
+        let sensed_in = if self.scans.is_empty() {
+            &self.obstacles
+        } else {
+            &self.scans[lead].surfaces
+        };
+        if team.station_views.is_empty() || first < team.views_first {
+            team.station_views.clear();
+            team.views_first = first;
+        }
+        while team.views_first + team.station_views.len() <= last {
+            let at = (team.views_first + team.station_views.len()) as f64 * spacing;
             let dir = team.path.tangent_at(at).unwrap_or(heading);
-            let view = sizing::StationView::measure(&self.obstacles, team.path.point_at(at), dir, input.caps());
+            let view = sizing::StationView::measure(sensed_in, team.path.point_at(at), dir, input.caps());
             team.station_views.push(view);
         }
-        team.stations = first..last + 1;
-        sizing::sense_obstacles(&self.obstacles, &input, &mut team.sense_probe, &mut team.sensed);
+        team.stations = first - team.views_first..last + 1 - team.views_first;
+        sizing::sense_obstacles(sensed_in, &input, &mut team.sense_probe, &mut team.sensed);
         if !team
             .sense_memo
             .unchanged(&team.stations, &team.sensed, team.constrictions.len())
@@ -121,6 +131,27 @@ impl World {
                 team.mode = TeamMode::Formation;
             }
         }
+        // Moving obstacles lower the target (down to the floor) while they are in the way, and make the
+        // leader wait where one will hold the path, or leave less than a robot's width of it, when it
+        // gets there.
+        // (With a lidar a moving obstacle is a surface of the last scan like any other.)
+        team.moving = if self.obstacles.movers.is_empty() || !self.scans.is_empty() || team.mode.is_blocked() {
+            sizing::MovingNeed::NONE
+        } else {
+            let views = team.station_views.get(team.stations.clone()).unwrap_or(&[]);
+            let horizon = s.sensing.safe_range / s.leader.speed.max(1e-6);
+            let prediction = (team.s_projection, s.leader.speed, horizon);
+            sizing::moving_need(
+                &self.obstacles,
+                &input,
+                views,
+                &team.sensed,
+                team.views_first + team.stations.start,
+                prediction,
+                robot_width,
+            )
+        };
+        let need = need.min(team.moving.a_req);
         team.a_target = need.max(team.a_floor).min(f.a);
         let da = team.a_target - team.a;
         team.a += da.clamp(-f.resize_rate * dt, f.restore_rate * dt);
@@ -218,7 +249,12 @@ impl World {
             if shrunk {
                 // A formation shrunk for a constriction has its slots `margin` from the walls: when it
                 // turns there, a slot swings towards them, and the target stays that clear of them.
-                next = self.obstacles.pushed_clear(next, rp.radius + f.margin);
+                let sensed_in = if self.scans.is_empty() {
+                    &self.obstacles
+                } else {
+                    &self.scans[lead].surfaces
+                };
+                next = sensed_in.pushed_clear(next, rp.radius + f.margin);
             }
             if team.assignment.anticipating() {
                 // On its way to the slot after a turn the target goes round the leader, not through it.
@@ -264,7 +300,8 @@ impl World {
                 .fold(1.0, f64::max);
             (l.speed * team.speed_fraction).min(ARC_SPEED_SHARE * s.robot.max_v / fastest)
         };
-        if team.mode.is_blocked() {
+        let waiting = team.mode.is_blocked() || team.moving.wait_at.is_some();
+        if waiting {
             team.s_carrot = team.s_projection.min(team.s_carrot);
         } else {
             team.s_carrot = (team.s_carrot + speed * dt)
@@ -279,7 +316,7 @@ impl World {
         }
         let leader = &mut self.robots[lead];
         leader.target = carrot;
-        let moving = !at_end && !team.mode.is_blocked();
+        let moving = !at_end && !waiting;
         leader.ref_velocity = match (moving, tangent) {
             (true, Some(tan)) => tan * speed,
             _ => DVec2::ZERO,

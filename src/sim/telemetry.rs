@@ -211,6 +211,58 @@ impl CsvRecorder {
     }
 }
 
+/// Builds the CSV of every team leader's lidar scans (`vrcsim run --scan-csv`): a row per scan and
+/// beam, `t,team,beam,angle_rad,range_m`, the angle from the world's x axis, the range empty where the
+/// beam returned nothing. Each scan is written once, after the step that took it.
+#[derive(Debug, Default)]
+pub struct ScanRecorder {
+    buf: String,
+    /// The time of each team's last written scan.
+    written: Vec<f64>,
+}
+
+impl ScanRecorder {
+    /// The header row.
+    pub const HEADER: &'static str = "t,team,beam,angle_rad,range_m\n";
+
+    pub fn new() -> Self {
+        Self {
+            buf: Self::HEADER.to_owned(),
+            written: Vec::new(),
+        }
+    }
+
+    /// Writes each leader's scan if it is new since the last call.
+    pub fn record(&mut self, w: &World) {
+        use std::fmt::Write;
+        if w.scans.is_empty() {
+            return;
+        }
+        self.written.resize(w.teams.len(), f64::NEG_INFINITY);
+        let p = &w.scenario.sensing.lidar;
+        for (ti, t) in w.teams.iter().enumerate() {
+            let scan = &w.scans[t.leader];
+            if scan.time <= self.written[ti] || scan.ranges.is_empty() {
+                continue;
+            }
+            self.written[ti] = scan.time;
+            for (k, r) in scan.ranges.iter().enumerate() {
+                let angle = scan.heading + p.beam_angle(k);
+                let _ = write!(self.buf, "{:.6},{ti},{k},{angle:.6},", scan.time);
+                if r.is_finite() {
+                    let _ = write!(self.buf, "{r:.6}");
+                }
+                self.buf.push('\n');
+            }
+        }
+    }
+
+    /// The text written since the last take, if at least `min_len` bytes (and at least one) wait.
+    pub fn take(&mut self, min_len: usize) -> Option<String> {
+        (self.buf.len() >= min_len.max(1)).then(|| std::mem::take(&mut self.buf))
+    }
+}
+
 /// The run summary printed by `vrcsim run --json`; each key is defined in `docs/scenarios.md`.
 #[derive(Clone, Debug, Serialize, PartialEq)]
 pub struct Summary {

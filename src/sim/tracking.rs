@@ -54,7 +54,11 @@ impl World {
         let d = to_wp.length();
         // The bearing's atan2 only where it is used (a close waypoint of a moving reference needs none).
         let bearing = || to_wp.y.atan2(to_wp.x);
-        let theta_w = if v_w <= c.still_speed {
+        // A robot giving way to a moving obstacle heads for its safe waypoint: its reference's own
+        // heading would keep it beside the obstacle as it passes.
+        let theta_w = if robot.giving_way && d > 0.02 {
+            bearing()
+        } else if v_w <= c.still_speed {
             if d > 0.05 { bearing() } else { hold_heading }
         } else if d >= c.far_distance {
             bearing()

@@ -275,7 +275,7 @@ impl Scenario {
             .obstacles
             .iter()
             .map(|o| match o {
-                Obstacle::Polygon { points } => points.len(),
+                Obstacle::Polygon { points, .. } => points.len(),
                 Obstacle::Circle { .. } => 0,
             })
             .sum();
@@ -290,7 +290,7 @@ impl Scenario {
         for (oi, o) in self.obstacles.iter().enumerate() {
             let base = format!("obstacles[{oi}]");
             match o {
-                Obstacle::Polygon { points } => {
+                Obstacle::Polygon { points, .. } => {
                     if points.len() < 3 {
                         return Err(v.err(
                             &format!("{base}.points"),
@@ -305,11 +305,14 @@ impl Scenario {
                         return Err(v.err(&format!("{base}.points"), &msg));
                     }
                 }
-                Obstacle::Circle { center, radius } => {
+                Obstacle::Circle { center, radius, .. } => {
                     v.coord(&format!("{base}.center"), center[0])?;
                     v.coord(&format!("{base}.center"), center[1])?;
                     v.range(&format!("{base}.radius"), *radius, Open(0.0), Closed(1e4))?;
                 }
+            }
+            if let Some(m) = o.motion() {
+                v.motion(&format!("{base}.motion"), m)?;
             }
         }
         // Start poses: no robot inside or touching an obstacle, no two robots overlapping.
@@ -493,6 +496,62 @@ impl Validator<'_> {
         self.coord(field, p[0])?;
         self.coord(field, p[1])?;
         self.range(field, p[2], Closed(-MAX_ANGLE), Closed(MAX_ANGLE))
+    }
+
+    /// An obstacle's motion: finite offsets within [`MAX_COORD`], speeds up to
+    /// [`super::motion::MAX_SPEED`], a loop that goes somewhere and an oscillation with a period.
+    fn motion(&self, field: &str, m: &super::motion::Motion) -> Result<(), ScenarioError> {
+        use super::motion::{MAX_SPEED, Motion};
+        match m {
+            Motion::Velocity { velocity } => {
+                for x in velocity {
+                    self.range(&format!("{field}.velocity"), *x, Closed(-MAX_SPEED), Closed(MAX_SPEED))?;
+                }
+            }
+            Motion::Loop { offsets, speed } => {
+                if offsets.is_empty() || offsets.len() > 1000 {
+                    return Err(self.err(
+                        &format!("{field}.offsets"),
+                        &format!(
+                            "a loop needs 1 to 1000 corners after its start at [0, 0], got {}",
+                            offsets.len()
+                        ),
+                    ));
+                }
+                for p in offsets {
+                    self.coord(&format!("{field}.offsets"), p[0])?;
+                    self.coord(&format!("{field}.offsets"), p[1])?;
+                }
+                if offsets.iter().all(|p| p[0] == 0.0 && p[1] == 0.0) {
+                    return Err(self.err(
+                        &format!("{field}.offsets"),
+                        "every corner is [0, 0], the loop's start: give offsets that go somewhere",
+                    ));
+                }
+                self.range(&format!("{field}.speed"), *speed, Open(0.0), Closed(MAX_SPEED))?;
+            }
+            Motion::Oscillate {
+                amplitude,
+                period,
+                phase,
+            } => {
+                for x in amplitude {
+                    self.coord(&format!("{field}.amplitude"), *x)?;
+                }
+                self.range(&format!("{field}.period"), *period, Closed(0.1), Closed(1e6))?;
+                self.range(&format!("{field}.phase"), *phase, Closed(-MAX_ANGLE), Closed(MAX_ANGLE))?;
+                if m.max_speed() > MAX_SPEED {
+                    return Err(self.err(
+                        field,
+                        &format!(
+                            "the swing reaches {:.3} m/s (2 pi |amplitude| / period); at most {MAX_SPEED} m/s is supported: lengthen the period",
+                            m.max_speed()
+                        ),
+                    ));
+                }
+            }
+        }
+        Ok(())
     }
 
     /// A coordinate: within [`MAX_COORD`] of the origin, so that squared distances stay finite and

@@ -39,7 +39,14 @@ impl ClearanceGrid {
         let nx = span.x.ceil().max(1.0) as usize;
         let ny = span.y.ceil().max(1.0) as usize;
         let mut clearance = vec![reach as f32; nx * ny];
-        for shape in &obstacles.shapes {
+        // Moving obstacles are left to the field and the governor: a plan around where one is now
+        // would be wrong a moment later.
+        for (_, shape) in obstacles
+            .shapes
+            .iter()
+            .enumerate()
+            .filter(|(i, _)| !obstacles.is_moving(*i))
+        {
             let lo = ((shape.min - reach - min) / h).floor().max(DVec2::ZERO);
             let hi = ((shape.max + reach - min) / h).ceil();
             let (x0, y0) = (lo.x as usize, lo.y as usize);
@@ -138,9 +145,7 @@ mod tests {
 
     #[test]
     fn centres_hold_exact_clearances_up_to_the_reach() {
-        let set = ObstacleSet::new(&[Obstacle::Polygon {
-            points: vec![[1.0, 1.0], [2.0, 1.0], [2.0, 2.0], [1.0, 2.0]],
-        }]);
+        let set = ObstacleSet::new(&[Obstacle::polygon(vec![[1.0, 1.0], [2.0, 1.0], [2.0, 2.0], [1.0, 2.0]])]);
         let g = ClearanceGrid::build(&set, DVec2::ZERO, DVec2::new(4.0, 3.0), 0.1, 0.5);
         assert_eq!((g.nx, g.ny), (40, 30));
         for i in 0..g.nx * g.ny {
