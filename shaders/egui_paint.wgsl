@@ -1,7 +1,7 @@
 // egui's meshes for the sandbox window (`src/render/egui_paint.rs`): the same output as egui-wgpu's
 // shader with dithering and software filtering off, in straight-line code. egui-wgpu's shader branches
 // on uniforms (software filtering, dithering) around its texture sample, which a software rasteriser
-// (llvmpipe) cannot treat as uniform: there it costs several times this one per pixel.
+// cannot treat as uniform: it runs both arms for every pixel.
 
 struct Screen {
     // Size of the target in points (pixels / pixels_per_point).

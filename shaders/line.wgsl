@@ -1,8 +1,8 @@
 // Round-capped segments: instanced quads shaded by a capsule SDF (see src/render/line.rs).
 
 // How far a quad reaches past the pixels its shape can shade: coverage is 0 from half a pixel past the
-// shape's edge on, and llvmpipe snaps vertices to 1/256 px, so 1/64 px more keeps every shaded pixel
-// centre inside. The pixels are those of any wider quad; a software rasteriser shades fewer of them.
+// shape's edge on, and a rasteriser snaps vertices to its sub-pixel grid (1/256 px at 8 sub-pixel bits),
+// so 1/64 px more keeps every shaded pixel centre inside. The pixels are those of any wider quad; a software rasteriser shades fewer of them.
 const QUAD_MARGIN: f32 = 0.515625;
 
 struct VsOut {

@@ -1,7 +1,8 @@
 // Markers: instanced quads shaded by one of four SDFs (see src/render/marker.rs).
 
-// How far the quad reaches past `reach` (see vs_main): shaded pixels lie within 0.71 px of it, and
-// llvmpipe snaps vertices to 1/256 px, so 0.75 px keeps every shaded pixel centre inside. The pixels are
+// How far the quad reaches past `reach` (see vs_main): shaded pixels lie within 0.71 px of it, and a
+// rasteriser snaps vertices to its sub-pixel grid (1/256 px at 8 sub-pixel bits), so 0.75 px keeps every
+// shaded pixel centre inside. The pixels are
 // those of any wider quad; a software rasteriser shades fewer of them.
 const QUAD_MARGIN: f32 = 0.75;
 
@@ -71,7 +72,7 @@ fn vs_main(
     return out;
 }
 
-// One SDF for every kind, without branches: a software rasteriser (llvmpipe) runs every arm of a
+// One SDF for every kind, without branches: a software rasteriser runs every arm of a
 // branch on a varying for every pixel, and the four separate SDFs (two segment distances for the
 // cross) cost it more than the rest of the shader. All four shapes are symmetric about both axes, so
 // the pixel is folded into the first quadrant; the cross and the diamond are also symmetric about

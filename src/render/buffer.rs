@@ -175,11 +175,10 @@ pub enum QuadDraw {
     /// instancing is made for.
     Instanced,
     /// Each item is written for its quad's four corners and all quads drawn as one indexed triangle
-    /// list. A software rasteriser (llvmpipe, lavapipe) runs its vertex pipeline (fetch, shading,
-    /// assembly) once per instance, so 1000 instances of a quad cost it more than one draw of 1000
-    /// quads: `swarm-1000`'s map frame, 77.0 M instructions instanced, is 70.5 M expanded, and an
-    /// offscreen render of it 0.935 of the time (docs/BENCHMARKS.md). The sandbox's window draws
-    /// instanced all the same, which measured faster there.
+    /// list. A software rasteriser runs its vertex pipeline (fetch, shading, assembly) once per
+    /// instance, so 1000 instances of a quad cost it more than one draw of 1000 quads. The sandbox's
+    /// window draws instanced all the same: it draws the next map while a frame is presented, which
+    /// hides that vertex work (docs/BENCHMARKS.md has the figures).
     Expanded,
 }
 

@@ -2,7 +2,7 @@
 //! panicking.
 //!
 //! How it works: the instance's backends come from `WGPU_BACKEND` (wgpu's `*_from_env` descriptor;
-//! e.g. `WGPU_BACKEND=gl` for Mesa llvmpipe, `vulkan` for lavapipe or a real GPU). All adapters of
+//! e.g. `WGPU_BACKEND=gl` or `WGPU_BACKEND=vulkan`). All adapters of
 //! those backends are listed and the best kind is taken: discrete GPU, then integrated, virtual,
 //! other, and the software (CPU) adapter last, so a machine without a GPU still renders. The choice is
 //! logged with `log::info!`. The device asks for exactly the adapter's limits. wgpu's default

@@ -2,9 +2,9 @@
 //!
 //! egui-wgpu's renderer paints the same meshes, but its fragment shader branches on uniforms (software
 //! filtering, dithering) around the texture sample. A software rasteriser cannot treat those branches as
-//! uniform, and on llvmpipe a window-sized egui quad cost 37 ms there against 16 ms for the same
-//! sample-multiply-blend in straight-line code (`shaders/egui_paint.wgsl`, measured on this project's
-//! CI-class machine). The map's text goes through it too ([`crate::render`]'s text layer, sampled
+//! uniform and runs them for every pixel; this painter does the same sample-multiply-blend in
+//! straight-line code (`shaders/egui_paint.wgsl`), for a fraction of the cost per pixel
+//! (docs/BENCHMARKS.md). The map's text goes through it too ([`crate::render`]'s text layer, sampled
 //! nearest: [`EguiPainter::texel_aligned`]). egui-wgpu stays for the offscreen figures' plots
 //! (`RendererOptions::PREDICTABLE`).
 //!

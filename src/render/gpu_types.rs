@@ -1,7 +1,7 @@
 //! Every struct the GPU reads, `#[repr(C)]` + bytemuck, with its size pinned by an assertion.
 //!
-//! Instance structs are fed as per-instance vertex buffers (not storage buffers, which the GL backend
-//! of llvmpipe does not offer in vertex shaders). Colours travel as the scene's sRGB bytes and are read
+//! Instance structs are fed as per-instance vertex buffers (not storage buffers, which GL drivers need
+//! not offer in vertex shaders). Colours travel as the scene's sRGB bytes and are read
 //! in the shaders as `Unorm8x4`, so an opaque colour is written back byte for byte. The field order of
 //! each struct matches the `@location`s of its shader, which the `ATTRIBUTES` constants spell out.
 

@@ -6,8 +6,8 @@
 //! first and the two axes last so they lie on top. The vertex shader spans each line's quad across
 //! the whole view, a pixel wider than the line on either side, and the fragment shader shades the
 //! pixel centre's distance to the line with the usual `clamp(0.5 - d, 0, 1)` edge (minor lines 1 px,
-//! axes 2 px). So only the few pixels near a line are shaded (a full-screen pass cost llvmpipe 5 ms at
-//! 800x600). When lines would come closer than [`MIN_LINE_GAP_PX`] the spacing is coarsened by
+//! axes 2 px). So only the few pixels near a line are shaded, where a full-screen pass would shade
+//! every pixel of the view. When lines would come closer than [`MIN_LINE_GAP_PX`] the spacing is coarsened by
 //! factors of 10. The numbers are ordinary labels handed to the text pass, spaced at least
 //! [`MIN_LABEL_GAP_PX`] apart.
 

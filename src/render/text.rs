@@ -146,9 +146,8 @@ fn align2(a: Align) -> Align2 {
 }
 
 /// What decluttering keeps: where this frame's world-anchored labels went, pixels, and the size of
-/// each text laid out so far, by font size, so that a label left out is not laid out at all (egui's
-/// layout, even from its cache, cost about 3,000 instructions a label, and a zoomed-out swarm leaves
-/// out most of its names). A size is the galley's own, and egui lays the same text in the same font
+/// each text laid out so far, by font size, so that a label left out is not laid out at all: egui's
+/// layout costs CPU time even from its cache, and a zoomed-out swarm leaves out most of its names. A size is the galley's own, and egui lays the same text in the same font
 /// out the same way (this context's fonts and scale never change).
 ///
 /// The placed rectangles are also listed by the [`DECLUTTER_CELL`]-pixel cells of the map they touch,
