@@ -356,8 +356,17 @@ pub fn formation(ui: &mut Ui, state: &mut AppState) {
 
 /// Controller: the formation method and its gains, the level and the tracking and adaptive gains.
 pub fn controller(ui: &mut Ui, state: &mut AppState) {
+    let method = formation_method(ui, &mut state.scenario);
+    let gains = control_gains(ui, &mut state.scenario.control);
+    if method || gains {
+        state.retune();
+    }
+}
+
+/// The formation method and its own gains; whether any changed.
+fn formation_method(ui: &mut Ui, scenario: &mut crate::sim::Scenario) -> bool {
     let mut tuned = false;
-    let chosen = &mut state.scenario.formation.method;
+    let chosen = &mut scenario.formation.method;
     egui::ComboBox::from_label("formation method")
         .selected_text(chosen.as_str())
         .show_ui(ui, |ui| {
@@ -368,9 +377,9 @@ pub fn controller(ui: &mut Ui, state: &mut AppState) {
                     .changed();
             }
         });
-    if let Some(m) = method::find(&state.scenario.formation.method) {
+    if let Some(m) = method::find(&scenario.formation.method) {
         for p in m.params() {
-            let mut x = (p.get)(&state.scenario);
+            let mut x = (p.get)(scenario);
             if slider(
                 ui,
                 &format!("formation.{}", p.key),
@@ -379,12 +388,17 @@ pub fn controller(ui: &mut Ui, state: &mut AppState) {
                 p.label,
                 p.unit,
             ) {
-                (p.set)(&mut state.scenario, x);
+                (p.set)(scenario, x);
                 tuned = true;
             }
         }
     }
-    let c = &mut state.scenario.control;
+    tuned
+}
+
+/// The control level, the kinematic law and the tracking and adaptive gains; whether any changed.
+fn control_gains(ui: &mut Ui, c: &mut crate::sim::scenario::ControlParams) -> bool {
+    let mut tuned = false;
     egui::ComboBox::from_label("level")
         .selected_text(c.level.to_string())
         .show_ui(ui, |ui| {
@@ -480,9 +494,7 @@ pub fn controller(ui: &mut Ui, state: &mut AppState) {
         "γ_d (steady torque)",
         "",
     );
-    if tuned {
-        state.retune();
-    }
+    tuned
 }
 
 /// Potential field gains.
