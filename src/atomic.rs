@@ -4,7 +4,7 @@
 //! of one destination never share a temporary), are flushed and synced, the temporary is renamed over
 //! the destination, and the folder is synced so the rename itself survives a crash. A reader never sees
 //! half a file, and a failure (full disk, quota, an unwritable folder) leaves no partial file: the
-//! temporary is removed.
+//! temporary is removed. [`write_png`] is the one way a PNG is written.
 
 use std::fs::File;
 use std::io::{self, BufWriter, Seek, SeekFrom, Write};
@@ -149,6 +149,47 @@ pub fn write_atomically(path: &Path, bytes: &[u8]) -> io::Result<()> {
     let mut f = AtomicFile::create(path)?;
     f.write_all(bytes)?;
     f.commit()
+}
+
+/// How hard [`write_png`] compresses: `Fast` for what is written by the thousand or while a window
+/// waits (frames, screenshots), `Default` for the `image` crate's defaults (what its `save` writes), `Small` for what is
+/// written once and kept (figures).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum PngCompression {
+    Fast,
+    Default,
+    Small,
+}
+
+/// Why [`write_png`] failed: the file, or the encoding.
+#[derive(Debug, thiserror::Error)]
+pub enum PngError {
+    #[error(transparent)]
+    Io(#[from] io::Error),
+    #[error(transparent)]
+    Encode(#[from] image::ImageError),
+}
+
+/// Writes `pixels` (`size.0 * size.1` pixels of `color`, row by row from the top) to `path` as a PNG,
+/// atomically (see the module documentation).
+pub fn write_png(
+    path: &Path,
+    pixels: &[u8],
+    size: (u32, u32),
+    color: image::ExtendedColorType,
+    compression: PngCompression,
+) -> Result<(), PngError> {
+    use image::ImageEncoder;
+    use image::codecs::png::{CompressionType, FilterType, PngEncoder};
+    let (level, filter) = match compression {
+        PngCompression::Fast => (CompressionType::Fast, FilterType::Up),
+        PngCompression::Default => (CompressionType::default(), FilterType::default()),
+        PngCompression::Small => (CompressionType::Best, FilterType::Adaptive),
+    };
+    let mut out = AtomicFile::create(path)?;
+    PngEncoder::new_with_quality(&mut out, level, filter).write_image(pixels, size.0, size.1, color)?;
+    out.commit()?;
+    Ok(())
 }
 
 #[cfg(test)]

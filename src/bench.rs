@@ -50,7 +50,15 @@ pub fn write_rough_maze(dir: &std::path::Path) -> Result<std::path::PathBuf, Str
         }
     }
     let image = image::GrayImage::from_raw(w as u32, h as u32, pixels).ok_or("one byte per pixel")?;
-    image.save(dir.join(ROUGH_MAZE.1)).map_err(|e| e.to_string())?;
+    let (luma, compression) = (image::ExtendedColorType::L8, crate::atomic::PngCompression::Default);
+    crate::atomic::write_png(
+        &dir.join(ROUGH_MAZE.1),
+        image.as_raw(),
+        image.dimensions(),
+        luma,
+        compression,
+    )
+    .map_err(|e| e.to_string())?;
     let mut s = base.clone();
     s.name = "rough-maze".to_owned();
     s.map = Some(crate::sim::scenario::MapParams {

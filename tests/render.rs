@@ -3,7 +3,8 @@
 //! Both backends must match the same references.
 
 use image::RgbaImage;
-use vrcsim::offscreen::{FrameWriter, Offscreen, frame_file_name, padded_bytes_per_row};
+use vrcsim::offscreen::{FrameWriter, Offscreen, frame_file_name};
+use vrcsim::render::readback::padded_bytes_per_row;
 use vrcsim::render::{Camera, GpuContext};
 use vrcsim::scene::{
     Align, Anchor, Arrow, Bounds, CROWD_LABELS, Disc, FilledPolygon, Grid, Label, LegendEntry, Marker, MarkerKind,

@@ -6,7 +6,8 @@
 //! a second time into an offscreen texture of the surface's format and that is read. Either way the
 //! bytes are what the window showed; BGRA surfaces are swizzled to RGBA.
 
-use crate::offscreen::{copy_to_readback, padded_bytes_per_row, readback_buffer};
+use crate::atomic::PngCompression;
+use crate::render::readback::{copy_to_readback, map_when_done, readback_buffer, strip_padding};
 use crate::render::{GpuContext, GpuError};
 use image::RgbaImage;
 use std::path::Path;
@@ -16,28 +17,6 @@ pub struct PendingCapture {
     buffer: wgpu::Buffer,
     size: (u32, u32),
     bgra: bool,
-}
-
-/// Maps all of `buffer` for reading once `submission` (which fills it) is done, and waits for both.
-pub fn map_when_done(
-    device: &wgpu::Device,
-    buffer: &wgpu::Buffer,
-    submission: wgpu::SubmissionIndex,
-) -> Result<(), String> {
-    let (tx, rx) = std::sync::mpsc::channel();
-    buffer.slice(..).map_async(wgpu::MapMode::Read, move |r| {
-        // The receiver waits below; if it is gone there is nobody to tell.
-        let _ = tx.send(r);
-    });
-    device
-        .poll(wgpu::PollType::Wait {
-            submission_index: Some(submission),
-            timeout: None,
-        })
-        .map_err(|e| e.to_string())?;
-    rx.recv()
-        .map_err(|_| "the buffer was never mapped".to_owned())?
-        .map_err(|e| e.to_string())
 }
 
 /// Whether `format` can be captured (8-bit RGBA or BGRA, linear or sRGB).
@@ -70,17 +49,14 @@ impl PendingCapture {
     pub fn finish(self, ctx: &GpuContext, submission: wgpu::SubmissionIndex) -> Result<RgbaImage, GpuError> {
         map_when_done(&ctx.device, &self.buffer, submission).map_err(GpuError::Readback)?;
         let (w, h) = self.size;
-        let mut pixels = Vec::with_capacity(w as usize * h as usize * 4);
+        let mut pixels = Vec::new();
         {
             let data = self
                 .buffer
                 .slice(..)
                 .get_mapped_range()
                 .map_err(|e| GpuError::Readback(e.to_string()))?;
-            let row = w as usize * 4;
-            for chunk in data.chunks(padded_bytes_per_row(w) as usize).take(h as usize) {
-                pixels.extend_from_slice(&chunk[..row]);
-            }
+            strip_padding(&data, self.size, &mut pixels);
         }
         self.buffer.unmap();
         for px in pixels.chunks_exact_mut(4) {
@@ -116,15 +92,11 @@ pub fn check_not_blank(img: &RgbaImage) -> Result<(), String> {
     Ok(())
 }
 
-/// Writes `img` as PNG through a temporary file and a rename.
+/// Writes `img` as PNG, atomically ([`crate::atomic::write_png`]).
 pub fn write_png(img: &RgbaImage, path: &Path) -> Result<(), String> {
-    use image::ImageEncoder;
-    use image::codecs::png::{CompressionType, FilterType, PngEncoder};
-    let mut bytes = Vec::new();
-    PngEncoder::new_with_quality(&mut bytes, CompressionType::Fast, FilterType::Up)
-        .write_image(img.as_raw(), img.width(), img.height(), image::ExtendedColorType::Rgba8)
-        .map_err(|e| e.to_string())?;
-    crate::atomic::write_atomically(path, &bytes).map_err(|e| e.to_string())
+    let rgba = image::ExtendedColorType::Rgba8;
+    crate::atomic::write_png(path, img.as_raw(), img.dimensions(), rgba, PngCompression::Fast)
+        .map_err(|e| e.to_string())
 }
 
 #[cfg(test)]

@@ -1,6 +1,7 @@
 //! `--exercise-window`: the steps CI drives a real window through (resize, minimise, restore, the
 //! timeline, a reference and a preview), each logged on stderr for `.ci/run` to check.
 
+use super::gfx::Gfx;
 use super::{App, reference};
 use crate::sim::World;
 
@@ -21,6 +22,24 @@ pub(super) struct Exercise {
 }
 
 impl App {
+    /// A redraw while minimised: counts the redraws down and restores the window after the last.
+    pub(super) fn exercise_minimised(&mut self, gfx: &mut Gfx) {
+        let Some(ex) = self.exercise.as_mut() else {
+            return;
+        };
+        let Some(left) = ex.minimised_left.as_mut() else {
+            return;
+        };
+        *left = left.saturating_sub(1);
+        if *left == 0 && !ex.restored {
+            ex.restored = true;
+            gfx.window.set_minimized(false);
+            let size = gfx.window.inner_size();
+            eprintln!("exercise: restored to {}x{}", size.width, size.height);
+            gfx.resize(size);
+        }
+    }
+
     /// The `--exercise-window` step due after presented frame `index` (0-based).
     pub(super) fn exercise_step(&mut self, index: u64) {
         if self.exercise.is_some() {

@@ -19,7 +19,7 @@
 //! for markers), and the fragment shader computes the signed distance `d` (pixels) from the pixel centre
 //! to the shape's edge and uses `clamp(0.5 - d, 0, 1)` as coverage, a 1 px smooth edge. Polygons get
 //! the same ramp from a 1 px feather strip around their triangulated fill. Because the coverage is
-//! computed arithmetically, software rasterisers (llvmpipe, lavapipe) and GPUs agree on the picture.
+//! computed arithmetically, software rasterisers and GPUs agree on the picture.
 //! Shaders output premultiplied alpha blended with `src + (1 - src.a) dst` in the colour space of the
 //! target; for a `Unorm` target that is sRGB space, as the scene specifies.
 
@@ -36,6 +36,7 @@ mod grid;
 mod line;
 mod marker;
 mod polygon;
+pub mod readback;
 mod robot;
 pub mod shader;
 mod text;
