@@ -81,6 +81,9 @@ pub fn sizes_text(world: &World, decimals: usize) -> String {
     format!("{lo:.decimals$}-{hi:.decimals$} m, {} teams", world.teams.len())
 }
 
+/// A layer drawn from the whole world.
+type Layer = fn(&mut Scene, &World);
+
 /// Turns the world's current state into draw data.
 pub fn build(world: &World, view: &ViewOptions) -> Scene {
     let mut scene = Scene::empty(palette::BACKGROUND, world_bounds(world));
@@ -120,26 +123,20 @@ pub fn build(world: &World, view: &ViewOptions) -> Scene {
             slots(&mut scene, world, t);
         }
     }
-    if view.d0_rings {
-        d0_rings(&mut scene, world);
-    }
-    if view.ghosts {
-        ghosts(&mut scene, world);
-    }
-    if view.robots {
-        robots(&mut scene, world);
-    }
-    if view.waypoints {
-        waypoints(&mut scene, world);
-    }
-    if view.forces {
-        forces(&mut scene, world);
-    }
-    if view.robot_labels {
-        robot_labels(&mut scene, world);
-    }
-    if view.hud {
-        hud(&mut scene, world);
+    // The robots' layers, in drawing order.
+    let robot_layers: [(bool, Layer); 7] = [
+        (view.d0_rings, d0_rings),
+        (view.ghosts, ghosts),
+        (view.robots, robots),
+        (view.waypoints, waypoints),
+        (view.forces, forces),
+        (view.robot_labels, robot_labels),
+        (view.hud, hud),
+    ];
+    for (shown, layer) in robot_layers {
+        if shown {
+            layer(&mut scene, world);
+        }
     }
     if view.legend {
         legend(&mut scene, world);
