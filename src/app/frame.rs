@@ -6,7 +6,7 @@
 //! [`App::redraw`] calls the stages in that order; the module documentation of [`super`] says why
 //! the next map is drawn where it is.
 
-use super::cache::{self, PanelCache, PanelPaint, WindowFrame};
+use super::cache::{self, PanelPaint, WindowFrame};
 use super::capture::{self, PendingCapture};
 use super::gfx::Gfx;
 use super::{App, AppError, NextMap, input, panels};
@@ -137,7 +137,7 @@ impl App {
         if changes != cache::Changes::Within(Vec::new()) {
             // The painter takes the new meshes in `compose`, and the panels are painted again where
             // they changed.
-            gfx.panels.changed(changes);
+            gfx.panels_changed(changes);
             self.prepared = None;
         }
         self.jobs = jobs;
@@ -172,8 +172,8 @@ impl App {
         draw_ahead
     }
 
-    /// Composes the window into `target`: the kept panels where the target takes copies, else the
-    /// single pass; then queues the screenshot's copy if one is due this frame.
+    /// Composes the window into `target` ([`Gfx::paint_frame`]), then queues the screenshot's copy if
+    /// one is due this frame.
     fn compose(
         &mut self,
         gfx: &mut Gfx,
@@ -185,33 +185,21 @@ impl App {
             size_px: [target.width(), target.height()],
             pixels_per_point: self.egui_ctx.pixels_per_point(),
         };
-        // The kept panels notice a new screen themselves.
-        if self.prepared != Some(screen) {
-            gfx.egui_painter
-                .prepare(&gfx.ctx.device, &gfx.ctx.queue, &self.jobs, screen);
-            self.prepared = Some(screen);
-        }
+        // A handle of its own (a reference count), so the window frame does not hold `gfx`.
+        let map = gfx.map.view.texture().clone();
         let window = WindowFrame {
             jobs: &self.jobs,
             screen,
-            map: gfx.map.view.texture(),
+            map: &map,
             map_origin: self.state.map_origin_px,
             panel: panel_colour(&self.egui_ctx, gfx.config.format.is_srgb()),
             // The software presenter draws every frame into the one texture it keeps.
             target_kept: gfx.presenter.is_software(),
         };
-        if PanelCache::supports(target, window.map) {
-            match gfx
-                .panels
-                .paint(&gfx.ctx.device, encoder, &gfx.egui_painter, target, &window)
-            {
-                PanelPaint::Reused => {}
-                PanelPaint::InPart => self.report.panel_part_paints += 1,
-                PanelPaint::Whole => self.report.panel_paints += 1,
-            }
-        } else {
-            gfx.paint_window(encoder, target, &window);
-            self.report.panel_paints += 1;
+        match gfx.paint_frame(encoder, target, &window, &mut self.prepared) {
+            PanelPaint::Reused => {}
+            PanelPaint::InPart => self.report.panel_part_paints += 1,
+            PanelPaint::Whole => self.report.panel_paints += 1,
         }
         if !(cli_capture || self.state.screenshot_requested) {
             return Ok(None);
@@ -292,8 +280,7 @@ fn apply_textures(gfx: &mut Gfx, mut textures: egui::TexturesDelta) -> (bool, Ve
     let changed = !textures.set.is_empty();
     for (id, deltas) in textures.set.drain() {
         for delta in deltas {
-            gfx.egui_painter
-                .update_texture(&gfx.ctx.device, &gfx.ctx.queue, id, &delta);
+            gfx.update_texture(id, &delta);
         }
     }
     (changed, textures.free.drain().collect())
@@ -301,14 +288,14 @@ fn apply_textures(gfx: &mut Gfx, mut textures: egui::TexturesDelta) -> (bool, Ve
 
 fn free_textures(gfx: &mut Gfx, free: &[egui::TextureId]) {
     for id in free {
-        gfx.egui_painter.free_texture(*id);
+        gfx.free_texture(*id);
     }
 }
 
 /// Queues a copy of the frame for a screenshot: of `target` itself where it can be copied from,
 /// else of the same window painted again into a texture that can.
 fn queue_screenshot(
-    gfx: &Gfx,
+    gfx: &mut Gfx,
     encoder: &mut wgpu::CommandEncoder,
     target: &wgpu::Texture,
     window: &WindowFrame,

@@ -1,15 +1,18 @@
 //! The window and everything on the device tied to it: the surface (or the software presenter), the
-//! scene renderer, the egui painter, the map texture and the kept panels.
+//! scene renderer, the egui painter, the map texture and, on a software rasteriser, the kept panels.
 //!
 //! [`Gfx::new`] opens the window, picks the adapter and decides once how frames reach the window
-//! ([`Presenter`]); the redraw ([`super::frame`]) then asks [`Gfx::frame_target`] for a texture to draw
-//! into and hands the finished frame back to the same presenter.
+//! ([`Presenter`]) and who paints egui ([`WindowPainter`]): on a GPU egui-wgpu paints egui over the
+//! map's blit in one pass a frame, as egui's own integrations do; on a software rasteriser (an adapter
+//! of type `Cpu`) the project's straight-line painter does, and the panels are kept between frames.
+//! The redraw ([`super::frame`]) asks [`Gfx::frame_target`] for a texture to draw into, has
+//! [`Gfx::paint_frame`] compose the window, and hands the frame back to the presenter.
 
-use super::cache::{PanelCache, WindowFrame};
+use super::cache::{Changes, PanelCache, PanelPaint, WindowFrame};
 use super::present::{PresentError, PresentWith, SoftwarePresenter};
 use super::{AppError, AppOptions, capture, present};
 use crate::render::blit::{Blit, BlitSource};
-use crate::render::egui_paint::EguiPainter;
+use crate::render::egui_paint::{EguiPainter, Screen};
 use crate::render::{GpuContext, QuadDraw, Renderer};
 use std::sync::Arc;
 use winit::event_loop::ActiveEventLoop;
@@ -24,13 +27,29 @@ pub(super) struct Gfx {
     pub(super) surface_copy_src: bool,
     pub(super) ctx: GpuContext,
     pub(super) scene_renderer: Renderer,
-    pub(super) egui_painter: EguiPainter,
     pub(super) egui_state: egui_winit::State,
     pub(super) map: MapTarget,
     blit: Blit,
-    pub(super) panels: PanelCache,
+    /// Who paints egui, chosen once when the window opens.
+    painter: WindowPainter,
     /// How frames reach the window, chosen once when the window opens.
     pub(super) presenter: Presenter,
+}
+
+/// Who paints egui's meshes over the map.
+enum WindowPainter {
+    /// A GPU: egui-wgpu, the whole window in one pass every frame.
+    Gpu(Box<egui_wgpu::Renderer>),
+    /// A software rasteriser, where a frame costs the pixels its shaders touch: the project's
+    /// straight-line painter, and the panels' pixels kept between frames where the frame's texture
+    /// takes copies ([`PanelCache`]).
+    Software(Box<SoftwarePainter>),
+}
+
+/// The software rasteriser's painter and the panels it keeps.
+struct SoftwarePainter {
+    egui: EguiPainter,
+    panels: PanelCache,
 }
 
 /// How frames reach the window: through the wgpu surface, or read back and copied to the window by
@@ -231,7 +250,15 @@ impl Gfx {
         // Instanced quads on every adapter: the window draws the next frame's map while this one is
         // presented, which hides the vertex work that expanded quads save a software rasteriser.
         let scene_renderer = Renderer::with_quad_draw(&ctx.device, format, QuadDraw::Instanced);
-        let egui_painter = EguiPainter::new(&ctx.device, format);
+        let painter = if info.device_type == wgpu::DeviceType::Cpu {
+            WindowPainter::Software(Box::new(SoftwarePainter {
+                egui: EguiPainter::new(&ctx.device, format),
+                panels: PanelCache::default(),
+            }))
+        } else {
+            let options = egui_wgpu::RendererOptions::default();
+            WindowPainter::Gpu(Box::new(egui_wgpu::Renderer::new(&ctx.device, format, options)))
+        };
         let blit = Blit::new(&ctx.device, format);
         let map = MapTarget::new(&ctx.device, &blit, (1, 1), format);
         let max_side = ctx.device.limits().max_texture_dimension_2d as usize;
@@ -250,11 +277,10 @@ impl Gfx {
             surface_copy_src,
             ctx,
             scene_renderer,
-            egui_painter,
             egui_state,
             map,
             blit,
-            panels: PanelCache::default(),
+            painter,
             presenter,
         };
         gfx.resize(size);
@@ -365,10 +391,73 @@ impl Gfx {
         Ok(())
     }
 
+    /// Applies one of egui's texture deltas.
+    pub(super) fn update_texture(&mut self, id: egui::TextureId, delta: &egui::epaint::ImageDelta) {
+        let (device, queue) = (&self.ctx.device, &self.ctx.queue);
+        match &mut self.painter {
+            WindowPainter::Gpu(egui) => egui.update_texture(device, queue, id, delta),
+            WindowPainter::Software(sw) => sw.egui.update_texture(device, queue, id, delta),
+        }
+    }
+
+    /// Drops a texture egui freed.
+    pub(super) fn free_texture(&mut self, id: egui::TextureId) {
+        match &mut self.painter {
+            WindowPainter::Gpu(egui) => egui.free_texture(&id),
+            WindowPainter::Software(sw) => sw.egui.free_texture(id),
+        }
+    }
+
+    /// egui's meshes changed as `changes` says: the kept panels are painted again there.
+    pub(super) fn panels_changed(&mut self, changes: Changes) {
+        if let WindowPainter::Software(sw) = &mut self.painter {
+            sw.panels.changed(changes);
+        }
+    }
+
+    /// Composes the window into `target`: from the kept panels where the software painter keeps them
+    /// and `target` takes copies, else in one pass ([`Gfx::paint_window`]). `prepared` is the screen
+    /// the software painter last took egui's meshes for (`None`: new meshes).
+    pub(super) fn paint_frame(
+        &mut self,
+        encoder: &mut wgpu::CommandEncoder,
+        target: &wgpu::Texture,
+        window: &WindowFrame,
+        prepared: &mut Option<Screen>,
+    ) -> PanelPaint {
+        let new_screen = *prepared != Some(window.screen);
+        *prepared = Some(window.screen);
+        if let WindowPainter::Software(sw) = &mut self.painter {
+            let SoftwarePainter { egui, panels } = &mut **sw;
+            // The kept panels notice a new screen themselves.
+            if new_screen {
+                egui.prepare(&self.ctx.device, &self.ctx.queue, window.jobs, window.screen);
+            }
+            if PanelCache::supports(target, window.map) {
+                return panels.paint(&self.ctx.device, encoder, egui, target, window);
+            }
+        }
+        self.paint_window(encoder, target, window);
+        PanelPaint::Whole
+    }
+
     /// Paints the window into `target` in one pass: clears it to the panel colour, blits the map
     /// texture into the map's rectangle (clipped to the target) and lets egui paint over that. The
     /// panels are painted without a fill of their own: the clear provides it.
-    pub(super) fn paint_window(&self, encoder: &mut wgpu::CommandEncoder, target: &wgpu::Texture, paint: &WindowFrame) {
+    pub(super) fn paint_window(
+        &mut self,
+        encoder: &mut wgpu::CommandEncoder,
+        target: &wgpu::Texture,
+        paint: &WindowFrame,
+    ) {
+        let screen = egui_wgpu::ScreenDescriptor {
+            size_in_pixels: paint.screen.size_px,
+            pixels_per_point: paint.screen.pixels_per_point,
+        };
+        if let WindowPainter::Gpu(egui) = &mut self.painter {
+            // Paint callbacks are never used, so there are no extra command buffers to submit.
+            let _no_callbacks = egui.update_buffers(&self.ctx.device, &self.ctx.queue, encoder, paint.jobs, &screen);
+        }
         let view = target.create_view(&wgpu::TextureViewDescriptor::default());
         let mut pass = crate::render::begin_clear_pass(encoder, &view, paint.panel, "vrcsim window");
         let target_size = (target.width(), target.height());
@@ -379,6 +468,9 @@ impl Gfx {
             paint.map_origin,
             target_size,
         );
-        self.egui_painter.paint(&mut pass, paint.jobs, paint.screen);
+        match &self.painter {
+            WindowPainter::Gpu(egui) => egui.render(&mut pass, paint.jobs, &screen),
+            WindowPainter::Software(sw) => sw.egui.paint(&mut pass, paint.jobs, paint.screen),
+        }
     }
 }

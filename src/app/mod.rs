@@ -1,7 +1,7 @@
 //! The interactive sandbox window: a winit 0.30 [`ApplicationHandler`] event loop, a wgpu surface or
-//! the software presenter ([`present`]), egui (egui-winit for input, the project's
-//! [`crate::render::egui_paint::EguiPainter`] for painting) and the shared scene
-//! [`crate::render::Renderer`].
+//! the software presenter ([`present`]), egui (egui-winit for input; egui-wgpu on a GPU, the
+//! project's [`crate::render::egui_paint::EguiPainter`] on a software rasteriser, for painting) and
+//! the shared scene [`crate::render::Renderer`].
 //!
 //! How a frame goes ([`frame`], one function per stage): the elapsed real time times the playback
 //! speed is owed to the World, which takes a whole number of `step()`s of its fixed `dt` (the remainder
@@ -10,23 +10,23 @@
 //! asks, and at 10 Hz while only the simulation changes them); otherwise the last frame's meshes stand.
 //! The scene is rendered every frame into an offscreen map texture of the surface's format, sized to
 //! the map area in physical pixels, by the same renderer the offscreen path uses (so HUD and legend
-//! land in the map's corners, not under a panel). On a surface that takes copies the window is then
-//! the panels' kept pixels, the map copied into its rectangle and the meshes that reach into the map
-//! painted over it ([`cache::PanelCache`]); otherwise (GL) one pass clears the surface to the panel
-//! colour, draws the map texture 1:1 into the map's rectangle ([`crate::render::blit::Blit`]) and
-//! paints egui's meshes over it. Both give the same pixels, in one command buffer; a screenshot reads
-//! back the same composition ([`capture`]).
+//! land in the map's corners, not under a panel). One pass then clears the frame to the panel colour,
+//! draws the map texture 1:1 into the map's rectangle ([`crate::render::blit::Blit`]) and paints
+//! egui's meshes over it, in one command buffer; a screenshot reads back the same composition
+//! ([`capture`]).
 //!
-//! Once a frame is submitted, the World advances and the next frame's map is drawn and submitted
-//! ([`NextMap`]); in software before this frame is presented, so the rasteriser has work while the
-//! frame goes to the window. On a software adapter the frame goes there read back, as an image in
-//! shared memory ([`present::SoftwarePresenter`]), rather than through a wgpu surface: see [`present`]
-//! for why. [`gfx`] chooses the way once, when the window opens.
-//!
-//! Why this way: on a software rasteriser the cost of a frame is the pixels each shader touches. The
-//! panels have no fill of their own (the clear provides it), egui paints no map image (the blit does,
-//! for a fraction of the cost), and egui's meshes go through a straight-line shader rather than
-//! egui-wgpu's branching one. Plots thin their series to the plot's width ([`plots::decimate`]).
+//! [`gfx`] chooses, once when the window opens, the path for the adapter. On a GPU that pass is the
+//! whole story, as in wgpu's and egui's own examples. On a software rasteriser (an adapter of type
+//! `Cpu`), where a frame costs the pixels each shader touches, the window takes a second path: egui's
+//! meshes go through a straight-line shader rather than egui-wgpu's branching one; on a frame texture
+//! that takes copies the panels' pixels are kept and only the map and the meshes that reach into it
+//! are painted again ([`cache::PanelCache`], the same pixels as the single pass); and the frame goes
+//! to the window read back, as an image in shared memory ([`present::SoftwarePresenter`]), rather
+//! than through a wgpu surface (see [`present`] for why). Either way, once a frame is submitted the
+//! World advances and the next frame's map is drawn and submitted ([`NextMap`]); in software before
+//! this frame is presented, so the rasteriser has work while the frame goes to the window. The
+//! panels have no fill of their own (the clear provides it) and plots thin their series to the plot's
+//! width ([`plots::decimate`]).
 //!
 //! Surfaces: resizes reconfigure, a 0 x 0 (minimised) window is not configured and not drawn,
 //! `Outdated`/`Lost` surfaces are reconfigured and the frame skipped, `Timeout`/`Occluded` skip it.
