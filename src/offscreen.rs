@@ -12,8 +12,8 @@
 //! [`crate::gif_writer::GifSink`] or [`crate::video::VideoSink`] takes the frames in order and encodes
 //! them as they come, so memory stays bounded by the ring and the channel whatever the frame count.
 //!
-//! By job: [`slot`] is one render target with its readback, [`frames`] the pipelined writer, [`ui`]
-//! egui frames painted by egui-wgpu (the figures' plots), [`write`] the files, all written atomically.
+//! By job: `slot.rs` is one render target with its readback, `frames.rs` the pipelined writer, `ui.rs`
+//! egui frames painted by egui-wgpu (the figures' plots), `write.rs` the files, all written atomically.
 
 mod frames;
 mod slot;

@@ -3,7 +3,7 @@
 //! project's [`crate::render::egui_paint::EguiPainter`] on a software rasteriser, for painting) and
 //! the shared scene [`crate::render::Renderer`].
 //!
-//! How a frame goes ([`frame`], one function per stage): the elapsed real time times the playback
+//! How a frame goes (`frame.rs`, one function per stage): the elapsed real time times the playback
 //! speed is owed to the World, which takes a whole number of `step()`s of its fixed `dt` (the remainder
 //! carries over, so the simulation is independent of the frame rate: [`AppState::advance`]). egui then
 //! lays out the panels ([`panels::frame`]) if [`cache::UiSchedule`] says so (after input, when egui
@@ -15,7 +15,7 @@
 //! egui's meshes over it, in one command buffer; a screenshot reads back the same composition
 //! ([`capture`]).
 //!
-//! [`gfx`] chooses, once when the window opens, the path for the adapter. On a GPU that pass is the
+//! `gfx.rs` chooses, once when the window opens, the path for the adapter. On a GPU that pass is the
 //! whole story, as in wgpu's and egui's own examples. On a software rasteriser (an adapter of type
 //! `Cpu`), where a frame costs the pixels each shader touches, the window takes a second path: egui's
 //! meshes go through a straight-line shader rather than egui-wgpu's branching one; on a frame texture
