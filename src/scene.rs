@@ -242,7 +242,10 @@ impl Scene {
 #[allow(clippy::struct_excessive_bools)]
 pub struct ViewOptions {
     pub grid: bool,
+    /// The obstacles, and an arrow for each moving one's velocity.
     pub obstacles: bool,
+    /// Each robot's last lidar scan: its hits and the surfaces made of them (`sensing.model = "lidar"`).
+    pub scans: bool,
     pub robots: bool,
     /// The dead-reckoned pose as a faint ghost, where it differs from the true one.
     pub ghosts: bool,
@@ -272,6 +275,7 @@ impl Default for ViewOptions {
         Self {
             grid: true,
             obstacles: true,
+            scans: true,
             robots: true,
             ghosts: true,
             vrc: true,
@@ -309,6 +313,7 @@ impl ViewOptions {
         Self {
             grid: false,
             obstacles: true,
+            scans: false,
             robots: true,
             ghosts: false,
             vrc: false,
@@ -343,6 +348,10 @@ pub mod palette {
     pub const TEXT: Rgba = [25, 25, 30, 255];
     pub const ATTRACTIVE: Rgba = [30, 150, 60, 230];
     pub const REPULSIVE: Rgba = [210, 40, 40, 230];
+    /// A lidar's hits and the surfaces made of them.
+    pub const SCAN: Rgba = [230, 120, 20, 200];
+    /// A moving obstacle's velocity arrow.
+    pub const OBSTACLE_VELOCITY: Rgba = [40, 44, 52, 220];
     /// The leader's colour.
     pub const LEADER: Rgba = [214, 39, 40, 255];
     /// Followers' colours, by follower index (cycled).

@@ -176,8 +176,27 @@ fn validation_refuses_just_outside_each_range_naming_the_field_and_the_range() {
         ) {
             continue;
         }
-        let set = |x: f64| apply_overrides(&base, &[format!("{key}={x:?}")], "test").expect("the key exists");
-        let nudge = |x: f64, dir: f64| x + dir * (x.abs().max(1.0) * 1e-9);
+        // An integer field (`sensing.lidar.beams`) is refused one below and one above its range.
+        let tree: toml::Value = toml::from_str(&base.to_toml()).expect("the scenario's TOML parses");
+        let integral = key
+            .split('.')
+            .try_fold(&tree, |v, k| v.get(k))
+            .is_some_and(toml::Value::is_integer);
+        let set = |x: f64| {
+            let value = if integral {
+                format!("{}", x as i64)
+            } else {
+                format!("{x:?}")
+            };
+            apply_overrides(&base, &[format!("{key}={value}")], "test").expect("the key exists")
+        };
+        let nudge = |x: f64, dir: f64| {
+            if integral {
+                x + dir
+            } else {
+                x + dir * (x.abs().max(1.0) * 1e-9)
+            }
+        };
         let outside_low = if range.open_low {
             range.low
         } else {

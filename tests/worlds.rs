@@ -86,7 +86,10 @@ fn moving_obstacles_are_where_their_motion_puts_them() {
     }
     // 2 s at 0.5 m/s: 1 m along the way out to (3, 1).
     let (c, r) = w.obstacles.shapes[1].circle().expect("a disc");
-    assert!((c - DVec2::new(2.0, 1.0)).length() < 1e-6 && r == 0.3, "{c}");
+    assert!(
+        (c - DVec2::new(2.0, 1.0)).length() < 1e-6 && (r - 0.3).abs() < 1e-6,
+        "{c} {r}"
+    );
     assert!((w.obstacles.velocity_of(1) - DVec2::new(0.5, 0.0)).length() < 1e-12);
     assert_eq!(w.obstacles.velocity_of(0), DVec2::ZERO);
     for _ in 0..400 {

@@ -44,6 +44,7 @@ pub mod plots;
 pub mod present;
 pub mod preview;
 pub mod reference;
+mod sensing;
 pub mod state;
 pub mod timeline;
 pub mod window_check;

@@ -10,9 +10,10 @@ use super::compare;
 pub use super::compare::{metrics, preview, reference, timeline};
 use super::input;
 use super::plots::{self, PlotKind};
+use super::sensing;
 use super::state::{AppState, SPEED_RANGE};
 use crate::sim::scenario::BUILTINS;
-use crate::sim::{ControlLevel, KinematicLaw, Localization, Switching, method, ranges};
+use crate::sim::{ControlLevel, KinematicLaw, Switching, method, ranges};
 use egui::{CollapsingHeader, ScrollArea, Slider, SliderClamping, Ui};
 use std::ops::RangeInclusive;
 
@@ -113,8 +114,9 @@ pub fn controls(ui: &mut Ui, state: &mut AppState) {
         section(ui, "Playback", |ui| playback(ui, state));
         section(ui, "Formation", |ui| formation(ui, state));
         section(ui, "Controller", |ui| controller(ui, state));
+        section(ui, "Sensing", |ui| sensing::sensing(ui, state));
         section(ui, "Potential field", |ui| potential(ui, state));
-        section(ui, "Noise and localisation", |ui| noise(ui, state));
+        section(ui, "Noise and localisation", |ui| sensing::noise(ui, state));
     });
 }
 
@@ -124,7 +126,14 @@ fn section(ui: &mut Ui, title: &str, body: impl FnOnce(&mut Ui)) {
 
 /// A slider over field `key`'s valid range (`sim::ranges`) with its unit, which offers a preview of
 /// the field ([`compare::request_preview`]); true when the user changed it.
-fn slider(ui: &mut Ui, key: &str, value: &mut f64, range: RangeInclusive<f64>, label: &str, unit: &str) -> bool {
+pub(super) fn slider(
+    ui: &mut Ui,
+    key: &str,
+    value: &mut f64,
+    range: RangeInclusive<f64>,
+    label: &str,
+    unit: &str,
+) -> bool {
     let r = ui.add(
         Slider::new(value, range)
             .text(label)
@@ -136,7 +145,14 @@ fn slider(ui: &mut Ui, key: &str, value: &mut f64, range: RangeInclusive<f64>, l
 }
 
 /// [`slider`] on a logarithmic scale, for ranges spanning decades (gains up to 1e4).
-fn log_slider(ui: &mut Ui, key: &str, value: &mut f64, range: RangeInclusive<f64>, label: &str, unit: &str) -> bool {
+pub(super) fn log_slider(
+    ui: &mut Ui,
+    key: &str,
+    value: &mut f64,
+    range: RangeInclusive<f64>,
+    label: &str,
+    unit: &str,
+) -> bool {
     let smallest = (*range.end() * 1e-6).max(1e-9);
     let r = ui.add(
         Slider::new(value, range)
@@ -531,81 +547,16 @@ pub fn potential(ui: &mut Ui, state: &mut AppState) {
     }
 }
 
-/// Wheel-slip noise and which pose the controllers see.
-pub fn noise(ui: &mut Ui, state: &mut AppState) {
-    let n = &mut state.scenario.noise;
-    let mut tuned = false;
-    tuned |= slider(
-        ui,
-        "noise.wheel_mean",
-        &mut n.wheel_mean,
-        ranges::NOISE_WHEEL_MEAN.slider(),
-        "wheel noise mean",
-        " m/s",
-    );
-    tuned |= log_slider(
-        ui,
-        "noise.wheel_sigma",
-        &mut n.wheel_sigma,
-        ranges::NOISE_WHEEL_SIGMA.slider(),
-        "wheel noise σ",
-        " m/s",
-    );
-    ui.horizontal(|ui| {
-        for mode in Localization::ALL {
-            tuned |= ui
-                .radio_value(&mut n.localization, mode, mode.to_string().replace('_', " "))
-                .changed();
-        }
-    });
-    if n.localization == Localization::Fused {
-        tuned |= log_slider(
-            ui,
-            "noise.fix_rate",
-            &mut n.fix_rate,
-            ranges::NOISE_FIX_RATE.slider(),
-            "fix rate",
-            " Hz",
-        );
-        tuned |= log_slider(
-            ui,
-            "noise.fix_sigma",
-            &mut n.fix_sigma,
-            ranges::NOISE_FIX_SIGMA.slider(),
-            "fix σ",
-            " m",
-        );
-        tuned |= log_slider(
-            ui,
-            "noise.fix_heading_sigma",
-            &mut n.fix_heading_sigma,
-            ranges::NOISE_FIX_HEADING_SIGMA.slider(),
-            "fix heading σ",
-            " rad",
-        );
-        tuned |= slider(
-            ui,
-            "noise.fix_gain",
-            &mut n.fix_gain,
-            ranges::NOISE_FIX_GAIN.slider(),
-            "fix gain",
-            "",
-        );
-    }
-    if tuned {
-        state.retune();
-    }
-}
-
 /// The robots' names' checkbox, the one layer with a tooltip.
 const ROBOT_LABELS: &str = "robot labels";
 
 /// One checkbox per scene layer.
 pub fn view(ui: &mut Ui, state: &mut AppState) {
     let v = &mut state.view;
-    let layers: [(&mut bool, &str); 17] = [
+    let layers: [(&mut bool, &str); 18] = [
         (&mut v.grid, "grid"),
         (&mut v.obstacles, "obstacles"),
+        (&mut v.scans, "lidar scans"),
         (&mut v.robots, "robots"),
         (&mut v.ghosts, "odometry ghosts"),
         (&mut v.vrc, "VRc"),

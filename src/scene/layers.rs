@@ -124,7 +124,9 @@ pub fn build(world: &World, view: &ViewOptions) -> Scene {
         }
     }
     // The robots' layers, in drawing order.
-    let robot_layers: [(bool, Layer); 7] = [
+    let robot_layers: [(bool, Layer); 9] = [
+        (view.obstacles, velocities),
+        (view.scans, scans),
         (view.d0_rings, d0_rings),
         (view.ghosts, ghosts),
         (view.robots, robots),
@@ -179,6 +181,47 @@ fn obstacles(scene: &mut Scene, world: &World) {
                 fill: palette::OBSTACLE_FILL,
                 outline: palette::OBSTACLE_EDGE,
                 outline_px: 1.5,
+            });
+        }
+    }
+}
+
+/// Seconds of travel a moving obstacle's velocity arrow shows.
+const VELOCITY_ARROW_S: f64 = 2.0;
+
+/// An arrow from each moving obstacle's centre along its velocity, [`VELOCITY_ARROW_S`] of travel long.
+fn velocities(scene: &mut Scene, world: &World) {
+    for m in &world.obstacles.movers {
+        let o = &world.obstacles.shapes[m.shape];
+        let c = 0.5 * (o.min + o.max);
+        if m.velocity.length() > 1e-3 {
+            scene.arrows.push(Arrow {
+                from: v2(c),
+                to: v2(c + m.velocity * VELOCITY_ARROW_S),
+                width_px: 2.0,
+                color: palette::OBSTACLE_VELOCITY,
+            });
+        }
+    }
+}
+
+/// Each robot's last lidar scan: the surfaces its hits make, and the hits.
+fn scans(scene: &mut Scene, world: &World) {
+    let p = &world.scenario.sensing.lidar;
+    for scan in &world.scans {
+        for s in &scan.surfaces.shapes {
+            if let Some([a, b]) = s.segment_ends()
+                && a != b
+            {
+                scene.push_polyline(&[v2(a), v2(b)], false, 1.5, palette::SCAN);
+            }
+        }
+        for hit in scan.hits(p) {
+            scene.markers.push(Marker {
+                pos: v2(hit),
+                kind: MarkerKind::Dot,
+                size_px: 3.0,
+                color: palette::SCAN,
             });
         }
     }
@@ -438,6 +481,12 @@ fn legend(scene: &mut Scene, world: &World) {
         scene.legend.push(LegendEntry {
             color: palette::OBSTACLE_FILL,
             text: "obstacle".to_owned(),
+        });
+    }
+    if !world.scans.is_empty() {
+        scene.legend.push(LegendEntry {
+            color: palette::SCAN,
+            text: "lidar scan".to_owned(),
         });
     }
 }

@@ -133,11 +133,7 @@ impl World {
     /// The obstacles as robot `i` senses them: the map itself (`oracle`), or its last scan's surfaces
     /// (`lidar`).
     pub fn perceived(&self, i: usize) -> &ObstacleSet {
-        if self.scans.is_empty() {
-            &self.obstacles
-        } else {
-            &self.scans[i].surfaces
-        }
+        perceived(&self.obstacles, &self.scans, i)
     }
 
     /// The scan stage: with `sensing.model = "lidar"`, every robot scans when a scan is due (every
@@ -186,6 +182,12 @@ impl World {
             r.probe_field = DistanceProbe::default();
         }
     }
+}
+
+/// What robot `i` senses of `obstacles`: the map itself with no scans (`oracle`), else its scan's
+/// surfaces (a free function, for callers that hold other fields of the World mutably).
+pub fn perceived<'a>(obstacles: &'a ObstacleSet, scans: &'a [Scan], i: usize) -> &'a ObstacleSet {
+    scans.get(i).map_or(obstacles, |s| &s.surfaces)
 }
 
 /// The angles (rad, `lo <= hi < lo + pi`) between which the box `min`-`max` lies as seen from `origin`,

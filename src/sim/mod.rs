@@ -23,6 +23,7 @@
 //! (seen) heading, unsmoothed: it is already smooth (rate- and acceleration-limited) and so never lags a
 //! turn on the spot.
 
+pub mod assignment;
 mod build;
 pub mod catalog;
 pub mod control;

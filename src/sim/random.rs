@@ -137,130 +137,11 @@ pub fn random_scenario(seed: u64, spread: Spread) -> Scenario {
     let margin = f.margin;
     let a_floor = f.a_min.max(a_floor);
 
-    let pf = &mut s.potential;
-    let c = &mut s.control;
-    let nz = &mut s.noise;
-    nz.localization = Localization::ALL[rng.random_range(0..Localization::ALL.len())];
-    c.kinematic_law = KinematicLaw::ALL[rng.random_range(0..KinematicLaw::ALL.len())];
-    if wide {
-        pf.k_a = ranges::POTENTIAL_K_A.draw(&mut rng);
-        pf.k_r = ranges::POTENTIAL_K_R.draw(&mut rng);
-        pf.d0 = ranges::POTENTIAL_D0.draw(&mut rng);
-        pf.max_step = ranges::POTENTIAL_MAX_STEP.draw(&mut rng);
-        c.k1 = ranges::CONTROL_K1.draw(&mut rng);
-        c.k2 = ranges::CONTROL_K2.draw(&mut rng);
-        c.k3 = ranges::CONTROL_K3.draw(&mut rng);
-        c.gamma1 = ranges::CONTROL_GAMMA1.draw(&mut rng);
-        c.gamma2 = ranges::CONTROL_GAMMA2.draw(&mut rng);
-        c.estimate_bound = ranges::CONTROL_ESTIMATE_BOUND.draw(&mut rng);
-        c.k_d = ranges::CONTROL_K_D.draw(&mut rng);
-        c.gamma_p = ranges::CONTROL_GAMMA_P.draw(&mut rng);
-        c.gamma3 = ranges::CONTROL_GAMMA3.draw(&mut rng);
-        c.gamma4 = ranges::CONTROL_GAMMA4.draw(&mut rng);
-        c.gamma_d = ranges::CONTROL_GAMMA_D.draw(&mut rng);
-        c.motion_gain = ranges::CONTROL_MOTION_GAIN.draw(&mut rng);
-        c.leakage = ranges::CONTROL_LEAKAGE.draw(&mut rng);
-        nz.wheel_mean = rng.random_range(-0.05..0.05);
-        nz.wheel_sigma = rng.random_range(0.0..0.1);
-        s.plant.disturbance_torque = rng.random_range(-1.0..1.0);
-        s.plant.disturbance_amplitude = rng.random_range(0.0..1.0);
-    } else {
-        pf.k_a = rng.random_range(0.7..1.5);
-        pf.k_r = rng.random_range(0.001..0.005);
-        pf.d0 = rng.random_range(0.2..0.5);
-        c.k1 = rng.random_range(1.0..4.0);
-        c.k2 = rng.random_range(20.0..80.0);
-        c.k3 = rng.random_range(2.0..8.0);
-        c.gamma1 = rng.random_range(0.0..40.0);
-        c.gamma2 = rng.random_range(0.0..1.0);
-        nz.wheel_mean = rng.random_range(-0.01..0.01);
-        nz.wheel_sigma = rng.random_range(0.0..0.004);
-        // Up to what the validator accepts (`Scenario::max_disturbance`), most of them small.
-        let half = s.max_disturbance() / 2.0;
-        s.plant.disturbance_torque = half * rng.random_range(-1.0..1.0) * rng.random_range(0.0..1.0f64).powi(2);
-        s.plant.disturbance_amplitude = half * rng.random_range(0.0..1.0) * rng.random_range(0.0..1.0f64).powi(2);
-    }
-    // Within the bound in the wide spread too (its gamma_d may be small).
-    let total = s.plant.disturbance_peak();
-    if total > s.max_disturbance() {
-        let shrink = s.max_disturbance() / total;
-        s.plant.disturbance_torque *= shrink;
-        s.plant.disturbance_amplitude *= shrink;
-    }
-    s.plant.wheel_radius_scale = rng.random_range(0.5..2.0);
-    s.plant.wheel_separation_scale = rng.random_range(0.5..2.0);
-    s.plant.mass_scale = rng.random_range(0.1..10.0);
-    s.plant.inertia_scale = rng.random_range(0.1..10.0);
-    s.plant.disturbance_frequency = rng.random_range(0.0..20.0);
-    s.dt = rng.random_range(DT_RANGE).min(s.max_dt());
-    s.noise.wheel_mean = s.noise.wheel_mean.clamp(-s.max_wheel_mean(), s.max_wheel_mean());
+    draw_gains(&mut s, &mut rng, wide);
 
-    // Each team: its path, and its followers near their slots of the full-size formation, never
-    // overlapping a robot already placed. Teams after the first start 4 to 8 m from the origin.
-    let mut paths: Vec<Vec<DVec2>> = Vec::new();
+    // The teams, each placed clear of those before it.
     let (el, er) = formation::lateral_extent(n_max);
-    let keep = s.formation.a * (2.0 + el.max(er)) + 2.0 * radius + margin + s.potential.d0;
-    let mut starts: Vec<DVec2> = Vec::new();
-    let mut team_specs = Vec::new();
-    for (t, &n) in counts.iter().enumerate() {
-        let clear = |q: DVec2, p: DVec2| q.distance(p) >= 2.0 * radius + 0.02;
-        let mut draws = 0;
-        let (path, leader_heading, followers) = 'place: loop {
-            draws += 1;
-            let origin = if t == 0 {
-                DVec2::ZERO
-            } else {
-                DVec2::from_angle(rng.random_range(-PI..PI)) * rng.random_range(4.0..8.0)
-            };
-            let path = random_path(&mut rng, origin);
-            // No team parks on another's way: each goal is clear of every other path by a parked
-            // formation's reach (2 a behind its leader) plus a passing one's half width and d0. Where
-            // that cannot be had (a `d0` of metres in the wide spread), it is given up after
-            // `PLACE_TRIES` draws.
-            let goal = *path.last().expect("a path has points");
-            let parked_clear = |goal: DVec2, other: &[DVec2]| distance_to_path(other, goal) >= keep;
-            if draws <= PLACE_TRIES
-                && !paths
-                    .iter()
-                    .all(|o| parked_clear(goal, o) && parked_clear(*o.last().expect("points"), &path))
-            {
-                continue 'place;
-            }
-            let leader_heading = (path[1] - path[0]).to_angle() + rng.random_range(-0.4..0.4);
-            let mut placed = vec![origin];
-            let mut followers: Vec<[f64; 3]> = Vec::new();
-            for k in 1..=n {
-                let slot = formation::slot(origin, leader_heading, s.formation.a, k, n);
-                let mut tries = 0;
-                let p = loop {
-                    tries += 1;
-                    let jitter = DVec2::new(rng.random_range(-0.15..0.15), rng.random_range(-0.15..0.15));
-                    let p = slot + jitter;
-                    if placed.iter().chain(&starts).all(|&q| clear(q, p)) {
-                        break Some(p);
-                    }
-                    if tries > 50 {
-                        break None;
-                    }
-                };
-                let Some(p) = p else { continue 'place };
-                placed.push(p);
-                followers.push([p.x, p.y, leader_heading + rng.random_range(-0.5..0.5)]);
-            }
-            if starts.iter().all(|&q| clear(q, origin)) {
-                starts.extend(placed);
-                break (path, leader_heading, followers);
-            }
-        };
-        team_specs.push(Team {
-            name: String::new(),
-            leader: [path[0].x, path[0].y, leader_heading],
-            followers,
-            path: path[1..].iter().map(|p| [p.x, p.y]).collect(),
-            goal: None,
-        });
-        paths.push(path);
-    }
+    let (paths, starts, team_specs) = place_teams(&s, &mut rng, &counts, (el, er));
 
     // The corridors: the minimal formation's width (or only the column's) plus some slack.
     let robot_width = 2.0 * (radius + margin);
@@ -331,6 +212,146 @@ pub fn random_scenario(seed: u64, spread: Spread) -> Scenario {
     s.validate("generator")
         .unwrap_or_else(|e| panic!("seed {seed}: the generator made an invalid scenario: {e}"));
     s
+}
+
+/// Each team's path, and its followers near their slots of the full-size formation, never overlapping a
+/// robot already placed (teams after the first start 4 to 8 m from the origin), `counts[t]` followers
+/// in team t, `(el, er)` the widest formation's lateral extents: (the paths, every start position,
+/// the teams).
+fn place_teams(
+    s: &Scenario,
+    rng: &mut ChaCha12Rng,
+    counts: &[usize],
+    (el, er): (f64, f64),
+) -> (Vec<Vec<DVec2>>, Vec<DVec2>, Vec<Team>) {
+    let (radius, margin) = (s.robot.radius, s.formation.margin);
+    let mut paths: Vec<Vec<DVec2>> = Vec::new();
+    let keep = s.formation.a * (2.0 + el.max(er)) + 2.0 * radius + margin + s.potential.d0;
+    let mut starts: Vec<DVec2> = Vec::new();
+    let mut team_specs = Vec::new();
+    for (t, &n) in counts.iter().enumerate() {
+        let clear = |q: DVec2, p: DVec2| q.distance(p) >= 2.0 * radius + 0.02;
+        let mut draws = 0;
+        let (path, leader_heading, followers) = 'place: loop {
+            draws += 1;
+            let origin = if t == 0 {
+                DVec2::ZERO
+            } else {
+                DVec2::from_angle(rng.random_range(-PI..PI)) * rng.random_range(4.0..8.0)
+            };
+            let path = random_path(rng, origin);
+            // No team parks on another's way: each goal is clear of every other path by a parked
+            // formation's reach (2 a behind its leader) plus a passing one's half width and d0. Where
+            // that cannot be had (a `d0` of metres in the wide spread), it is given up after
+            // `PLACE_TRIES` draws.
+            let goal = *path.last().expect("a path has points");
+            let parked_clear = |goal: DVec2, other: &[DVec2]| distance_to_path(other, goal) >= keep;
+            if draws <= PLACE_TRIES
+                && !paths
+                    .iter()
+                    .all(|o| parked_clear(goal, o) && parked_clear(*o.last().expect("points"), &path))
+            {
+                continue 'place;
+            }
+            let leader_heading = (path[1] - path[0]).to_angle() + rng.random_range(-0.4..0.4);
+            let mut placed = vec![origin];
+            let mut followers: Vec<[f64; 3]> = Vec::new();
+            for k in 1..=n {
+                let slot = formation::slot(origin, leader_heading, s.formation.a, k, n);
+                let mut tries = 0;
+                let p = loop {
+                    tries += 1;
+                    let jitter = DVec2::new(rng.random_range(-0.15..0.15), rng.random_range(-0.15..0.15));
+                    let p = slot + jitter;
+                    if placed.iter().chain(&starts).all(|&q| clear(q, p)) {
+                        break Some(p);
+                    }
+                    if tries > 50 {
+                        break None;
+                    }
+                };
+                let Some(p) = p else { continue 'place };
+                placed.push(p);
+                followers.push([p.x, p.y, leader_heading + rng.random_range(-0.5..0.5)]);
+            }
+            if starts.iter().all(|&q| clear(q, origin)) {
+                starts.extend(placed);
+                break (path, leader_heading, followers);
+            }
+        };
+        team_specs.push(Team {
+            name: String::new(),
+            leader: [path[0].x, path[0].y, leader_heading],
+            followers,
+            path: path[1..].iter().map(|p| [p.x, p.y]).collect(),
+            goal: None,
+        });
+        paths.push(path);
+    }
+    (paths, starts, team_specs)
+}
+
+/// The potential field's, the controllers' and the noise's parameters, the plant's mismatch and the
+/// time step: over the validator's whole ranges in the `wide` spread, over ranges that make sense for
+/// the drawn robot otherwise.
+fn draw_gains(s: &mut Scenario, rng: &mut ChaCha12Rng, wide: bool) {
+    let pf = &mut s.potential;
+    let c = &mut s.control;
+    let nz = &mut s.noise;
+    nz.localization = Localization::ALL[rng.random_range(0..Localization::ALL.len())];
+    c.kinematic_law = KinematicLaw::ALL[rng.random_range(0..KinematicLaw::ALL.len())];
+    if wide {
+        pf.k_a = ranges::POTENTIAL_K_A.draw(rng);
+        pf.k_r = ranges::POTENTIAL_K_R.draw(rng);
+        pf.d0 = ranges::POTENTIAL_D0.draw(rng);
+        pf.max_step = ranges::POTENTIAL_MAX_STEP.draw(rng);
+        c.k1 = ranges::CONTROL_K1.draw(rng);
+        c.k2 = ranges::CONTROL_K2.draw(rng);
+        c.k3 = ranges::CONTROL_K3.draw(rng);
+        c.gamma1 = ranges::CONTROL_GAMMA1.draw(rng);
+        c.gamma2 = ranges::CONTROL_GAMMA2.draw(rng);
+        c.estimate_bound = ranges::CONTROL_ESTIMATE_BOUND.draw(rng);
+        c.k_d = ranges::CONTROL_K_D.draw(rng);
+        c.gamma_p = ranges::CONTROL_GAMMA_P.draw(rng);
+        c.gamma3 = ranges::CONTROL_GAMMA3.draw(rng);
+        c.gamma4 = ranges::CONTROL_GAMMA4.draw(rng);
+        c.gamma_d = ranges::CONTROL_GAMMA_D.draw(rng);
+        c.motion_gain = ranges::CONTROL_MOTION_GAIN.draw(rng);
+        c.leakage = ranges::CONTROL_LEAKAGE.draw(rng);
+        nz.wheel_mean = rng.random_range(-0.05..0.05);
+        nz.wheel_sigma = rng.random_range(0.0..0.1);
+        s.plant.disturbance_torque = rng.random_range(-1.0..1.0);
+        s.plant.disturbance_amplitude = rng.random_range(0.0..1.0);
+    } else {
+        pf.k_a = rng.random_range(0.7..1.5);
+        pf.k_r = rng.random_range(0.001..0.005);
+        pf.d0 = rng.random_range(0.2..0.5);
+        c.k1 = rng.random_range(1.0..4.0);
+        c.k2 = rng.random_range(20.0..80.0);
+        c.k3 = rng.random_range(2.0..8.0);
+        c.gamma1 = rng.random_range(0.0..40.0);
+        c.gamma2 = rng.random_range(0.0..1.0);
+        nz.wheel_mean = rng.random_range(-0.01..0.01);
+        nz.wheel_sigma = rng.random_range(0.0..0.004);
+        // Up to what the validator accepts (`Scenario::max_disturbance`), most of them small.
+        let half = s.max_disturbance() / 2.0;
+        s.plant.disturbance_torque = half * rng.random_range(-1.0..1.0) * rng.random_range(0.0..1.0f64).powi(2);
+        s.plant.disturbance_amplitude = half * rng.random_range(0.0..1.0) * rng.random_range(0.0..1.0f64).powi(2);
+    }
+    // Within the bound in the wide spread too (its gamma_d may be small).
+    let total = s.plant.disturbance_peak();
+    if total > s.max_disturbance() {
+        let shrink = s.max_disturbance() / total;
+        s.plant.disturbance_torque *= shrink;
+        s.plant.disturbance_amplitude *= shrink;
+    }
+    s.plant.wheel_radius_scale = rng.random_range(0.5..2.0);
+    s.plant.wheel_separation_scale = rng.random_range(0.5..2.0);
+    s.plant.mass_scale = rng.random_range(0.1..10.0);
+    s.plant.inertia_scale = rng.random_range(0.1..10.0);
+    s.plant.disturbance_frequency = rng.random_range(0.0..20.0);
+    s.dt = rng.random_range(DT_RANGE).min(s.max_dt());
+    s.noise.wheel_mean = s.noise.wheel_mean.clamp(-s.max_wheel_mean(), s.max_wheel_mean());
 }
 
 /// Turns about [`GOAL_SHARE`] of the teams (picked from a stream of their own, so every other draw is

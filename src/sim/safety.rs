@@ -87,6 +87,11 @@ impl World {
         // the open needs no sine and cosine of its true heading.
         let cached = robots[i].heading;
         let h_true = || cached.unwrap_or_else(|| truth.heading());
+        let lane_push = if role == Role::Leader {
+            DVec2::ZERO
+        } else {
+            self.out_of_the_leaders_lane(team_idx, q)
+        };
         let near = &mut self.near_scratch;
         near.clear();
         self.grid.for_each_near(q, reach, |j| {
@@ -109,22 +114,8 @@ impl World {
                 }
             }
         });
-        // A follower in its own leader's way (ahead of it, within d0 and inside the lane its body sweeps)
-        // steps aside, off the lane to the side it is already on: the leader's governor stops it for the
-        // follower, and the follower's way to a slot behind the leader runs through it, so neither
-        // would move otherwise.
         if role != Role::Leader {
-            let lead = self.teams[team_idx].leader;
-            let rel = q - positions[lead];
-            if rel.length() - 2.0 * rp.radius < pf.d0 {
-                let lh = robots[lead].true_heading();
-                let lane = 2.0 * rp.radius + 2.0 * s.formation.margin;
-                let lateral = lh.perp_dot(rel);
-                if rel.dot(lh) > 0.0 && lateral.abs() < lane {
-                    let side = if lateral >= 0.0 { 1.0 } else { -1.0 };
-                    f_rep += lh.perp() * side * pf.k_a * (lane - lateral.abs());
-                }
-            }
+            f_rep += lane_push;
         }
         // Obstacles within `d0` repel the robot from where it will be `lead_time` ahead (docs/METHOD.md §5 with a
         // lead): a robot heading at a wall is pushed off earlier, one moving away from it later, which
@@ -136,11 +127,7 @@ impl World {
         let lead = robots[i].v * pf.lead_time;
         let mut lead_point = None;
         // What robot `i` senses: the map, or its last scan's surfaces.
-        let obstacles = if self.scans.is_empty() {
-            &self.obstacles
-        } else {
-            &self.scans[i].surfaces
-        };
+        let obstacles = super::lidar::perceived(&self.obstacles, &self.scans, i);
         let horizon = reaction_time(s);
         let mut giving_way = false;
         let moving_reach = obstacles.movers.iter().map(|m| m.velocity.length()).fold(0.0, f64::max) * horizon;
@@ -200,6 +187,29 @@ impl World {
         );
         self.robots[i].giving_way = giving_way;
         f_rep
+    }
+
+    /// A follower at `q` in its own leader's way (ahead of it, within d0 and inside the lane its body
+    /// sweeps) steps aside, off the lane to the side it is already on: the leader's governor stops it
+    /// for the follower, and the follower's way to a slot behind the leader runs through it, so neither
+    /// would move otherwise. The push, zero for a follower out of the lane.
+    fn out_of_the_leaders_lane(&self, team_idx: usize, q: DVec2) -> DVec2 {
+        let s = &self.scenario;
+        let (pf, rp) = (&s.potential, &s.robot);
+        let lead = self.teams[team_idx].leader;
+        let rel = q - self.positions[lead];
+        if rel.length() - 2.0 * rp.radius >= pf.d0 {
+            return DVec2::ZERO;
+        }
+        let lh = self.robots[lead].true_heading();
+        let lane = 2.0 * rp.radius + 2.0 * s.formation.margin;
+        let lateral = lh.perp_dot(rel);
+        if rel.dot(lh) > 0.0 && lateral.abs() < lane {
+            let side = if lateral >= 0.0 { 1.0 } else { -1.0 };
+            lh.perp() * side * pf.k_a * (lane - lateral.abs())
+        } else {
+            DVec2::ZERO
+        }
     }
 
     /// The escape from a local minimum and the safe waypoint of robot `i` (seen at `p`): the field's

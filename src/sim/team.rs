@@ -58,11 +58,7 @@ impl World {
         let last = ((team.s_projection + s.sensing.safe_range).min(team.path.length() + 1e-9) / spacing) as usize;
         let last = last.max(first);
         // What the leader senses: the map, or its last scan's surfaces.
-        let sensed_in = if self.scans.is_empty() {
-            &self.obstacles
-        } else {
-            &self.scans[lead].surfaces
-        };
+        let sensed_in = super::lidar::perceived(&self.obstacles, &self.scans, lead);
         if team.station_views.is_empty() || first < team.views_first {
             team.station_views.clear();
             team.views_first = first;
@@ -138,18 +134,7 @@ impl World {
         team.moving = if self.obstacles.movers.is_empty() || !self.scans.is_empty() || team.mode.is_blocked() {
             sizing::MovingNeed::NONE
         } else {
-            let views = team.station_views.get(team.stations.clone()).unwrap_or(&[]);
-            let horizon = s.sensing.safe_range / s.leader.speed.max(1e-6);
-            let prediction = (team.s_projection, s.leader.speed, horizon);
-            sizing::moving_need(
-                &self.obstacles,
-                &input,
-                views,
-                &team.sensed,
-                team.views_first + team.stations.start,
-                prediction,
-                robot_width,
-            )
+            moving_in_the_way(&self.obstacles, team, s, &input, robot_width)
         };
         let need = need.min(team.moving.a_req);
         team.a_target = need.max(team.a_floor).min(f.a);
@@ -249,11 +234,7 @@ impl World {
             if shrunk {
                 // A formation shrunk for a constriction has its slots `margin` from the walls: when it
                 // turns there, a slot swings towards them, and the target stays that clear of them.
-                let sensed_in = if self.scans.is_empty() {
-                    &self.obstacles
-                } else {
-                    &self.scans[lead].surfaces
-                };
+                let sensed_in = super::lidar::perceived(&self.obstacles, &self.scans, lead);
                 next = sensed_in.pushed_clear(next, rp.radius + f.margin);
             }
             if team.assignment.anticipating() {
@@ -322,4 +303,27 @@ impl World {
             _ => DVec2::ZERO,
         };
     }
+}
+
+/// What the moving obstacles the leader of `team` senses allow at its stations this step
+/// ([`sizing::moving_need`]), each predicted to where the leader meets it at `leader.speed`.
+fn moving_in_the_way(
+    obstacles: &super::obstacle_set::ObstacleSet,
+    team: &super::Team,
+    s: &super::Scenario,
+    input: &sizing::SizingInput,
+    robot_width: f64,
+) -> sizing::MovingNeed {
+    let views = team.station_views.get(team.stations.clone()).unwrap_or(&[]);
+    let horizon = s.sensing.safe_range / s.leader.speed.max(1e-6);
+    let prediction = (team.s_projection, s.leader.speed, horizon);
+    sizing::moving_need(
+        obstacles,
+        input,
+        views,
+        &team.sensed,
+        team.views_first + team.stations.start,
+        prediction,
+        robot_width,
+    )
 }

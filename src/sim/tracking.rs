@@ -3,7 +3,8 @@
 //! law and the wheel commands.
 
 use super::robot::wrap;
-use super::{KinematicLaw, Role, World, control};
+use super::scenario::ControlParams;
+use super::{DVec2, KinematicLaw, Role, World, control};
 
 impl World {
     /// The tracking stage for robot `i` (docs/METHOD.md §6-7): the waypoint's reference motion, Kanayama's law
@@ -52,22 +53,11 @@ impl World {
         robot.ref_heading = Some(motion_heading);
         let to_wp = waypoint - p;
         let d = to_wp.length();
-        // The bearing's atan2 only where it is used (a close waypoint of a moving reference needs none).
-        let bearing = || to_wp.y.atan2(to_wp.x);
-        // A robot giving way to a moving obstacle heads for its safe waypoint: its reference's own
-        // heading would keep it beside the obstacle as it passes.
-        let theta_w = if robot.giving_way && d > 0.02 {
-            bearing()
-        } else if v_w <= c.still_speed {
-            if d > 0.05 { bearing() } else { hold_heading }
-        } else if d >= c.far_distance {
-            bearing()
-        } else if d > c.far_distance * 0.5 {
-            let u = (d - c.far_distance * 0.5) / (c.far_distance * 0.5);
-            wrap(motion_heading + u * wrap(bearing() - motion_heading))
-        } else {
-            motion_heading
+        let headings = Headings {
+            motion: motion_heading,
+            hold: hold_heading,
         };
+        let theta_w = reference_heading(c, robot.giving_way, v_w, to_wp, headings);
         // A follower's reference heading turns no faster than `heading_rate` of the robot's top turn
         // rate, so what Kanayama's law tracks is a heading the robot can follow (the bearing, the blend
         // and the hold heading above can swing by more than a radian in a few steps); while it is held
@@ -133,5 +123,37 @@ impl World {
             robot.kinematic.adapt_with(err, trig_te.0, v_f, om_f, c, dt);
         }
         robot.wheel_command = robot.kinematic.wheel_commands(v_f, om_f);
+    }
+}
+
+/// The headings a robot's reference heading chooses from, rad: its reference's direction of motion and
+/// the heading it holds on a still reference.
+#[derive(Clone, Copy)]
+struct Headings {
+    motion: f64,
+    hold: f64,
+}
+
+/// The reference heading theta_w (docs/METHOD.md §6.2) of a robot whose waypoint is `to_wp` away and
+/// whose reference moves at `v_w`: the bearing of the waypoint (far, still, or giving way to a moving
+/// obstacle), the reference's motion heading (near), a blend between (in between), or the hold
+/// heading (at a still waypoint).
+fn reference_heading(c: &ControlParams, giving_way: bool, v_w: f64, to_wp: DVec2, h: Headings) -> f64 {
+    let d = to_wp.length();
+    // The bearing's atan2 only where it is used (a close waypoint of a moving reference needs none).
+    let bearing = || to_wp.y.atan2(to_wp.x);
+    // A robot giving way to a moving obstacle heads for its safe waypoint: its reference's own
+    // heading would keep it beside the obstacle as it passes.
+    if giving_way && d > 0.02 {
+        bearing()
+    } else if v_w <= c.still_speed {
+        if d > 0.05 { bearing() } else { h.hold }
+    } else if d >= c.far_distance {
+        bearing()
+    } else if d > c.far_distance * 0.5 {
+        let u = (d - c.far_distance * 0.5) / (c.far_distance * 0.5);
+        wrap(h.motion + u * wrap(bearing() - h.motion))
+    } else {
+        h.motion
     }
 }

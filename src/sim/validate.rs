@@ -214,6 +214,57 @@ impl Scenario {
         Ok(())
     }
 
+    /// Every `[[obstacles]]` entry: the vertex budget, each polygon simple, each disc's centre and
+    /// radius, each motion's parameters.
+    fn check_obstacles(&self, v: &Validator<'_>) -> Result<(), ScenarioError> {
+        // Counted before any per-polygon check, so an oversized map is refused without the work.
+        let vertices: usize = self
+            .obstacles
+            .iter()
+            .map(|o| match o {
+                Obstacle::Polygon { points, .. } => points.len(),
+                Obstacle::Circle { .. } => 0,
+            })
+            .sum();
+        if vertices > MAX_VERTICES {
+            return Err(v.err(
+                "obstacles",
+                &format!(
+                    "{vertices} polygon vertices in all; at most {MAX_VERTICES} are supported: simplify the polygons"
+                ),
+            ));
+        }
+        for (oi, o) in self.obstacles.iter().enumerate() {
+            let base = format!("obstacles[{oi}]");
+            match o {
+                Obstacle::Polygon { points, .. } => {
+                    if points.len() < 3 {
+                        return Err(v.err(
+                            &format!("{base}.points"),
+                            &format!("a polygon needs at least 3 vertices, got {}", points.len()),
+                        ));
+                    }
+                    for p in points {
+                        v.coord(&format!("{base}.points"), p[0])?;
+                        v.coord(&format!("{base}.points"), p[1])?;
+                    }
+                    if let Some(msg) = super::polygon_check::polygon_defect(points) {
+                        return Err(v.err(&format!("{base}.points"), &msg));
+                    }
+                }
+                Obstacle::Circle { center, radius, .. } => {
+                    v.coord(&format!("{base}.center"), center[0])?;
+                    v.coord(&format!("{base}.center"), center[1])?;
+                    v.range(&format!("{base}.radius"), *radius, Open(0.0), Closed(1e4))?;
+                }
+            }
+            if let Some(m) = o.motion() {
+                v.motion(&format!("{base}.motion"), m)?;
+            }
+        }
+        Ok(())
+    }
+
     /// The scene: teams and their paths, obstacles, and the robots' start poses.
     fn check_scene(&self, v: &Validator<'_>) -> Result<(), ScenarioError> {
         let r = &self.robot;
@@ -270,51 +321,7 @@ impl Scenario {
                 v.coord(&name, p[1])?;
             }
         }
-        // Counted before any per-polygon check, so an oversized map is refused without the work.
-        let vertices: usize = self
-            .obstacles
-            .iter()
-            .map(|o| match o {
-                Obstacle::Polygon { points, .. } => points.len(),
-                Obstacle::Circle { .. } => 0,
-            })
-            .sum();
-        if vertices > MAX_VERTICES {
-            return Err(v.err(
-                "obstacles",
-                &format!(
-                    "{vertices} polygon vertices in all; at most {MAX_VERTICES} are supported: simplify the polygons"
-                ),
-            ));
-        }
-        for (oi, o) in self.obstacles.iter().enumerate() {
-            let base = format!("obstacles[{oi}]");
-            match o {
-                Obstacle::Polygon { points, .. } => {
-                    if points.len() < 3 {
-                        return Err(v.err(
-                            &format!("{base}.points"),
-                            &format!("a polygon needs at least 3 vertices, got {}", points.len()),
-                        ));
-                    }
-                    for p in points {
-                        v.coord(&format!("{base}.points"), p[0])?;
-                        v.coord(&format!("{base}.points"), p[1])?;
-                    }
-                    if let Some(msg) = super::polygon_check::polygon_defect(points) {
-                        return Err(v.err(&format!("{base}.points"), &msg));
-                    }
-                }
-                Obstacle::Circle { center, radius, .. } => {
-                    v.coord(&format!("{base}.center"), center[0])?;
-                    v.coord(&format!("{base}.center"), center[1])?;
-                    v.range(&format!("{base}.radius"), *radius, Open(0.0), Closed(1e4))?;
-                }
-            }
-            if let Some(m) = o.motion() {
-                v.motion(&format!("{base}.motion"), m)?;
-            }
-        }
+        self.check_obstacles(v)?;
         // Start poses: no robot inside or touching an obstacle, no two robots overlapping.
         let shapes = super::obstacle_set::ObstacleSet::with_map(&self.obstacles, self.map_image());
         self.check_goal_room(v, &shapes)?;
@@ -343,44 +350,49 @@ impl Scenario {
                 ));
             }
         }
-        if starts.len() <= 2000 {
-            for i in 0..starts.len() {
-                for j in i + 1..starts.len() {
-                    let d =
-                        ((starts[i].1[0] - starts[j].1[0]).powi(2) + (starts[i].1[1] - starts[j].1[1]).powi(2)).sqrt();
-                    if d < 2.0 * r.radius {
-                        return Err(v.err(
-                            &starts[j].0,
-                            &format!(
-                                "robot overlaps {} at start ({d:.3} m apart, bodies need {:.3} m)",
-                                starts[i].0,
-                                2.0 * r.radius
-                            ),
-                        ));
-                    }
-                }
-            }
-        } else {
-            let mut grid = super::spatial::Grid::new(2.0 * r.radius);
-            let pts: Vec<DVec2> = starts.iter().map(|s| DVec2::new(s.1[0], s.1[1])).collect();
-            grid.rebuild(&pts);
-            for (i, p) in pts.iter().enumerate() {
-                let mut clash = None;
-                grid.for_each_near(*p, 2.0 * r.radius, |j| {
-                    if j != i && clash.is_none() && p.distance(pts[j]) < 2.0 * r.radius {
-                        clash = Some(j);
-                    }
-                });
-                if let Some(j) = clash {
+        check_no_overlap(v, &starts, r.radius)
+    }
+}
+
+/// No two of the robots' start positions (`(field, [x, y])`) closer than two body radii.
+fn check_no_overlap(v: &Validator<'_>, starts: &[(String, [f64; 2])], radius: f64) -> Result<(), ScenarioError> {
+    let r = radius;
+    if starts.len() <= 2000 {
+        for i in 0..starts.len() {
+            for j in i + 1..starts.len() {
+                let d = ((starts[i].1[0] - starts[j].1[0]).powi(2) + (starts[i].1[1] - starts[j].1[1]).powi(2)).sqrt();
+                if d < 2.0 * r {
                     return Err(v.err(
-                        &starts[i.max(j)].0,
-                        &format!("robot overlaps {} at start", starts[i.min(j)].0),
+                        &starts[j].0,
+                        &format!(
+                            "robot overlaps {} at start ({d:.3} m apart, bodies need {:.3} m)",
+                            starts[i].0,
+                            2.0 * r
+                        ),
                     ));
                 }
             }
         }
-        Ok(())
+    } else {
+        let mut grid = super::spatial::Grid::new(2.0 * r);
+        let pts: Vec<DVec2> = starts.iter().map(|s| DVec2::new(s.1[0], s.1[1])).collect();
+        grid.rebuild(&pts);
+        for (i, p) in pts.iter().enumerate() {
+            let mut clash = None;
+            grid.for_each_near(*p, 2.0 * r, |j| {
+                if j != i && clash.is_none() && p.distance(pts[j]) < 2.0 * r {
+                    clash = Some(j);
+                }
+            });
+            if let Some(j) = clash {
+                return Err(v.err(
+                    &starts[i.max(j)].0,
+                    &format!("robot overlaps {} at start", starts[i.min(j)].0),
+                ));
+            }
+        }
     }
+    Ok(())
 }
 
 /// `[map]`: the rectangle (both corners or neither), the image keys' ranges, and the image read.

@@ -212,7 +212,9 @@ impl World {
             Some(o) => (o.v, o.omega),
             None => (0.0, 0.0),
         };
-        if self.method.tracks_slots() {
+        // A follower giving way to a moving obstacle is driven at its safe waypoint, whatever the
+        // method (docs/METHOD.md §4.5).
+        if self.method.tracks_slots() || self.robots[i].giving_way {
             return;
         }
         let team_idx = self.robots[i].team;

@@ -116,7 +116,7 @@ pub struct LidarParams {
     pub fov: f64,
     /// Farthest return, m. Default 4, range (0, 100].
     pub max_range: f64,
-    /// Standard deviation of the range noise, m. Default 0.005, range [0, 1].
+    /// Standard deviation of the Gaussian noise on each return, m. Default 0.005, range [0, 1].
     pub noise: f64,
     /// Scans per second. Default 10, range [0.1, 1000].
     pub rate: f64,
