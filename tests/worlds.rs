@@ -191,3 +191,53 @@ fn with_a_lidar_what_the_beams_miss_is_not_there() {
     let w = World::new(s).expect("builds");
     assert_eq!(w.perceived(0).shapes.len(), 1);
 }
+
+#[test]
+fn a_goal_team_held_by_a_moving_obstacle_plans_round_it() {
+    // Two ways past a block: the short one north of it, where a disc that barely moves stands across
+    // the way, and a longer one south. The leader plans north (moving obstacles are left to the field),
+    // waits for the disc, and after `REPLAN_AFTER_WAIT` plans round where it stands.
+    let mut s = Scenario::from_toml(
+        r#"
+        name = "held"
+        duration = 200
+        [[teams]]
+        leader = [0.0, 0.0, 0.0]
+        followers = [[-1.5, 0.87, 0.0], [-1.5, -0.87, 0.0]]
+        goal = [13.0, 0.0]
+        [[obstacles]]
+        shape = "polygon"
+        points = [[4.0, -1.5], [8.0, -1.5], [8.0, 0.5], [4.0, 0.5]]
+        [[obstacles]]
+        shape = "polygon"
+        points = [[3.0, 3.5], [9.0, 3.5], [9.0, 4.0], [3.0, 4.0]]
+        [[obstacles]]
+        shape = "polygon"
+        points = [[3.0, -5.0], [9.0, -5.0], [9.0, -4.5], [3.0, -4.5]]
+        "#,
+        "test",
+    )
+    .expect("parses");
+    s.obstacles
+        .push(Obstacle::circle([6.0, 2.0], 1.3).with_motion(Some(Motion::Velocity {
+            velocity: [0.0, 0.0005],
+        })));
+    s.validate("test").expect("valid");
+    let mut w = World::new(s).expect("builds");
+    let north = |w: &World| {
+        let path = &w.teams[0].path;
+        (0..=(path.length() / 0.1) as usize)
+            .map(|k| path.point_at(k as f64 * 0.1))
+            .any(|p| p.x > 4.5 && p.x < 7.5 && p.y > 0.5)
+    };
+    assert!(north(&w), "the first plan goes north, through the disc's place");
+    let (mut waited, mut replanned) = (false, false);
+    while !w.finished() {
+        w.step();
+        waited |= w.teams[0].moving.wait_at.is_some();
+        replanned |= !north(&w);
+    }
+    assert!(waited && replanned, "waited {waited}, replanned {replanned}");
+    assert!(w.teams[0].arrived_at.is_some(), "{:?}", w.stop);
+    assert_eq!(w.stats.collisions_robot_obstacle + w.stats.collisions_robot_robot, 0);
+}

@@ -488,6 +488,8 @@ impl Team {
             mode: TeamMode::Formation,
             sensed: Vec::new(),
             moving: sizing::MovingNeed::NONE,
+            waiting_since: None,
+            replanned_in_wait: false,
             speed_fraction: 1.0,
             leader_command: (0.0, 0.0),
             arrived_at: None,

@@ -291,6 +291,10 @@ pub struct Team {
     pub sensed: Vec<usize>,
     /// What the moving obstacles the leader senses allow this step, and where one makes it wait.
     pub moving: sizing::MovingNeed,
+    /// When the leader began to wait for a moving obstacle, and whether a goal team has replanned
+    /// round it in this wait ([`World::replan_round_waits`]).
+    pub waiting_since: Option<f64>,
+    pub replanned_in_wait: bool,
     /// Fraction of the cruise speed the leader drives at (lag slowdown).
     pub speed_fraction: f64,
     /// The leader's commanded body speeds of the last step (v m/s, omega rad/s), as the team shares
@@ -514,6 +518,7 @@ impl World {
         self.see();
         self.scan_if_due();
         self.replan_if_map_changed();
+        self.replan_round_waits();
         for ti in 0..self.teams.len() {
             self.update_team(ti, dt);
         }

@@ -220,6 +220,12 @@ impl ObstacleSet {
         best
     }
 
+    /// The set as it stands now, every obstacle staying put where it is (what a plan round the
+    /// moving obstacles' present places is made on).
+    pub fn frozen(&self) -> Self {
+        Self::from_shapes(self.shapes.clone())
+    }
+
     /// Moves every moving obstacle to where its motion has it at time `t` (s).
     pub fn set_time(&mut self, t: f64) {
         let mut step: f64 = 0.0;

@@ -75,6 +75,9 @@ pub fn request(s: &Scenario, followers: usize, start: DVec2, goal: DVec2) -> Req
     }
 }
 
+/// How long a goal team's leader waits for a moving obstacle before it plans round it, s.
+pub const REPLAN_AFTER_WAIT: f64 = 5.0;
+
 impl World {
     /// How many times the obstacles have changed since the World was built: a team's plan is made
     /// again from where its leader is once this has moved past the one it was made on.
@@ -170,6 +173,32 @@ impl World {
         let plan = planner::plan(&self.obstacles, &req)?;
         self.install_plan(ti, plan);
         Ok(())
+    }
+
+    /// The step's check for goal teams held by a moving obstacle (docs/METHOD.md §4.5): a leader
+    /// that has waited for one for [`REPLAN_AFTER_WAIT`] s replans, once per wait, with the moving
+    /// obstacles counted where they stand now; where no path gets round them it keeps its path and
+    /// waits on.
+    pub(super) fn replan_round_waits(&mut self) {
+        for ti in self.goal_teams() {
+            let t = &mut self.teams[ti];
+            if t.moving.wait_at.is_none() {
+                t.waiting_since = None;
+                t.replanned_in_wait = false;
+                continue;
+            }
+            let since = *t.waiting_since.get_or_insert(self.time);
+            if self.time - since < REPLAN_AFTER_WAIT || t.replanned_in_wait {
+                continue;
+            }
+            t.replanned_in_wait = true;
+            let (goal, followers, leader) = (t.goal.expect("a goal team"), t.followers.len(), t.leader);
+            let here = self.seen_pose(leader).pos();
+            let req = request(&self.scenario, followers, here, goal);
+            if let Ok(plan) = planner::plan(&self.obstacles.frozen(), &req) {
+                self.install_plan(ti, plan);
+            }
+        }
     }
 
     /// Gives goal team `ti` the path of `plan` (its progress along the path starting again at 0).
