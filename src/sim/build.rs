@@ -369,12 +369,8 @@ impl World {
     /// map's generation, so the goal teams replan at the next step.
     pub(super) fn map_changed(&mut self) {
         self.map_generation += 1;
-        for t in &mut self.teams {
-            t.forget_stations();
-            t.sense_probe = obstacle_set::WithinProbes::default();
-        }
+        self.forget_sensing();
         for r in &mut self.robots {
-            r.probe_field = DistanceProbe::default();
             r.probe_true = DistanceProbe::default();
         }
     }

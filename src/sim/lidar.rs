@@ -173,7 +173,7 @@ impl World {
     }
 
     /// Drops what the sizing and the field measured against what the robots sensed.
-    fn forget_sensing(&mut self) {
+    pub(super) fn forget_sensing(&mut self) {
         for t in &mut self.teams {
             t.forget_stations();
             t.sense_probe = WithinProbes::default();

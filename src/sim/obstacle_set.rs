@@ -110,8 +110,10 @@ pub struct ObstacleSet {
     pub listed: usize,
     /// The moving obstacles (some of the `listed` ones), in shape order.
     pub movers: Vec<Mover>,
-    /// Whether each listed shape moves.
-    moving: Vec<bool>,
+    /// Each listed shape's place in `movers`, for those that move.
+    mover_of: Vec<Option<u32>>,
+    /// The fastest any moving obstacle moves at the set's time, m/s.
+    fastest: f64,
     /// An upper bound on how far any obstacle has moved since the set was made, summed over the steps
     /// of [`Self::set_time`], m.
     travel: f64,
@@ -141,7 +143,6 @@ impl ObstacleSet {
                 }
             }));
         }
-        let moving: Vec<bool> = obstacles.iter().map(|o| o.motion().is_some()).collect();
         let movers: Vec<Mover> = obstacles
             .iter()
             .enumerate()
@@ -158,7 +159,7 @@ impl ObstacleSet {
             Vec::new()
         } else {
             (0..shapes.len())
-                .filter(|&i| !moving.get(i).copied().unwrap_or(false))
+                .filter(|&i| obstacles.get(i).is_none_or(|o| o.motion().is_none()))
                 .collect()
         };
         let index = (shapes.len() > INDEXED_ABOVE).then(|| {
@@ -172,8 +173,15 @@ impl ObstacleSet {
         let mut set = Self {
             shapes,
             listed: obstacles.len(),
+            mover_of: {
+                let mut of = vec![None; obstacles.len()];
+                for (k, m) in movers.iter().enumerate() {
+                    of[m.shape] = Some(k as u32);
+                }
+                of
+            },
             movers,
-            moving,
+            fastest: 0.0,
             travel: 0.0,
             index,
             fixed,
@@ -228,7 +236,7 @@ impl ObstacleSet {
 
     /// Moves every moving obstacle to where its motion has it at time `t` (s).
     pub fn set_time(&mut self, t: f64) {
-        let mut step: f64 = 0.0;
+        let (mut step, mut fastest): (f64, f64) = (0.0, 0.0);
         for m in &mut self.movers {
             let (offset, velocity) = m.motion.at(t);
             let delta = offset - m.offset;
@@ -236,8 +244,10 @@ impl ObstacleSet {
             m.offset = offset;
             m.velocity = velocity;
             step = step.max(delta.length());
+            fastest = fastest.max(velocity.length());
         }
         self.travel += step;
+        self.fastest = fastest;
     }
 
     /// How far any obstacle has moved in all (an upper bound, see [`DistanceProbe`]), m.
@@ -247,18 +257,20 @@ impl ObstacleSet {
 
     /// Whether obstacle `i` moves.
     pub fn is_moving(&self, i: usize) -> bool {
-        self.moving.get(i).copied().unwrap_or(false)
+        self.mover_of.get(i).is_some_and(Option::is_some)
     }
 
     /// The velocity of obstacle `i`, m/s (zero for one that stays put).
     pub fn velocity_of(&self, i: usize) -> DVec2 {
-        if !self.is_moving(i) {
-            return DVec2::ZERO;
+        match self.mover_of.get(i) {
+            Some(Some(k)) => self.movers[*k as usize].velocity,
+            _ => DVec2::ZERO,
         }
-        self.movers
-            .iter()
-            .find(|m| m.shape == i)
-            .map_or(DVec2::ZERO, |m| m.velocity)
+    }
+
+    /// The fastest any obstacle moves now, m/s.
+    pub fn fastest(&self) -> f64 {
+        self.fastest
     }
 
     /// Calls `visit(i)` for the obstacles the index lists in the box `lo`-`hi` (numbered as shapes) and
@@ -388,7 +400,7 @@ impl ObstacleSet {
         let first = out.len();
         let each = &mut probes.each;
         let travel = self.travel;
-        let moving = &self.moving;
+        let mover_of = &self.mover_of;
         let mut visit = |i: usize, s: &ObstacleShape| {
             let b = s.box_distance(p);
             if b > range {
@@ -397,7 +409,7 @@ impl ObstacleSet {
             }
             let probe = &mut each[i];
             // An obstacle that stays put has not moved, whatever the others did.
-            let moved = if moving.get(i).copied().unwrap_or(false) {
+            let moved = if mover_of.get(i).is_some_and(Option::is_some) {
                 travel
             } else {
                 probe.travel

@@ -130,7 +130,7 @@ impl World {
         let obstacles = super::lidar::perceived(&self.obstacles, &self.scans, i);
         let horizon = reaction_time(s);
         let mut giving_way = false;
-        let moving_reach = obstacles.movers.iter().map(|m| m.velocity.length()).fold(0.0, f64::max) * horizon;
+        let moving_reach = obstacles.fastest() * horizon;
         obstacles.for_each_within_probed(
             &mut self.robots[i].probe_field,
             q,

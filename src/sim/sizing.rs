@@ -234,8 +234,8 @@ pub fn moving_need(
     robot_width: f64,
 ) -> MovingNeed {
     let mut need = MovingNeed::NONE;
-    let movers: Vec<usize> = sensed.iter().copied().filter(|&i| obstacles.is_moving(i)).collect();
-    if movers.is_empty() {
+    let movers = || sensed.iter().copied().filter(|&i| obstacles.is_moving(i));
+    if movers().next().is_none() {
         return need;
     }
     let caps = inp.caps();
@@ -245,7 +245,7 @@ pub fn moving_need(
         let t = ((s_station - s_leader).max(0.0) / speed.max(1e-6)).min(horizon);
         let (mut inside, mut l, mut r, mut moved) = (false, f64::INFINITY, f64::INFINITY, false);
         let left = view.dir.perp();
-        for &i in &movers {
+        for i in movers() {
             let shape = &obstacles.shapes[i];
             // The obstacle moved by `v t` is the station moved by `-v t` against it.
             let at = view.point - obstacles.velocity_of(i) * t;
