@@ -549,7 +549,7 @@ fn the_window_painter_matches_egui_wgpu_on_a_whole_frame() {
     assert_eq!(differ, 0, "{differ} of {} pixels differ by more than 1", w * h);
 }
 
-/// The window painted from its kept panels ([`vrcsim::app::cache::PanelCache`]: the panels' pixels
+/// The window painted from its kept panels ([`vrcsim::app::software::panels::PanelCache`]: the panels' pixels
 /// copied in, the map copied into its rectangle, the meshes reaching into the map painted over it)
 /// is pixel for pixel the single pass (clear, blit the map, paint egui), whether the panels are painted
 /// afresh, reused under a new map, painted again for new meshes, or painted again only where the meshes
@@ -559,7 +559,8 @@ fn the_window_painter_matches_egui_wgpu_on_a_whole_frame() {
 /// the panels painted again are copied.
 #[test]
 fn the_window_from_kept_panels_matches_the_single_pass() {
-    use vrcsim::app::cache::{Changes, PanelCache, PanelPaint, WindowFrame, changes};
+    use vrcsim::app::WindowFrame;
+    use vrcsim::app::software::panels::{Changes, PanelCache, PanelPaint, changes};
     use vrcsim::offscreen::{FORMAT, Offscreen};
     use vrcsim::render::blit::Blit;
     use vrcsim::render::egui_paint::{EguiPainter, Screen};

@@ -6,9 +6,10 @@
 //! [`App::redraw`] calls the stages in that order; the module documentation of [`super`] says why
 //! the next map is drawn where it is.
 
-use super::cache::{self, PanelPaint, WindowFrame};
+use super::WindowFrame;
 use super::capture::{self, PendingCapture};
 use super::gfx::Gfx;
+use super::software::panels::PanelPaint;
 use super::{App, AppError, NextMap, input, panels};
 use crate::render::egui_paint::Screen;
 use std::path::PathBuf;
@@ -99,12 +100,12 @@ impl App {
         Ok(Some(size))
     }
 
-    /// Whether egui runs this frame: when the schedule says ([`cache::UiSchedule`]), on the screenshot
+    /// Whether egui runs this frame: when the schedule says ([`super::schedule::UiSchedule`]), on the screenshot
     /// frame, and when the surface was resized without a `Resized` event (reconfigured after
     /// `Outdated`, say). Otherwise the last frame's meshes are painted again.
     fn ui_due(&self, gfx: &Gfx, now: Instant, cli_capture: bool) -> bool {
         let surface = [gfx.config.width, gfx.config.height];
-        let resized = self.prepared.is_some_and(|p| p.size_px != surface);
+        let resized = self.last_screen.is_some_and(|p| p.size_px != surface);
         cli_capture || resized || self.ui.due(now, self.state.world.time)
     }
 
@@ -129,17 +130,7 @@ impl App {
         }
         let jobs = self.egui_ctx.tessellate(out.shapes, out.pixels_per_point);
         let (textures_changed, free) = apply_textures(gfx, out.textures_delta);
-        let changes = if textures_changed {
-            cache::Changes::All
-        } else {
-            cache::changes(&self.jobs, &jobs)
-        };
-        if changes != cache::Changes::Within(Vec::new()) {
-            // The painter takes the new meshes in `compose`, and the panels are painted again where
-            // they changed.
-            gfx.panels_changed(changes);
-            self.prepared = None;
-        }
+        gfx.meshes_changed(&self.jobs, &jobs, textures_changed);
         self.jobs = jobs;
         self.report.ui_frames += 1;
         free
@@ -187,6 +178,7 @@ impl App {
         };
         // A handle of its own (a reference count), so the window frame does not hold `gfx`.
         let map = gfx.map.view.texture().clone();
+        self.last_screen = Some(screen);
         let window = WindowFrame {
             jobs: &self.jobs,
             screen,
@@ -196,7 +188,7 @@ impl App {
             // The software presenter draws every frame into the one texture it keeps.
             target_kept: gfx.presenter.is_software(),
         };
-        match gfx.paint_frame(encoder, target, &window, &mut self.prepared) {
+        match gfx.paint_frame(encoder, target, &window) {
             PanelPaint::Reused => {}
             PanelPaint::InPart => self.report.panel_part_paints += 1,
             PanelPaint::Whole => self.report.panel_paints += 1,

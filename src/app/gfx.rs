@@ -8,11 +8,10 @@
 //! The redraw ([`super::frame`]) asks [`Gfx::frame_target`] for a texture to draw into, has
 //! [`Gfx::paint_frame`] compose the window, and hands the frame back to the presenter.
 
-use super::cache::{Changes, PanelCache, PanelPaint, WindowFrame};
-use super::present::{PresentError, PresentWith, SoftwarePresenter};
-use super::{AppError, AppOptions, capture, present};
+use super::software::panels::PanelPaint;
+use super::software::present::{self, PresentError, PresentWith, SoftwarePresenter};
+use super::{AppError, AppOptions, WindowFrame, capture, software};
 use crate::render::blit::{Blit, BlitSource};
-use crate::render::egui_paint::{EguiPainter, Screen};
 use crate::render::{GpuContext, QuadDraw, Renderer};
 use std::sync::Arc;
 use winit::event_loop::ActiveEventLoop;
@@ -40,20 +39,13 @@ pub(super) struct Gfx {
 enum WindowPainter {
     /// A GPU: egui-wgpu, the whole window in one pass every frame.
     Gpu(Box<egui_wgpu::Renderer>),
-    /// A software rasteriser, where a frame costs the pixels its shaders touch: the project's
-    /// straight-line painter, and the panels' pixels kept between frames where the frame's texture
-    /// takes copies ([`PanelCache`]).
-    Software(Box<SoftwarePainter>),
-}
-
-/// The software rasteriser's painter and the panels it keeps.
-struct SoftwarePainter {
-    egui: EguiPainter,
-    panels: PanelCache,
+    /// A software rasteriser: the project's straight-line painter, and the panels' pixels kept
+    /// between frames ([`software`]).
+    Software(Box<software::Painter>),
 }
 
 /// How frames reach the window: through the wgpu surface, or read back and copied to the window by
-/// the software presenter ([`present`]), which then owns the texture frames are drawn into and the
+/// the software presenter ([`software::present`]), which then owns the texture frames are drawn into and the
 /// surface is never configured.
 pub(super) enum Presenter {
     Surface {
@@ -251,10 +243,7 @@ impl Gfx {
         // presented, which hides the vertex work that expanded quads save a software rasteriser.
         let scene_renderer = Renderer::with_quad_draw(&ctx.device, format, QuadDraw::Instanced);
         let painter = if info.device_type == wgpu::DeviceType::Cpu {
-            WindowPainter::Software(Box::new(SoftwarePainter {
-                egui: EguiPainter::new(&ctx.device, format),
-                panels: PanelCache::default(),
-            }))
+            WindowPainter::Software(Box::new(software::Painter::new(&ctx.device, format)))
         } else {
             let options = egui_wgpu::RendererOptions::default();
             WindowPainter::Gpu(Box::new(egui_wgpu::Renderer::new(&ctx.device, format, options)))
@@ -396,7 +385,7 @@ impl Gfx {
         let (device, queue) = (&self.ctx.device, &self.ctx.queue);
         match &mut self.painter {
             WindowPainter::Gpu(egui) => egui.update_texture(device, queue, id, delta),
-            WindowPainter::Software(sw) => sw.egui.update_texture(device, queue, id, delta),
+            WindowPainter::Software(sw) => sw.update_texture(device, queue, id, delta),
         }
     }
 
@@ -404,38 +393,36 @@ impl Gfx {
     pub(super) fn free_texture(&mut self, id: egui::TextureId) {
         match &mut self.painter {
             WindowPainter::Gpu(egui) => egui.free_texture(&id),
-            WindowPainter::Software(sw) => sw.egui.free_texture(id),
+            WindowPainter::Software(sw) => sw.free_texture(id),
         }
     }
 
-    /// egui's meshes changed as `changes` says: the kept panels are painted again there.
-    pub(super) fn panels_changed(&mut self, changes: Changes) {
+    /// egui ran again and gave `new` to paint instead of `old` (`textures_changed`: its textures
+    /// changed too). egui-wgpu takes each frame's meshes as they come; the software painter notes
+    /// what to upload and paint again.
+    pub(super) fn meshes_changed(
+        &mut self,
+        old: &[egui::ClippedPrimitive],
+        new: &[egui::ClippedPrimitive],
+        textures_changed: bool,
+    ) {
         if let WindowPainter::Software(sw) = &mut self.painter {
-            sw.panels.changed(changes);
+            sw.meshes_changed(old, new, textures_changed);
         }
     }
 
     /// Composes the window into `target`: from the kept panels where the software painter keeps them
-    /// and `target` takes copies, else in one pass ([`Gfx::paint_window`]). `prepared` is the screen
-    /// the software painter last took egui's meshes for (`None`: new meshes).
+    /// and `target` takes copies, else in one pass ([`Gfx::paint_window`]).
     pub(super) fn paint_frame(
         &mut self,
         encoder: &mut wgpu::CommandEncoder,
         target: &wgpu::Texture,
         window: &WindowFrame,
-        prepared: &mut Option<Screen>,
     ) -> PanelPaint {
-        let new_screen = *prepared != Some(window.screen);
-        *prepared = Some(window.screen);
-        if let WindowPainter::Software(sw) = &mut self.painter {
-            let SoftwarePainter { egui, panels } = &mut **sw;
-            // The kept panels notice a new screen themselves.
-            if new_screen {
-                egui.prepare(&self.ctx.device, &self.ctx.queue, window.jobs, window.screen);
-            }
-            if PanelCache::supports(target, window.map) {
-                return panels.paint(&self.ctx.device, encoder, egui, target, window);
-            }
+        if let WindowPainter::Software(sw) = &mut self.painter
+            && let Some(paint) = sw.paint_kept(&self.ctx.device, &self.ctx.queue, encoder, target, window)
+        {
+            return paint;
         }
         self.paint_window(encoder, target, window);
         PanelPaint::Whole
@@ -470,7 +457,7 @@ impl Gfx {
         );
         match &self.painter {
             WindowPainter::Gpu(egui) => egui.render(&mut pass, paint.jobs, &screen),
-            WindowPainter::Software(sw) => sw.egui.paint(&mut pass, paint.jobs, paint.screen),
+            WindowPainter::Software(sw) => sw.paint(&mut pass, paint),
         }
     }
 }

@@ -1,38 +1,28 @@
-//! The interactive sandbox window: a winit 0.30 [`ApplicationHandler`] event loop, a wgpu surface or
-//! the software presenter ([`present`]), egui (egui-winit for input; egui-wgpu on a GPU, the
-//! project's [`crate::render::egui_paint::EguiPainter`] on a software rasteriser, for painting) and
-//! the shared scene [`crate::render::Renderer`].
+//! The interactive sandbox window: a winit 0.30 [`ApplicationHandler`] event loop, a wgpu surface,
+//! egui (egui-winit for input, egui-wgpu for painting) and the shared scene [`crate::render::Renderer`].
 //!
 //! How a frame goes (`frame.rs`, one function per stage): the elapsed real time times the playback
 //! speed is owed to the World, which takes a whole number of `step()`s of its fixed `dt` (the remainder
 //! carries over, so the simulation is independent of the frame rate: [`AppState::advance`]). egui then
-//! lays out the panels ([`panels::frame`]) if [`cache::UiSchedule`] says so (after input, when egui
+//! lays out the panels ([`panels::frame`]) if [`schedule::UiSchedule`] says so (after input, when egui
 //! asks, and at 10 Hz while only the simulation changes them); otherwise the last frame's meshes stand.
 //! The scene is rendered every frame into an offscreen map texture of the surface's format, sized to
 //! the map area in physical pixels, by the same renderer the offscreen path uses (so HUD and legend
 //! land in the map's corners, not under a panel). One pass then clears the frame to the panel colour,
 //! draws the map texture 1:1 into the map's rectangle ([`crate::render::blit::Blit`]) and paints
 //! egui's meshes over it, in one command buffer; a screenshot reads back the same composition
-//! ([`capture`]).
+//! ([`capture`]). Once a frame is submitted and presented the World advances and the next frame's map
+//! is drawn and submitted ([`NextMap`]). The panels have no fill of their own (the clear provides it)
+//! and plots thin their series to the plot's width ([`plots::decimate`]).
 //!
-//! `gfx.rs` chooses, once when the window opens, the path for the adapter. On a GPU that pass is the
-//! whole story, as in wgpu's and egui's own examples. On a software rasteriser (an adapter of type
-//! `Cpu`), where a frame costs the pixels each shader touches, the window takes a second path: egui's
-//! meshes go through a straight-line shader rather than egui-wgpu's branching one; on a frame texture
-//! that takes copies the panels' pixels are kept and only the map and the meshes that reach into it
-//! are painted again ([`cache::PanelCache`], the same pixels as the single pass); and the frame goes
-//! to the window read back, as an image in shared memory ([`present::SoftwarePresenter`]), rather
-//! than through a wgpu surface (see [`present`] for why). Either way, once a frame is submitted the
-//! World advances and the next frame's map is drawn and submitted ([`NextMap`]); in software before
-//! this frame is presented, so the rasteriser has work while the frame goes to the window. The
-//! panels have no fill of their own (the clear provides it) and plots thin their series to the plot's
-//! width ([`plots::decimate`]).
+//! `gfx.rs` chooses, once when the window opens, the path for the adapter: on a GPU the above is the
+//! whole story, as in wgpu's and egui's own examples; on a software rasteriser the painter, the kept
+//! panels and the present come from [`software`].
 //!
 //! Surfaces: resizes reconfigure, a 0 x 0 (minimised) window is not configured and not drawn,
 //! `Outdated`/`Lost` surfaces are reconfigured and the frame skipped, `Timeout`/`Occluded` skip it.
 //! The software presenter follows the window's size when it next draws, and does not draw at 0 x 0.
 
-pub mod cache;
 pub mod capture;
 pub mod compare;
 mod exercise;
@@ -41,10 +31,11 @@ mod gfx;
 pub mod input;
 pub mod panels;
 pub mod plots;
-pub mod present;
 pub mod preview;
 pub mod reference;
+mod schedule;
 mod sensing;
+pub mod software;
 pub mod state;
 pub mod timeline;
 pub mod window_check;
@@ -54,10 +45,11 @@ pub use state::AppState;
 use crate::render::GpuError;
 use crate::render::egui_paint::Screen;
 use crate::sim::ScenarioError;
-use cache::UiSchedule;
+use egui::epaint::ClippedPrimitive;
 use gfx::Gfx;
 use plots::PlotKind;
-use present::{PresentError, PresentWith};
+use schedule::UiSchedule;
+use software::present::{PresentError, PresentWith};
 use std::path::PathBuf;
 use std::time::Instant;
 use winit::application::ApplicationHandler;
@@ -149,13 +141,13 @@ pub struct RunReport {
     /// Simulated time reached, s.
     pub sim_time: f64,
     /// Frames that laid the panels out (ran egui), that painted them whole, and that painted them
-    /// again only where they changed ([`cache`]).
+    /// again only where they changed ([`software::panels`]).
     pub ui_frames: u64,
     pub panel_paints: u64,
     pub panel_part_paints: u64,
     /// Frames whose map was the one drawn ahead while the frame before was presented ([`NextMap`]).
     pub maps_drawn_ahead: u64,
-    /// The frames reached the window through the software presenter, not a surface ([`present`]).
+    /// The frames reached the window through the software presenter, not a surface ([`software::present`]).
     pub presented_in_software: bool,
 }
 
@@ -208,7 +200,7 @@ pub fn run(opts: AppOptions) -> Result<RunReport, AppError> {
         exercise: opts_exercise,
         ui: UiSchedule::default(),
         jobs: Vec::new(),
-        prepared: None,
+        last_screen: None,
         next_map: None,
     };
     event_loop
@@ -219,6 +211,22 @@ pub fn run(opts: AppOptions) -> Result<RunReport, AppError> {
     }
     app.report.sim_time = app.state.world.time;
     Ok(app.report)
+}
+
+/// What the window shows in one frame, for [`gfx`] to compose.
+pub struct WindowFrame<'a> {
+    /// egui's meshes.
+    pub jobs: &'a [ClippedPrimitive],
+    pub screen: Screen,
+    /// The map, drawn for this frame, and the top-left of its rectangle in the window (pixels).
+    pub map: &'a wgpu::Texture,
+    pub map_origin: (u32, u32),
+    /// The panels' background.
+    pub panel: wgpu::Color,
+    /// The target holds what the last [`software::panels::PanelCache::paint`] into it left there: a texture the window
+    /// keeps from frame to frame (the software presenter's), not a new surface texture. The panels'
+    /// pixels then stand in it outside the map, and only those painted again are copied in.
+    pub target_kept: bool,
 }
 
 struct App {
@@ -233,11 +241,11 @@ struct App {
     /// When the simulation last advanced.
     last_advance: Option<Instant>,
     exercise: Option<exercise::Exercise>,
-    /// When egui runs, and what it last gave to paint ([`cache`]).
+    /// When egui runs ([`schedule`]), and what it last gave to paint.
     ui: UiSchedule,
     jobs: Vec<egui::ClippedPrimitive>,
-    /// The screen `jobs` were prepared in the painter for.
-    prepared: Option<Screen>,
+    /// The screen the last frame was composed for.
+    last_screen: Option<Screen>,
     /// The map drawn for the next frame before this one was presented ([`NextMap`]).
     next_map: Option<NextMap>,
 }

@@ -3,7 +3,7 @@
 use super::{CliError, CliResult};
 use clap::Args;
 use std::path::PathBuf;
-use vrcsim::app::present::PresentWith;
+use vrcsim::app::software::present::PresentWith;
 use vrcsim::app::{AppError, AppOptions};
 
 #[derive(Args, Debug)]
@@ -23,8 +23,9 @@ pub struct AppArgs {
     /// Present without waiting for vertical blank (to measure the real frame rate).
     #[arg(long)]
     pub no_vsync: bool,
-    /// How frames reach the window: `auto` presents in software on a software adapter (llvmpipe,
-    /// lavapipe) and through a wgpu surface otherwise; `surface` and `software` force one way.
+    /// How frames reach the window: `auto` presents in software on a software rasteriser (an
+    /// adapter of type Cpu) and through a wgpu surface otherwise; `surface` and `software` force one
+    /// way.
     #[arg(long, value_enum, default_value_t = PresentWith::Auto)]
     pub present: PresentWith,
     /// Exit 1 unless the window, read back from the X server after the last frame, shows the

@@ -16,8 +16,8 @@ use std::sync::{Arc, Mutex};
 pub enum ContextError {
     #[error(
         "no GPU adapter found for backends {backends} (WGPU_BACKEND={env}): install \
-         mesa-vulkan-drivers (lavapipe) or run with WGPU_BACKEND=gl (Mesa llvmpipe, needs libegl1 \
-         and libgl1-mesa-dri)"
+         mesa-vulkan-drivers (Mesa's software Vulkan) or run with WGPU_BACKEND=gl (Mesa's software \
+         OpenGL, needs libegl1 and libgl1-mesa-dri)"
     )]
     NoAdapter { backends: String, env: String },
     #[error("the GPU adapter '{adapter}' refused to create a device: {source}")]

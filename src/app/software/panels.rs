@@ -1,72 +1,25 @@
-//! What the window keeps between frames so a frame whose panels did not change costs only its map.
+//! The kept panels: what a software-rasterised window keeps between frames so that a frame whose
+//! panels did not change costs only its map.
 //!
 //! The map changes every frame while the simulation runs; the panels (controls, metrics, plots) change
-//! when the user does something or when the numbers they show move. On a software rasteriser egui's
-//! meshes (mostly text) cost as much as the map, and laying the panels out costs milliseconds of CPU
-//! more, so the window does both only when needed:
-//!
-//! - [`UiSchedule`] says when egui runs: after any input event, when egui asked for a repaint (an
-//!   animation, a tooltip's delay), on a screenshot frame, and, while only the simulation changes
-//!   what the panels show, at most every [`UI_PERIOD`]. Between runs the last frame's meshes are
-//!   painted again. So the panels' numbers and plots refresh at 10 Hz while the map moves every frame;
-//!   anything the user does is answered on the next frame, as before.
-//! - [`PanelCache`] keeps the panels' pixels: the window's frame is the panels' texture copied in, the
-//!   map texture copied into its rectangle, and the few meshes that reach into the map painted over it
-//!   (scissored to it). The panels are painted again only when egui's meshes, the screen or egui's
-//!   textures changed, and when only some meshes changed (the numbers and plots the simulation moves),
-//!   only where they did ([`changes`]): there the panels' colour is copied back in and every mesh
-//!   painted again, scissored to those rectangles. Into a target the window keeps from frame to frame
-//!   (the software presenter's texture, [`WindowFrame::target_kept`]) the panels are not copied in
-//!   whole: it holds them already outside the map, so only the rectangles painted again are copied
-//!   (a whole window's copy saved on most frames). Every pixel equals the single pass (the window's
-//!   `paint_window`: clear, blit the map, paint egui over it), since each part of the window gets the
-//!   same draws in the same order, and `tests/ui.rs` checks it.
+//! when the user does something or when the numbers they show move, and on a software rasteriser
+//! egui's meshes (mostly text) cost as much as the map. [`PanelCache`] keeps the panels' pixels: the
+//! window's frame is the panels' texture copied in, the map texture copied into its rectangle, and the
+//! few meshes that reach into the map painted over it (scissored to it). The panels are painted again
+//! only when egui's meshes, the screen or egui's textures changed, and when only some meshes changed
+//! (the numbers and plots the simulation moves), only where they did ([`changes`]): there the panels'
+//! colour is copied back in and every mesh painted again, scissored to those rectangles. Into a target
+//! the window keeps from frame to frame (the software presenter's texture, [`WindowFrame::target_kept`])
+//! the panels are not copied in whole: it holds them already outside the map, so only the rectangles
+//! painted again are copied (a whole window's copy saved on most frames). Every pixel equals the
+//! single pass (the window's `paint_window`: clear, blit the map, paint egui over it), since each part
+//! of the window gets the same draws in the same order, and `tests/ui.rs` checks it.
 //!
 //! A target that cannot be copied into (a GL window surface) is painted in the single pass every frame.
 
+use crate::app::WindowFrame;
 use crate::render::egui_paint::{EguiPainter, PixelRect, Screen, scissor_within};
 use egui::epaint::{ClippedPrimitive, Primitive};
-use std::time::{Duration, Instant};
-
-/// The longest the panels go without being laid out again while the simulation moves on (10 Hz).
-pub const UI_PERIOD: Duration = Duration::from_millis(100);
-
-/// When the window runs egui: see the module documentation.
-#[derive(Clone, Debug, Default)]
-pub struct UiSchedule {
-    /// When egui last ran and the simulated time it showed.
-    last: Option<(Instant, f64)>,
-    /// When egui asked to run again (`None`: it did not).
-    due: Option<Instant>,
-    /// Something egui has not seen yet happened (an input event, a change made outside it).
-    dirty: bool,
-}
-
-impl UiSchedule {
-    /// Something egui must see happened: it runs on the next frame.
-    pub fn touch(&mut self) {
-        self.dirty = true;
-    }
-
-    /// Must egui run for the frame at `now`, with the simulation at `world_time`?
-    pub fn due(&self, now: Instant, world_time: f64) -> bool {
-        let Some((ran, shown)) = self.last else {
-            return true;
-        };
-        self.dirty
-            || self.due.is_some_and(|d| now >= d)
-            // An exact comparison: any step taken since is news (including one back to time 0).
-            || (world_time.to_bits() != shown.to_bits() && now.duration_since(ran) >= UI_PERIOD)
-    }
-
-    /// egui ran at `now` showing `world_time` and asked to run again after `repaint_delay`
-    /// (`Duration::MAX`: only on input).
-    pub fn ran(&mut self, now: Instant, world_time: f64, repaint_delay: Duration) {
-        self.last = Some((now, world_time));
-        self.due = now.checked_add(repaint_delay);
-        self.dirty = false;
-    }
-}
 
 /// How two frames' meshes differ, for the kept panels ([`PanelCache::changed`]).
 #[derive(Clone, Debug, PartialEq)]
@@ -174,22 +127,6 @@ fn disjoint(mut rects: Vec<PixelRect>) -> Vec<PixelRect> {
         }
     }
     rects
-}
-
-/// What the window shows in one frame, for [`PanelCache::paint`].
-pub struct WindowFrame<'a> {
-    /// egui's meshes, already prepared in the painter.
-    pub jobs: &'a [ClippedPrimitive],
-    pub screen: Screen,
-    /// The map, drawn for this frame, and the top-left of its rectangle in the window (pixels).
-    pub map: &'a wgpu::Texture,
-    pub map_origin: (u32, u32),
-    /// The panels' background.
-    pub panel: wgpu::Color,
-    /// The target holds what the last [`PanelCache::paint`] into it left there: a texture the window
-    /// keeps from frame to frame (the software presenter's), not a new surface texture. The panels'
-    /// pixels then stand in it outside the map, and only those painted again are copied in.
-    pub target_kept: bool,
 }
 
 /// The panels' pixels, kept between frames (see the module documentation). It notices a change of the
@@ -397,30 +334,6 @@ fn map_rect(map: &wgpu::Texture, origin: (u32, u32), target: &wgpu::Texture) -> 
 #[cfg(test)]
 mod tests {
     use super::*;
-
-    #[test]
-    fn egui_runs_first_on_input_when_asked_and_at_ten_hertz_while_only_time_moves() {
-        let t0 = Instant::now();
-        let ms = |n: u64| t0 + Duration::from_millis(n);
-        let mut s = UiSchedule::default();
-        assert!(s.due(t0, 0.0), "the first frame lays out");
-        s.ran(t0, 0.0, Duration::MAX);
-        assert!(!s.due(ms(500), 0.0), "nothing changed: the last meshes stand");
-        assert!(!s.due(ms(99), 0.5), "time moved, within the period");
-        assert!(s.due(ms(100), 0.5), "time moved, a period on");
-        s.ran(ms(100), 0.5, Duration::MAX);
-        assert!(!s.due(ms(150), 0.6));
-        s.touch();
-        assert!(s.due(ms(150), 0.6), "input is answered on the next frame");
-        s.ran(ms(150), 0.6, Duration::from_millis(20));
-        assert!(!s.due(ms(169), 0.6));
-        assert!(s.due(ms(170), 0.6), "egui's own repaint request");
-        s.ran(ms(170), 0.6, Duration::ZERO);
-        assert!(s.due(ms(170), 0.6), "an animation runs every frame");
-        s.ran(ms(171), 0.6, Duration::MAX);
-        assert!(!s.due(ms(10_000), 0.6), "paused: only input wakes it");
-        assert!(s.due(ms(10_000), 0.0), "a reset to time 0 shows");
-    }
 
     #[test]
     fn meshes_differ_within_the_bounds_of_their_differing_triangles_or_clip_rectangles() {

@@ -9,12 +9,12 @@
 //!   to a buffer in the same submission, read back and handed to the window system through
 //!   [softbuffer](https://docs.rs/softbuffer) (MIT-SHM on X11, `wl_shm` on Wayland). On a software
 //!   adapter this does the work a surface does, without its costs there: Mesa 22.3's software
-//!   present (lavapipe under X) sends the image through the X socket (its shared-memory path needs
-//!   DRI3, which Xvfb lacks), and wgpu holds the queue while a surface presents (`wgpu-core` takes
-//!   its submission lock for the whole `Queue::present`, which under lavapipe waits for the frame to
-//!   be rasterised and then copies it). Read back, the frame is copied to the window while the next
-//!   frame's map, already submitted ([`super::NextMap`]), is rasterised.
-//! - **auto** (the default): software on an adapter of type `Cpu` (llvmpipe, lavapipe) where
+//!   Vulkan driver presents under X by sending the image through the X socket (its shared-memory
+//!   path needs DRI3, which Xvfb lacks), and wgpu holds the queue while a surface presents
+//!   (`wgpu-core` takes its submission lock for the whole `Queue::present`, which on a software
+//!   adapter waits for the frame to be rasterised and then copies it). Read back, the frame is copied to the window while the next
+//!   frame's map, already submitted ([`crate::app::NextMap`]), is rasterised.
+//! - **auto** (the default): software on an adapter of type `Cpu` (a software rasteriser) where
 //!   softbuffer supports the window, the surface otherwise.
 //!
 //! The software way has no vertical blank to wait for: with vsync asked for it paces presents to the
@@ -128,7 +128,7 @@ impl SoftwarePresenter {
             return Ok(f.texture.clone());
         }
         self.surface.resize(w, h)?;
-        // COPY_DST: the kept panels are copied in ([`super::cache::PanelCache`]); COPY_SRC: read back
+        // COPY_DST: the kept panels are copied in ([`super::panels::PanelCache`]); COPY_SRC: read back
         // to be presented, and for screenshots.
         let texture = crate::render::kept_texture(
             device,
