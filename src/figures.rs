@@ -59,7 +59,7 @@ pub const FIGURES: &[FigureSpec] = &[
     },
     FigureSpec {
         file: "fig13_switching_vs_not.png",
-        caption: "Fig 13: the turn study's hairpin at sharp corners, predictive switching (top) and none (bottom)",
+        caption: "Fig 13: the turn study's sharp 165 deg corner, predictive switching (top) and none (bottom)",
     },
     FigureSpec {
         file: "fig15_velocities.png",
@@ -148,11 +148,14 @@ fn draw(off: &mut Offscreen, runs: &PaperRuns, file: &str, size: (u32, u32)) -> 
             let top_h = (size.1 / 2).max(1);
             let top = render_fit(
                 off,
-                &panel(&runs.hairpin, "Fig 13: predictive switching at a sharp hairpin"),
+                &panel(
+                    &runs.sharp_turn,
+                    "Fig 13: predictive switching at a sharp 165 deg corner",
+                ),
                 (size.0, top_h),
             )?;
             let bottom_size = (size.0, (size.1 - top_h).max(1));
-            let bottom = render_fit(off, &panel(&runs.hairpin_off, "no switching"), bottom_size)?;
+            let bottom = render_fit(off, &panel(&runs.sharp_turn_off, "no switching"), bottom_size)?;
             stack(&top, &bottom)
         }
         "dead_reckoning.png" => {

@@ -276,11 +276,12 @@ pub struct PaperRuns {
     pub fig7_paper: Recording,
     pub fig11: Recording,
     pub experiment: Recording,
-    /// The turn study's hairpin (two followers, turning left) at the paper's sharp corners (the leader
-    /// turns on the spot), with `predictive` and with `off`: Fig 13. On the leader's default arcs the
-    /// formation is carried round and `predictive` keeps the slots, so the two runs would be the same.
-    pub hairpin: Recording,
-    pub hairpin_off: Recording,
+    /// The turn study's 165 deg corner (two followers, turning left) at the paper's sharp corner (the
+    /// leader turns on the spot), with `predictive` and with `off`: Fig 13. On the leader's default
+    /// arcs the formation is carried round and `predictive` keeps the slots, so the two runs would be
+    /// the same.
+    pub sharp_turn: Recording,
+    pub sharp_turn_off: Recording,
     /// The built-in `mismatch`: the adaptive estimates against the plant's values.
     pub mismatch: Recording,
 }
@@ -290,8 +291,8 @@ impl PaperRuns {
     pub fn run() -> Result<Self, ScenarioError> {
         use crate::sim::scenario::Switching;
         use crate::study::turns::{Side, TurnCase, turn_scenario};
-        let hairpin = TurnCase {
-            angle_deg: 180.0,
+        let sharp_turn = TurnCase {
+            angle_deg: 165.0,
             side: Side::Left,
             followers: 2,
             seed: 1,
@@ -303,11 +304,14 @@ impl PaperRuns {
             fig7_paper: record_builtin("paper-fig7", &["formation.switching=paper"], "switching = paper")?,
             fig11: record_builtin("paper-fig11", &[], "paper-fig11")?,
             experiment: record_builtin("paper-experiment", &[], "paper-experiment")?,
-            hairpin: record(
-                turn_scenario(&hairpin, Switching::Predictive)?,
-                "hairpin, switching = predictive",
+            sharp_turn: record(
+                turn_scenario(&sharp_turn, Switching::Predictive)?,
+                "165 deg sharp turn, switching = predictive",
             )?,
-            hairpin_off: record(turn_scenario(&hairpin, Switching::Off)?, "hairpin, switching = off")?,
+            sharp_turn_off: record(
+                turn_scenario(&sharp_turn, Switching::Off)?,
+                "165 deg sharp turn, switching = off",
+            )?,
             mismatch: record_builtin("mismatch", &[], "mismatch")?,
         })
     }
@@ -319,8 +323,8 @@ impl PaperRuns {
             &self.fig7_paper,
             &self.fig11,
             &self.experiment,
-            &self.hairpin,
-            &self.hairpin_off,
+            &self.sharp_turn,
+            &self.sharp_turn_off,
         ]
     }
 

@@ -109,19 +109,36 @@ fn at_150_degrees_five_followers_are_never_slower_nor_closer_than_2_margins() {
 }
 
 #[test]
-fn at_a_sharp_hairpin_predictive_re_forms_faster_and_drives_less() {
+fn at_sharp_135_to_165_degree_corners_predictive_switches_re_forms_faster_drives_less_and_keeps_apart() {
+    for side in Side::BOTH {
+        for (angle, n) in [(135.0, 2), (135.0, 5), (165.0, 2), (165.0, 5)] {
+            let what = format!("{angle} deg {side:?} {n}");
+            let (off, pred) = both(&sharp(angle, side, n));
+            assert_eq!(pred.collisions, 0, "{what}");
+            assert!(pred.switches >= 1, "{what}");
+            assert!(
+                reform(&pred) < reform(&off),
+                "{what}: {} against {}",
+                reform(&pred),
+                reform(&off)
+            );
+            assert!(pred.follower_path_m < off.follower_path_m, "{what}");
+            assert!(pred.min_separation_m >= off.min_separation_m, "{what}");
+        }
+    }
+}
+
+#[test]
+fn at_a_sharp_hairpin_predictive_takes_no_switch_that_brings_robots_closer() {
+    // The transfers' count mirrors two followers here, and the mirror re-forms sooner, but the leader
+    // coming back passes between them: the rollouts keep the slots, so the run is `off`'s.
     for side in Side::BOTH {
         for n in [2, 5] {
             let (off, pred) = both(&sharp(180.0, side, n));
             assert_eq!(pred.collisions, 0);
-            assert!(pred.switches >= 1, "{side:?} {n}");
-            assert!(reform(&pred) < reform(&off), "{side:?} {n}");
-            assert!(pred.follower_path_m < off.follower_path_m, "{side:?} {n}");
-            assert!(
-                pred.min_separation_m >= two_margins(),
-                "{side:?} {n}: {}",
-                pred.min_separation_m
-            );
+            assert!(pred.min_separation_m >= off.min_separation_m, "{side:?} {n}");
+            assert!(reform(&pred) <= reform(&off), "{side:?} {n}");
+            assert!(pred.follower_path_m <= off.follower_path_m, "{side:?} {n}");
         }
     }
 }
@@ -260,10 +277,10 @@ fn assert_continuous(mut w: World) -> (usize, f64) {
 
 #[test]
 fn targets_and_waypoints_never_jump_at_a_switch_or_a_column_blend() {
-    // A hairpin the rule switches at.
-    let s = vrcsim::study::turns::turn_scenario(&sharp(180.0, Side::Left, 2), Switching::Predictive).unwrap();
+    // A sharp turn the rule switches at.
+    let s = vrcsim::study::turns::turn_scenario(&sharp(165.0, Side::Left, 2), Switching::Predictive).unwrap();
     let (switches, _) = assert_continuous(World::new(s).unwrap());
-    assert!(switches >= 1, "the hairpin must switch for the check to mean anything");
+    assert!(switches >= 1, "the turn must switch for the check to mean anything");
     // The paper's literal rule switches by a jump of the slots: the target still glides.
     let mut s = Scenario::load("u-turn").unwrap();
     s.formation.switching = Switching::Paper;
@@ -302,11 +319,11 @@ fn paper_experiment_with_the_turn_is_collision_free_and_keeps_30_cm() {
 
 #[test]
 fn a_planned_turn_ends_when_another_rule_is_tuned_in_or_the_goal_moves() {
-    let s = vrcsim::study::turns::turn_scenario(&sharp(180.0, Side::Left, 2), Switching::Predictive).unwrap();
+    let s = vrcsim::study::turns::turn_scenario(&sharp(165.0, Side::Left, 2), Switching::Predictive).unwrap();
     let start = World::new(s.clone()).unwrap();
     let mut w = start.clone();
     while !w.teams[0].assignment.anticipating() {
-        assert!(!w.finished(), "the hairpin is never anticipated");
+        assert!(!w.finished(), "the turn is never anticipated");
         w.step();
     }
     // Tuned to `off` in the middle of the turn: the followers aim at their slots again.

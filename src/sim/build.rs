@@ -155,6 +155,7 @@ impl World {
             lidar_rng,
             map_generation: 0,
             routes_generation: 0,
+            in_rollout: false,
         };
         w.stats.a_min_reached = w.teams.iter().map(|t| t.a).fold(f64::INFINITY, f64::min);
         w.measure();

@@ -48,6 +48,7 @@ pub mod random;
 pub mod random_world;
 pub mod ranges;
 pub mod robot;
+pub mod rollout;
 pub mod route;
 mod safety;
 pub mod scenario;
@@ -451,6 +452,8 @@ pub struct World {
     map_generation: u64,
     /// The generation the goal teams' plans were made on.
     routes_generation: u64,
+    /// This world is a rollout of another ([`rollout`]): the turns it plans are not rolled out again.
+    in_rollout: bool,
 }
 
 impl World {
@@ -533,6 +536,7 @@ impl World {
         self.move_robots(dt);
         self.measure();
         self.check_stop();
+        self.roll_out_fresh_plans();
     }
 
     /// The poses the controllers see this step (`noise.localization`).

@@ -8,7 +8,8 @@
 //! `switch_hysteresis`, so it does not chatter.
 //!
 //! `predictive` decides from the leader's path instead of its heading: see [`Assignment::plan_turn`]
-//! and `docs/switching.md`.
+//! and `docs/switching.md`. At a sharp corner the world then tries the plan's candidates on noise-free
+//! copies of itself and keeps the one that does best ([`super::rollout`]).
 
 use super::formation::Frame;
 use super::leader::{Path, Turn};
@@ -60,6 +61,19 @@ pub struct TurnPlan {
     pub anticipating: bool,
 }
 
+/// A turn `predictive` has just planned, for the rollouts that choose among its assignments
+/// ([`super::rollout`]).
+#[derive(Clone, Debug, PartialEq)]
+pub struct FreshPlan {
+    /// The assignment before the plan (`slot_of`, 1-based).
+    pub before: Vec<usize>,
+    /// The assignments worth trying (`slot_of`, 1-based, `before` first, no two alike): the plan's own
+    /// choice, the mirror, the least worst transfer and the least total transfer at the meeting point.
+    pub candidates: Vec<Vec<usize>>,
+    /// When it was planned, s (the step's time).
+    pub time: f64,
+}
+
 /// Slot assignment of one team and the bookkeeping of when it last changed.
 #[derive(Clone, Debug)]
 pub struct Assignment {
@@ -72,6 +86,9 @@ pub struct Assignment {
     /// `predictive`: the turn in progress, and the arc length of the last corner planned for.
     pub plan: Option<TurnPlan>,
     pub planned_to: f64,
+    /// `predictive`: the turn planned this step at a sharp corner, until the world has tried its
+    /// candidates.
+    pub fresh: Option<FreshPlan>,
 }
 
 impl Assignment {
@@ -83,6 +100,7 @@ impl Assignment {
             last_check: f64::NEG_INFINITY,
             plan: None,
             planned_to: f64::NEG_INFINITY,
+            fresh: None,
         }
     }
 
@@ -100,6 +118,10 @@ impl Assignment {
     /// switch the followers aim at their new slots at the meeting point ([`Self::goal`]) until the
     /// leader's heading has come round, so they go straight to the side they end on instead of chasing
     /// slots that sweep across.
+    ///
+    /// At a sharp corner it also leaves the candidates worth trying in [`Self::fresh`]; outside a
+    /// rollout the world undoes this choice for the step and decides by rollouts at its end
+    /// ([`super::rollout`]).
     pub fn plan_turn(&mut self, p: &FormationParams, ahead: &Ahead) -> bool {
         if let Some(plan) = self.plan {
             let done =
@@ -137,6 +159,25 @@ impl Assignment {
             follower_clear: ahead.follower_clear,
         };
         let best = best_transfers(&transfers, tie).unwrap_or_else(|| current.clone());
+        let n = current.len();
+        let mirror: Vec<usize> = current.iter().map(|&k| n - 1 - k).collect();
+        let mut candidates = vec![self.slot_of.clone()];
+        for col in [
+            best.clone(),
+            mirror,
+            bottleneck_then_sum(&cost, n, tie),
+            hungarian(&cost, n),
+        ] {
+            let slot_of: Vec<usize> = col.iter().map(|&k| k + 1).collect();
+            if !candidates.contains(&slot_of) {
+                candidates.push(slot_of);
+            }
+        }
+        self.fresh = Some(FreshPlan {
+            before: self.slot_of.clone(),
+            candidates,
+            time: f64::NAN,
+        });
         let (w_cur, s_cur) = transfers.score(&current);
         let (w_new, s_new) = transfers.score(&best);
         let better = w_new < w_cur - tie || (w_new <= w_cur + tie && s_new < s_cur - p.switch_hysteresis);
@@ -464,6 +505,43 @@ mod tests {
                 assert!(plan.is_some_and(|p| p.anticipating), "{deg}: the followers anticipate");
             }
         }
+    }
+
+    #[test]
+    fn a_planned_sharp_corner_offers_its_candidates_with_the_assignment_before_first() {
+        for n in 1..=8 {
+            for deg in [90.0, 150.0, 180.0, -135.0] {
+                let end = DVec2::new(6.0, 0.0) + 8.0 * DVec2::from_angle(f64::to_radians(deg));
+                let path = Path::new(DVec2::ZERO, &[[6.0, 0.0], [end.x, end.y]]);
+                let offsets = crate::sim::formation::slot_offsets(n);
+                let frame = Frame::along(DVec2::new(5.8, 0.0), DVec2::X);
+                let followers: Vec<DVec2> = offsets.iter().map(|&u| frame.slot(1.0, u)).collect();
+                let mut a = Assignment::identity(n, 0.0);
+                let switched = a.plan_turn(&FormationParams::default(), &ahead_on(&path, &offsets, &followers, 5.8));
+                let fresh = a.fresh.clone().expect("a sharp corner is offered to the rollouts");
+                assert_eq!(fresh.before, (1..=n).collect::<Vec<_>>());
+                assert_eq!(fresh.candidates[0], fresh.before, "n={n}");
+                assert!(fresh.candidates.contains(&a.slot_of), "n={n}: the plan's own choice");
+                assert_eq!(switched, a.slot_of != fresh.before);
+                for (i, c) in fresh.candidates.iter().enumerate() {
+                    let mut sorted = c.clone();
+                    sorted.sort_unstable();
+                    assert_eq!(sorted, fresh.before, "n={n}: a permutation");
+                    assert!(!fresh.candidates[..i].contains(c), "n={n}: offered twice");
+                }
+            }
+        }
+        // On an arc the formation is carried round: nothing is offered.
+        let path = Path::rounded(DVec2::ZERO, &[[6.0, 0.0], [2.0, 6.9]], 1.0);
+        let offsets = crate::sim::formation::slot_offsets(2);
+        let frame = Frame::along(DVec2::new(2.0, 0.0), DVec2::X);
+        let followers: Vec<DVec2> = offsets.iter().map(|&u| frame.slot(1.0, u)).collect();
+        let mut a = Assignment::identity(2, 0.0);
+        for s in [2.0, 2.5, 3.0, 3.5, 4.0, 4.5] {
+            a.plan_turn(&FormationParams::default(), &ahead_on(&path, &offsets, &followers, s));
+        }
+        assert!(a.plan.is_some(), "the arc is planned");
+        assert_eq!(a.fresh, None);
     }
 
     #[test]

@@ -360,7 +360,7 @@ impl Targets {
 /// - no collisions;
 /// - at 90-135 deg, the followers' path no longer;
 /// - at 150 deg and beyond, re-forming faster and the followers' path shorter (with one follower,
-///   which has no other assignment, the same as `off`).
+///   which has no other assignment, the same as `off` or faster on a shorter path).
 pub fn check_targets(rows: &[TurnRow]) -> Targets {
     let margin = crate::sim::scenario::FormationParams::default().margin;
     let mut checks = Vec::new();
@@ -409,15 +409,12 @@ pub fn check_targets(rows: &[TurnRow]) -> Targets {
             );
         }
         if c.angle_deg >= 150.0 && c.followers == 1 {
-            // One follower has one slot: no rule has another assignment to choose, so the run must
-            // be the same as without switching.
-            check("one follower: the same re-forming as off", rc, rb, rc == rb);
-            check(
-                "one follower: the same path as off",
-                c.follower_path_m,
-                b.follower_path_m,
-                c.follower_path_m == b.follower_path_m,
-            );
+            // One follower has one slot, so no switch can pay; the rollouts may still send it
+            // straight to its slot after the turn, and then only where that re-forms sooner on a
+            // shorter path.
+            let same = rc == rb && c.follower_path_m == b.follower_path_m;
+            let better = rc < rb && c.follower_path_m < b.follower_path_m;
+            check("one follower: as off, or faster and shorter", rc, rb, same || better);
         } else if c.angle_deg >= 150.0 {
             check("re-forms faster", rc, rb, rc < rb);
             check(
