@@ -195,6 +195,25 @@ impl Assignment {
         switch
     }
 
+    /// [`Self::plan_turn`] in a world that decides sharp corners by rollouts: outside a rollout a turn
+    /// offered to them (a [`FreshPlan`]) keeps the assignment as it was for this step, the followers
+    /// tracking their slots, and the world decides at the step's end ([`super::rollout`]); inside one
+    /// the plan's own choice stands. `time` is the step's.
+    pub fn plan_turn_in_world(&mut self, p: &FormationParams, ahead: &Ahead, time: f64, in_rollout: bool) -> bool {
+        let switched = self.plan_turn(p, ahead);
+        match &mut self.fresh {
+            Some(fresh) if !in_rollout => {
+                fresh.time = time;
+                self.slot_of.clone_from(&fresh.before);
+                if let Some(plan) = &mut self.plan {
+                    plan.anticipating = false;
+                }
+                false
+            }
+            _ => switched,
+        }
+    }
+
     /// Drops the planned turn and what was planned so far (the path changed, or another rule took
     /// over): the followers aim at their slots again, and the next corner ahead is planned afresh.
     pub fn forget_plan(&mut self) {

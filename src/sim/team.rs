@@ -191,21 +191,8 @@ impl World {
             team.assignment.plan = None;
             false
         } else if f.switching == Switching::Predictive {
-            let switched = team.assignment.plan_turn(f, &ahead);
-            match &mut team.assignment.fresh {
-                Some(fresh) if !self.in_rollout => {
-                    // The world chooses among the plan's candidates at the end of the step
-                    // (`World::roll_out_fresh_plans`); until then the followers follow their slots.
-                    fresh.time = self.time;
-                    let before = fresh.before.clone();
-                    team.assignment.slot_of = before;
-                    if let Some(plan) = &mut team.assignment.plan {
-                        plan.anticipating = false;
-                    }
-                    false
-                }
-                _ => switched,
-            }
+            team.assignment
+                .plan_turn_in_world(f, &ahead, self.time, self.in_rollout)
         } else {
             // A plan of the predictive rule ends when another rule is tuned in.
             team.assignment.forget_plan();
