@@ -109,9 +109,9 @@ fn at_150_degrees_five_followers_are_never_slower_nor_closer_than_2_margins() {
 }
 
 #[test]
-fn at_sharp_135_to_165_degree_corners_predictive_switches_re_forms_faster_drives_less_and_keeps_apart() {
+fn at_sharp_corners_past_135_degrees_predictive_switches_re_forms_faster_drives_less_and_keeps_apart() {
     for side in Side::BOTH {
-        for (angle, n) in [(135.0, 2), (135.0, 5), (165.0, 2), (165.0, 5)] {
+        for (angle, n) in [(150.0, 2), (165.0, 2), (180.0, 2), (135.0, 5), (165.0, 5)] {
             let what = format!("{angle} deg {side:?} {n}");
             let (off, pred) = both(&sharp(angle, side, n));
             assert_eq!(pred.collisions, 0, "{what}");
@@ -129,17 +129,15 @@ fn at_sharp_135_to_165_degree_corners_predictive_switches_re_forms_faster_drives
 }
 
 #[test]
-fn at_a_sharp_hairpin_predictive_takes_no_switch_that_brings_robots_closer() {
-    // The transfers' count mirrors two followers here, and the mirror re-forms sooner, but the leader
-    // coming back passes between them: the rollouts keep the slots, so the run is `off`'s.
+fn at_a_sharp_hairpin_five_followers_take_no_switch_that_brings_robots_closer() {
+    // The mirror re-forms sooner here, but the leader coming back passes between the followers: the
+    // rollouts keep the slots, so the run is `off`'s.
     for side in Side::BOTH {
-        for n in [2, 5] {
-            let (off, pred) = both(&sharp(180.0, side, n));
-            assert_eq!(pred.collisions, 0);
-            assert!(pred.min_separation_m >= off.min_separation_m, "{side:?} {n}");
-            assert!(reform(&pred) <= reform(&off), "{side:?} {n}");
-            assert!(pred.follower_path_m <= off.follower_path_m, "{side:?} {n}");
-        }
+        let (off, pred) = both(&sharp(180.0, side, 5));
+        assert_eq!(pred.collisions, 0);
+        assert!(pred.min_separation_m >= off.min_separation_m, "{side:?}");
+        assert!(reform(&pred) <= reform(&off), "{side:?}");
+        assert!(pred.follower_path_m <= off.follower_path_m, "{side:?}");
     }
 }
 

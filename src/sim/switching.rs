@@ -367,8 +367,10 @@ pub fn meeting_point(ahead: &Ahead, turn: &Turn, tie: f64) -> f64 {
 }
 
 /// While anticipating a turn, a follower's target keeps this fraction of the formation's own closest
-/// leader-follower distance from the leader ([`leader_clearance`]).
-pub const LEADER_CLEARANCE: f64 = 0.75;
+/// leader-follower distance from the leader ([`leader_clearance`]): all of it, so a follower on its way
+/// round comes no nearer the leader than its slot is. (At 0.75 the sharp turn study's hairpin with two
+/// and three followers came closer than without switching; docs/switching.md.)
+pub const LEADER_CLEARANCE: f64 = 1.0;
 
 /// How far from the leader a transferring follower's target stays, m: [`LEADER_CLEARANCE`] times the
 /// distance from the leader to its nearest slot at size `a`.
@@ -508,7 +510,7 @@ mod tests {
     }
 
     #[test]
-    fn predictive_keeps_the_slots_at_a_right_angle_and_mirrors_at_a_hairpin() {
+    fn predictive_plans_to_keep_the_slots_at_a_right_angle_and_to_mirror_at_150_degrees() {
         for side in [1.0, -1.0] {
             // 90 deg: the mirror halves one transfer and lengthens the other, so the worst gets longer.
             let (slots, plan, switched) = plan_corner(side * 90.0, 2);
@@ -517,12 +519,14 @@ mod tests {
                 plan.is_some_and(|p| !p.anticipating),
                 "the turn is planned, not anticipated"
             );
-            // 150 deg: equal worst transfers, the mirror's sum is shorter; 180 deg: the mirror's worst is shorter.
-            for deg in [150.0, 180.0] {
-                let (slots, plan, switched) = plan_corner(side * deg, 2);
-                assert!(switched && slots == vec![2, 1], "{side} {deg}: {slots:?}");
-                assert!(plan.is_some_and(|p| p.anticipating), "{deg}: the followers anticipate");
-            }
+            // 150 deg: equal worst transfers, the mirror's sum is shorter.
+            let (slots, plan, switched) = plan_corner(side * 150.0, 2);
+            assert!(switched && slots == vec![2, 1], "{side}: {slots:?}");
+            assert!(plan.is_some_and(|p| p.anticipating), "the followers anticipate");
+            // 180 deg: the mirror's worst transfer is shorter, but its straight transfers pass within
+            // the leader's clearance; the plan keeps the slots (the rollouts still try the mirror).
+            let (slots, _, switched) = plan_corner(side * 180.0, 2);
+            assert!(!switched && slots == vec![1, 2], "{side}: {slots:?}");
         }
     }
 
@@ -601,7 +605,10 @@ mod tests {
         let followers = [DVec2::new(4.3, 0.87), DVec2::new(4.3, -0.87)];
         let ahead = ahead_on(&path, &offsets, &followers, 5.8);
         let mut a = Assignment::identity(2, 0.0);
-        assert!(a.plan_turn(&FormationParams::default(), &ahead));
+        a.plan_turn(&FormationParams::default(), &ahead);
+        // The mirror with the followers anticipating, as the rollouts choose it at this hairpin.
+        a.slot_of = vec![2, 1];
+        a.plan.as_mut().expect("planned").anticipating = true;
         let plan = a.plan.expect("planned");
         assert!(plan.s_meet >= plan.turn.s_end, "{plan:?}");
         for k in 1..=2 {
