@@ -111,7 +111,7 @@ fn at_150_degrees_five_followers_are_never_slower_nor_closer_than_2_margins() {
 #[test]
 fn at_sharp_corners_past_135_degrees_predictive_switches_re_forms_faster_drives_less_and_keeps_apart() {
     for side in Side::BOTH {
-        for (angle, n) in [(150.0, 2), (165.0, 2), (180.0, 2), (135.0, 5), (165.0, 5)] {
+        for (angle, n) in [(150.0, 2), (165.0, 2), (180.0, 2), (180.0, 4), (135.0, 5), (165.0, 5)] {
             let what = format!("{angle} deg {side:?} {n}");
             let (off, pred) = both(&sharp(angle, side, n));
             assert_eq!(pred.collisions, 0, "{what}");

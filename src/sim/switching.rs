@@ -68,7 +68,9 @@ pub struct FreshPlan {
     /// The assignment before the plan (`slot_of`, 1-based).
     pub before: Vec<usize>,
     /// The assignments worth trying (`slot_of`, 1-based, `before` first, no two alike): the plan's own
-    /// choice, the mirror, the least worst transfer and the least total transfer at the meeting point.
+    /// choice, the mirror, the least worst transfer and the least total transfer at the meeting point,
+    /// and every rotation and reflection of `before` round the ring of slots (each follower keeps its
+    /// two neighbours on the ring).
     pub candidates: Vec<Vec<usize>>,
     /// When it was planned, s (the step's time).
     pub time: f64,
@@ -162,12 +164,25 @@ impl Assignment {
         let n = current.len();
         let mirror: Vec<usize> = current.iter().map(|&k| n - 1 - k).collect();
         let mut candidates = vec![self.slot_of.clone()];
+        // The ring's symmetries: slot k to k + r, or its mirror to N + 1 - k + r, round the ring.
+        let ring = (1..n).flat_map(|r| {
+            let current = &current;
+            [false, true].map(move |flip| {
+                current
+                    .iter()
+                    .map(|&k| (if flip { n - 1 - k } else { k } + r) % n)
+                    .collect::<Vec<usize>>()
+            })
+        });
         for col in [
             best.clone(),
             mirror,
             bottleneck_then_sum(&cost, n, tie),
             hungarian(&cost, n),
-        ] {
+        ]
+        .into_iter()
+        .chain(ring)
+        {
             let slot_of: Vec<usize> = col.iter().map(|&k| k + 1).collect();
             if !candidates.contains(&slot_of) {
                 candidates.push(slot_of);
@@ -546,6 +561,12 @@ mod tests {
                 assert_eq!(fresh.candidates[0], fresh.before, "n={n}");
                 assert!(fresh.candidates.contains(&a.slot_of), "n={n}: the plan's own choice");
                 assert_eq!(switched, a.slot_of != fresh.before);
+                for r in 0..n {
+                    let rotated: Vec<usize> = (0..n).map(|k| (k + r) % n + 1).collect();
+                    let reflected: Vec<usize> = (0..n).map(|k| (2 * n - 1 - k + r) % n + 1).collect();
+                    assert!(fresh.candidates.contains(&rotated), "n={n}: rotation by {r}");
+                    assert!(fresh.candidates.contains(&reflected), "n={n}: reflection by {r}");
+                }
                 for (i, c) in fresh.candidates.iter().enumerate() {
                     let mut sorted = c.clone();
                     sorted.sort_unstable();
