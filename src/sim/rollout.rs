@@ -1,4 +1,5 @@
-//! Rollouts for `predictive` switching at a sharp corner (docs/switching.md, "Rollouts").
+//! Rollouts for `predictive` switching at a sharp corner (docs/switching.md, "The `predictive` rule",
+//! step 5).
 //!
 //! When [`super::switching::Assignment::plan_turn`] plans a turn whose corner the leader takes on the
 //! spot, the straight transfers it counts say which follower can reach which slot soonest, but not how
