@@ -102,6 +102,30 @@ pub fn best_transfers(tr: &Transfers, tie: f64) -> Option<Vec<usize>> {
     all.into_iter().find(|c| tr.feasible(&c.2)).map(|c| c.2)
 }
 
+/// The assignments a planned turn offers the rollouts (0-based `col_of` rows, no two alike): `current`
+/// first, then `extremes` (the plan's choice, the least worst and the least total transfer), then the
+/// symmetries of the ring of slots applied to `current`: every rotation (slot k to k + r) and
+/// reflection (slot k to N + 1 - k + r), the assignments that keep each follower's two neighbours on
+/// the ring; the mirror is the reflection with r = 0.
+pub fn candidates(current: &[usize], extremes: impl IntoIterator<Item = Vec<usize>>) -> Vec<Vec<usize>> {
+    let n = current.len();
+    let ring = (0..n).flat_map(|r| {
+        [true, false].map(move |flip| {
+            current
+                .iter()
+                .map(|&k| (if flip { n - 1 - k } else { k } + r) % n)
+                .collect::<Vec<usize>>()
+        })
+    });
+    let mut out = vec![current.to_vec()];
+    for col in extremes.into_iter().chain(ring) {
+        if !out.contains(&col) {
+            out.push(col);
+        }
+    }
+    out
+}
+
 /// Calls `f` with every permutation of `p[k..]` (Heap's order is not needed: any order will do).
 pub(super) fn permutations(p: &mut Vec<usize>, k: usize, f: &mut impl FnMut(&[usize])) {
     if k == p.len() {

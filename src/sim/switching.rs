@@ -18,7 +18,7 @@ use super::scenario::{FormationParams, Switching};
 use glam::DVec2;
 
 pub use super::assignment::{
-    EXHAUSTIVE_MAX, Transfers, any_crossing, best_transfers, bottleneck_then_sum, clear_of, hungarian,
+    EXHAUSTIVE_MAX, Transfers, any_crossing, best_transfers, bottleneck_then_sum, candidates, clear_of, hungarian,
 };
 
 /// Corners of one direction closer together than this many `a` count as one turn (a hairpin).
@@ -162,32 +162,11 @@ impl Assignment {
         };
         let best = best_transfers(&transfers, tie).unwrap_or_else(|| current.clone());
         let n = current.len();
-        let mirror: Vec<usize> = current.iter().map(|&k| n - 1 - k).collect();
-        let mut candidates = vec![self.slot_of.clone()];
-        // The ring's symmetries: slot k to k + r, or its mirror to N + 1 - k + r, round the ring.
-        let ring = (1..n).flat_map(|r| {
-            let current = &current;
-            [false, true].map(move |flip| {
-                current
-                    .iter()
-                    .map(|&k| (if flip { n - 1 - k } else { k } + r) % n)
-                    .collect::<Vec<usize>>()
-            })
-        });
-        for col in [
-            best.clone(),
-            mirror,
-            bottleneck_then_sum(&cost, n, tie),
-            hungarian(&cost, n),
-        ]
-        .into_iter()
-        .chain(ring)
-        {
-            let slot_of: Vec<usize> = col.iter().map(|&k| k + 1).collect();
-            if !candidates.contains(&slot_of) {
-                candidates.push(slot_of);
-            }
-        }
+        let extremes = [best.clone(), bottleneck_then_sum(&cost, n, tie), hungarian(&cost, n)];
+        let candidates = candidates(&current, extremes)
+            .into_iter()
+            .map(|col| col.iter().map(|&k| k + 1).collect())
+            .collect();
         self.fresh = Some(FreshPlan {
             before: self.slot_of.clone(),
             candidates,
