@@ -133,7 +133,8 @@ impl World {
         let end = t0 + to_meet + HORIZON_AFTER_S;
         let tol = w.scenario.formation.formed_tolerance;
         let diameter = 2.0 * w.scenario.robot.radius;
-        let mut last: Vec<DVec2> = members.iter().map(|&i| w.robots[i].pose.pos()).collect();
+        let driven = |w: &World| members[1..].iter().map(|&i| w.robots[i].path_length).sum::<f64>();
+        let start = driven(&w);
         let mut out = Outcome {
             reform_s: f64::INFINITY,
             closest_m: f64::INFINITY,
@@ -142,14 +143,12 @@ impl World {
         let (mut turned, mut hold_since) = (false, None);
         while w.time < end && w.stop.is_none() {
             w.step();
-            let now: Vec<DVec2> = members.iter().map(|&i| w.robots[i].pose.pos()).collect();
-            for (i, p) in now.iter().enumerate() {
-                for q in &now[i + 1..] {
-                    out.closest_m = out.closest_m.min(p.distance(*q) - diameter);
+            for (j, &a) in members.iter().enumerate() {
+                for &b in &members[j + 1..] {
+                    let d = w.robots[a].pose.pos().distance(w.robots[b].pose.pos()) - diameter;
+                    out.closest_m = out.closest_m.min(d);
                 }
             }
-            out.path_m += now.iter().zip(&last).skip(1).map(|(p, q)| p.distance(*q)).sum::<f64>();
-            last = now;
             let leader = DVec2::from_angle(w.robots[members[0]].pose.theta);
             turned |= leader.angle_to(plan.turn.heading_after).abs() < ANTICIPATION_END_RAD;
             let formed = members[1..].iter().all(|&i| w.robots[i].slot_error <= tol);
@@ -164,6 +163,7 @@ impl World {
                 out.reform_s = f64::INFINITY;
             }
         }
+        out.path_m = driven(&w) - start;
         out
     }
 }
