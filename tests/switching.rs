@@ -14,6 +14,7 @@ fn case(angle_deg: f64, side: Side, followers: usize) -> TurnCase {
         followers,
         seed: 1,
         corner_radius_m: LeaderParams::default().corner_radius,
+        frame_blend: 0.0,
     }
 }
 
@@ -33,6 +34,20 @@ fn both(c: &TurnCase) -> (TurnRun, TurnRun) {
 
 fn reform(r: &TurnRun) -> f64 {
     r.reform_s.unwrap_or_else(|| panic!("{:?} never re-formed", r.case))
+}
+
+/// Asserts that `pred` beats `off` as the targets at 150 deg and beyond ask: no collision, re-formed
+/// sooner, on a shorter path, no closer.
+fn assert_wins(off: &TurnRun, pred: &TurnRun, what: &str) {
+    assert_eq!(pred.collisions, 0, "{what}");
+    assert!(
+        reform(pred) < reform(off),
+        "{what}: {} against {}",
+        reform(pred),
+        reform(off)
+    );
+    assert!(pred.follower_path_m < off.follower_path_m, "{what}");
+    assert!(pred.min_separation_m >= off.min_separation_m, "{what}");
 }
 
 /// `2 formation.margin` with the default margin.
@@ -78,15 +93,7 @@ fn at_a_sharp_150_degree_corner_two_followers_switch_re_form_faster_drive_less_a
     for side in Side::BOTH {
         let (off, pred) = both(&sharp(150.0, side, 2));
         assert_eq!(pred.switches, 1, "{side:?}");
-        assert_eq!(pred.collisions, 0);
-        assert!(
-            reform(&pred) < reform(&off),
-            "{side:?}: {} against {}",
-            reform(&pred),
-            reform(&off)
-        );
-        assert!(pred.follower_path_m < off.follower_path_m, "{side:?}");
-        assert!(pred.min_separation_m >= off.min_separation_m, "{side:?}");
+        assert_wins(&off, &pred, &format!("{side:?}"));
     }
 }
 
@@ -114,16 +121,8 @@ fn at_sharp_corners_past_135_degrees_predictive_switches_re_forms_faster_drives_
         for (angle, n) in [(150.0, 2), (165.0, 2), (180.0, 2), (180.0, 4), (135.0, 5), (165.0, 5)] {
             let what = format!("{angle} deg {side:?} {n}");
             let (off, pred) = both(&sharp(angle, side, n));
-            assert_eq!(pred.collisions, 0, "{what}");
             assert!(pred.switches >= 1, "{what}");
-            assert!(
-                reform(&pred) < reform(&off),
-                "{what}: {} against {}",
-                reform(&pred),
-                reform(&off)
-            );
-            assert!(pred.follower_path_m < off.follower_path_m, "{what}");
-            assert!(pred.min_separation_m >= off.min_separation_m, "{what}");
+            assert_wins(&off, &pred, &what);
         }
     }
 }
@@ -163,6 +162,36 @@ fn a_corner_on_an_arc_wider_than_the_formation_carries_it_round_with_no_switch()
                 "{what}: {}",
                 sharp_off.slot_error_max_m
             );
+        }
+    }
+}
+
+#[test]
+fn on_an_arc_a_blended_frame_re_forms_sooner_with_smaller_slot_errors_and_no_closer() {
+    // `formation.frame_blend` (docs/switching.md, "The frame on a rounded corner"): the frame turns
+    // with the path's heading averaged 0.1 a either side of the leader, so the slots change direction
+    // gradually where the arc starts and ends instead of at once.
+    let blended = |angle, side, n| TurnCase {
+        frame_blend: 0.1,
+        ..case(angle, side, n)
+    };
+    for side in Side::BOTH {
+        for (angle, n) in [(120.0, 2), (120.0, 3), (165.0, 2), (165.0, 5)] {
+            let (off, pred) = both(&blended(angle, side, n));
+            let what = format!("{angle} deg {side:?} {n}");
+            assert_eq!(pred.switches, 0, "{what}");
+            assert_wins(&off, &pred, &what);
+            assert!(pred.slot_error_max_m < off.slot_error_max_m, "{what}");
+        }
+        // Where the frame's lead changes nothing that matters it is no slower and no closer.
+        for (angle, n) in [(30.0, 2), (90.0, 5), (180.0, 3)] {
+            let (off, pred) = both(&blended(angle, side, n));
+            let what = format!("{angle} deg {side:?} {n}");
+            assert!(
+                reform(&pred) <= reform(&off) * (1.0 + REFORM_SLACK) + REFORM_RESOLUTION_S,
+                "{what}"
+            );
+            assert!(pred.min_separation_m >= off.min_separation_m, "{what}");
         }
     }
 }

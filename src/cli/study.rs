@@ -3,6 +3,8 @@
 use super::{CliError, CliResult};
 use clap::{Args, Subcommand};
 use std::path::PathBuf;
+use vrcsim::sim::ranges::FORMATION_FRAME_BLEND;
+use vrcsim::sim::scenario::FormationParams;
 use vrcsim::study::turns::{self, TurnGrid};
 use vrcsim::study::{adaptation, methods};
 
@@ -81,6 +83,10 @@ pub struct TurnsArgs {
     /// the spot at a sharp corner, as the paper's leader does.
     #[arg(long, value_name = "M")]
     pub corner_radius: Option<f64>,
+    /// `formation.frame_blend` on every case, in `a` (default 0): `predictive` turns the formation's
+    /// frame with the path's heading averaged over this many `a` either side of the leader.
+    #[arg(long, value_name = "A")]
+    pub frame_blend: Option<f64>,
 }
 
 pub fn run(args: &StudyArgs) -> CliResult {
@@ -95,10 +101,18 @@ fn run_turns(args: &TurnsArgs) -> CliResult {
     let corner_radius = args
         .corner_radius
         .unwrap_or(vrcsim::sim::scenario::LeaderParams::default().corner_radius);
+    let frame_blend = args.frame_blend.unwrap_or(FormationParams::default().frame_blend);
+    if !FORMATION_FRAME_BLEND.admits(frame_blend) {
+        return Err(CliError::input(anyhow::anyhow!(
+            "--frame-blend {frame_blend}: outside {}, the range of formation.frame_blend",
+            FORMATION_FRAME_BLEND.text()
+        )));
+    }
     if let Some(spec) = &args.case {
-        let case =
-            parse_case(spec, corner_radius).map_err(|e| CliError::input(anyhow::anyhow!("--case {spec:?}: {e}")))?;
-        let scenario = turns::turn_scenario(&case, vrcsim::sim::scenario::FormationParams::default().switching)?;
+        let case = parse_case(spec, corner_radius)
+            .map(|c| turns::TurnCase { frame_blend, ..c })
+            .map_err(|e| CliError::input(anyhow::anyhow!("--case {spec:?}: {e}")))?;
+        let scenario = turns::turn_scenario(&case, FormationParams::default().switching)?;
         return super::print_stdout(&scenario.to_toml());
     }
     let mut grid = if args.small {
@@ -107,6 +121,7 @@ fn run_turns(args: &TurnsArgs) -> CliResult {
         TurnGrid::full()
     };
     grid.corner_radius_m = corner_radius;
+    grid.frame_blend = frame_blend;
     let runs = turns::run_grid(&grid)?;
     let rows = turns::rows(&runs);
     let table = turns::markdown(&rows);
@@ -203,6 +218,7 @@ fn parse_case(spec: &str, corner_radius_m: f64) -> Result<turns::TurnCase, Strin
         followers,
         seed,
         corner_radius_m,
+        frame_blend: FormationParams::default().frame_blend,
     })
 }
 

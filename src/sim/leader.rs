@@ -240,6 +240,44 @@ impl Path {
         self.point_and_tangent_at(s).1
     }
 
+    /// The path's heading averaged over arc lengths `s - r` to `s + r`, relative to its tangent at `s`,
+    /// rad (counter-clockwise positive), where `r` is `reach` shortened to stay on the path: how far
+    /// a frame that turns with the averaged heading leads (before an arc) or trails (after it) the
+    /// tangent. The heading along an arc of [`Self::rounded`] turns evenly with arc length, so the
+    /// mean is exactly 0 on a straight stretch and inside an arc, and moves continuously with `s`.
+    /// Also 0 where a sharp corner lies inside the stretch: there the leader turns on the spot.
+    pub fn mean_heading_offset(&self, s: f64, reach: f64) -> f64 {
+        let r = reach.min(s).min(self.length() - s);
+        let Some(here) = self.tangent_at(s).filter(|_| r > 0.0) else {
+            return 0.0;
+        };
+        let (first, last) = (self.segment_at(s - r), self.segment_at(s + r));
+        let segments = &self.segments[first..=last];
+        let sharp = (first + 1..=last).any(|i| {
+            let turns = match (self.segments[i - 1].tangent, self.segments[i].tangent) {
+                (Some(t0), Some(t1)) => t0.angle_to(t1).abs() > 1e-9,
+                _ => false,
+            };
+            self.radius[i] <= 0.0 && turns
+        });
+        if sharp || segments.iter().all(|seg| seg.bend == 0.0) {
+            return 0.0;
+        }
+        // Along a segment the heading is its direction turned by `bend (u - 0.5)`: linear in u, so
+        // its integral over a piece [u0, u1] is the piece's length times the heading at its middle.
+        let integral: f64 = segments
+            .iter()
+            .filter_map(|seg| {
+                let dir = here.angle_to(seg.tangent?);
+                let len = seg.c1 - seg.c0;
+                let u0 = ((s - r - seg.c0) / len).clamp(0.0, 1.0);
+                let u1 = ((s + r - seg.c0) / len).clamp(0.0, 1.0);
+                Some(len * (u1 - u0) * (dir + seg.bend * (0.5 * (u0 + u1) - 0.5)))
+            })
+            .sum();
+        integral / (2.0 * r)
+    }
+
     /// The signed curvature of the path at arc length `s`, 1/m (counter-clockwise positive): an arc of
     /// [`Self::rounded`]'s, 0 on a straight segment.
     pub fn curvature_at(&self, s: f64) -> f64 {
@@ -344,6 +382,49 @@ mod tests {
             assert_eq!(p.point_and_tangent_at(s), (p.point_at(s), p.tangent_at(s)));
         }
         assert!((p.project(DVec2::new(2.0, 2.5), 3.0, 10.0) - 4.0).abs() < 1e-12);
+    }
+
+    #[test]
+    fn the_mean_heading_leads_an_arc_and_is_the_tangent_elsewhere() {
+        // East 5 m, then a left corner on a 1 m arc (s from 4 to 4 + pi / 2), then north.
+        let p = Path::rounded(DVec2::ZERO, &[[5.0, 0.0], [5.0, 5.0]], 1.0);
+        let (start, end) = (4.0, 4.0 + std::f64::consts::FRAC_PI_2);
+        let r = 0.1;
+        // On a straight stretch and inside the arc the mean is the tangent's own heading.
+        for s in [
+            0.0,
+            1.0,
+            3.8,
+            start + 0.3,
+            0.5 * (start + end),
+            end - 0.3,
+            end + 0.2,
+            p.length(),
+        ] {
+            assert!(
+                p.mean_heading_offset(s, r).abs() < 1e-9,
+                "{s}: {}",
+                p.mean_heading_offset(s, r)
+            );
+        }
+        // Just before the arc the mean leads the tangent (counter-clockwise for a left turn), just
+        // after it trails it: for curvature 1 by d^2 / (4 r) with d the stretch's part on the arc.
+        let d = 0.05;
+        let before = p.mean_heading_offset(start - r + d, r);
+        let after = p.mean_heading_offset(end + r - d, r);
+        assert!((before - d * d / (4.0 * r)).abs() < 2e-4, "{before}");
+        assert!((after + d * d / (4.0 * r)).abs() < 2e-4, "{after}");
+        // It moves continuously with s.
+        let steps: Vec<f64> = (0..4000)
+            .map(|k| p.mean_heading_offset(3.0 + k as f64 * 1e-3, r))
+            .collect();
+        let jump = steps.windows(2).map(|w| (w[1] - w[0]).abs()).fold(0.0, f64::max);
+        assert!(jump < 1e-3, "{jump}");
+        // At a sharp corner, which the leader takes on the spot, there is nothing to blend.
+        let sharp = Path::new(DVec2::ZERO, &[[5.0, 0.0], [5.0, 5.0]]);
+        for s in [4.95, 5.0, 5.05] {
+            assert_eq!(sharp.mean_heading_offset(s, r), 0.0);
+        }
     }
 
     #[test]

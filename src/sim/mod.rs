@@ -258,6 +258,9 @@ pub struct Team {
     pub a_floor: f64,
     /// Leader heading reference phi_L, rad.
     pub phi: f64,
+    /// The heading of the formation's frame, rad: phi_L, or with `predictive` switching on a rounded
+    /// turn the path's heading averaged round the leader.
+    pub frame_phi: f64,
     /// The heading a follower holds on a still slot, rad: phi_L, or the path's heading after a turn the
     /// followers anticipate (`switching::Assignment::plan_turn`).
     pub hold_phi: f64,

@@ -143,6 +143,8 @@ pub const FORMATION_SWITCH_HYSTERESIS: FieldRange = FieldRange::closed(0.0, 100.
 pub const FORMATION_SWITCH_HEADING_WEIGHT: FieldRange = FieldRange::closed(0.0, 100.0);
 /// `formation.switch_interval`.
 pub const FORMATION_SWITCH_INTERVAL: FieldRange = FieldRange::closed(0.0, 60.0);
+/// `formation.frame_blend`.
+pub const FORMATION_FRAME_BLEND: FieldRange = FieldRange::closed(0.0, 1.0);
 /// `formation.column_spacing`.
 pub const FORMATION_COLUMN_SPACING: FieldRange = FieldRange::closed(0.0, 20.0);
 /// `formation.formed_tolerance`.
@@ -408,6 +410,11 @@ pub const ALL: &[Field] = &[
         key: "formation.switch_interval",
         range: FORMATION_SWITCH_INTERVAL,
         get: |s| s.formation.switch_interval,
+    },
+    Field {
+        key: "formation.frame_blend",
+        range: FORMATION_FRAME_BLEND,
+        get: |s| s.formation.frame_blend,
     },
     Field {
         key: "formation.column_spacing",

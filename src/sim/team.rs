@@ -17,8 +17,22 @@ impl World {
         let team = &mut self.teams[ti];
         team.leader_command = leader_command;
         team.phi = lp.theta;
-        // The formation's frame: phi is the leader's heading.
-        let frame = formation::Frame::along(lp.pos(), heading);
+        // The formation's frame: phi is the leader's heading, or with `predictive` and a
+        // `formation.frame_blend` that heading turned by as much as the path's heading averaged round
+        // the leader leads or trails the path's own (docs/switching.md, "The frame on a rounded corner").
+        let f = &self.scenario.formation;
+        let frame_heading = if f.switching == Switching::Predictive && f.frame_blend > 0.0 {
+            let lead = team.path.mean_heading_offset(team.s_projection, f.frame_blend * team.a);
+            if lead == 0.0 {
+                heading
+            } else {
+                DVec2::from_angle(lead).rotate(heading)
+            }
+        } else {
+            heading
+        };
+        team.frame_phi = frame_heading.to_angle();
+        let frame = formation::Frame::along(lp.pos(), frame_heading);
         self.size_team(ti, dt, &frame, heading);
         let worst = self.place_slots(ti, dt, &frame, heading);
         self.advance_carrot(ti, dt, worst);
@@ -211,7 +225,7 @@ impl World {
         }
         team.hold_phi = match team.assignment.plan {
             Some(plan) if plan.anticipating => plan.turn.heading_after.to_angle(),
-            _ => team.phi,
+            _ => team.frame_phi,
         };
         // What each follower aims at moves continuously: towards its goal (its slot or, in a planned
         // turn, its slot after the turn) at no more than `TARGET_SPEED_FACTOR` times the robots' top
@@ -271,7 +285,7 @@ impl World {
         let speed = if k == 0.0 {
             l.speed * team.speed_fraction
         } else {
-            let to_frame = DVec2::from_angle(-team.phi);
+            let to_frame = DVec2::from_angle(-team.frame_phi);
             let fastest = team
                 .slots
                 .iter()

@@ -29,6 +29,7 @@ pub fn scenario(name: &str, seed: u64, method: &str) -> Result<Scenario, Scenari
             followers: 2,
             seed,
             corner_radius_m: crate::sim::scenario::LeaderParams::default().corner_radius,
+            frame_blend: FormationParams::default().frame_blend,
         };
         turns::turn_scenario(&case, FormationParams::default().switching)?
     } else {

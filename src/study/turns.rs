@@ -12,7 +12,7 @@
 use crate::report::{Recording, SAMPLE_INTERVAL_S, last_hold, record};
 use crate::sim::formation;
 use crate::sim::robot::wrap;
-use crate::sim::scenario::{LeaderParams, Scenario, ScenarioError, Switching, Team};
+use crate::sim::scenario::{FormationParams, LeaderParams, Scenario, ScenarioError, Switching, Team};
 use glam::DVec2;
 use rayon::prelude::*;
 use serde::Serialize;
@@ -56,6 +56,8 @@ pub struct TurnCase {
     pub seed: u64,
     /// The leader's `corner_radius`, m: 0 for the paper's sharp corner.
     pub corner_radius_m: f64,
+    /// `formation.frame_blend` (read by `predictive` only), in `a`.
+    pub frame_blend: f64,
 }
 
 /// The grid a study sweeps.
@@ -67,6 +69,8 @@ pub struct TurnGrid {
     pub modes: Vec<Switching>,
     /// The leader's `corner_radius` on every case, m.
     pub corner_radius_m: f64,
+    /// `formation.frame_blend` on every case, in `a`.
+    pub frame_blend: f64,
 }
 
 impl TurnGrid {
@@ -78,6 +82,7 @@ impl TurnGrid {
             seeds: vec![1, 2, 3],
             modes: Switching::ALL.to_vec(),
             corner_radius_m: LeaderParams::default().corner_radius,
+            frame_blend: FormationParams::default().frame_blend,
         }
     }
 
@@ -89,6 +94,7 @@ impl TurnGrid {
             seeds: vec![1],
             modes: Switching::ALL.to_vec(),
             corner_radius_m: LeaderParams::default().corner_radius,
+            frame_blend: FormationParams::default().frame_blend,
         }
     }
 
@@ -105,6 +111,7 @@ impl TurnGrid {
                             followers,
                             seed,
                             corner_radius_m: self.corner_radius_m,
+                            frame_blend: self.frame_blend,
                         });
                     }
                 }
@@ -132,6 +139,7 @@ pub fn turn_scenario(case: &TurnCase, mode: Switching) -> Result<Scenario, Scena
     s.duration = 150.0;
     s.formation.switching = mode;
     s.leader.corner_radius = case.corner_radius_m;
+    s.formation.frame_blend = case.frame_blend;
     let a = s.formation.a;
     let n = case.followers;
     let sign = case.side.sign();
@@ -485,6 +493,7 @@ mod tests {
             followers: 3,
             seed: 1,
             corner_radius_m: 0.0,
+            frame_blend: 0.0,
         };
         let s = turn_scenario(&c, Switching::Off).unwrap();
         let path = &s.teams[0].path;
