@@ -297,7 +297,7 @@ impl PaperRuns {
             followers: 2,
             seed: 1,
             corner_radius_m: 0.0,
-            frame_blend: 0.0,
+            frame_blend: crate::sim::scenario::FormationParams::default().frame_blend,
         };
         Ok(Self {
             fig7: record_builtin("paper-fig7", &[], "switching = predictive")?,

@@ -83,8 +83,9 @@ pub struct TurnsArgs {
     /// the spot at a sharp corner, as the paper's leader does.
     #[arg(long, value_name = "M")]
     pub corner_radius: Option<f64>,
-    /// `formation.frame_blend` on every case, in `a` (default 0): `predictive` turns the formation's
-    /// frame with the path's heading averaged over this many `a` either side of the leader.
+    /// `formation.frame_blend` on every case, in `a` (default: the scenario default, 0.1): `predictive`
+    /// turns the formation's frame with the path's heading averaged over this many `a` either side of
+    /// the leader; 0 keeps it on the leader's heading.
     #[arg(long, value_name = "A")]
     pub frame_blend: Option<f64>,
 }

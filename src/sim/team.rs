@@ -19,9 +19,12 @@ impl World {
         team.phi = lp.theta;
         // The formation's frame: phi is the leader's heading, or with `predictive` and a
         // `formation.frame_blend` that heading turned by as much as the path's heading averaged round
-        // the leader leads or trails the path's own (docs/switching.md, "The frame on a rounded corner").
+        // the leader leads or trails the path's own (docs/switching.md, "The frame on a rounded
+        // corner"). A formation shrunk for a constriction keeps the leader's heading: its slots are
+        // `margin` from the walls, and a frame turning ahead of the leader would swing them nearer.
         let f = &self.scenario.formation;
-        let frame_heading = if f.switching == Switching::Predictive && f.frame_blend > 0.0 {
+        let full_size = team.a >= f.a - 1e-9 && team.column_blend == 0.0;
+        let frame_heading = if f.switching == Switching::Predictive && f.frame_blend > 0.0 && full_size {
             let lead = team.path.mean_heading_offset(team.s_projection, f.frame_blend * team.a);
             if lead == 0.0 {
                 heading

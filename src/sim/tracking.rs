@@ -60,19 +60,16 @@ impl World {
         let theta_w = reference_heading(c, robot.giving_way, v_w, to_wp, headings);
         // A follower's reference heading turns no faster than `heading_rate` of the robot's top turn
         // rate, so what Kanayama's law tracks is a heading the robot can follow (the bearing, the blend
-        // and the hold heading above can swing by more than a radian in a few steps); while it is held
-        // back, its turn rate is the reference's own.
+        // and the hold heading above can swing by more than a radian in a few steps), and the turn rate
+        // fed forward is that heading's own: the reference motion's filtered rate lags it, and where the
+        // motion swings and swings back it would keep the robot turning away from its reference.
         let mut omega_w = omega_w;
         let theta_w = match robot.theta_ref {
             Some(prev) if c.heading_rate > 0.0 && role != Role::Leader => {
-                let rate = c.heading_rate * rp.max_omega;
-                let step = wrap(theta_w - prev);
-                if step.abs() > rate * dt {
-                    omega_w = rate * step.signum();
-                    wrap(prev + rate * dt * step.signum())
-                } else {
-                    theta_w
-                }
+                let max_step = c.heading_rate * rp.max_omega * dt;
+                let step = wrap(theta_w - prev).clamp(-max_step, max_step);
+                omega_w = step / dt;
+                wrap(prev + step)
             }
             _ => theta_w,
         };

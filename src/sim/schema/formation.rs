@@ -73,7 +73,8 @@ pub struct FormationParams {
     pub switch_interval: f64,
     /// `predictive`: the formation's frame turns with the path's heading averaged over this many `a`
     /// either side of the leader, so on a rounded corner it starts turning a little before the leader
-    /// and stops a little after; 0 keeps it on the leader's heading. Default 0, range [0, 1].
+    /// and stops a little after (at full size; a shrunk formation keeps the leader's heading); 0 keeps
+    /// it on the leader's heading. Default 0.1, range [0, 1].
     pub frame_blend: f64,
     /// Below the minimal size, fall back to a column (followers in single file behind the leader).
     /// If false the leader stops before the gap. Default true.
@@ -150,7 +151,7 @@ impl Default for FormationParams {
             switch_hysteresis: 0.3,
             switch_heading_weight: 0.2,
             switch_interval: 0.25,
-            frame_blend: 0.0,
+            frame_blend: 0.1,
             column_fallback: true,
             column_spacing: 0.0,
             formed_tolerance: 0.15,
