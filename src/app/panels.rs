@@ -295,7 +295,8 @@ pub fn playback(ui: &mut Ui, state: &mut AppState) {
     );
 }
 
-/// Formation: size, resizing rates, switching, the leader's corner radius, followers.
+/// Formation: size, resizing rates, switching and `predictive`'s frame blend, the leader's corner
+/// radius, followers.
 pub fn formation(ui: &mut Ui, state: &mut AppState) {
     let f = &mut state.scenario.formation;
     let mut tuned = false;
@@ -348,6 +349,14 @@ pub fn formation(ui: &mut Ui, state: &mut AppState) {
         f.switch_threshold = deg.to_radians();
         tuned = true;
     }
+    tuned |= slider(
+        ui,
+        "formation.frame_blend",
+        &mut f.frame_blend,
+        ranges::FORMATION_FRAME_BLEND.slider(),
+        "frame blend (predictive)",
+        " a",
+    );
     tuned |= slider(
         ui,
         "leader.corner_radius",
