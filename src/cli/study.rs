@@ -3,7 +3,6 @@
 use super::{CliError, CliResult};
 use clap::{Args, Subcommand};
 use std::path::PathBuf;
-use vrcsim::sim::ranges::FORMATION_FRAME_BLEND;
 use vrcsim::sim::scenario::FormationParams;
 use vrcsim::study::turns::{self, TurnGrid};
 use vrcsim::study::{adaptation, methods};
@@ -102,16 +101,10 @@ fn run_turns(args: &TurnsArgs) -> CliResult {
     let corner_radius = args
         .corner_radius
         .unwrap_or(vrcsim::sim::scenario::LeaderParams::default().corner_radius);
+    // An out-of-range blend is refused with the scenario's own validation (`turns::turn_scenario`).
     let frame_blend = args.frame_blend.unwrap_or(FormationParams::default().frame_blend);
-    if !FORMATION_FRAME_BLEND.admits(frame_blend) {
-        return Err(CliError::input(anyhow::anyhow!(
-            "--frame-blend {frame_blend}: outside {}, the range of formation.frame_blend",
-            FORMATION_FRAME_BLEND.text()
-        )));
-    }
     if let Some(spec) = &args.case {
-        let case = parse_case(spec, corner_radius)
-            .map(|c| turns::TurnCase { frame_blend, ..c })
+        let case = parse_case(spec, corner_radius, frame_blend)
             .map_err(|e| CliError::input(anyhow::anyhow!("--case {spec:?}: {e}")))?;
         let scenario = turns::turn_scenario(&case, FormationParams::default().switching)?;
         return super::print_stdout(&scenario.to_toml());
@@ -189,8 +182,8 @@ fn run_methods(args: &MethodsArgs) -> CliResult {
     Ok(())
 }
 
-/// `ANGLE,SIDE,FOLLOWERS,SEED`, e.g. `150,left,2,1`, with the leader's `corner_radius_m`.
-fn parse_case(spec: &str, corner_radius_m: f64) -> Result<turns::TurnCase, String> {
+/// `ANGLE,SIDE,FOLLOWERS,SEED`, e.g. `150,left,2,1`, with the leader's `corner_radius_m` and `frame_blend`.
+fn parse_case(spec: &str, corner_radius_m: f64, frame_blend: f64) -> Result<turns::TurnCase, String> {
     let parts: Vec<&str> = spec.split(',').map(str::trim).collect();
     let [angle, side, n, seed] = parts[..] else {
         return Err("expected ANGLE,SIDE,FOLLOWERS,SEED, e.g. 150,left,2,1".to_owned());
@@ -219,7 +212,7 @@ fn parse_case(spec: &str, corner_radius_m: f64) -> Result<turns::TurnCase, Strin
         followers,
         seed,
         corner_radius_m,
-        frame_blend: FormationParams::default().frame_blend,
+        frame_blend,
     })
 }
 

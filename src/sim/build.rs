@@ -467,7 +467,6 @@ impl Team {
             a_target: f.a,
             a_floor: f.a_min.max(formation::a_no_overlap(n, radius, f.margin)),
             phi,
-            frame_phi: phi,
             hold_phi: phi,
             vrc: formation::vrc(start, phi, f.a),
             slots: (1..=n).map(|k| formation::slot(start, phi, f.a, k, n)).collect(),

@@ -25,6 +25,11 @@ impl Frame {
         Self { leader: p_l, dir }
     }
 
+    /// The unit direction of the frame's heading reference, `(cos phi, sin phi)`.
+    pub fn heading(&self) -> DVec2 {
+        self.dir
+    }
+
     /// Eq 9: the VRc, `a` behind the leader.
     pub fn vrc(&self, a: f64) -> DVec2 {
         self.leader - a * self.dir

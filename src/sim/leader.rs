@@ -248,21 +248,20 @@ impl Path {
     /// Also 0 where a sharp corner lies inside the stretch: there the leader turns on the spot.
     pub fn mean_heading_offset(&self, s: f64, reach: f64) -> f64 {
         let r = reach.min(s).min(self.length() - s);
-        let Some(here) = self.tangent_at(s).filter(|_| r > 0.0) else {
-            return 0.0;
-        };
-        let (first, last) = (self.segment_at(s - r), self.segment_at(s + r));
-        let segments = &self.segments[first..=last];
-        let sharp = (first + 1..=last).any(|i| {
-            let turns = match (self.segments[i - 1].tangent, self.segments[i].tangent) {
-                (Some(t0), Some(t1)) => t0.angle_to(t1).abs() > 1e-9,
-                _ => false,
-            };
-            self.radius[i] <= 0.0 && turns
-        });
-        if sharp || segments.iter().all(|seg| seg.bend == 0.0) {
+        if self.points.len() < 2 || r <= 0.0 {
             return 0.0;
         }
+        let (first, last) = (self.segment_at(s - r), self.segment_at(s + r));
+        let segments = &self.segments[first..=last];
+        // Most of the time the stretch is straight: that is settled before any tangent is looked up.
+        if segments.iter().all(|seg| seg.bend == 0.0) {
+            return 0.0;
+        }
+        let sharp =
+            (first + 1..=last).any(|i| self.radius[i] <= 0.0 && self.corner_turn(i).is_some_and(|t| t.abs() > 1e-9));
+        let Some(here) = self.tangent_at(s).filter(|_| !sharp) else {
+            return 0.0;
+        };
         // Along a segment the heading is its direction turned by `bend (u - 0.5)`: linear in u, so
         // its integral over a piece [u0, u1] is the piece's length times the heading at its middle.
         let integral: f64 = segments
@@ -292,6 +291,12 @@ impl Path {
         }
     }
 
+    /// The signed change of direction at point `i` (`1..` its last), rad: from the segment before it
+    /// to the one after. `None` where either is degenerate.
+    fn corner_turn(&self, i: usize) -> Option<f64> {
+        Some(self.segments[i - 1].tangent?.angle_to(self.segments[i].tangent?))
+    }
+
     /// The next turn of the path after arc length `s`: its first corner within `window` of `s`, merged
     /// with the corners that follow it in the same direction, each less than `merge` after the one before
     /// (a hairpin's two corners are one turn). `None` when no corner lies in `(s, s + window]`.
@@ -301,15 +306,11 @@ impl Path {
         if self.cumulative[first] > s + window {
             return None;
         }
-        let turn_at = |i: usize| {
-            let (t0, t1) = (self.segments[i - 1].tangent?, self.segments[i].tangent?);
-            Some(t0.angle_to(t1))
-        };
-        let mut angle = turn_at(first)?;
+        let mut angle = self.corner_turn(first)?;
         let mut radius = self.radius[first];
         let mut last = first;
         for i in first + 1..corners.end {
-            let Some(next) = turn_at(i) else { break };
+            let Some(next) = self.corner_turn(i) else { break };
             if self.cumulative[i] - self.cumulative[last] >= merge || next * angle <= 0.0 {
                 break;
             }

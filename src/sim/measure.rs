@@ -158,10 +158,7 @@ impl World {
         } else if self.teams.iter().all(|t| t.arrived_at.is_some()) {
             let arrived = self.teams.iter().filter_map(|t| t.arrived_at).fold(0.0, f64::max);
             // Settled: every formation back to its full size and every follower on its slot.
-            let settled = self
-                .teams
-                .iter()
-                .all(|t| t.a >= self.scenario.formation.a - 1e-9 && t.column_blend == 0.0)
+            let settled = self.teams.iter().all(|t| t.at_full_size(self.scenario.formation.a))
                 && self.robots.iter().all(|r| r.role == Role::Leader || r.slot_error < tol);
             if settled || self.time - arrived >= SETTLE_TIMEOUT {
                 self.stop = Some(StopReason::GoalReached);

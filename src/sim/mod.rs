@@ -258,9 +258,6 @@ pub struct Team {
     pub a_floor: f64,
     /// Leader heading reference phi_L, rad.
     pub phi: f64,
-    /// The heading of the formation's frame, rad: phi_L, or with `predictive` switching on a rounded
-    /// turn the path's heading averaged round the leader.
-    pub frame_phi: f64,
     /// The heading a follower holds on a still slot, rad: phi_L, or the path's heading after a turn the
     /// followers anticipate (`switching::Assignment::plan_turn`).
     pub hold_phi: f64,
@@ -319,6 +316,12 @@ impl Team {
     pub fn column_weight(&self) -> f64 {
         let b = self.column_blend;
         b * b * (3.0 - 2.0 * b)
+    }
+
+    /// Whether the formation stands at its nominal size `a_nominal`: neither shrunk for a
+    /// constriction nor blending into a column.
+    pub fn at_full_size(&self, a_nominal: f64) -> bool {
+        self.a >= a_nominal - 1e-9 && self.column_blend == 0.0
     }
 
     /// This step's measuring stations along the path ahead (point and direction of travel).

@@ -23,8 +23,8 @@ impl World {
         // corner"). A formation shrunk for a constriction keeps the leader's heading: its slots are
         // `margin` from the walls, and a frame turning ahead of the leader would swing them nearer.
         let f = &self.scenario.formation;
-        let full_size = team.a >= f.a - 1e-9 && team.column_blend == 0.0;
-        let frame_heading = if f.switching == Switching::Predictive && f.frame_blend > 0.0 && full_size {
+        let blend = f.switching == Switching::Predictive && f.frame_blend > 0.0 && team.at_full_size(f.a);
+        let frame_heading = if blend {
             let lead = team.path.mean_heading_offset(team.s_projection, f.frame_blend * team.a);
             if lead == 0.0 {
                 heading
@@ -34,11 +34,10 @@ impl World {
         } else {
             heading
         };
-        team.frame_phi = frame_heading.to_angle();
         let frame = formation::Frame::along(lp.pos(), frame_heading);
         self.size_team(ti, dt, &frame, heading);
         let worst = self.place_slots(ti, dt, &frame, heading);
-        self.advance_carrot(ti, dt, worst);
+        self.advance_carrot(ti, dt, &frame, worst);
     }
 
     /// Sizing (docs/METHOD.md §4): the leader measures stations along the path ahead of its projection, the
@@ -228,7 +227,7 @@ impl World {
         }
         team.hold_phi = match team.assignment.plan {
             Some(plan) if plan.anticipating => plan.turn.heading_after.to_angle(),
-            _ => team.frame_phi,
+            _ => frame.heading().to_angle(),
         };
         // What each follower aims at moves continuously: towards its goal (its slot or, in a planned
         // turn, its slot after the turn) at no more than `TARGET_SPEED_FACTOR` times the robots' top
@@ -241,7 +240,7 @@ impl World {
         let ahead_of_leader = team.assignment.meeting().map_or(0.0, |s_meet| {
             (s_meet - team.s_projection).max(0.0) * rp.max_v / s.leader.speed
         });
-        let shrunk = team.a < f.a - 1e-9 || team.column_blend > 0.0;
+        let shrunk = !team.at_full_size(f.a);
         let mut worst: f64 = 0.0;
         for (fi, &ri) in team.followers.iter().enumerate() {
             let k = team.assignment.slot_of[fi];
@@ -268,8 +267,8 @@ impl World {
 
     /// The leader's carrot (docs/METHOD.md §10): it advances along the path at the cruise speed, slowed while a
     /// follower lags `worst` m behind its goal and on an arc where a slot would outrun its follower, and
-    /// stops where the team is blocked.
-    fn advance_carrot(&mut self, ti: usize, dt: f64, worst: f64) {
+    /// stops where the team is blocked. The slots' speeds on an arc are read in the formation's `frame`.
+    fn advance_carrot(&mut self, ti: usize, dt: f64, frame: &formation::Frame, worst: f64) {
         let s = &self.scenario;
         let lead = self.teams[ti].leader;
         let lp = self.seen[lead];
@@ -288,7 +287,7 @@ impl World {
         let speed = if k == 0.0 {
             l.speed * team.speed_fraction
         } else {
-            let to_frame = DVec2::from_angle(-team.frame_phi);
+            let to_frame = DVec2::from_angle(-frame.heading().to_angle());
             let fastest = team
                 .slots
                 .iter()
