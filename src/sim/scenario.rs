@@ -248,7 +248,19 @@ pub fn apply_overrides(base: &Scenario, sets: &[String], source_name: &str) -> R
     if sets.is_empty() {
         return Ok(base.clone());
     }
-    let mut root = toml::Value::try_from(base).expect("a Scenario always converts to a TOML value");
+    // A TOML integer is signed 64-bit, and a seed above `i64::MAX` (random scenarios draw any u64) has
+    // no TOML value: the tree then holds 0 for it, and the base's seed comes back below unless an
+    // override sets one.
+    let seed_fits = i64::try_from(base.seed).is_ok();
+    let mut root = if seed_fits {
+        toml::Value::try_from(base)
+    } else {
+        toml::Value::try_from(Scenario {
+            seed: 0,
+            ..base.clone()
+        })
+    }
+    .expect("a Scenario with a TOML-sized seed always converts to a TOML value");
     for assignment in sets {
         let oerr = |message: String| ScenarioError::Override {
             assignment: assignment.clone(),
@@ -317,6 +329,12 @@ pub fn apply_overrides(base: &Scenario, sets: &[String], source_name: &str) -> R
         source_name: format!("{source_name} with --set overrides"),
         message: e.to_string().trim_end().to_owned(),
     })?;
+    let seed_set = sets
+        .iter()
+        .any(|a| a.split_once('=').is_some_and(|(key, _)| key.trim() == "seed"));
+    if !seed_fits && !seed_set {
+        s.seed = base.seed;
+    }
     if let (Some(old), Some(new)) = (&base.map, &mut s.map)
         && old.same_image(new)
     {
@@ -381,6 +399,20 @@ mod tests {
         assert_eq!(s.dt, 0.0);
         assert_eq!(s.teams[0].leader[0], -2.0);
         assert!(s.validate("t").is_err(), "dt = 0 must be rejected by validation");
+    }
+
+    #[test]
+    fn set_overrides_keep_a_seed_too_large_for_toml() {
+        let base = Scenario {
+            seed: u64::MAX,
+            ..Scenario::load("paper-fig11").unwrap()
+        };
+        let s = apply_overrides(&base, &["dt=0.02".into()], "t").unwrap();
+        assert_eq!((s.seed, s.dt), (u64::MAX, 0.02));
+        let s = apply_overrides(&base, &["seed=5".into()], "t").unwrap();
+        assert_eq!(s.seed, 5);
+        let again = Scenario::from_toml(&base.to_toml(), "round trip").unwrap();
+        assert_eq!(again.seed, u64::MAX);
     }
 
     #[test]
