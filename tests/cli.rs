@@ -775,6 +775,56 @@ fn study_turns_case_prints_a_scenario_run_takes_and_rejects_a_bad_case() {
 }
 
 #[test]
+fn study_turns_sweeps_the_angles_followers_seeds_and_overrides_it_is_given() {
+    let out = vrcsim(&[
+        "study",
+        "turns",
+        "--angles",
+        "100,170",
+        "--followers",
+        "6",
+        "--seeds",
+        "4",
+        "--set",
+        "formation.a=1.2",
+        "--json",
+    ]);
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).expect("one JSON value");
+    let runs = v["runs"].as_array().unwrap();
+    // 2 angles x 1 follower count x 2 sides x 1 seed x 4 modes.
+    assert_eq!(runs.len(), 16);
+    assert!(runs.iter().all(|r| r["followers"] == 6 && r["seed"] == 4));
+    let angles: std::collections::BTreeSet<i64> =
+        runs.iter().map(|r| r["angle_deg"].as_f64().unwrap() as i64).collect();
+    assert_eq!(angles.into_iter().collect::<Vec<_>>(), [100, 170]);
+    // The override reaches the case: its scenario holds the team at a = 1.2.
+    let case = vrcsim(&["study", "turns", "--case", "100,left,6,4", "--set", "formation.a=1.2"]);
+    assert!(case.status.success(), "{}", String::from_utf8_lossy(&case.stderr));
+    assert!(String::from_utf8_lossy(&case.stdout).contains("a = 1.2"));
+    for (args, says) in [
+        (&["--angles", "0,90"][..], "--angles: 0 is outside (0, 180]"),
+        (&["--angles", "ninety"][..], "ninety"),
+        (&["--followers", "9"][..], "--followers: 9 is outside 1-8"),
+        (&["--set", "seed=3"][..], "the turn study sets `seed`"),
+        (
+            &["--set", "formation.switching=off"][..],
+            "the turn study sets `formation.switching`",
+        ),
+        (&["--set", "teams.0.leader.0=1"][..], "the turn study sets `teams`"),
+        (&["--set", "formation.aa=1"][..], "unknown field `aa`"),
+    ] {
+        let mut all = vec!["study", "turns", "--small"];
+        all.extend_from_slice(args);
+        let out = vrcsim(&all);
+        assert_eq!(out.status.code(), Some(2), "{args:?}");
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert!(err.contains(says), "{args:?}: {err}");
+        assert!(out.stdout.is_empty(), "{args:?}: nothing is printed");
+    }
+}
+
+#[test]
 fn study_methods_short_prints_every_method_on_every_scenario_and_checks_them() {
     let out = vrcsim(&["study", "methods", "--short", "--json", "--check"]);
     assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));

@@ -4,7 +4,7 @@
 use vrcsim::sim::scenario::{FormationParams, LeaderParams, Scenario, Switching};
 use vrcsim::sim::telemetry::{Summary, csv_header};
 use vrcsim::sim::{Role, TARGET_SPEED_FACTOR, WAYPOINT_SPEED_FACTOR, World};
-use vrcsim::study::turns::{REFORM_RESOLUTION_S, REFORM_SLACK, Side, TurnCase, TurnRun, run_case};
+use vrcsim::study::turns::{REFORM_RESOLUTION_S, REFORM_SLACK, Side, TurnCase, TurnRun, run_case, run_case_with};
 
 /// A case of the turn study with the leader's default corner radius (its corner on a 1 m arc).
 fn case(angle_deg: f64, side: Side, followers: usize) -> TurnCase {
@@ -375,6 +375,33 @@ fn paper_experiment_with_the_turn_is_collision_free_and_keeps_30_cm() {
     assert!(s.min_separation_m.unwrap() >= 0.3, "{:?}", s.min_separation_m);
     // It is the paper's experiment: shrunk to 0.55 m in the gap and restored.
     assert!((s.a_min_reached_m - 0.55).abs() < 1e-3 && (s.a_final_m - 1.0).abs() < 1e-9);
+}
+
+#[test]
+fn a_large_formations_frame_turns_no_later_than_the_leaders_heading_allows() {
+    // At a = 2 one follower stands 4 m behind the leader: a frame averaged over 0.1 a either side
+    // would trail the leader's heading at an arc's end by enough to carry that slot out of the formed
+    // tolerance. The reach is bounded (`formation::frame_reach`), and predictive re-forms no later than
+    // off and holds its slots closer, with one follower and with three.
+    let sets = ["formation.a=2".to_owned()];
+    for (angle, n, side) in [(90.0, 1, Side::Left), (150.0, 1, Side::Right), (90.0, 3, Side::Right)] {
+        let c = case(angle, side, n);
+        let off = run_case_with(&c, Switching::Off, &sets).unwrap();
+        let predictive = run_case_with(&c, Switching::Predictive, &sets).unwrap();
+        assert!(
+            reform(&predictive) <= reform(&off) + 1e-9,
+            "{angle} deg, {n}: {} s against {} s",
+            reform(&predictive),
+            reform(&off)
+        );
+        assert!(
+            predictive.slot_error_max_m < off.slot_error_max_m,
+            "{angle} deg, {n}: {} m against {} m",
+            predictive.slot_error_max_m,
+            off.slot_error_max_m
+        );
+        assert!(predictive.min_separation_m >= off.min_separation_m, "{angle} deg, {n}");
+    }
 }
 
 #[test]

@@ -87,6 +87,22 @@ pub struct TurnsArgs {
     /// the leader; 0 keeps it on the leader's heading.
     #[arg(long, value_name = "A")]
     pub frame_blend: Option<f64>,
+    /// The corner angles to sweep instead of the grid's, deg, comma-separated, each in (0, 180]
+    /// (e.g. `100,140,170`).
+    #[arg(long, value_name = "DEG,..", value_delimiter = ',')]
+    pub angles: Option<Vec<f64>>,
+    /// The follower counts to sweep instead of the grid's, comma-separated, each 1-8 (e.g. `6,7,8`).
+    #[arg(long, value_name = "N,..", value_delimiter = ',')]
+    pub followers: Option<Vec<usize>>,
+    /// The seeds to run instead of the grid's, comma-separated (e.g. `4,5,6`).
+    #[arg(long, value_name = "SEED,..", value_delimiter = ',')]
+    pub seeds: Option<Vec<u64>>,
+    /// Override a field of the cases' base scenario (`paper-fig11`) by its dotted TOML path, as
+    /// `vrcsim run --set` does, e.g. `formation.a=0.8` or `leader.speed=0.4`. Repeatable. The fields
+    /// the study sets itself (the switching mode, the seed, the corner radius, the frame blend, the
+    /// duration, the map, the obstacles and the team) are refused.
+    #[arg(long = "set", value_name = "KEY=VALUE")]
+    pub sets: Vec<String>,
 }
 
 pub fn run(args: &StudyArgs) -> CliResult {
@@ -106,7 +122,7 @@ fn run_turns(args: &TurnsArgs) -> CliResult {
     if let Some(spec) = &args.case {
         let case = parse_case(spec, corner_radius, frame_blend)
             .map_err(|e| CliError::input(anyhow::anyhow!("--case {spec:?}: {e}")))?;
-        let scenario = turns::turn_scenario(&case, FormationParams::default().switching)?;
+        let scenario = turns::turn_scenario_with(&case, FormationParams::default().switching, &args.sets)?;
         return super::print_stdout(&scenario.to_toml());
     }
     let mut grid = if args.small {
@@ -116,6 +132,7 @@ fn run_turns(args: &TurnsArgs) -> CliResult {
     };
     grid.corner_radius_m = corner_radius;
     grid.frame_blend = frame_blend;
+    override_grid(&mut grid, args).map_err(|e| CliError::input(anyhow::anyhow!("{e}")))?;
     let runs = turns::run_grid(&grid)?;
     let rows = turns::rows(&runs);
     let table = turns::markdown(&rows);
@@ -179,6 +196,27 @@ fn run_methods(args: &MethodsArgs) -> CliResult {
     if args.check && !failures.is_empty() {
         return Err(CliError::failure(anyhow::anyhow!("{verdict}")));
     }
+    Ok(())
+}
+
+/// Replaces the grid's angles, follower counts and seeds with those `args` name, each checked.
+fn override_grid(grid: &mut TurnGrid, args: &TurnsArgs) -> Result<(), String> {
+    if let Some(angles) = &args.angles {
+        if let Some(bad) = angles.iter().find(|&&a| !(a > 0.0 && a <= 180.0)) {
+            return Err(format!("--angles: {bad} is outside (0, 180] deg"));
+        }
+        grid.angles_deg.clone_from(angles);
+    }
+    if let Some(followers) = &args.followers {
+        if let Some(bad) = followers.iter().find(|n| !(1..=turns::MAX_FOLLOWERS).contains(*n)) {
+            return Err(format!("--followers: {bad} is outside 1-{}", turns::MAX_FOLLOWERS));
+        }
+        grid.followers.clone_from(followers);
+    }
+    if let Some(seeds) = &args.seeds {
+        grid.seeds.clone_from(seeds);
+    }
+    grid.sets.clone_from(&args.sets);
     Ok(())
 }
 

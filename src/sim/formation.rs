@@ -74,6 +74,22 @@ pub fn column_slot(p_l: DVec2, phi: f64, spacing: f64, k: usize) -> DVec2 {
     Frame::new(p_l, phi).column_slot(spacing, k)
 }
 
+/// How far `predictive`'s frame averages the path's heading either side of the leader, m
+/// (docs/switching.md, "The frame on a rounded corner"): `blend` times `a`, at most as far as keeps
+/// every slot within a third of `tolerance` of where the leader's heading puts it. On an arc of
+/// radius `r` the averaged heading trails the leader's by up to `reach / (4 r)` where the arc ends,
+/// and a slot `l` from the leader moves by `l` times that: the slot farthest from the leader
+/// (`offsets` at size `a`) on the path's tightest arc (`least_radius`) bounds the reach.
+pub fn frame_reach(blend: f64, a: f64, offsets: &[DVec2], tolerance: f64, least_radius: f64) -> f64 {
+    let lever = a * offsets.iter().map(|&u| (u - DVec2::X).length()).fold(0.0, f64::max);
+    let bound = if lever > 0.0 {
+        4.0 * least_radius * tolerance / (3.0 * lever)
+    } else {
+        f64::INFINITY
+    };
+    (blend * a).min(bound)
+}
+
 /// How far the formation reaches to each side of the leader's heading line, per metre of `a`:
 /// (left, right). For N = 2 both are sin(120 deg) = sqrt(3)/2, so the follower spread is a sqrt(3).
 pub fn lateral_extent(n: usize) -> (f64, f64) {
@@ -93,6 +109,31 @@ pub fn a_no_overlap(n: usize, radius: f64, margin: f64) -> f64 {
 mod tests {
     use super::*;
     use std::f64::consts::PI;
+
+    #[test]
+    fn the_frame_reach_keeps_the_farthest_slot_within_a_third_of_the_tolerance() {
+        let (tol, blend) = (0.15, 0.1);
+        for n in 1..=8 {
+            let offsets = slot_offsets(n);
+            for a in [0.5, 1.0, 1.5, 2.0, 3.0] {
+                for radius in [0.25, 0.5, 1.0, 2.0] {
+                    let reach = frame_reach(blend, a, &offsets, tol, radius);
+                    let lever = offsets.iter().map(|&u| a * (u - DVec2::X).length()).fold(0.0, f64::max);
+                    assert!(reach <= blend * a + 1e-12, "n={n} a={a} r={radius}");
+                    assert!(
+                        lever * reach / (4.0 * radius) <= tol / 3.0 + 1e-12,
+                        "n={n} a={a} r={radius}"
+                    );
+                }
+                // Without arcs nothing bounds it.
+                assert_eq!(frame_reach(blend, a, &offsets, tol, f64::INFINITY), blend * a);
+            }
+        }
+        // The paper's triangle on 1 m arcs keeps the whole 0.1 a; one follower 4 m behind its leader at
+        // a = 2 gets 0.05 m.
+        assert_eq!(frame_reach(blend, 1.0, &slot_offsets(2), tol, 1.0), 0.1);
+        assert!((frame_reach(blend, 2.0, &slot_offsets(1), tol, 1.0) - 0.05).abs() < 1e-12);
+    }
 
     #[test]
     fn two_followers_make_the_papers_equilateral_triangle() {

@@ -23,6 +23,8 @@ pub struct Path {
     /// Per point: the radius of the arc it lies on, m, where [`Self::rounded`] put it on one (0 for a
     /// sharp corner and the ends).
     radius: Vec<f64>,
+    /// The least of those radii above 0, m; infinite on a path without arcs.
+    least_radius: f64,
 }
 
 #[derive(Clone, Copy, Debug)]
@@ -194,12 +196,23 @@ impl Path {
                 }
             })
             .collect();
+        let least_radius = radius
+            .iter()
+            .copied()
+            .filter(|&r| r > 0.0)
+            .fold(f64::INFINITY, f64::min);
         Self {
             points: pts,
             cumulative,
             segments,
             radius,
+            least_radius,
         }
+    }
+
+    /// The least radius of the path's arcs, m: infinite where every corner is sharp.
+    pub fn least_arc_radius(&self) -> f64 {
+        self.least_radius
     }
 
     pub fn length(&self) -> f64 {

@@ -69,6 +69,12 @@ impl World {
                         continue;
                     }
                     let outcome = self.roll_out(ti, slot_of, anticipating);
+                    log::debug!(
+                        "rollout t={:.2} team {ti}: slots {slot_of:?} anticipating {anticipating}: {outcome:?} \
+                         (baseline {baseline:?}, beats: {})",
+                        self.time,
+                        outcome.beats(&baseline)
+                    );
                     let better = best
                         .as_ref()
                         .is_none_or(|(b, _, _)| (outcome.reform_s, outcome.path_m) < (b.reform_s, b.path_m));

@@ -25,7 +25,14 @@ impl World {
         let f = &self.scenario.formation;
         let blend = f.switching == Switching::Predictive && f.frame_blend > 0.0 && team.at_full_size(f.a);
         let frame_heading = if blend {
-            let lead = team.path.mean_heading_offset(team.s_projection, f.frame_blend * team.a);
+            let reach = formation::frame_reach(
+                f.frame_blend,
+                team.a,
+                &team.slot_offsets,
+                f.formed_tolerance,
+                team.path.least_arc_radius(),
+            );
+            let lead = team.path.mean_heading_offset(team.s_projection, reach);
             if lead == 0.0 {
                 heading
             } else {

@@ -71,6 +71,8 @@ pub struct TurnGrid {
     pub corner_radius_m: f64,
     /// `formation.frame_blend` on every case, in `a`.
     pub frame_blend: f64,
+    /// `KEY=VALUE` overrides of the base scenario on every case ([`turn_scenario_with`]).
+    pub sets: Vec<String>,
 }
 
 impl TurnGrid {
@@ -83,6 +85,7 @@ impl TurnGrid {
             modes: Switching::ALL.to_vec(),
             corner_radius_m: LeaderParams::default().corner_radius,
             frame_blend: FormationParams::default().frame_blend,
+            sets: Vec::new(),
         }
     }
 
@@ -95,6 +98,7 @@ impl TurnGrid {
             modes: Switching::ALL.to_vec(),
             corner_radius_m: LeaderParams::default().corner_radius,
             frame_blend: FormationParams::default().frame_blend,
+            sets: Vec::new(),
         }
     }
 
@@ -130,7 +134,46 @@ pub fn hairpin_offset(a: f64, n: usize, radius: f64) -> f64 {
 
 /// The scenario of `case` with switching `mode`.
 pub fn turn_scenario(case: &TurnCase, mode: Switching) -> Result<Scenario, ScenarioError> {
-    let mut s = Scenario::load("paper-fig11")?;
+    turn_scenario_with(case, mode, &[])
+}
+
+/// The fields of a case the study sets itself, which `--set` may not override: the switching mode
+/// (every mode runs), the seed (`--seeds`), the corner radius (`--corner-radius`), the frame blend
+/// (`--frame-blend`), the duration, the map and obstacles (an empty map) and the team.
+pub const STUDY_FIELDS: [&str; 8] = [
+    "formation.switching",
+    "seed",
+    "leader.corner_radius",
+    "formation.frame_blend",
+    "duration",
+    "map",
+    "obstacles",
+    "teams",
+];
+
+/// [`turn_scenario`] on `paper-fig11` with the overrides `sets` (`KEY=VALUE`, as `vrcsim run --set`)
+/// applied before the case is built, so the team starts on its slots at the overridden size.
+pub fn turn_scenario_with(case: &TurnCase, mode: Switching, sets: &[String]) -> Result<Scenario, ScenarioError> {
+    let base = Scenario::load("paper-fig11")?;
+    for assignment in sets {
+        let key = assignment
+            .split_once('=')
+            .map_or(assignment.as_str(), |(k, _)| k)
+            .trim();
+        if let Some(field) = STUDY_FIELDS
+            .iter()
+            .find(|f| key == **f || key.strip_prefix(**f).is_some_and(|rest| rest.starts_with('.')))
+        {
+            return Err(ScenarioError::Override {
+                assignment: assignment.clone(),
+                message: format!(
+                    "the turn study sets `{field}` on every case; choose it with the study's own options \
+                     (--seeds, --corner-radius, --frame-blend) or run the case with `vrcsim run`"
+                ),
+            });
+        }
+    }
+    let mut s = crate::sim::scenario::apply_overrides(&base, sets, "paper-fig11")?;
     s.name = format!("turn-{}-{:?}-{}f", case.angle_deg, case.side, case.followers).to_lowercase();
     s.description = "turn study: straight, a corner, straight".to_owned();
     s.map = None;
@@ -209,7 +252,12 @@ pub fn reform_after(rec: &Recording, onset_rad: f64, turn_rad: f64) -> Option<f6
 
 /// Runs one case with one mode.
 pub fn run_case(case: &TurnCase, mode: Switching) -> Result<TurnRun, ScenarioError> {
-    let rec = record(turn_scenario(case, mode)?, "")?;
+    run_case_with(case, mode, &[])
+}
+
+/// [`run_case`] with the overrides `sets` ([`turn_scenario_with`]).
+pub fn run_case_with(case: &TurnCase, mode: Switching, sets: &[String]) -> Result<TurnRun, ScenarioError> {
+    let rec = record(turn_scenario_with(case, mode, sets)?, "")?;
     let onset = (ONSET_FRACTION * case.angle_deg.to_radians()).min(std::f64::consts::FRAC_PI_4);
     let s = &rec.summary;
     Ok(TurnRun {
@@ -232,7 +280,7 @@ pub fn run_grid(grid: &TurnGrid) -> Result<Vec<TurnRun>, ScenarioError> {
         .into_iter()
         .flat_map(|c| grid.modes.iter().map(move |&m| (c, m)))
         .collect();
-    jobs.par_iter().map(|(c, m)| run_case(c, *m)).collect()
+    jobs.par_iter().map(|(c, m)| run_case_with(c, *m, &grid.sets)).collect()
 }
 
 /// The mean of each measure over the runs of one (angle, followers, mode): both sides, every seed.

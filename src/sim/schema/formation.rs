@@ -73,8 +73,9 @@ pub struct FormationParams {
     pub switch_interval: f64,
     /// `predictive`: the formation's frame turns with the path's heading averaged over this many `a`
     /// either side of the leader, so on a rounded corner it starts turning a little before the leader
-    /// and stops a little after (at full size; a shrunk formation keeps the leader's heading); 0 keeps
-    /// it on the leader's heading. Default 0.1, range [0, 1].
+    /// and stops a little after (at full size; a shrunk formation keeps the leader's heading), at most
+    /// as far as keeps every slot within a third of `formed_tolerance` of where the leader's heading
+    /// puts it (`formation::frame_reach`); 0 keeps it on the leader's heading. Default 0.1, range [0, 1].
     pub frame_blend: f64,
     /// Below the minimal size, fall back to a column (followers in single file behind the leader).
     /// If false the leader stops before the gap. Default true.
