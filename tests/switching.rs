@@ -280,6 +280,134 @@ fn the_built_ins_track_waypoints_that_never_jump_with_headings_under_a_radian() 
     }
 }
 
+/// Runs of sign reversals of a turn-rate command: a reversal counts where the command changes sign
+/// beyond `band` (so dithering about zero reverses nothing), and reversals each within `spacing` s of
+/// the one before make one run. `longest` is the longest run seen, as (reversals, seconds from its
+/// first reversal to its last).
+struct Reversals {
+    band: f64,
+    spacing: f64,
+    sign: f64,
+    last: f64,
+    start: f64,
+    count: usize,
+    longest: (usize, f64),
+}
+
+impl Reversals {
+    fn new(band: f64, spacing: f64) -> Self {
+        Self {
+            band,
+            spacing,
+            sign: 0.0,
+            last: 0.0,
+            start: 0.0,
+            count: 0,
+            longest: (0, 0.0),
+        }
+    }
+
+    /// The command at time `t`, or `None` outside the stretch watched (which ends a run).
+    fn observe(&mut self, t: f64, command: Option<f64>) {
+        let Some(command) = command else {
+            (self.sign, self.count) = (0.0, 0);
+            return;
+        };
+        if command.abs() <= self.band {
+            return;
+        }
+        let sign = command.signum();
+        if self.sign != 0.0 && sign != self.sign {
+            if self.count == 0 || t - self.last > self.spacing {
+                (self.start, self.count) = (t, 0);
+            }
+            self.count += 1;
+            self.last = t;
+            let run = (self.count, t - self.start);
+            if run.1 > self.longest.1 || (run.1 == self.longest.1 && run.0 > self.longest.0) {
+                self.longest = run;
+            }
+        }
+        self.sign = sign;
+    }
+}
+
+/// What the omega_cmd check below calls a sustained oscillation: reversals at most 1 s apart (the
+/// swing the issue measured reversed about once a second through the whole 14 s passage) that run on
+/// for more than two of its periods.
+const REVERSAL_SPACING_S: f64 = 1.0;
+const SUSTAINED_S: f64 = 4.0;
+
+#[test]
+fn the_reversal_count_flags_a_sustained_swing_and_not_a_damped_correction() {
+    let dt = 0.01;
+    let run = |f: &dyn Fn(f64) -> f64| {
+        let mut r = Reversals::new(0.3, REVERSAL_SPACING_S);
+        for k in 0..1400 {
+            let t = k as f64 * dt;
+            r.observe(t, Some(f(t)));
+        }
+        r.longest
+    };
+    // About once a second (every 0.9 s) for 14 s, as in the gap before the fix.
+    let sustained = run(&|t| 2.0 * (std::f64::consts::TAU * t / 1.8).sin());
+    assert!(sustained.1 > SUSTAINED_S && sustained.0 >= 12, "{sustained:?}");
+    // The same swing dying out within a period and a half.
+    let damped = run(&|t| 2.0 * (std::f64::consts::TAU * t / 1.8).sin() * (-t / 0.8).exp());
+    assert!(damped.1 <= SUSTAINED_S, "{damped:?}");
+    // A run ends where the stretch watched ends.
+    let mut r = Reversals::new(0.3, REVERSAL_SPACING_S);
+    for k in 0..1400 {
+        let t = k as f64 * dt;
+        let watched = (k / 150) % 2 == 0;
+        r.observe(t, watched.then(|| 2.0 * (std::f64::consts::TAU * t / 1.8).sin()));
+    }
+    assert!(r.longest.1 <= 1.5, "{:?}", r.longest);
+}
+
+#[test]
+fn passing_a_gap_no_followers_turn_command_keeps_reversing() {
+    // While a team is shrunk or in a column, each follower's omega_cmd may reverse where it follows
+    // its slot round an obstacle or back in line (each such manoeuvre reverses it once or twice), but
+    // reversals never follow each other for longer than `SUSTAINED_S`.
+    for name in ["paper-fig7", "paper-fig11", "paper-experiment", "u-turn", "narrow-gap"] {
+        let mut w = World::new(Scenario::load(name).unwrap()).unwrap();
+        let band = 0.1 * w.scenario.robot.max_omega;
+        let mut reversals: Vec<_> = w
+            .robots
+            .iter()
+            .map(|_| Reversals::new(band, REVERSAL_SPACING_S))
+            .collect();
+        let mut passage = 0.0;
+        while !w.finished() {
+            w.step();
+            let t = &w.teams[0];
+            let passing = t.a < w.scenario.formation.a - 1e-9 || t.column_blend > 0.0;
+            if passing {
+                passage += w.dt();
+            }
+            for (r, rev) in w.robots.iter().zip(&mut reversals) {
+                if r.role != Role::Leader {
+                    rev.observe(w.time, passing.then_some(r.command.1));
+                }
+            }
+        }
+        let longest = reversals
+            .iter()
+            .map(|r| r.longest)
+            .fold((0, 0.0), |a, b| if b.1 > a.1 { b } else { a });
+        assert!(
+            longest.1 <= SUSTAINED_S,
+            "{name}: omega_cmd reversed {} times over {} s",
+            longest.0,
+            longest.1
+        );
+        if name != "u-turn" {
+            assert!(passage > 5.0, "{name}: the team passes a constriction ({passage} s)");
+        }
+    }
+}
+
 #[test]
 fn a_reference_heading_free_to_jump_or_a_leader_turning_on_the_spot_breaks_the_heading_bound() {
     // What the bound depends on: without the rate bound the followers of `paper-experiment`, and
