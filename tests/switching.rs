@@ -381,8 +381,7 @@ fn passing_a_gap_no_followers_turn_command_keeps_reversing() {
         let mut passage = 0.0;
         while !w.finished() {
             w.step();
-            let t = &w.teams[0];
-            let passing = t.a < w.scenario.formation.a - 1e-9 || t.column_blend > 0.0;
+            let passing = !w.teams[0].at_full_size(w.scenario.formation.a);
             if passing {
                 passage += w.dt();
             }

@@ -202,14 +202,14 @@ fn run_methods(args: &MethodsArgs) -> CliResult {
 /// Replaces the grid's angles, follower counts and seeds with those `args` name, each checked.
 fn override_grid(grid: &mut TurnGrid, args: &TurnsArgs) -> Result<(), String> {
     if let Some(angles) = &args.angles {
-        if let Some(bad) = angles.iter().find(|&&a| !(a > 0.0 && a <= 180.0)) {
-            return Err(format!("--angles: {bad} is outside (0, 180] deg"));
+        for &a in angles {
+            check_angle(a).map_err(|e| format!("--angles: {e}"))?;
         }
         grid.angles_deg.clone_from(angles);
     }
     if let Some(followers) = &args.followers {
-        if let Some(bad) = followers.iter().find(|n| !(1..=turns::MAX_FOLLOWERS).contains(*n)) {
-            return Err(format!("--followers: {bad} is outside 1-{}", turns::MAX_FOLLOWERS));
+        for &n in followers {
+            check_followers(n).map_err(|e| format!("--followers: {e}"))?;
         }
         grid.followers.clone_from(followers);
     }
@@ -220,6 +220,24 @@ fn override_grid(grid: &mut TurnGrid, args: &TurnsArgs) -> Result<(), String> {
     Ok(())
 }
 
+/// A corner angle the study takes: in (0, 180] deg (180 is the hairpin).
+fn check_angle(deg: f64) -> Result<(), String> {
+    if deg > 0.0 && deg <= 180.0 {
+        Ok(())
+    } else {
+        Err(format!("{deg} is outside (0, 180] deg"))
+    }
+}
+
+/// A team size the study takes: 1 to [`turns::MAX_FOLLOWERS`] followers.
+fn check_followers(n: usize) -> Result<(), String> {
+    if (1..=turns::MAX_FOLLOWERS).contains(&n) {
+        Ok(())
+    } else {
+        Err(format!("{n} is outside 1-{}", turns::MAX_FOLLOWERS))
+    }
+}
+
 /// `ANGLE,SIDE,FOLLOWERS,SEED`, e.g. `150,left,2,1`, with the leader's `corner_radius_m` and `frame_blend`.
 fn parse_case(spec: &str, corner_radius_m: f64, frame_blend: f64) -> Result<turns::TurnCase, String> {
     let parts: Vec<&str> = spec.split(',').map(str::trim).collect();
@@ -227,9 +245,7 @@ fn parse_case(spec: &str, corner_radius_m: f64, frame_blend: f64) -> Result<turn
         return Err("expected ANGLE,SIDE,FOLLOWERS,SEED, e.g. 150,left,2,1".to_owned());
     };
     let angle_deg: f64 = angle.parse().map_err(|_| format!("angle {angle:?} is not a number"))?;
-    if !(angle_deg > 0.0 && angle_deg <= 180.0) {
-        return Err(format!("angle {angle_deg} is outside (0, 180] deg"));
-    }
+    check_angle(angle_deg).map_err(|e| format!("angle {e}"))?;
     let side = match side {
         "left" => turns::Side::Left,
         "right" => turns::Side::Right,
@@ -238,9 +254,7 @@ fn parse_case(spec: &str, corner_radius_m: f64, frame_blend: f64) -> Result<turn
     let followers: usize = n
         .parse()
         .map_err(|_| format!("followers {n:?} is not a whole number"))?;
-    if !(1..=turns::MAX_FOLLOWERS).contains(&followers) {
-        return Err(format!("followers {followers} is outside 1-{}", turns::MAX_FOLLOWERS));
-    }
+    check_followers(followers).map_err(|e| format!("followers {e}"))?;
     let seed: u64 = seed
         .parse()
         .map_err(|_| format!("seed {seed:?} is not a whole number"))?;

@@ -238,6 +238,11 @@ impl Scenario {
     }
 }
 
+/// The dotted path an override `KEY=VALUE` sets, trimmed (the whole text where it has no `=`).
+pub fn override_key(assignment: &str) -> &str {
+    assignment.split_once('=').map_or(assignment, |(key, _)| key).trim()
+}
+
 /// Applies `KEY=VALUE` overrides to a scenario by dotted path into its fully-defaulted TOML tree
 /// (`formation.a=0.8`, `teams.0.path.1.0=3`). VALUE is read as a TOML value (number, bool, array,
 /// string), and a bare word that is not valid TOML is taken as a string (`formation.switching=off`).
@@ -329,9 +334,7 @@ pub fn apply_overrides(base: &Scenario, sets: &[String], source_name: &str) -> R
         source_name: format!("{source_name} with --set overrides"),
         message: e.to_string().trim_end().to_owned(),
     })?;
-    let seed_set = sets
-        .iter()
-        .any(|a| a.split_once('=').is_some_and(|(key, _)| key.trim() == "seed"));
+    let seed_set = sets.iter().any(|a| override_key(a) == "seed");
     if !seed_fits && !seed_set {
         s.seed = base.seed;
     }

@@ -294,7 +294,9 @@ impl World {
         let speed = if k == 0.0 {
             l.speed * team.speed_fraction
         } else {
-            let to_frame = DVec2::from_angle(-frame.heading().to_angle());
+            // Rotating by -phi: the heading's conjugate.
+            let h = frame.heading();
+            let to_frame = DVec2::new(h.x, -h.y);
             let fastest = team
                 .slots
                 .iter()

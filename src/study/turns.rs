@@ -156,10 +156,7 @@ pub const STUDY_FIELDS: [&str; 8] = [
 pub fn turn_scenario_with(case: &TurnCase, mode: Switching, sets: &[String]) -> Result<Scenario, ScenarioError> {
     let base = Scenario::load("paper-fig11")?;
     for assignment in sets {
-        let key = assignment
-            .split_once('=')
-            .map_or(assignment.as_str(), |(k, _)| k)
-            .trim();
+        let key = crate::sim::scenario::override_key(assignment);
         if let Some(field) = STUDY_FIELDS
             .iter()
             .find(|f| key == **f || key.strip_prefix(**f).is_some_and(|rest| rest.starts_with('.')))
