@@ -730,6 +730,7 @@ fn study_turns_small_prints_json_runs_rows_and_targets_and_checks_them() {
         "mode",
         "reform_s",
         "slot_error_max_m",
+        "heading_error_max_rad",
         "min_separation_m",
         "follower_path_m",
         "collisions",

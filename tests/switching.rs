@@ -425,6 +425,39 @@ fn a_reference_heading_free_to_jump_or_a_leader_turning_on_the_spot_breaks_the_h
     }
 }
 
+#[test]
+fn at_sharp_corners_a_reference_heading_with_bounded_acceleration_keeps_the_heading_error_under_a_radian() {
+    // Where the leader turns on the spot, a follower's slot swings and swings back, and a reference
+    // heading that reverses its turn at once leaves the follower, still turning the other way, more
+    // than a radian behind; with `control.heading_accel` it stays within one, with no collision.
+    for (angle, side, n, seed) in [
+        (30.0, Side::Left, 3, 1),
+        (135.0, Side::Right, 4, 1),
+        (150.0, Side::Right, 5, 1),
+        (165.0, Side::Left, 5, 2),
+    ] {
+        let c = TurnCase {
+            seed,
+            ..sharp(angle, side, n)
+        };
+        let free = run_case(&c, Switching::Predictive).unwrap();
+        let bounded = run_case_with(&c, Switching::Predictive, &["control.heading_accel=0.6".to_owned()]).unwrap();
+        let what = format!("{angle} deg {side:?}, {n} followers, seed {seed}");
+        assert!(
+            free.heading_error_max_rad > 1.3,
+            "{what}: {}",
+            free.heading_error_max_rad
+        );
+        assert!(
+            bounded.heading_error_max_rad < 1.0,
+            "{what}: {}",
+            bounded.heading_error_max_rad
+        );
+        assert_eq!(bounded.collisions, 0, "{what}");
+        assert!(bounded.reform_s.is_some(), "{what}: never re-formed");
+    }
+}
+
 /// Steps `w` to its end; fails the first time a follower's target or any robot's safe waypoint moves
 /// farther in one step than its bound. Returns (switches seen, largest column blend seen).
 fn assert_continuous(mut w: World) -> (usize, f64) {

@@ -448,6 +448,14 @@ fn control_gains(ui: &mut Ui, c: &mut crate::sim::scenario::ControlParams) -> bo
         "heading rate",
         " × max ω",
     );
+    tuned |= slider(
+        ui,
+        "control.heading_accel",
+        &mut c.heading_accel,
+        ranges::CONTROL_HEADING_ACCEL.slider(),
+        "heading accel",
+        " × max α",
+    );
     match c.kinematic_law {
         KinematicLaw::Motion => {
             tuned |= slider(

@@ -417,6 +417,7 @@ impl Robot {
             ref_heading: None,
             ref_omega: 0.0,
             theta_ref: None,
+            theta_ref_rate: 0.0,
             prev_target: None,
             stuck_time: 0.0,
             escape_time: 0.0,

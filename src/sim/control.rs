@@ -70,6 +70,17 @@ pub fn brake_turn(omega: f64, omega_w: f64, theta_e: f64, max_alpha: f64) -> f64
     omega_w + closing.clamp(-cap, cap)
 }
 
+/// The turn rate, rad/s, of a reference heading `want` rad short of the heading it is drawn to and turning
+/// at `rate` now: the fastest that still stops there under `max_rate` and `max_accel`, reached by a
+/// change of at most `max_accel * dt`. Braking is the time-optimal curve in steps of `dt`: the rate `w`
+/// whose step and stop, `w dt + w^2 / (2 max_accel)`, cover what is left.
+pub fn reference_turn_rate(want: f64, rate: f64, max_rate: f64, max_accel: f64, dt: f64) -> f64 {
+    let braking = max_accel * ((0.25 * dt * dt + 2.0 * want.abs() / max_accel).sqrt() - 0.5 * dt);
+    let goal = want.signum() * braking.min(max_rate).min(want.abs() / dt);
+    let dv = max_accel * dt;
+    (rate + (goal - rate).clamp(-dv, dv)).clamp(-max_rate, max_rate)
+}
+
 /// `(sin x, cos x)` from one libm `sincos` call (the same bits as `sin` and `cos`). Out of line: inlined,
 /// the optimiser may sink the cosine past a branch to its use and then needs two calls.
 #[inline(never)]
@@ -366,6 +377,36 @@ mod tests {
     use super::*;
     use crate::sim::dynamics::step_wheels;
     use crate::sim::scenario::RobotParams;
+
+    #[test]
+    fn a_reference_heading_turns_within_its_rate_and_acceleration_and_stops_on_its_goal() {
+        let (max_rate, accel, dt) = (std::f64::consts::PI, 6.0, 0.01);
+        // Drawn 3 rad round from rest, then, half way, back the other way: the rate never changes by more
+        // than accel * dt, never exceeds max_rate, and the heading settles on each goal without
+        // overshooting it by more than a step's change.
+        let (mut heading, mut rate) = (0.0_f64, 0.0_f64);
+        for (goal, steps) in [(3.0, 60), (-1.0, 400), (-1.0, 100)] {
+            let mut beyond = 0.0_f64;
+            for _ in 0..steps {
+                let next = reference_turn_rate(goal - heading, rate, max_rate, accel, dt);
+                assert!((next - rate).abs() <= accel * dt + 1e-12, "{rate} -> {next}");
+                assert!(next.abs() <= max_rate);
+                rate = next;
+                heading += rate * dt;
+                if goal < 0.0 {
+                    beyond = beyond.max(goal - heading);
+                }
+            }
+            if steps > 60 {
+                assert!((heading - goal).abs() < 1e-6, "{heading} vs {goal}");
+                // Entering the braking curve between two steps costs at most one step's change.
+                assert!(beyond <= accel * dt * dt, "overshot by {beyond}");
+                assert_eq!(rate, 0.0);
+            }
+        }
+        // At the goal and at rest it stays.
+        assert_eq!(reference_turn_rate(0.0, 0.0, max_rate, accel, dt), 0.0);
+    }
 
     #[test]
     fn a_turn_toward_the_reference_slows_to_stop_on_it() {

@@ -194,6 +194,8 @@ pub struct Robot {
     ref_heading: Option<f64>,
     ref_omega: f64,
     theta_ref: Option<f64>,
+    /// The reference heading's turn rate at the last step, rad/s.
+    theta_ref_rate: f64,
     prev_target: Option<DVec2>,
     stuck_time: f64,
     escape_time: f64,

@@ -241,6 +241,8 @@ pub const LEADER_MIN_SPEED_FRACTION: FieldRange = FieldRange::closed(0.0, 1.0);
 pub const LEADER_CORNER_RADIUS: FieldRange = FieldRange::closed(0.0, 100.0);
 /// `control.heading_rate`.
 pub const CONTROL_HEADING_RATE: FieldRange = FieldRange::closed(0.0, 1.0);
+/// `control.heading_accel`.
+pub const CONTROL_HEADING_ACCEL: FieldRange = FieldRange::closed(0.0, 1.0);
 /// `leader.stall_time`.
 pub const LEADER_STALL_TIME: FieldRange = FieldRange::closed(1.0, 1e6);
 
@@ -600,6 +602,11 @@ pub const ALL: &[Field] = &[
         key: "control.heading_rate",
         range: CONTROL_HEADING_RATE,
         get: |s| s.control.heading_rate,
+    },
+    Field {
+        key: "control.heading_accel",
+        range: CONTROL_HEADING_ACCEL,
+        get: |s| s.control.heading_accel,
     },
     Field {
         key: "noise.wheel_mean",

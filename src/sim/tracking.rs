@@ -63,12 +63,22 @@ impl World {
         // and the hold heading above can swing by more than a radian in a few steps), and the turn rate
         // fed forward is that heading's own: the reference motion's filtered rate lags it, and where the
         // motion swings and swings back it would keep the robot turning away from its reference.
+        // With `heading_accel` the rate itself changes no faster than that share of the robot's top
+        // angular acceleration: a reference that reverses its turn at once leaves a robot turning the
+        // other way behind by as much as it turns while it brakes.
         let mut omega_w = omega_w;
         let theta_w = match robot.theta_ref {
             Some(prev) if c.heading_rate > 0.0 && role != Role::Leader => {
                 let max_step = c.heading_rate * rp.max_omega * dt;
-                let step = wrap(theta_w - prev).clamp(-max_step, max_step);
+                let want = wrap(theta_w - prev);
+                let step = if c.heading_accel > 0.0 && rp.max_alpha > 0.0 {
+                    let accel = c.heading_accel * rp.max_alpha;
+                    control::reference_turn_rate(want, robot.theta_ref_rate, max_step / dt, accel, dt) * dt
+                } else {
+                    want.clamp(-max_step, max_step)
+                };
                 omega_w = step / dt;
+                robot.theta_ref_rate = omega_w;
                 wrap(prev + step)
             }
             _ => theta_w,

@@ -219,6 +219,9 @@ pub struct TurnRun {
     pub reform_s: Option<f64>,
     /// Largest follower-to-slot distance after the formation first formed, m.
     pub slot_error_max_m: f64,
+    /// Largest |theta_e| of any follower after the formation first formed, rad (`run --json`'s
+    /// `heading_error_max_rad`).
+    pub heading_error_max_rad: f64,
     /// Closest approach between two robots, surface to surface, m.
     pub min_separation_m: f64,
     /// The followers' summed path, m.
@@ -262,6 +265,7 @@ pub fn run_case_with(case: &TurnCase, mode: Switching, sets: &[String]) -> Resul
         mode,
         reform_s: reform_after(&rec, onset, case.angle_deg.to_radians()),
         slot_error_max_m: s.formation_error_max_m.unwrap_or(f64::NAN),
+        heading_error_max_rad: s.heading_error_max_rad.unwrap_or(f64::NAN),
         min_separation_m: s.min_separation_m.unwrap_or(f64::NAN),
         follower_path_m: rec.follower_path_length(),
         collisions: rec.collisions(),
@@ -280,7 +284,8 @@ pub fn run_grid(grid: &TurnGrid) -> Result<Vec<TurnRun>, ScenarioError> {
     jobs.par_iter().map(|(c, m)| run_case_with(c, *m, &grid.sets)).collect()
 }
 
-/// The mean of each measure over the runs of one (angle, followers, mode): both sides, every seed.
+/// The mean of each measure over the runs of one (angle, followers, mode), both sides and every seed,
+/// but the heading error (the largest) and the closest approach (the least).
 #[derive(Clone, Debug, PartialEq, Serialize)]
 pub struct TurnRow {
     pub angle_deg: f64,
@@ -290,6 +295,8 @@ pub struct TurnRow {
     /// Mean re-form time, s; `None` if any run never re-formed.
     pub reform_s: Option<f64>,
     pub slot_error_max_m: f64,
+    /// The largest heading error of any of the runs, rad.
+    pub heading_error_max_rad: f64,
     /// The closest approach of any of the runs, m.
     pub min_separation_m: f64,
     pub follower_path_m: f64,
@@ -317,6 +324,7 @@ pub fn rows(runs: &[TurnRun]) -> Vec<TurnRow> {
                 runs: these.len(),
                 reform_s: reform.map(|v| v.iter().sum::<f64>() / n),
                 slot_error_max_m: mean(&|x| x.slot_error_max_m),
+                heading_error_max_rad: these.iter().map(|x| x.heading_error_max_rad).fold(0.0, f64::max),
                 min_separation_m: these.iter().map(|x| x.min_separation_m).fold(f64::INFINITY, f64::min),
                 follower_path_m: mean(&|x| x.follower_path_m),
                 collisions: these.iter().map(|x| x.collisions).sum(),
@@ -338,6 +346,7 @@ pub fn markdown(rows: &[TurnRow]) -> String {
                 r.mode.to_string(),
                 r.reform_s.map_or_else(|| "never".to_owned(), |v| format!("{v:.2}")),
                 format!("{:.3}", r.slot_error_max_m),
+                format!("{:.2}", r.heading_error_max_rad),
                 format!("{:.3}", r.min_separation_m),
                 format!("{:.2}", r.follower_path_m),
                 r.collisions.to_string(),
@@ -352,6 +361,7 @@ pub fn markdown(rows: &[TurnRow]) -> String {
             "switching",
             "re-form (s)",
             "max slot error (m)",
+            "max heading error (rad)",
             "closest approach (m)",
             "followers' path (m)",
             "collisions",
@@ -558,6 +568,7 @@ mod tests {
             runs: 1,
             reform_s: Some(reform),
             slot_error_max_m: 1.0,
+            heading_error_max_rad: 0.5,
             min_separation_m: sep,
             follower_path_m: path,
             collisions: 0,
