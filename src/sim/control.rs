@@ -381,7 +381,7 @@ mod tests {
     #[test]
     fn a_reference_heading_turns_within_its_rate_and_acceleration_and_stops_on_its_goal() {
         let (max_rate, accel, dt) = (std::f64::consts::PI, 6.0, 0.01);
-        // Drawn 3 rad round from rest, then, half way, back the other way: the rate never changes by more
+        // Drawn 3 rad round from rest, then, a third of the way, back the other way: the rate never changes by more
         // than accel * dt, never exceeds max_rate, and the heading settles on each goal without
         // overshooting it by more than a step's change.
         let (mut heading, mut rate) = (0.0_f64, 0.0_f64);
