@@ -73,7 +73,8 @@ pub fn brake_turn(omega: f64, omega_w: f64, theta_e: f64, max_alpha: f64) -> f64
 /// The turn rate, rad/s, of a reference heading `want` rad short of the heading it is drawn to and turning
 /// at `rate` now: the fastest that still stops there under `max_rate` and `max_accel`, reached by a
 /// change of at most `max_accel * dt`. Braking is the time-optimal curve in steps of `dt`: the rate `w`
-/// whose step and stop, `w dt + w^2 / (2 max_accel)`, cover what is left.
+/// from which the steps down to rest, `w dt / 2 + w^2 / (2 max_accel)` in all, cover what is left, and
+/// in the last step no more than what is left.
 pub fn reference_turn_rate(want: f64, rate: f64, max_rate: f64, max_accel: f64, dt: f64) -> f64 {
     let braking = max_accel * ((0.25 * dt * dt + 2.0 * want.abs() / max_accel).sqrt() - 0.5 * dt);
     let goal = want.signum() * braking.min(max_rate).min(want.abs() / dt);

@@ -69,16 +69,19 @@ impl World {
         let mut omega_w = omega_w;
         let theta_w = match robot.theta_ref {
             Some(prev) if c.heading_rate > 0.0 && role != Role::Leader => {
-                let max_step = c.heading_rate * rp.max_omega * dt;
+                let max_rate = c.heading_rate * rp.max_omega;
+                let max_step = max_rate * dt;
                 let want = wrap(theta_w - prev);
-                let step = if c.heading_accel > 0.0 && rp.max_alpha > 0.0 {
+                let (step, rate) = if c.heading_accel > 0.0 && rp.max_alpha > 0.0 {
                     let accel = c.heading_accel * rp.max_alpha;
-                    control::reference_turn_rate(want, robot.theta_ref_rate, max_step / dt, accel, dt) * dt
+                    let rate = control::reference_turn_rate(want, robot.theta_ref_rate, max_rate, accel, dt);
+                    (rate * dt, rate)
                 } else {
-                    want.clamp(-max_step, max_step)
+                    let step = want.clamp(-max_step, max_step);
+                    (step, step / dt)
                 };
-                omega_w = step / dt;
-                robot.theta_ref_rate = omega_w;
+                omega_w = rate;
+                robot.theta_ref_rate = rate;
                 wrap(prev + step)
             }
             _ => theta_w,
