@@ -409,27 +409,32 @@ fn passing_a_gap_no_followers_turn_command_keeps_reversing() {
 
 #[test]
 fn a_reference_heading_free_to_jump_or_a_leader_turning_on_the_spot_breaks_the_heading_bound() {
-    // What the bound depends on: without the rate bound the followers of `paper-experiment`, and
-    // without the rounded corners those of `paper-fig11`, face more than a radian away from what they
-    // track.
-    for (name, set) in [
-        ("paper-experiment", "control.heading_rate=0"),
-        ("paper-fig11", "leader.corner_radius=0"),
+    // What the bound depends on: without the rate bound the followers of `paper-experiment` face more
+    // than a radian away from what they track, and so do those of `paper-fig11` behind a leader that
+    // turns on the spot when their reference's turn rate may change at once.
+    for (name, sets) in [
+        ("paper-experiment", &["control.heading_rate=0"][..]),
+        (
+            "paper-fig11",
+            &["leader.corner_radius=0", "control.heading_accel=0"][..],
+        ),
     ] {
         let base = Scenario::load(name).unwrap();
-        let s = vrcsim::sim::scenario::apply_overrides(&base, &[set.to_owned()], name).unwrap();
+        let sets: Vec<String> = sets.iter().map(|s| (*s).to_owned()).collect();
+        let s = vrcsim::sim::scenario::apply_overrides(&base, &sets, name).unwrap();
         let mut w = World::new(s).unwrap();
         w.run_to_end();
         let heading = Summary::of(&w, 1.0).heading_error_max_rad.unwrap();
-        assert!(heading > 1.0, "{name} {set}: {heading}");
+        assert!(heading > 1.0, "{name} {sets:?}: {heading}");
     }
 }
 
 #[test]
-fn at_sharp_corners_a_reference_heading_with_bounded_acceleration_keeps_the_heading_error_under_a_radian() {
+fn at_sharp_corners_the_reference_headings_bounded_acceleration_keeps_the_heading_error_under_a_radian() {
     // Where the leader turns on the spot, a follower's slot swings and swings back, and a reference
     // heading that reverses its turn at once leaves the follower, still turning the other way, more
-    // than a radian behind; with `control.heading_accel` it stays within one, with no collision.
+    // than a radian behind (`control.heading_accel = 0`); with the default bound on the rate's change
+    // it stays within one, with no collision.
     for (angle, side, n, seed) in [
         (30.0, Side::Left, 3, 1),
         (135.0, Side::Right, 4, 1),
@@ -440,8 +445,8 @@ fn at_sharp_corners_a_reference_heading_with_bounded_acceleration_keeps_the_head
             seed,
             ..sharp(angle, side, n)
         };
-        let free = run_case(&c, Switching::Predictive).unwrap();
-        let bounded = run_case_with(&c, Switching::Predictive, &["control.heading_accel=0.6".to_owned()]).unwrap();
+        let free = run_case_with(&c, Switching::Predictive, &["control.heading_accel=0".to_owned()]).unwrap();
+        let bounded = run_case(&c, Switching::Predictive).unwrap();
         let what = format!("{angle} deg {side:?}, {n} followers, seed {seed}");
         assert!(
             free.heading_error_max_rad > 1.3,

@@ -20,6 +20,15 @@ pub fn repulsive(rho: f64, away: DVec2, k_r: f64, d0: f64, rho_min: f64) -> DVec
     k_r * (1.0 / r - 1.0 / d0) / (r * r) * away
 }
 
+/// Eq 15 with its influence cut from `d0` to `reach` (a follower's slot clearance), `k_r` scaled by
+/// `(reach / d0)^4`. The field's stiffness at the edge of its reach is `k_r / reach^4`, so cut to a
+/// 0.05 m margin unscaled it would be about 1300 times stiffer there than at `d0`, and a robot a few
+/// millimetres inside its slot's clearance would be pushed the whole `max_step`. Scaled, the edge is
+/// as soft as the full field's, and the force still grows as `1/rho^3` towards the obstacle.
+pub fn repulsive_within(rho: f64, away: DVec2, k_r: f64, d0: f64, reach: f64, rho_min: f64) -> DVec2 {
+    repulsive(rho, away, k_r * (reach / d0).powi(4), reach, rho_min)
+}
+
 /// The safe waypoint `w = p + clamp(F, max_step)`.
 pub fn safe_waypoint(p: DVec2, force: DVec2, max_step: f64) -> DVec2 {
     p + force.clamp_length_max(max_step)
@@ -80,6 +89,28 @@ mod tests {
         // Overlap (negative clearance) stays finite and pushes away.
         let f = repulsive(-0.1, -n, 0.01, 0.4, 0.01);
         assert!(f.x < 0.0 && f.x.is_finite());
+    }
+
+    #[test]
+    fn a_field_cut_to_a_slots_clearance_is_as_soft_at_its_edge_as_the_full_field() {
+        let (n, k_r, d0, rho_min) = (DVec2::X, 0.002, 0.3, 0.01);
+        let stiffness = |f: &dyn Fn(f64) -> f64, at: f64| (f(at - 1e-6) - f(at)) / 1e-6;
+        let full = |rho: f64| repulsive(rho, n, k_r, d0, rho_min).x;
+        for reach in [0.05, 0.1, 0.2, 0.3] {
+            let cut = |rho: f64| repulsive_within(rho, n, k_r, d0, reach, rho_min).x;
+            let (edge, full_edge) = (stiffness(&cut, reach), stiffness(&full, d0));
+            assert!(
+                (edge / full_edge - 1.0).abs() < 1e-3,
+                "reach {reach}: {edge} against {full_edge}"
+            );
+            assert_eq!(cut(reach), 0.0);
+            // Still a barrier: it grows without bound (to rho_min) towards the obstacle.
+            assert!(cut(rho_min) > 100.0 * cut(0.9 * reach), "reach {reach}");
+        }
+        // 5 mm inside a 0.05 m reach: a push of millimetres, not the unscaled field's metres.
+        let inside = repulsive_within(0.045, n, k_r, d0, 0.05, rho_min).x;
+        assert!(inside < 0.01, "{inside}");
+        assert!(repulsive(0.045, n, k_r, 0.05, rho_min).x > 1.0);
     }
 
     #[test]

@@ -37,7 +37,7 @@ impl World {
         // (A follower's `slot_error_seen` was set with its target, in `update_team`.)
         let target = self.robots[i].target;
         let f_att = self.attraction(i, p, target);
-        let f_rep = self.repulsion(i, target);
+        let f_rep = self.repulsion(i, target - p);
         let caps = if self.near_scratch.is_empty() {
             (1.0, 1.0)
         } else {
@@ -70,8 +70,9 @@ impl World {
 
     /// The repulsion on robot `i` from every robot and obstacle within `d0` (eq 15), at its true pose
     /// as a range sensor on the robot would measure it; what is within `d0` is left in `near_scratch`
-    /// for the governor (clearance, unit direction towards it).
-    fn repulsion(&mut self, i: usize, target: DVec2) -> DVec2 {
+    /// for the governor (clearance, unit direction towards it). `to_target` is the robot's target
+    /// relative to its seen position.
+    fn repulsion(&mut self, i: usize, to_target: DVec2) -> DVec2 {
         let s = &self.scenario;
         let pf = &s.potential;
         let rp = &s.robot;
@@ -83,6 +84,9 @@ impl World {
         let robots = &self.robots;
         let truth = robots[i].pose;
         let q = truth.pos();
+        // The target where the robot's own sensing puts it: as far from the true pose as the target is
+        // from the seen one, so its clearance compares with the robot's on the same map.
+        let target = q + to_target;
         // Read only where an object is near (the governor, a direction's fallback): a follower out in
         // the open needs no sine and cosine of its true heading.
         let cached = robots[i].heading;
@@ -182,7 +186,8 @@ impl World {
                     // (`max` then `min`, not `clamp`: a margin may exceed d0, and then d0 holds.)
                     slot.max(s.formation.margin).min(pf.d0)
                 };
-                f_rep += potential::repulsive(rho, away, pf.k_r, reach, pf.rho_min);
+                // A reach cut to the slot's clearance keeps the full field's stiffness at its edge.
+                f_rep += potential::repulsive_within(rho, away, pf.k_r, pf.d0, reach, pf.rho_min);
             },
         );
         self.robots[i].giving_way = giving_way;

@@ -125,7 +125,7 @@ pub struct ControlParams {
     /// With a `heading_rate` bound, the reference heading's turn rate also changes by no more than this
     /// fraction of `robot.max_alpha` per second, so the robot can follow its turning as well as its
     /// rate (docs/switching.md, "A reference heading the robot can follow"); 0 leaves the rate free to
-    /// change. Default 0, range [0, 1].
+    /// change. Default 0.6, range [0, 1].
     pub heading_accel: f64,
 }
 
@@ -174,7 +174,7 @@ impl Default for ControlParams {
             far_distance: 0.5,
             reference_filter: 0.1,
             heading_rate: 1.0,
-            heading_accel: 0.0,
+            heading_accel: 0.6,
         }
     }
 }
