@@ -261,16 +261,41 @@ impl World {
     }
 }
 
-/// How long a robot takes to get out of a moving obstacle's way, s: a quarter turn at `robot.max_omega`,
-/// reaching `robot.max_v` at `robot.max_accel`, and the field's `lead_time`.
+/// How long a robot takes to get out of a moving obstacle's way, s: a quarter turn from rest, reaching top
+/// speed at `robot.max_accel`, and the field's `lead_time`. The turn is the reference heading's: it turns
+/// at up to `control.heading_rate × robot.max_omega` and gains that rate at `control.heading_accel ×
+/// robot.max_alpha` (the robot's own `max_alpha` where the reference's rate is free to change).
 pub(super) fn reaction_time(s: &Scenario) -> f64 {
-    let rp = &s.robot;
+    let (rp, c) = (&s.robot, &s.control);
     let accelerate = if rp.max_accel > 0.0 {
         rp.max_v / rp.max_accel
     } else {
         0.0
     };
-    std::f64::consts::FRAC_PI_2 / rp.max_omega + accelerate + s.potential.lead_time
+    let bounded = c.heading_rate > 0.0;
+    let rate = if bounded {
+        c.heading_rate * rp.max_omega
+    } else {
+        rp.max_omega
+    };
+    let alpha = if bounded && c.heading_accel > 0.0 {
+        c.heading_accel * rp.max_alpha
+    } else {
+        rp.max_alpha
+    };
+    turn_time(std::f64::consts::FRAC_PI_2, rate, alpha) + accelerate + s.potential.lead_time
+}
+
+/// Time to turn by `angle` from rest at up to `rate`, gaining it at `alpha` (no bound if 0): the rate
+/// is reached after `rate^2 / (2 alpha)` of the angle, or never on a short turn.
+fn turn_time(angle: f64, rate: f64, alpha: f64) -> f64 {
+    if alpha <= 0.0 {
+        angle / rate
+    } else if angle >= rate * rate / (2.0 * alpha) {
+        angle / rate + rate / (2.0 * alpha)
+    } else {
+        (2.0 * angle / alpha).sqrt()
+    }
 }
 
 /// Obstacle `k`'s nearest point to `p` over the way it sweeps at `velocity` in the next `horizon` s
@@ -340,4 +365,26 @@ pub(super) fn governor(s: &Scenario, h: DVec2, near: &[Near]) -> (f64, f64) {
         }
     }
     (fwd, back)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::turn_time;
+    use std::f64::consts::FRAC_PI_2;
+
+    #[test]
+    fn a_turn_takes_longer_the_slower_its_rate_builds_up() {
+        // No acceleration bound: the angle at the top rate.
+        assert_eq!(turn_time(FRAC_PI_2, 3.0, 0.0), FRAC_PI_2 / 3.0);
+        // Long turn: the top rate is reached after rate^2 / (2 alpha) = 0.45 rad, rate / (2 alpha) late.
+        assert!((turn_time(FRAC_PI_2, 3.0, 10.0) - (FRAC_PI_2 / 3.0 + 0.15)).abs() < 1e-12);
+        // Short turn: never at the top rate, sqrt(2 angle / alpha).
+        assert!((turn_time(FRAC_PI_2, 3.0, 2.0) - (FRAC_PI_2).sqrt()).abs() < 1e-12);
+        // Continuous where the two meet, and never shorter than at the top rate from the start.
+        let edge = 9.0 / 20.0;
+        assert!((turn_time(edge, 3.0, 10.0) - turn_time(edge - 1e-12, 3.0, 10.0)).abs() < 1e-9);
+        for alpha in [0.5, 2.0, 6.0, 20.0] {
+            assert!(turn_time(FRAC_PI_2, 3.0, alpha) > FRAC_PI_2 / 3.0);
+        }
+    }
 }
