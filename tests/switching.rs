@@ -408,7 +408,7 @@ fn passing_a_gap_no_followers_turn_command_keeps_reversing() {
 }
 
 #[test]
-fn a_reference_heading_free_to_jump_or_a_leader_turning_on_the_spot_breaks_the_heading_bound() {
+fn a_reference_heading_free_to_jump_or_free_to_reverse_behind_a_leader_turning_on_the_spot_breaks_the_heading_bound() {
     // What the bound depends on: without the rate bound the followers of `paper-experiment` face more
     // than a radian away from what they track, and so do those of `paper-fig11` behind a leader that
     // turns on the spot when their reference's turn rate may change at once.

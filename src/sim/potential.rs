@@ -20,12 +20,17 @@ pub fn repulsive(rho: f64, away: DVec2, k_r: f64, d0: f64, rho_min: f64) -> DVec
     k_r * (1.0 / r - 1.0 / d0) / (r * r) * away
 }
 
-/// Eq 15 with its influence cut from `d0` to `reach` (a follower's slot clearance), `k_r` scaled by
-/// `(reach / d0)^4`. The field's stiffness at the edge of its reach is `k_r / reach^4`, so cut to a
-/// 0.05 m margin unscaled it would be about 1300 times stiffer there than at `d0`, and a robot a few
-/// millimetres inside its slot's clearance would be pushed the whole `max_step`. Scaled, the edge is
-/// as soft as the full field's, and the force still grows as `1/rho^3` towards the obstacle.
+/// Eq 15 with its influence cut from `d0` to `reach` (a follower's slot clearance, in (0, d0]), `k_r`
+/// scaled by `(reach / d0)^4`. The field's stiffness at the edge of its reach is `k_r / reach^4`, so
+/// cut to a 0.05 m margin unscaled it would be about 1300 times stiffer there than at `d0 = 0.3` m,
+/// and a robot a few millimetres inside its slot's clearance would be pushed the whole `max_step`.
+/// Scaled, the edge is as soft as the full field's, and the force still grows as `1/rho^3` towards
+/// the obstacle (`(reach / d0)^4` times the cut field's; the governor stops the robot short of it).
+/// Nothing repels without a reach.
 pub fn repulsive_within(rho: f64, away: DVec2, k_r: f64, d0: f64, reach: f64, rho_min: f64) -> DVec2 {
+    if reach <= 0.0 {
+        return DVec2::ZERO;
+    }
     repulsive(rho, away, k_r * (reach / d0).powi(4), reach, rho_min)
 }
 

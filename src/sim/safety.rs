@@ -37,7 +37,7 @@ impl World {
         // (A follower's `slot_error_seen` was set with its target, in `update_team`.)
         let target = self.robots[i].target;
         let f_att = self.attraction(i, p, target);
-        let f_rep = self.repulsion(i, target - p);
+        let f_rep = self.repulsion(i, p, target);
         let caps = if self.near_scratch.is_empty() {
             (1.0, 1.0)
         } else {
@@ -70,9 +70,9 @@ impl World {
 
     /// The repulsion on robot `i` from every robot and obstacle within `d0` (eq 15), at its true pose
     /// as a range sensor on the robot would measure it; what is within `d0` is left in `near_scratch`
-    /// for the governor (clearance, unit direction towards it). `to_target` is the robot's target
-    /// relative to its seen position.
-    fn repulsion(&mut self, i: usize, to_target: DVec2) -> DVec2 {
+    /// for the governor (clearance, unit direction towards it). `p` is the robot's seen position and
+    /// `target` its target in the same frame.
+    fn repulsion(&mut self, i: usize, p: DVec2, target: DVec2) -> DVec2 {
         let s = &self.scenario;
         let pf = &s.potential;
         let rp = &s.robot;
@@ -84,9 +84,9 @@ impl World {
         let robots = &self.robots;
         let truth = robots[i].pose;
         let q = truth.pos();
-        // The target where the robot's own sensing puts it: as far from the true pose as the target is
-        // from the seen one, so its clearance compares with the robot's on the same map.
-        let target = q + to_target;
+        // The target where the robot's own sensing puts it: shifted by the position estimate's error,
+        // so its clearance compares with the robot's on the same map (up to the heading's error).
+        let target = target + (q - p);
         // Read only where an object is near (the governor, a direction's fallback): a follower out in
         // the open needs no sine and cosine of its true heading.
         let cached = robots[i].heading;
@@ -261,10 +261,12 @@ impl World {
     }
 }
 
-/// How long a robot takes to get out of a moving obstacle's way, s: a quarter turn from rest, reaching top
-/// speed at `robot.max_accel`, and the field's `lead_time`. The turn is the reference heading's: it turns
-/// at up to `control.heading_rate × robot.max_omega` and gains that rate at `control.heading_accel ×
-/// robot.max_alpha` (the robot's own `max_alpha` where the reference's rate is free to change).
+/// How long a robot takes to get out of a moving obstacle's way, s: a quarter turn, reaching top speed
+/// at `robot.max_accel`, and the field's `lead_time`. The turn is a follower's reference heading's,
+/// from rest to rest: it turns at up to `control.heading_rate × robot.max_omega` and gains and sheds
+/// that rate at `control.heading_accel × robot.max_alpha` (`robot.max_omega` and the robot's own
+/// `max_alpha` where either bound is off). A leader's reference is not bounded, so this overestimates
+/// its turn, on the safe side.
 pub(super) fn reaction_time(s: &Scenario) -> f64 {
     let (rp, c) = (&s.robot, &s.control);
     let accelerate = if rp.max_accel > 0.0 {
@@ -286,15 +288,16 @@ pub(super) fn reaction_time(s: &Scenario) -> f64 {
     turn_time(std::f64::consts::FRAC_PI_2, rate, alpha) + accelerate + s.potential.lead_time
 }
 
-/// Time to turn by `angle` from rest at up to `rate`, gaining it at `alpha` (no bound if 0): the rate
-/// is reached after `rate^2 / (2 alpha)` of the angle, or never on a short turn.
+/// Time to turn by `angle` from rest to rest at up to `rate`, gaining and shedding it at `alpha` (no
+/// bound if 0): `angle / rate + rate / alpha`, or `2 sqrt(angle / alpha)` on a turn too short to reach
+/// the rate (the time-optimal profile that `control::reference_turn_rate` follows).
 fn turn_time(angle: f64, rate: f64, alpha: f64) -> f64 {
     if alpha <= 0.0 {
         angle / rate
-    } else if angle >= rate * rate / (2.0 * alpha) {
-        angle / rate + rate / (2.0 * alpha)
+    } else if angle >= rate * rate / alpha {
+        angle / rate + rate / alpha
     } else {
-        (2.0 * angle / alpha).sqrt()
+        2.0 * (angle / alpha).sqrt()
     }
 }
 
@@ -376,13 +379,14 @@ mod tests {
     fn a_turn_takes_longer_the_slower_its_rate_builds_up() {
         // No acceleration bound: the angle at the top rate.
         assert_eq!(turn_time(FRAC_PI_2, 3.0, 0.0), FRAC_PI_2 / 3.0);
-        // Long turn: the top rate is reached after rate^2 / (2 alpha) = 0.45 rad, rate / (2 alpha) late.
-        assert!((turn_time(FRAC_PI_2, 3.0, 10.0) - (FRAC_PI_2 / 3.0 + 0.15)).abs() < 1e-12);
-        // Short turn: never at the top rate, sqrt(2 angle / alpha).
-        assert!((turn_time(FRAC_PI_2, 3.0, 2.0) - (FRAC_PI_2).sqrt()).abs() < 1e-12);
-        // Continuous where the two meet, and never shorter than at the top rate from the start.
-        let edge = 9.0 / 20.0;
-        assert!((turn_time(edge, 3.0, 10.0) - turn_time(edge - 1e-12, 3.0, 10.0)).abs() < 1e-9);
+        // Long turn: rate / alpha = 0.3 s more than at the top rate throughout (half of it speeding up,
+        // half slowing down).
+        assert!((turn_time(FRAC_PI_2, 3.0, 10.0) - (FRAC_PI_2 / 3.0 + 0.3)).abs() < 1e-12);
+        // Short turn: never at the top rate, half the angle speeding up and half slowing down.
+        assert!((turn_time(FRAC_PI_2, 3.0, 2.0) - 2.0 * (FRAC_PI_2 / 2.0).sqrt()).abs() < 1e-12);
+        // Continuous where the two meet (rate^2 / alpha = 0.9 rad), and never shorter than at the top
+        // rate from the start.
+        assert!((turn_time(0.9, 3.0, 10.0) - turn_time(0.9 - 1e-12, 3.0, 10.0)).abs() < 1e-9);
         for alpha in [0.5, 2.0, 6.0, 20.0] {
             assert!(turn_time(FRAC_PI_2, 3.0, alpha) > FRAC_PI_2 / 3.0);
         }
