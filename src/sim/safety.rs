@@ -274,17 +274,8 @@ pub(super) fn reaction_time(s: &Scenario) -> f64 {
     } else {
         0.0
     };
-    let bounded = c.heading_rate > 0.0;
-    let rate = if bounded {
-        c.heading_rate * rp.max_omega
-    } else {
-        rp.max_omega
-    };
-    let alpha = if bounded && c.heading_accel > 0.0 {
-        c.heading_accel * rp.max_alpha
-    } else {
-        rp.max_alpha
-    };
+    let rate = c.reference_max_rate(rp.max_omega).unwrap_or(rp.max_omega);
+    let alpha = c.reference_max_accel(rp.max_alpha).unwrap_or(rp.max_alpha);
     turn_time(std::f64::consts::FRAC_PI_2, rate, alpha) + accelerate + s.potential.lead_time
 }
 

@@ -67,18 +67,19 @@ impl World {
         // angular acceleration: a reference that reverses its turn at once leaves a robot turning the
         // other way behind by as much as it turns while it brakes.
         let mut omega_w = omega_w;
-        let theta_w = match robot.theta_ref {
-            Some(prev) if c.heading_rate > 0.0 && role != Role::Leader => {
-                let max_rate = c.heading_rate * rp.max_omega;
-                let max_step = max_rate * dt;
+        let theta_w = match (robot.theta_ref, c.reference_max_rate(rp.max_omega)) {
+            (Some(prev), Some(max_rate)) if role != Role::Leader => {
                 let want = wrap(theta_w - prev);
-                let (step, rate) = if c.heading_accel > 0.0 && rp.max_alpha > 0.0 {
-                    let accel = c.heading_accel * rp.max_alpha;
-                    let rate = control::reference_turn_rate(want, robot.theta_ref_rate, max_rate, accel, dt);
-                    (rate * dt, rate)
-                } else {
-                    let step = want.clamp(-max_step, max_step);
-                    (step, step / dt)
+                let (step, rate) = match c.reference_max_accel(rp.max_alpha) {
+                    Some(accel) => {
+                        let rate = control::reference_turn_rate(want, robot.theta_ref_rate, max_rate, accel, dt);
+                        (rate * dt, rate)
+                    }
+                    None => {
+                        let max_step = max_rate * dt;
+                        let step = want.clamp(-max_step, max_step);
+                        (step, step / dt)
+                    }
                 };
                 omega_w = rate;
                 robot.theta_ref_rate = rate;

@@ -130,6 +130,20 @@ pub struct ControlParams {
 }
 
 impl ControlParams {
+    /// The top turn rate of a follower's reference heading, rad/s, for a robot turning at up to
+    /// `max_omega`: `heading_rate × max_omega`, or `None` where the heading is free to jump.
+    pub fn reference_max_rate(&self, max_omega: f64) -> Option<f64> {
+        (self.heading_rate > 0.0).then_some(self.heading_rate * max_omega)
+    }
+
+    /// How fast that turn rate may change, rad/s², for a robot of angular acceleration `max_alpha`:
+    /// `heading_accel × max_alpha`, or `None` where it may change at once (no rate bound, no
+    /// `heading_accel`, or a robot without an acceleration limit).
+    pub fn reference_max_accel(&self, max_alpha: f64) -> Option<f64> {
+        (self.heading_rate > 0.0 && self.heading_accel > 0.0 && max_alpha > 0.0)
+            .then_some(self.heading_accel * max_alpha)
+    }
+
     /// The reference filter's gain at time step `dt`, `dt / (reference_filter + dt)` (1 without a
     /// filter): the same for every robot and both of its filters.
     pub fn reference_gain(&self, dt: f64) -> f64 {
