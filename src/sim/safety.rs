@@ -143,7 +143,7 @@ impl World {
                 let velocity = obstacles.velocity_of(k);
                 let moving = velocity != DVec2::ZERO;
                 let cl = if moving {
-                    swept_closest(obstacles, k, q, velocity, horizon)
+                    swept_closest(obstacles, k, q, velocity, horizon, rp.radius)
                 } else {
                     cl
                 };
@@ -161,7 +161,7 @@ impl World {
                 }
                 let qp = *lead_point.get_or_insert_with(|| q + h_true() * lead);
                 let at_lead = if moving {
-                    swept_closest(obstacles, k, qp, velocity, horizon)
+                    swept_closest(obstacles, k, qp, velocity, horizon, rp.radius)
                 } else if lead == 0.0 {
                     cl
                 } else {
@@ -292,19 +292,21 @@ fn turn_time(angle: f64, rate: f64, alpha: f64) -> f64 {
     }
 }
 
-/// Obstacle `k`'s nearest point to `p` over the way it sweeps at `velocity` in the next `horizon` s
-/// (sampled at five times), the point where it will be.
+/// Obstacle `k`'s nearest point to `p` over the way it sweeps at `velocity` in the next `horizon` s,
+/// the point where it will be. The sweep is sampled at [`sweep_samples`] evenly spaced times, so that
+/// the obstacle moves at most `spacing` between two of them however long the horizon.
 fn swept_closest(
     obstacles: &super::obstacle_set::ObstacleSet,
     k: usize,
     p: DVec2,
     velocity: DVec2,
     horizon: f64,
+    spacing: f64,
 ) -> super::obstacles::Closest {
-    const SAMPLES: usize = 4;
-    (0..=SAMPLES)
+    let intervals = sweep_samples(velocity.length() * horizon, spacing);
+    (0..=intervals)
         .map(|j| {
-            let ahead = velocity * (horizon * j as f64 / SAMPLES as f64);
+            let ahead = velocity * (horizon * j as f64 / intervals as f64);
             let c = obstacles.closest_of(k, p - ahead);
             super::obstacles::Closest {
                 point: c.point + ahead,
@@ -314,6 +316,23 @@ fn swept_closest(
         .min_by(|a, b| a.signed_distance.total_cmp(&b.signed_distance))
         .expect("at least one sample")
 }
+
+/// The fewest sweep intervals at least [`SWEEP_INTERVALS_MIN`], at most [`SWEEP_INTERVALS_MAX`],
+/// that keep each to `spacing` of a sweep `length` m long.
+fn sweep_samples(length: f64, spacing: f64) -> usize {
+    let needed = (length / spacing.max(f64::MIN_POSITIVE)).ceil();
+    if needed.is_finite() {
+        (needed as usize).clamp(SWEEP_INTERVALS_MIN, SWEEP_INTERVALS_MAX)
+    } else {
+        SWEEP_INTERVALS_MAX
+    }
+}
+
+/// A sweep is sampled at no fewer intervals than this (five times).
+const SWEEP_INTERVALS_MIN: usize = 4;
+/// Nor more than this: a horizon of tens of seconds (a reference heading that turns very slowly)
+/// is still sampled every robot radius for an obstacle at 0.3 m/s over 30 s.
+const SWEEP_INTERVALS_MAX: usize = 64;
 
 /// Fractions of the speed limit a robot heading along `h` may drive at (forwards, backwards): for every obstacle or
 /// robot closer than d0 (`near`, as the potential field found them) whose direction makes an angle beta
@@ -363,7 +382,7 @@ pub(super) fn governor(s: &Scenario, h: DVec2, near: &[Near]) -> (f64, f64) {
 
 #[cfg(test)]
 mod tests {
-    use super::turn_time;
+    use super::{SWEEP_INTERVALS_MAX, SWEEP_INTERVALS_MIN, sweep_samples, turn_time};
     use std::f64::consts::FRAC_PI_2;
 
     #[test]
@@ -381,5 +400,19 @@ mod tests {
         for alpha in [0.5, 2.0, 6.0, 20.0] {
             assert!(turn_time(FRAC_PI_2, 3.0, alpha) > FRAC_PI_2 / 3.0);
         }
+    }
+
+    #[test]
+    fn a_long_sweep_is_sampled_every_spacing() {
+        assert_eq!(
+            sweep_samples(0.3, 0.15),
+            SWEEP_INTERVALS_MIN,
+            "a short sweep keeps five samples"
+        );
+        assert_eq!(sweep_samples(2.0, 0.25), 8);
+        assert_eq!(sweep_samples(2.1, 0.25), 9);
+        assert_eq!(sweep_samples(1e6, 0.15), SWEEP_INTERVALS_MAX);
+        assert_eq!(sweep_samples(1.0, 0.0), SWEEP_INTERVALS_MAX);
+        assert_eq!(sweep_samples(0.0, 0.15), SWEEP_INTERVALS_MIN);
     }
 }
