@@ -16,7 +16,8 @@ pub struct StudyArgs {
 #[derive(Subcommand, Debug)]
 pub enum Study {
     /// Corner angles 30-180 deg, left and right, 1-5 followers, three seeds, every switching mode:
-    /// re-form time, largest slot error, closest approach, followers' path, collisions.
+    /// re-form time (beside the earliest it can be), largest slot and heading errors, closest
+    /// approach, followers' path, collisions.
     Turns(TurnsArgs),
     /// Each adaptive layer on and off, on plants that are not the nominal robot: the errors each layer
     /// removes, the tracking and formation errors, and where the estimates end.
