@@ -41,7 +41,9 @@ fn both(c: &TurnCase) -> (TurnRun, TurnRun) {
 }
 
 fn reform(r: &TurnRun) -> f64 {
-    r.reform_s.unwrap_or_else(|| panic!("{:?} never re-formed", r.case))
+    r.turn
+        .reform_s
+        .unwrap_or_else(|| panic!("{:?} never re-formed", r.case))
 }
 
 /// Asserts that `pred` beats `off` as the targets at 150 deg and beyond ask: no collision, re-formed
@@ -185,8 +187,8 @@ fn a_corner_on_an_arc_wider_than_the_formation_carries_it_round_with_no_switch()
             // It keeps the assignment, so with the frame on the leader's heading it runs as `off`.
             let (_, unblended) = both(&unblended(angle, side, n));
             assert_eq!(
-                (unblended.reform_s, unblended.follower_path_m),
-                (off.reform_s, off.follower_path_m),
+                (unblended.turn.reform_s, unblended.follower_path_m),
+                (off.turn.reform_s, off.follower_path_m),
                 "{what}"
             );
             assert_eq!(pred.collisions, 0, "{what}");
@@ -459,7 +461,7 @@ fn at_sharp_corners_the_reference_headings_bounded_acceleration_keeps_the_headin
             bounded.heading_error_max_rad
         );
         assert_eq!(bounded.collisions, 0, "{what}");
-        assert!(bounded.reform_s.is_some(), "{what}: never re-formed");
+        assert!(bounded.turn.reform_s.is_some(), "{what}: never re-formed");
     }
 }
 

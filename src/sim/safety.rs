@@ -318,14 +318,9 @@ fn swept_closest(
 }
 
 /// The fewest sweep intervals at least [`SWEEP_INTERVALS_MIN`], at most [`SWEEP_INTERVALS_MAX`],
-/// that keep each to `spacing` of a sweep `length` m long.
+/// that keep each to `spacing` of a sweep `length` m long (the cast saturates: no spacing, the most).
 fn sweep_samples(length: f64, spacing: f64) -> usize {
-    let needed = (length / spacing.max(f64::MIN_POSITIVE)).ceil();
-    if needed.is_finite() {
-        (needed as usize).clamp(SWEEP_INTERVALS_MIN, SWEEP_INTERVALS_MAX)
-    } else {
-        SWEEP_INTERVALS_MAX
-    }
+    ((length / spacing).ceil() as usize).clamp(SWEEP_INTERVALS_MIN, SWEEP_INTERVALS_MAX)
 }
 
 /// A sweep is sampled at no fewer intervals than this (five times).

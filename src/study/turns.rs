@@ -213,18 +213,9 @@ pub struct TurnRun {
     #[serde(flatten)]
     pub case: TurnCase,
     pub mode: Switching,
-    /// Seconds from the turn's onset (the leader's heading [`ONSET_FRACTION`] of the way round) until
-    /// every follower stays within `formed_tolerance` of its slot to the end of the run, having done so
-    /// for at least [`crate::report::REFORM_HOLD_S`] ([`reform_after`]); `None` if it never does.
-    pub reform_s: Option<f64>,
-    /// Seconds from the same onset until the leader's heading has come round, the earliest the
-    /// formation can count as re-formed ([`reform_after`]); `reform_s` equals it when every follower
-    /// is within its slot's tolerance from then on.
-    pub round_s: Option<f64>,
-    /// Whether it re-formed at that instant ([`Reform::at_round`]).
-    pub at_round: bool,
-    /// The largest slot error from the onset to the end of the turn's window, m ([`Reform`]).
-    pub turn_slot_error_max_m: f64,
+    /// The re-forming after the turn ([`reform_after`]).
+    #[serde(flatten)]
+    pub turn: Reform,
     /// Largest follower-to-slot distance after the formation first formed, m.
     pub slot_error_max_m: f64,
     /// Largest |theta_e| of any follower after the formation first formed, rad (`run --json`'s
@@ -239,17 +230,20 @@ pub struct TurnRun {
     pub reached_goal: bool,
 }
 
-/// What [`reform_after`] measures of one run's turn.
-#[derive(Clone, Copy, Debug, Default, PartialEq)]
+/// What [`reform_after`] measures of one run's turn, from its onset (the leader's heading
+/// [`ONSET_FRACTION`] of the way round).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize)]
 pub struct Reform {
-    /// Seconds from the onset until the formation re-forms for good; `None` if it never does.
+    /// Seconds until every follower stays within `formed_tolerance` of its slot to the end of the
+    /// turn's window, having done so for at least [`crate::report::REFORM_HOLD_S`]; `None` if it never
+    /// does.
     pub reform_s: Option<f64>,
-    /// Seconds from the onset until the heading is round: the earliest `reform_s` can be.
+    /// Seconds until the leader's heading has come round: the earliest `reform_s` can be.
     pub round_s: Option<f64>,
     /// Whether it re-formed at that instant, every follower within its slot's tolerance from then on.
     pub at_round: bool,
     /// The largest follower-to-slot distance over the turn's window, from the onset on, m.
-    pub slot_error_max_m: f64,
+    pub turn_slot_error_max_m: f64,
 }
 
 /// Seconds from the sample where the heading reference has first turned by `onset_rad` from its start
@@ -262,33 +256,30 @@ pub struct Reform {
 /// formation within its slots' tolerance from then on re-forms at), whether it re-formed then, and
 /// the largest slot error over the window. All `None` (and 0) if the heading never turns that far.
 pub fn reform_after(rec: &Recording, onset_rad: f64, turn_rad: f64) -> Reform {
-    let Some(phi0) = rec.samples.first().map(|s| s.phi) else {
-        return Reform::default();
-    };
+    measure_reform(rec, onset_rad, turn_rad).unwrap_or_default()
+}
+
+fn measure_reform(rec: &Recording, onset_rad: f64, turn_rad: f64) -> Option<Reform> {
+    let phi0 = rec.samples.first()?.phi;
     let turned = |s: &crate::report::Sample| wrap(s.phi - phi0).abs();
-    let Some(onset) = rec.samples.iter().position(|s| turned(s) >= onset_rad) else {
-        return Reform::default();
-    };
-    let Some(round) = rec.samples[onset..]
-        .iter()
-        .position(|s| turned(s) >= turn_rad.min(std::f64::consts::PI) - onset_rad - 1e-9)
-        .map(|k| onset + k)
-    else {
-        return Reform::default();
-    };
+    let onset = rec.samples.iter().position(|s| turned(s) >= onset_rad)?;
+    let round = onset
+        + rec.samples[onset..]
+            .iter()
+            .position(|s| turned(s) >= turn_rad.min(std::f64::consts::PI) - onset_rad - 1e-9)?;
     let tol = rec.world.scenario.formation.formed_tolerance;
     let (t0, t_round) = (rec.samples[onset].time, rec.samples[round].time);
     let window = rec.turn_window(onset);
     let since = last_hold(window, tol, t_round);
-    Reform {
+    Some(Reform {
         reform_s: since.map(|t| t - t0),
         round_s: Some(t_round - t0),
         at_round: since.is_some_and(|t| t <= t_round),
-        slot_error_max_m: window
+        turn_slot_error_max_m: window
             .iter()
             .flat_map(|s| s.robots.iter().map(|r| r.slot_error))
             .fold(0.0, f64::max),
-    }
+    })
 }
 
 /// Runs one case with one mode.
@@ -301,14 +292,10 @@ pub fn run_case_with(case: &TurnCase, mode: Switching, sets: &[String]) -> Resul
     let rec = record(turn_scenario_with(case, mode, sets)?, "")?;
     let onset = (ONSET_FRACTION * case.angle_deg.to_radians()).min(std::f64::consts::FRAC_PI_4);
     let s = &rec.summary;
-    let reform = reform_after(&rec, onset, case.angle_deg.to_radians());
     Ok(TurnRun {
         case: *case,
         mode,
-        reform_s: reform.reform_s,
-        round_s: reform.round_s,
-        at_round: reform.at_round,
-        turn_slot_error_max_m: reform.slot_error_max_m,
+        turn: reform_after(&rec, onset, case.angle_deg.to_radians()),
         slot_error_max_m: s.formation_error_max_m.unwrap_or(f64::NAN),
         heading_error_max_rad: s.heading_error_max_rad.unwrap_or(f64::NAN),
         min_separation_m: s.min_separation_m.unwrap_or(f64::NAN),
@@ -339,7 +326,7 @@ pub struct TurnRow {
     pub runs: usize,
     /// Mean re-form time, s; `None` if any run never re-formed.
     pub reform_s: Option<f64>,
-    /// Mean time until the leader's heading was round, s ([`TurnRun::round_s`]).
+    /// Mean time until the leader's heading was round, s ([`Reform::round_s`]).
     pub round_s: Option<f64>,
     /// How many of the runs re-formed as soon as the heading was round, every follower within its
     /// slot's tolerance from then on: none of them could have re-formed sooner.
@@ -368,17 +355,19 @@ pub fn rows(runs: &[TurnRun]) -> Vec<TurnRow> {
                 .collect();
             let n = these.len() as f64;
             let mean = |f: &dyn Fn(&TurnRun) -> f64| these.iter().map(|x| f(x)).sum::<f64>() / n;
-            let reform: Option<Vec<f64>> = these.iter().map(|x| x.reform_s).collect();
-            let round: Option<Vec<f64>> = these.iter().map(|x| x.round_s).collect();
+            // The mean, or `None` if any run has none.
+            let mean_all = |f: &dyn Fn(&TurnRun) -> Option<f64>| {
+                these.iter().map(|x| f(x)).sum::<Option<f64>>().map(|sum| sum / n)
+            };
             out.push(TurnRow {
                 angle_deg: key.0,
                 followers: key.1,
                 mode: key.2,
                 runs: these.len(),
-                reform_s: reform.map(|v| v.iter().sum::<f64>() / n),
-                round_s: round.map(|v| v.iter().sum::<f64>() / n),
-                at_round: these.iter().filter(|x| x.at_round).count(),
-                turn_slot_error_max_m: mean(&|x| x.turn_slot_error_max_m),
+                reform_s: mean_all(&|x| x.turn.reform_s),
+                round_s: mean_all(&|x| x.turn.round_s),
+                at_round: these.iter().filter(|x| x.turn.at_round).count(),
+                turn_slot_error_max_m: mean(&|x| x.turn.turn_slot_error_max_m),
                 slot_error_max_m: mean(&|x| x.slot_error_max_m),
                 heading_error_max_rad: these.iter().map(|x| x.heading_error_max_rad).fold(0.0, f64::max),
                 min_separation_m: these.iter().map(|x| x.min_separation_m).fold(f64::INFINITY, f64::min),
@@ -393,6 +382,7 @@ pub fn rows(runs: &[TurnRun]) -> Vec<TurnRow> {
 
 /// The study's rows as a Markdown table.
 pub fn markdown(rows: &[TurnRow]) -> String {
+    let secs = |t: Option<f64>| t.map_or_else(|| "never".to_owned(), |v| format!("{v:.2}"));
     let body: Vec<Vec<String>> = rows
         .iter()
         .map(|r| {
@@ -400,8 +390,8 @@ pub fn markdown(rows: &[TurnRow]) -> String {
                 format!("{}", r.angle_deg),
                 r.followers.to_string(),
                 r.mode.to_string(),
-                r.reform_s.map_or_else(|| "never".to_owned(), |v| format!("{v:.2}")),
-                r.round_s.map_or_else(|| "never".to_owned(), |v| format!("{v:.2}")),
+                secs(r.reform_s),
+                secs(r.round_s),
                 format!("{} of {}", r.at_round, r.runs),
                 format!("{:.3}", r.slot_error_max_m),
                 format!("{:.3}", r.turn_slot_error_max_m),
