@@ -667,3 +667,103 @@ fn re_forming_counts_the_last_hold_so_a_later_switch_that_breaks_the_formation_s
         }
     }
 }
+
+/// A seeded random path of `corners` corners after a straight start along +x: each corner turns by
+/// 30-170 deg to either side, each stretch 2.5-8 m (what the turn study's single corner does not
+/// cover: corners in a row, in either direction, some closer together than the formation is long).
+fn random_path(rng: &mut impl rand::Rng, corners: usize) -> Vec<[f64; 2]> {
+    let mut p = glam::DVec2::new(rng.random_range(4.0..7.0), 0.0);
+    let mut heading = 0.0f64;
+    let mut path = vec![[p.x, p.y]];
+    for _ in 0..corners {
+        let turn = rng.random_range(30.0f64..170.0).to_radians();
+        heading += if rng.random_bool(0.5) { turn } else { -turn };
+        p += rng.random_range(2.5..8.0) * glam::DVec2::from_angle(heading);
+        path.push([p.x, p.y]);
+    }
+    path
+}
+
+/// The turn study's formed team of `followers` on `path` (corners on arcs of `corner_radius_m`), run
+/// to its goal with `mode`.
+fn run_path(followers: usize, corner_radius_m: f64, path: &[[f64; 2]], mode: Switching) -> Summary {
+    let c = TurnCase {
+        corner_radius_m,
+        ..case(90.0, Side::Left, followers)
+    };
+    let mut s = vrcsim::study::turns::turn_scenario(&c, mode).unwrap();
+    s.duration = 300.0;
+    s.teams[0].path = path.to_vec();
+    let mut w = World::new(s).unwrap();
+    w.run_to_end();
+    Summary::of(&w, 1.0)
+}
+
+/// A sharp 160 deg corner 5.2 m after a sharp 95 deg one, with six followers: tracking their slots
+/// they do not re-form within the rollouts' horizon after it, so a switch that re-forms may drive
+/// farther over the horizon (`rollout::Outcome::beats`). With it the team arrives sooner and keeps
+/// farther apart than `off`; taking only switches that drive no farther, it ran as `off` at the second
+/// corner from another state and came closer.
+#[test]
+fn at_a_second_sharp_corner_soon_after_the_first_a_switch_re_forms_where_tracking_never_does() {
+    let path = [[6.468, 0.0], [5.998, -5.222], [8.603, 0.172]];
+    let off = run_path(6, 0.0, &path, Switching::Off);
+    let pred = run_path(6, 0.0, &path, Switching::Predictive);
+    assert!(pred.reached_goal && off.reached_goal);
+    assert_eq!(pred.collisions_robot_robot, 0);
+    assert!(pred.switch_events >= 2, "{} switches", pred.switch_events);
+    assert!(
+        pred.sim_time_s < off.sim_time_s,
+        "{} s against {} s",
+        pred.sim_time_s,
+        off.sim_time_s
+    );
+    let (p, o) = (pred.min_separation_m.unwrap(), off.min_separation_m.unwrap());
+    assert!(p > o, "{p} m against {o} m");
+}
+
+/// Seeded random paths of 2-4 corners for 1-8 followers, each at sharp corners and on 1 m arcs:
+/// `predictive` never collides, always arrives, keeps `2 x margin` between robots, reaches the goal no
+/// more than 5 % after `off` (the targets' slack on re-forming), and on average arrives sooner and
+/// keeps the team farther apart than `off`. (Run by run it is not always the farther apart: two corners
+/// in a row start the second from a different state; `-- --nocapture` prints each run.)
+#[test]
+fn on_random_paths_of_several_corners_predictive_arrives_sooner_and_keeps_apart_on_average() {
+    use rand::{Rng, SeedableRng};
+    let mut rng = rand_chacha::ChaCha12Rng::seed_from_u64(2026);
+    for corner_radius_m in [0.0, 1.0] {
+        let mut sums = [0.0; 4];
+        for followers in 1..=8 {
+            let corners = rng.random_range(2..=4);
+            let path = random_path(&mut rng, corners);
+            let run = |mode| run_path(followers, corner_radius_m, &path, mode);
+            let (off, pred) = (run(Switching::Off), run(Switching::Predictive));
+            let what = format!("{followers} followers, corner radius {corner_radius_m}, path {path:?}");
+            assert!(off.reached_goal && pred.reached_goal, "{what}");
+            assert_eq!(pred.collisions_robot_robot, 0, "{what}");
+            let (p, o) = (pred.min_separation_m.unwrap(), off.min_separation_m.unwrap());
+            assert!(p >= two_margins(), "{what}: predictive came to {p} m");
+            assert!(
+                pred.sim_time_s <= off.sim_time_s * (1.0 + REFORM_SLACK),
+                "{what}: predictive reached the goal at {} s against {} s",
+                pred.sim_time_s,
+                off.sim_time_s
+            );
+            eprintln!(
+                "{what}: at the goal {:.2} s against {:.2} s, closest {p:.3} m against {o:.3} m, {} switches",
+                pred.sim_time_s, off.sim_time_s, pred.switch_events
+            );
+            for (sum, x) in sums.iter_mut().zip([pred.sim_time_s, off.sim_time_s, p, o]) {
+                *sum += x;
+            }
+        }
+        let [tp, to, sp, so] = sums.map(|x| x / 8.0);
+        eprintln!(
+            "corner radius {corner_radius_m}: mean at the goal {tp:.2} s against {to:.2} s, closest {sp:.3} m against {so:.3} m"
+        );
+        assert!(
+            tp <= to && sp > so,
+            "corner radius {corner_radius_m}: {tp} s / {sp} m against {to} s / {so} m"
+        );
+    }
+}

@@ -14,7 +14,8 @@
 //! leader's drive to the meeting point plus [`HORIZON_AFTER_S`]) and measures the time until every
 //! follower has stood within `formed_tolerance` of its slot for [`HOLD_S`] after the leader's heading
 //! came round, the closest approach (surface to surface) between two of the team's robots, and the
-//! followers' summed path. The baseline is the assignment as it was, the followers following their
+//! followers' summed path with what each still has to go to its slot at the horizon's end (so a
+//! baseline that has not re-formed by then is not the shorter for it). The baseline is the assignment as it was, the followers following their
 //! slots: a candidate replaces it only if it re-forms sooner by [`GAIN_S`] and neither comes closer
 //! nor drives farther. Of those, the soonest re-forming one (then the shortest path) is taken.
 
@@ -37,16 +38,19 @@ pub struct Outcome {
     pub reform_s: f64,
     /// Closest approach between two of the team's robots, surface to surface, m.
     pub closest_m: f64,
-    /// The followers' summed path, m.
+    /// The followers' summed path over the horizon and what each still had to go to its slot at its
+    /// end (the straight distance), m.
     pub path_m: f64,
 }
 
 impl Outcome {
-    /// Whether `self` is worth switching to from `baseline`: sooner by [`GAIN_S`], no closer, no longer.
+    /// Whether `self` is worth switching to from `baseline`: sooner by [`GAIN_S`], no closer, and no
+    /// longer unless the baseline does not re-form within the horizon at all (its followers still have
+    /// the re-forming to drive, which the horizon does not see).
     pub fn beats(&self, baseline: &Outcome) -> bool {
         self.reform_s < baseline.reform_s - GAIN_S
             && self.closest_m >= baseline.closest_m
-            && self.path_m <= baseline.path_m
+            && (self.path_m <= baseline.path_m || baseline.reform_s.is_infinite())
     }
 }
 
@@ -169,7 +173,10 @@ impl World {
                 out.reform_s = f64::INFINITY;
             }
         }
-        out.path_m = driven(&w) - start;
+        // What a follower still has to drive to its slot counts too, so a baseline whose followers
+        // are still chasing their slots at the horizon does not look the shorter for it.
+        let to_go: f64 = members[1..].iter().map(|&i| w.robots[i].slot_error).sum();
+        out.path_m = driven(&w) - start + to_go;
         out
     }
 }
@@ -179,7 +186,7 @@ mod tests {
     use super::*;
 
     #[test]
-    fn a_candidate_beats_the_baseline_only_sooner_no_closer_and_no_longer() {
+    fn a_candidate_beats_the_baseline_only_sooner_no_closer_and_no_longer_unless_it_never_re_forms() {
         let base = Outcome {
             reform_s: 5.0,
             closest_m: 0.5,
@@ -197,5 +204,14 @@ mod tests {
         assert!(!with(4.0, 0.8, 30.1).beats(&base), "longer");
         assert!(!with(f64::INFINITY, 0.8, 29.0).beats(&base), "never re-formed");
         assert!(with(9.0, 0.5, 30.0).beats(&with(f64::INFINITY, 0.5, 30.0)));
+        let never = with(f64::INFINITY, 0.5, 30.0);
+        assert!(
+            with(9.0, 0.5, 40.0).beats(&never),
+            "longer, against a baseline that never re-forms"
+        );
+        assert!(
+            !with(9.0, 0.49, 29.0).beats(&never),
+            "closer, against a baseline that never re-forms"
+        );
     }
 }
