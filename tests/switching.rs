@@ -138,42 +138,23 @@ fn at_sharp_corners_past_135_degrees_predictive_switches_re_forms_faster_drives_
 }
 
 #[test]
-fn at_a_sharp_hairpin_four_followers_re_form_sooner_on_average_and_never_closer() {
-    // The soonest candidates here come within millimetres of the formation's own closest approach,
-    // so the rollouts switch in some runs and keep the slots in the others; the target is on the
-    // study's row (both sides, three seeds): faster and shorter on average, no run closer or slower.
-    let (mut pred_reform, mut off_reform, mut pred_path, mut off_path, mut switched) = (0.0, 0.0, 0.0, 0.0, 0);
-    for side in Side::BOTH {
-        for seed in 1..=3 {
-            let c = TurnCase {
-                seed,
-                ..sharp(180.0, side, 4)
-            };
-            let (off, pred) = both(&c);
-            let what = format!("{side:?} seed {seed}");
-            assert_eq!(pred.collisions, 0, "{what}");
-            assert!(pred.min_separation_m >= off.min_separation_m, "{what}");
-            assert!(reform(&pred) <= reform(&off), "{what}");
-            (pred_reform, off_reform) = (pred_reform + reform(&pred), off_reform + reform(&off));
-            (pred_path, off_path) = (pred_path + pred.follower_path_m, off_path + off.follower_path_m);
-            switched += usize::from(pred.switches > 0);
+fn at_a_sharp_hairpin_four_and_five_followers_give_way_to_the_returning_leader_and_re_form_sooner() {
+    // The formation after a hairpin has a slot beside the short stretch between its corners: a
+    // follower waiting there stands where the leader drives by, so the rollouts' winner has that
+    // follower keep to its slot until the leader has passed (`switching::in_the_leaders_way`).
+    for n in [4, 5] {
+        for side in Side::BOTH {
+            for seed in 1..=3 {
+                let c = TurnCase {
+                    seed,
+                    ..sharp(180.0, side, n)
+                };
+                let what = format!("hairpin, {n} followers, {side:?}, seed {seed}");
+                let (off, pred) = both(&c);
+                assert!(pred.switches >= 1, "{what}");
+                assert_wins(&off, &pred, &what);
+            }
         }
-    }
-    assert!(switched > 0);
-    assert!(pred_reform < off_reform, "{pred_reform} against {off_reform}");
-    assert!(pred_path < off_path, "{pred_path} against {off_path}");
-}
-
-#[test]
-fn at_a_sharp_hairpin_five_followers_take_no_switch_that_brings_robots_closer() {
-    // The mirror re-forms sooner here, but the leader coming back passes between the followers: the
-    // rollouts keep the slots, so the run is `off`'s.
-    for side in Side::BOTH {
-        let (off, pred) = both(&sharp(180.0, side, 5));
-        assert_eq!(pred.collisions, 0);
-        assert!(pred.min_separation_m >= off.min_separation_m, "{side:?}");
-        assert!(reform(&pred) <= reform(&off), "{side:?}");
-        assert!(pred.follower_path_m <= off.follower_path_m, "{side:?}");
     }
 }
 

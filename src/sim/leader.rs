@@ -363,6 +363,28 @@ impl Path {
         }
         best.1
     }
+    /// The point of the path between arc lengths `from` and `to` nearest to `p` (both clamped to the
+    /// path, `to` to no less than `from`): where a robot driving along that stretch passes nearest `p`.
+    pub fn nearest_between(&self, p: DVec2, from: f64, to: f64) -> DVec2 {
+        let from = from.clamp(0.0, self.length());
+        let to = to.clamp(from, self.length());
+        let mut best = (f64::INFINITY, self.point_at(from));
+        for seg in &self.segments {
+            if seg.c1 < from || seg.c0 > to || seg.length_squared == 0.0 {
+                continue;
+            }
+            let span = seg.c1 - seg.c0;
+            let lo = ((from - seg.c0) / span).clamp(0.0, 1.0);
+            let hi = ((to - seg.c0) / span).clamp(lo, 1.0);
+            let t = ((p - seg.a).dot(seg.ab) / seg.length_squared).clamp(lo, hi);
+            let q = seg.a + seg.ab * t;
+            let d = p.distance_squared(q);
+            if d < best.0 {
+                best = (d, q);
+            }
+        }
+        best.1
+    }
 }
 
 /// A turn of the path: one corner, or several close together in the same direction.
@@ -396,6 +418,12 @@ mod tests {
             assert_eq!(p.point_and_tangent_at(s), (p.point_at(s), p.tangent_at(s)));
         }
         assert!((p.project(DVec2::new(2.0, 2.5), 3.0, 10.0) - 4.0).abs() < 1e-12);
+        // Nearest within a stretch: past the corner, before it, and a stretch of one point.
+        let q = DVec2::new(-1.0, 1.5);
+        assert!((p.nearest_between(q, 0.0, 5.0) - DVec2::new(0.0, 1.5)).length() < 1e-12);
+        assert!((p.nearest_between(q, 2.5, 5.0) - DVec2::new(0.5, 2.0)).length() < 1e-12);
+        assert!((p.nearest_between(q, 0.0, 1.0) - DVec2::new(0.0, 1.0)).length() < 1e-12);
+        assert!((p.nearest_between(q, 3.0, 2.0) - DVec2::new(1.0, 2.0)).length() < 1e-12);
     }
 
     #[test]

@@ -9,19 +9,35 @@
 //!
 //! Each copy is the team's model of what happens next: the same world (map, obstacles, other teams,
 //! controllers) without the odometry's and the scanner's noise, so it knows nothing of the noise to
-//! come. A candidate is an assignment with the followers aiming at their slots of the formation after
-//! the turn ("anticipating") or at their slots as they swing. Every copy runs the same horizon (the
-//! leader's drive to the meeting point plus [`HORIZON_AFTER_S`]) and measures the time until every
-//! follower has stood within `formed_tolerance` of its slot for [`HOLD_S`] after the leader's heading
-//! came round, the closest approach (surface to surface) between two of the team's robots, and the
-//! followers' summed path with what each still has to go to its slot at the horizon's end (so a
-//! baseline that has not re-formed by then is not the shorter for it). The baseline is the assignment as it was, the followers following their
-//! slots: a candidate replaces it only if it re-forms sooner by [`GAIN_S`] and neither comes closer
-//! nor drives farther. Of those, the soonest re-forming one (then the shortest path) is taken.
+//! come. A candidate is an assignment with the followers aiming through the turn as an [`Aim`]
+//! says: at their slots of the formation after the turn ("anticipating"), at those but giving way
+//! to the leader where one lies in its way to the meeting point, or at their slots as they swing.
+//! Every copy runs the same horizon (the leader's drive to the meeting point plus
+//! [`HORIZON_AFTER_S`]) and measures the time until every follower has stood within
+//! `formed_tolerance` of its slot for [`HOLD_S`] after the leader's heading came round, the closest
+//! approach (surface to surface) between two of the team's robots, and the followers' summed path
+//! with what each still has to go to its slot at the horizon's end (so a baseline that has not
+//! re-formed by then is not the shorter for it). The baseline is the assignment as it was, the
+//! followers following their slots: a candidate replaces it only if it re-forms sooner by
+//! [`GAIN_S`] and neither comes closer nor drives farther (unless the baseline never re-forms in
+//! the horizon). Of those, the soonest re-forming one (then the shortest path) is taken.
 
 use super::switching::ANTICIPATION_END_RAD;
 use super::{SwitchEvent, World};
 use glam::DVec2;
+
+/// What a candidate's followers aim at through the planned turn.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Aim {
+    /// Their slots as they stand, swinging with the leader (the baseline's).
+    Slots,
+    /// Their slots of the formation after the turn (anticipating; `Assignment::goal`).
+    After,
+    /// The same, but a follower whose slot after the turn lies in the leader's way to the meeting
+    /// point follows its slot as it stands until the leader has passed
+    /// (`switching::in_the_leaders_way`).
+    AfterGivingWay,
+}
 
 /// How long each rollout runs past the leader's arrival at the meeting point, s.
 pub const HORIZON_AFTER_S: f64 = 15.0;
@@ -65,16 +81,21 @@ impl World {
             if self.in_rollout {
                 continue;
             }
-            let baseline = self.roll_out(ti, &fresh.before, false);
-            let mut best: Option<(Outcome, &[usize], bool)> = None;
+            let baseline = self.roll_out(ti, &fresh.before, Aim::Slots);
+            let aims: &[Aim] = if fresh.in_the_way {
+                &[Aim::After, Aim::AfterGivingWay, Aim::Slots]
+            } else {
+                &[Aim::After, Aim::Slots]
+            };
+            let mut best: Option<(Outcome, &[usize], Aim)> = None;
             for slot_of in &fresh.candidates {
-                for anticipating in [true, false] {
-                    if slot_of == &fresh.before && !anticipating {
+                for &aim in aims {
+                    if slot_of == &fresh.before && aim == Aim::Slots {
                         continue;
                     }
-                    let outcome = self.roll_out(ti, slot_of, anticipating);
+                    let outcome = self.roll_out(ti, slot_of, aim);
                     log::debug!(
-                        "rollout t={:.2} team {ti}: slots {slot_of:?} anticipating {anticipating}: {outcome:?} \
+                        "rollout t={:.2} team {ti}: slots {slot_of:?} {aim:?}: {outcome:?} \
                          (baseline {baseline:?}, beats: {})",
                         self.time,
                         outcome.beats(&baseline)
@@ -83,11 +104,11 @@ impl World {
                         .as_ref()
                         .is_none_or(|(b, _, _)| (outcome.reform_s, outcome.path_m) < (b.reform_s, b.path_m));
                     if outcome.beats(&baseline) && better {
-                        best = Some((outcome, slot_of, anticipating));
+                        best = Some((outcome, slot_of, aim));
                     }
                 }
             }
-            let Some((_, slot_of, anticipating)) = best else {
+            let Some((_, slot_of, aim)) = best else {
                 continue;
             };
             let slot_of = slot_of.to_vec();
@@ -98,17 +119,18 @@ impl World {
                     slots: slot_of.clone(),
                 });
             }
-            self.assign(ti, &slot_of, anticipating);
+            self.assign(ti, &slot_of, aim);
         }
     }
 
-    /// Gives team `ti` the assignment `slot_of`, its followers aiming at the formation after the
-    /// planned turn if `anticipating`.
-    fn assign(&mut self, ti: usize, slot_of: &[usize], anticipating: bool) {
+    /// Gives team `ti` the assignment `slot_of`, its followers aiming through the planned turn as
+    /// `aim` says.
+    fn assign(&mut self, ti: usize, slot_of: &[usize], aim: Aim) {
         let team = &mut self.teams[ti];
         team.assignment.slot_of = slot_of.to_vec();
         if let Some(plan) = &mut team.assignment.plan {
-            plan.anticipating = anticipating;
+            plan.anticipating = aim != Aim::Slots;
+            plan.give_way = aim == Aim::AfterGivingWay;
         }
         team.hold_phi = match team.assignment.plan {
             Some(plan) if plan.anticipating => plan.turn.heading_after.to_angle(),
@@ -121,12 +143,12 @@ impl World {
 
     /// Runs a noise-free copy of the world with team `ti` on `slot_of` ([`World::assign`]) over the
     /// turn's horizon, measuring what the module documentation says.
-    fn roll_out(&self, ti: usize, slot_of: &[usize], anticipating: bool) -> Outcome {
+    fn roll_out(&self, ti: usize, slot_of: &[usize], aim: Aim) -> Outcome {
         let mut w = self.clone();
         w.in_rollout = true;
         w.noise = None;
         w.scenario.sensing.lidar.noise = 0.0;
-        w.assign(ti, slot_of, anticipating);
+        w.assign(ti, slot_of, aim);
         let team = &w.teams[ti];
         let Some(plan) = team.assignment.plan else {
             return Outcome {

@@ -59,6 +59,10 @@ pub struct TurnPlan {
     pub s_meet: f64,
     /// Whether the followers aim at their slots of the formation as it stands after the turn.
     pub anticipating: bool,
+    /// While anticipating: whether a follower whose slot after the turn lies in the leader's way to the
+    /// meeting point ([`in_the_leaders_way`]) follows its slot as it stands until the leader has
+    /// passed, instead of waiting where the leader will drive by.
+    pub give_way: bool,
 }
 
 /// A turn `predictive` has just planned, for the rollouts that choose among its assignments
@@ -72,6 +76,9 @@ pub struct FreshPlan {
     /// and every rotation and reflection of `before` round the ring of slots (each follower keeps its
     /// two neighbours on the ring).
     pub candidates: Vec<Vec<usize>>,
+    /// Whether a slot of the formation at the meeting point lies in the leader's way to it
+    /// ([`in_the_leaders_way`]): only then does [`TurnPlan::give_way`] change what a follower aims at.
+    pub in_the_way: bool,
     /// When it was planned, s (the step's time).
     pub time: f64,
 }
@@ -144,6 +151,7 @@ impl Assignment {
                 turn,
                 s_meet: turn.s_end,
                 anticipating: false,
+                give_way: false,
             });
             return false;
         }
@@ -170,6 +178,7 @@ impl Assignment {
         self.fresh = Some(FreshPlan {
             before: self.slot_of.clone(),
             candidates,
+            in_the_way: slots.iter().any(|&p| in_the_leaders_way(ahead, s_meet, p)),
             time: f64::NAN,
         });
         let (w_cur, s_cur) = transfers.score(&current);
@@ -185,6 +194,7 @@ impl Assignment {
             turn,
             s_meet,
             anticipating: switch,
+            give_way: false,
         });
         switch
     }
@@ -222,10 +232,18 @@ impl Assignment {
 
     /// Where follower slot `k` (1-based) is aimed at: the slot `now` of the formation as it stands,
     /// or, while a switched turn is anticipated, that slot of the formation with the leader on its path
-    /// at the meeting point, or where it is once past it.
+    /// at the meeting point, or where it is once past it; with [`TurnPlan::give_way`], the slot as it
+    /// stands while that one lies in the leader's way.
     pub fn goal(&self, k: usize, now: DVec2, ahead: &Ahead) -> DVec2 {
         match self.plan {
-            Some(plan) if plan.anticipating => slot_at(ahead, ahead.s.max(plan.s_meet), k),
+            Some(plan) if plan.anticipating => {
+                let after = slot_at(ahead, ahead.s.max(plan.s_meet), k);
+                if plan.give_way && in_the_leaders_way(ahead, plan.s_meet, after) {
+                    now
+                } else {
+                    after
+                }
+            }
             _ => now,
         }
     }
@@ -374,6 +392,20 @@ pub fn leader_clearance(a: f64, offsets: &[DVec2]) -> f64 {
         .map(|&u| (u - DVec2::X).length())
         .fold(f64::INFINITY, f64::min);
     LEADER_CLEARANCE * a * nearest
+}
+
+/// How much nearer than [`leader_clearance`] the leader must pass a point to be in its way, m: the slots
+/// nearest the leader stand exactly that far from it at the meeting point, and are not in its way.
+const WAY_TOLERANCE: f64 = 1e-9;
+
+/// Whether the leader, driving along its path from where it is to the meeting point `s_meet`, passes
+/// `p` nearer than the formation's closest leader-follower distance ([`leader_clearance`]): a follower
+/// waiting at `p` for the formation after a turn would stand in the leader's way (at a sharp hairpin,
+/// a slot after the turn beside the short stretch between its corners).
+pub fn in_the_leaders_way(ahead: &Ahead, s_meet: f64, p: DVec2) -> bool {
+    ahead.s < s_meet
+        && ahead.path.nearest_between(p, ahead.s, s_meet).distance(p)
+            < leader_clearance(ahead.a, ahead.offsets) - WAY_TOLERANCE
 }
 
 /// The least distance between two of the formation's robots (leader included) per metre of `a`.
@@ -624,6 +656,41 @@ mod tests {
         // Both slots after the hairpin lie behind the leader's new heading (-x).
         let lead = path.point_at(plan.s_meet);
         assert!(slot_at(&ahead, plan.s_meet, 1).x > lead.x && slot_at(&ahead, plan.s_meet, 2).x > lead.x);
+    }
+
+    #[test]
+    fn a_slot_beside_the_leaders_way_to_the_meeting_point_is_in_its_way_and_its_own_slot_is_not() {
+        // A sharp hairpin to the left: out along +x, 2 m up, back along -x; the leader at the first
+        // corner, meeting the formation at the second.
+        let path = Path::new(DVec2::ZERO, &[[6.0, 0.0], [6.0, 2.0], [0.0, 2.0]]);
+        let offsets = crate::sim::formation::slot_offsets(2);
+        let ahead = ahead_on(&path, &offsets, &[], 6.0);
+        let clear = leader_clearance(ahead.a, ahead.offsets);
+        assert!(
+            in_the_leaders_way(&ahead, 8.0, DVec2::new(6.0 + 0.5 * clear, 1.0)),
+            "beside the climb"
+        );
+        assert!(
+            !in_the_leaders_way(&ahead, 8.0, DVec2::new(6.0 + 1.5 * clear, 1.0)),
+            "clear of it"
+        );
+        assert!(
+            !in_the_leaders_way(&ahead, 8.0, DVec2::new(3.0, 2.0)),
+            "on the path past the meeting point"
+        );
+        // Every slot of the formation at the meeting point stands at least `clear` from the leader
+        // there: the nearest exactly, and not in its way.
+        let slots = slots_at(&ahead, 8.0);
+        let nearest = slots
+            .iter()
+            .map(|p| p.distance(DVec2::new(6.0, 2.0)))
+            .fold(f64::INFINITY, f64::min);
+        assert!((nearest - clear).abs() < 1e-12);
+        let beside = DVec2::new(6.0, 2.0) + clear * DVec2::from_angle(0.3);
+        assert!(!in_the_leaders_way(&ahead, 8.0, beside));
+        // Once the leader is past the meeting point nothing is in its way.
+        let past = ahead_on(&path, &offsets, &[], 8.5);
+        assert!(!in_the_leaders_way(&past, 8.0, DVec2::new(6.2, 1.0)));
     }
 
     #[test]
