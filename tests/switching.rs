@@ -138,10 +138,11 @@ fn at_sharp_corners_past_135_degrees_predictive_switches_re_forms_faster_drives_
 }
 
 #[test]
-fn at_a_sharp_hairpin_four_and_five_followers_give_way_to_the_returning_leader_and_re_form_sooner() {
+fn at_a_sharp_hairpin_four_and_five_followers_switch_re_form_faster_drive_less_and_keep_apart() {
     // The formation after a hairpin has a slot beside the short stretch between its corners: a
-    // follower waiting there stands where the leader drives by, so the rollouts' winner has that
-    // follower keep to its slot until the leader has passed (`switching::in_the_leaders_way`).
+    // follower waiting there stands where the leader drives by. With five followers every rollout that
+    // wins has that follower yield to the leader (`switching::in_the_leaders_way`); with all of them
+    // anticipating, the leader comes closer than the formation carried round.
     for n in [4, 5] {
         for side in Side::BOTH {
             for seed in 1..=3 {
@@ -682,9 +683,9 @@ fn run_path(followers: usize, corner_radius_m: f64, path: &[[f64; 2]], mode: Swi
 
 /// A sharp 160 deg corner 5.2 m after a sharp 95 deg one, with six followers: tracking their slots
 /// they do not re-form within the rollouts' horizon after it, so a switch that re-forms may drive
-/// farther over the horizon (`rollout::Outcome::beats`). With it the team arrives sooner and keeps
-/// farther apart than `off`; taking only switches that drive no farther, it ran as `off` at the second
-/// corner from another state and came closer.
+/// farther over the horizon (`rollout::Outcome::beats`). The team switches at both corners, arrives
+/// sooner and keeps farther apart than `off`; a rule that takes only switches that drive no farther
+/// keeps the slots at the second corner and comes closer than `off` there.
 #[test]
 fn at_a_second_sharp_corner_soon_after_the_first_a_switch_re_forms_where_tracking_never_does() {
     let path = [[6.468, 0.0], [5.998, -5.222], [8.603, 0.172]];
@@ -705,9 +706,10 @@ fn at_a_second_sharp_corner_soon_after_the_first_a_switch_re_forms_where_trackin
 
 /// Seeded random paths of 2-4 corners for 1-8 followers, each at sharp corners and on 1 m arcs:
 /// `predictive` never collides, always arrives, keeps `2 x margin` between robots, reaches the goal no
-/// more than 5 % after `off` (the targets' slack on re-forming), and on average arrives sooner and
-/// keeps the team farther apart than `off`. (Run by run it is not always the farther apart: two corners
-/// in a row start the second from a different state; `-- --nocapture` prints each run.)
+/// more than 5 % after `off` (the targets' slack on re-forming), and on average keeps the team farther
+/// apart than `off` and arrives sooner at sharp corners (on arcs nothing switches, and it arrives with
+/// `off`). Run by run it is not always the farther apart: two corners in a row start the second from
+/// a different state; `-- --nocapture` prints each run.
 #[test]
 fn on_random_paths_of_several_corners_predictive_arrives_sooner_and_keeps_apart_on_average() {
     use rand::{Rng, SeedableRng};
@@ -730,20 +732,20 @@ fn on_random_paths_of_several_corners_predictive_arrives_sooner_and_keeps_apart_
                 pred.sim_time_s,
                 off.sim_time_s
             );
-            eprintln!(
-                "{what}: at the goal {:.2} s against {:.2} s, closest {p:.3} m against {o:.3} m, {} switches",
-                pred.sim_time_s, off.sim_time_s, pred.switch_events
-            );
+            let (tp, to) = (pred.sim_time_s, off.sim_time_s);
+            let switches = pred.switch_events;
+            eprint!("{what}: at the goal {tp:.2} s against {to:.2} s, ");
+            eprintln!("closest {p:.3} m against {o:.3} m, {switches} switches");
             for (sum, x) in sums.iter_mut().zip([pred.sim_time_s, off.sim_time_s, p, o]) {
                 *sum += x;
             }
         }
         let [tp, to, sp, so] = sums.map(|x| x / 8.0);
-        eprintln!(
-            "corner radius {corner_radius_m}: mean at the goal {tp:.2} s against {to:.2} s, closest {sp:.3} m against {so:.3} m"
-        );
+        eprint!("corner radius {corner_radius_m}: mean at the goal {tp:.2} s against {to:.2} s, ");
+        eprintln!("closest {sp:.3} m against {so:.3} m");
+        let sooner = if corner_radius_m == 0.0 { tp < to } else { tp <= to };
         assert!(
-            tp <= to && sp > so,
+            sooner && sp > so,
             "corner radius {corner_radius_m}: {tp} s / {sp} m against {to} s / {so} m"
         );
     }

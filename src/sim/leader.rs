@@ -363,6 +363,7 @@ impl Path {
         }
         best.1
     }
+
     /// The point of the path between arc lengths `from` and `to` nearest to `p` (both clamped to the
     /// path, `to` to no less than `from`): where a robot driving along that stretch passes nearest `p`.
     pub fn nearest_between(&self, p: DVec2, from: f64, to: f64) -> DVec2 {
@@ -370,10 +371,10 @@ impl Path {
         let to = to.clamp(from, self.length());
         let mut best = (f64::INFINITY, self.point_at(from));
         for seg in &self.segments {
-            if seg.c1 < from || seg.c0 > to || seg.length_squared == 0.0 {
+            let span = seg.c1 - seg.c0;
+            if seg.c1 < from || seg.c0 > to || span <= 0.0 || seg.length_squared == 0.0 {
                 continue;
             }
-            let span = seg.c1 - seg.c0;
             let lo = ((from - seg.c0) / span).clamp(0.0, 1.0);
             let hi = ((to - seg.c0) / span).clamp(lo, 1.0);
             let t = ((p - seg.a).dot(seg.ab) / seg.length_squared).clamp(lo, hi);
@@ -424,6 +425,7 @@ mod tests {
         assert!((p.nearest_between(q, 2.5, 5.0) - DVec2::new(0.5, 2.0)).length() < 1e-12);
         assert!((p.nearest_between(q, 0.0, 1.0) - DVec2::new(0.0, 1.0)).length() < 1e-12);
         assert!((p.nearest_between(q, 3.0, 2.0) - DVec2::new(1.0, 2.0)).length() < 1e-12);
+        assert_eq!(p.nearest_between(q, -5.0, 99.0), p.nearest_between(q, 0.0, 5.0));
     }
 
     #[test]

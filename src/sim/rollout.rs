@@ -10,7 +10,7 @@
 //! Each copy is the team's model of what happens next: the same world (map, obstacles, other teams,
 //! controllers) without the odometry's and the scanner's noise, so it knows nothing of the noise to
 //! come. A candidate is an assignment with the followers aiming through the turn as an [`Aim`]
-//! says: at their slots of the formation after the turn ("anticipating"), at those but giving way
+//! says: at their slots of the formation after the turn ("anticipating"), at those but yielding
 //! to the leader where one lies in its way to the meeting point, or at their slots as they swing.
 //! Every copy runs the same horizon (the leader's drive to the meeting point plus
 //! [`HORIZON_AFTER_S`]) and measures the time until every follower has stood within
@@ -34,9 +34,8 @@ pub enum Aim {
     /// Their slots of the formation after the turn (anticipating; `Assignment::goal`).
     After,
     /// The same, but a follower whose slot after the turn lies in the leader's way to the meeting
-    /// point follows its slot as it stands until the leader has passed
-    /// (`switching::in_the_leaders_way`).
-    AfterGivingWay,
+    /// point follows its slot as it stands while it does (`switching::in_the_leaders_way`).
+    AfterYielding,
 }
 
 /// How long each rollout runs past the leader's arrival at the meeting point, s.
@@ -83,7 +82,7 @@ impl World {
             }
             let baseline = self.roll_out(ti, &fresh.before, Aim::Slots);
             let aims: &[Aim] = if fresh.in_the_way {
-                &[Aim::After, Aim::AfterGivingWay, Aim::Slots]
+                &[Aim::After, Aim::AfterYielding, Aim::Slots]
             } else {
                 &[Aim::After, Aim::Slots]
             };
@@ -130,7 +129,7 @@ impl World {
         team.assignment.slot_of = slot_of.to_vec();
         if let Some(plan) = &mut team.assignment.plan {
             plan.anticipating = aim != Aim::Slots;
-            plan.give_way = aim == Aim::AfterGivingWay;
+            plan.yield_to_leader = aim == Aim::AfterYielding;
         }
         team.hold_phi = match team.assignment.plan {
             Some(plan) if plan.anticipating => plan.turn.heading_after.to_angle(),
@@ -195,8 +194,8 @@ impl World {
                 out.reform_s = f64::INFINITY;
             }
         }
-        // What a follower still has to drive to its slot counts too, so a baseline whose followers
-        // are still chasing their slots at the horizon does not look the shorter for it.
+        // What a follower still has to drive to its slot at the horizon's end counts too (for a run
+        // that re-formed, at most the tolerance each).
         let to_go: f64 = members[1..].iter().map(|&i| w.robots[i].slot_error).sum();
         out.path_m = driven(&w) - start + to_go;
         out

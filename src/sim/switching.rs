@@ -60,9 +60,9 @@ pub struct TurnPlan {
     /// Whether the followers aim at their slots of the formation as it stands after the turn.
     pub anticipating: bool,
     /// While anticipating: whether a follower whose slot after the turn lies in the leader's way to the
-    /// meeting point ([`in_the_leaders_way`]) follows its slot as it stands until the leader has
-    /// passed, instead of waiting where the leader will drive by.
-    pub give_way: bool,
+    /// meeting point ([`in_the_leaders_way`]) follows its slot as it stands while it does, instead of
+    /// waiting where the leader will drive by (it yields to the leader).
+    pub yield_to_leader: bool,
 }
 
 /// A turn `predictive` has just planned, for the rollouts that choose among its assignments
@@ -77,7 +77,7 @@ pub struct FreshPlan {
     /// two neighbours on the ring).
     pub candidates: Vec<Vec<usize>>,
     /// Whether a slot of the formation at the meeting point lies in the leader's way to it
-    /// ([`in_the_leaders_way`]): only then does [`TurnPlan::give_way`] change what a follower aims at.
+    /// ([`in_the_leaders_way`]): only then does [`TurnPlan::yield_to_leader`] change what a follower aims at.
     pub in_the_way: bool,
     /// When it was planned, s (the step's time).
     pub time: f64,
@@ -151,7 +151,7 @@ impl Assignment {
                 turn,
                 s_meet: turn.s_end,
                 anticipating: false,
-                give_way: false,
+                yield_to_leader: false,
             });
             return false;
         }
@@ -194,7 +194,7 @@ impl Assignment {
             turn,
             s_meet,
             anticipating: switch,
-            give_way: false,
+            yield_to_leader: false,
         });
         switch
     }
@@ -232,13 +232,13 @@ impl Assignment {
 
     /// Where follower slot `k` (1-based) is aimed at: the slot `now` of the formation as it stands,
     /// or, while a switched turn is anticipated, that slot of the formation with the leader on its path
-    /// at the meeting point, or where it is once past it; with [`TurnPlan::give_way`], the slot as it
-    /// stands while that one lies in the leader's way.
+    /// at the meeting point, or where it is once past it; with [`TurnPlan::yield_to_leader`], the slot
+    /// as it stands while that one lies in the leader's way.
     pub fn goal(&self, k: usize, now: DVec2, ahead: &Ahead) -> DVec2 {
         match self.plan {
             Some(plan) if plan.anticipating => {
                 let after = slot_at(ahead, ahead.s.max(plan.s_meet), k);
-                if plan.give_way && in_the_leaders_way(ahead, plan.s_meet, after) {
+                if plan.yield_to_leader && in_the_leaders_way(ahead, plan.s_meet, after) {
                     now
                 } else {
                     after
@@ -394,14 +394,17 @@ pub fn leader_clearance(a: f64, offsets: &[DVec2]) -> f64 {
     LEADER_CLEARANCE * a * nearest
 }
 
-/// How much nearer than [`leader_clearance`] the leader must pass a point to be in its way, m: the slots
-/// nearest the leader stand exactly that far from it at the meeting point, and are not in its way.
+/// How much nearer than [`leader_clearance`] the leader must pass a point to be in its way, m: a slot
+/// nearest the leader stands exactly that far from the meeting point, the way's end, and that alone
+/// does not put it in the way.
 const WAY_TOLERANCE: f64 = 1e-9;
 
 /// Whether the leader, driving along its path from where it is to the meeting point `s_meet`, passes
 /// `p` nearer than the formation's closest leader-follower distance ([`leader_clearance`]): a follower
 /// waiting at `p` for the formation after a turn would stand in the leader's way (at a sharp hairpin,
-/// a slot after the turn beside the short stretch between its corners).
+/// a slot after the turn beside the short stretch between its corners). The way includes the stretch
+/// into the meeting point, so a slot beside it, behind the meeting point, is in the way until the
+/// leader is past it.
 pub fn in_the_leaders_way(ahead: &Ahead, s_meet: f64, p: DVec2) -> bool {
     ahead.s < s_meet
         && ahead.path.nearest_between(p, ahead.s, s_meet).distance(p)
@@ -659,38 +662,31 @@ mod tests {
     }
 
     #[test]
-    fn a_slot_beside_the_leaders_way_to_the_meeting_point_is_in_its_way_and_its_own_slot_is_not() {
-        // A sharp hairpin to the left: out along +x, 2 m up, back along -x; the leader at the first
-        // corner, meeting the formation at the second.
-        let path = Path::new(DVec2::ZERO, &[[6.0, 0.0], [6.0, 2.0], [0.0, 2.0]]);
-        let offsets = crate::sim::formation::slot_offsets(2);
+    fn a_slot_after_a_hairpin_beside_the_leaders_way_is_in_its_way_and_the_others_are_not() {
+        // The turn study's sharp hairpin to the left with five followers: out along +x, up by its
+        // offset (the formation's width, sqrt(3) a, and four robot radii), back along -x; the leader
+        // at the first corner.
+        let up = 3.0f64.sqrt() + 0.6;
+        let path = Path::new(DVec2::ZERO, &[[6.0, 0.0], [6.0, up], [-2.0, up]]);
+        let offsets = crate::sim::formation::slot_offsets(5);
         let ahead = ahead_on(&path, &offsets, &[], 6.0);
-        let clear = leader_clearance(ahead.a, ahead.offsets);
-        assert!(
-            in_the_leaders_way(&ahead, 8.0, DVec2::new(6.0 + 0.5 * clear, 1.0)),
-            "beside the climb"
-        );
-        assert!(
-            !in_the_leaders_way(&ahead, 8.0, DVec2::new(6.0 + 1.5 * clear, 1.0)),
-            "clear of it"
-        );
-        assert!(
-            !in_the_leaders_way(&ahead, 8.0, DVec2::new(3.0, 2.0)),
-            "on the path past the meeting point"
-        );
-        // Every slot of the formation at the meeting point stands at least `clear` from the leader
-        // there: the nearest exactly, and not in its way.
-        let slots = slots_at(&ahead, 8.0);
-        let nearest = slots
+        let second_corner = 6.0 + up;
+        // Meeting at the second corner, the formation's front slot on the right stands 0.5 m beside
+        // the climb between the corners; the others stand at least the leader clearance from it.
+        let slots = slots_at(&ahead, second_corner);
+        let in_way: Vec<bool> = slots
             .iter()
-            .map(|p| p.distance(DVec2::new(6.0, 2.0)))
-            .fold(f64::INFINITY, f64::min);
-        assert!((nearest - clear).abs() < 1e-12);
-        let beside = DVec2::new(6.0, 2.0) + clear * DVec2::from_angle(0.3);
-        assert!(!in_the_leaders_way(&ahead, 8.0, beside));
-        // Once the leader is past the meeting point nothing is in its way.
-        let past = ahead_on(&path, &offsets, &[], 8.5);
-        assert!(!in_the_leaders_way(&past, 8.0, DVec2::new(6.2, 1.0)));
+            .map(|&p| in_the_leaders_way(&ahead, second_corner, p))
+            .collect();
+        assert_eq!(in_way, [true, false, false, false, false], "{slots:?}");
+        // Meeting 2 m past it, the slots behind the meeting point stand beside the stretch into it
+        // (the rear one on the corner itself): in the way until the leader is past them.
+        let later = second_corner + 2.0;
+        let slots = slots_at(&ahead, later);
+        let in_way: Vec<bool> = slots.iter().map(|&p| in_the_leaders_way(&ahead, later, p)).collect();
+        assert_eq!(in_way, [true, true, true, true, true], "{slots:?}");
+        let past = ahead_on(&path, &offsets, &[], later + 0.1);
+        assert!(slots.iter().all(|&p| !in_the_leaders_way(&past, later, p)));
     }
 
     #[test]
