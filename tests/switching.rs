@@ -725,18 +725,16 @@ fn on_random_paths_of_several_corners_predictive_arrives_sooner_and_keeps_apart_
             assert!(off.reached_goal && pred.reached_goal, "{what}");
             assert_eq!(pred.collisions_robot_robot, 0, "{what}");
             let (p, o) = (pred.min_separation_m.unwrap(), off.min_separation_m.unwrap());
+            let (tp, to) = (pred.sim_time_s, off.sim_time_s);
             assert!(p >= two_margins(), "{what}: predictive came to {p} m");
             assert!(
-                pred.sim_time_s <= off.sim_time_s * (1.0 + REFORM_SLACK),
-                "{what}: predictive reached the goal at {} s against {} s",
-                pred.sim_time_s,
-                off.sim_time_s
+                tp <= to * (1.0 + REFORM_SLACK),
+                "{what}: predictive reached the goal at {tp} s against {to} s"
             );
-            let (tp, to) = (pred.sim_time_s, off.sim_time_s);
             let switches = pred.switch_events;
             eprint!("{what}: at the goal {tp:.2} s against {to:.2} s, ");
             eprintln!("closest {p:.3} m against {o:.3} m, {switches} switches");
-            for (sum, x) in sums.iter_mut().zip([pred.sim_time_s, off.sim_time_s, p, o]) {
+            for (sum, x) in sums.iter_mut().zip([tp, to, p, o]) {
                 *sum += x;
             }
         }

@@ -52,6 +52,13 @@ impl Segment {
             DVec2::from_angle(self.bend * (u - 0.5)).rotate(t)
         })
     }
+
+    /// The fraction along the segment, within `lo..=hi`, of its point nearest `p`, and that point.
+    #[inline]
+    fn nearest(&self, p: DVec2, lo: f64, hi: f64) -> (f64, DVec2) {
+        let t = ((p - self.a).dot(self.ab) / self.length_squared).clamp(lo, hi);
+        (t, self.a + self.ab * t)
+    }
 }
 
 /// The arc [`Path::rounded`] puts at one corner of a sharp path: a circle of radius `r` about
@@ -353,9 +360,8 @@ impl Path {
             if c1 < from || c0 > to {
                 continue;
             }
-            let (a, ab) = (seg.a, seg.ab);
-            let t = ((p - a).dot(ab) / seg.length_squared).clamp(0.0, 1.0);
-            let d = p.distance(a + ab * t);
+            let (t, q) = seg.nearest(p, 0.0, 1.0);
+            let d = p.distance(q);
             let at = c0 + t * (c1 - c0);
             if d < best.0 - 1e-9 || (d <= best.0 + 1e-9 && at > best.1) {
                 best = (d, at);
@@ -370,15 +376,21 @@ impl Path {
         let from = from.clamp(0.0, self.length());
         let to = to.clamp(from, self.length());
         let mut best = (f64::INFINITY, self.point_at(from));
-        for seg in &self.segments {
+        if self.segments.is_empty() {
+            return best.1;
+        }
+        // From the segment before the one that holds `from` (the stretch may start at its end) to the
+        // one that holds `to`.
+        let first = self.segment_at(from).saturating_sub(1);
+        let last = self.segment_at(to);
+        for seg in &self.segments[first..=last] {
             let span = seg.c1 - seg.c0;
             if seg.c1 < from || seg.c0 > to || span <= 0.0 || seg.length_squared == 0.0 {
                 continue;
             }
             let lo = ((from - seg.c0) / span).clamp(0.0, 1.0);
             let hi = ((to - seg.c0) / span).clamp(lo, 1.0);
-            let t = ((p - seg.a).dot(seg.ab) / seg.length_squared).clamp(lo, hi);
-            let q = seg.a + seg.ab * t;
+            let (_, q) = seg.nearest(p, lo, hi);
             let d = p.distance_squared(q);
             if d < best.0 {
                 best = (d, q);

@@ -22,21 +22,9 @@
 //! [`GAIN_S`] and neither comes closer nor drives farther (unless the baseline never re-forms in
 //! the horizon). Of those, the soonest re-forming one (then the shortest path) is taken.
 
-use super::switching::ANTICIPATION_END_RAD;
+use super::switching::{ANTICIPATION_END_RAD, Aim};
 use super::{SwitchEvent, World};
 use glam::DVec2;
-
-/// What a candidate's followers aim at through the planned turn.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum Aim {
-    /// Their slots as they stand, swinging with the leader (the baseline's).
-    Slots,
-    /// Their slots of the formation after the turn (anticipating; `Assignment::goal`).
-    After,
-    /// The same, but a follower whose slot after the turn lies in the leader's way to the meeting
-    /// point follows its slot as it stands while it does (`switching::in_the_leaders_way`).
-    AfterYielding,
-}
 
 /// How long each rollout runs past the leader's arrival at the meeting point, s.
 pub const HORIZON_AFTER_S: f64 = 15.0;
@@ -128,11 +116,10 @@ impl World {
         let team = &mut self.teams[ti];
         team.assignment.slot_of = slot_of.to_vec();
         if let Some(plan) = &mut team.assignment.plan {
-            plan.anticipating = aim != Aim::Slots;
-            plan.yield_to_leader = aim == Aim::AfterYielding;
+            plan.aim = aim;
         }
         team.hold_phi = match team.assignment.plan {
-            Some(plan) if plan.anticipating => plan.turn.heading_after.to_angle(),
+            Some(plan) if plan.anticipating() => plan.turn.heading_after.to_angle(),
             _ => team.phi,
         };
         for (&ri, &k) in team.followers.iter().zip(slot_of) {

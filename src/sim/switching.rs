@@ -51,18 +51,34 @@ pub struct Ahead<'a> {
     pub follower_speed: f64,
 }
 
+/// What the followers aim at through a planned turn ([`Assignment::goal`]).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Aim {
+    /// Their slots as they stand, swinging with the leader.
+    Slots,
+    /// Their slots of the formation as it stands after the turn (anticipating).
+    After,
+    /// The same, but a follower whose slot after the turn lies in the leader's way to the meeting
+    /// point ([`in_the_leaders_way`]) follows its slot as it stands while it does, instead of waiting
+    /// where the leader will drive by (it yields to the leader).
+    AfterYielding,
+}
+
 /// A turn the `predictive` rule has planned for.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct TurnPlan {
     pub turn: Turn,
     /// Arc length of the leader where the formation is planned to stand again, m.
     pub s_meet: f64,
-    /// Whether the followers aim at their slots of the formation as it stands after the turn.
-    pub anticipating: bool,
-    /// While anticipating: whether a follower whose slot after the turn lies in the leader's way to the
-    /// meeting point ([`in_the_leaders_way`]) follows its slot as it stands while it does, instead of
-    /// waiting where the leader will drive by (it yields to the leader).
-    pub yield_to_leader: bool,
+    /// What the followers aim at until the turn is done.
+    pub aim: Aim,
+}
+
+impl TurnPlan {
+    /// Whether the followers aim at their slots of the formation after the turn.
+    pub fn anticipating(&self) -> bool {
+        self.aim != Aim::Slots
+    }
 }
 
 /// A turn `predictive` has just planned, for the rollouts that choose among its assignments
@@ -77,7 +93,7 @@ pub struct FreshPlan {
     /// two neighbours on the ring).
     pub candidates: Vec<Vec<usize>>,
     /// Whether a slot of the formation at the meeting point lies in the leader's way to it
-    /// ([`in_the_leaders_way`]): only then does [`TurnPlan::yield_to_leader`] change what a follower aims at.
+    /// ([`in_the_leaders_way`]): only then does [`Aim::AfterYielding`] change what a follower aims at.
     pub in_the_way: bool,
     /// When it was planned, s (the step's time).
     pub time: f64,
@@ -150,8 +166,7 @@ impl Assignment {
             self.plan = Some(TurnPlan {
                 turn,
                 s_meet: turn.s_end,
-                anticipating: false,
-                yield_to_leader: false,
+                aim: Aim::Slots,
             });
             return false;
         }
@@ -193,8 +208,7 @@ impl Assignment {
         self.plan = Some(TurnPlan {
             turn,
             s_meet,
-            anticipating: switch,
-            yield_to_leader: false,
+            aim: if switch { Aim::After } else { Aim::Slots },
         });
         switch
     }
@@ -210,7 +224,7 @@ impl Assignment {
                 fresh.time = time;
                 self.slot_of.clone_from(&fresh.before);
                 if let Some(plan) = &mut self.plan {
-                    plan.anticipating = false;
+                    plan.aim = Aim::Slots;
                 }
                 false
             }
@@ -227,18 +241,18 @@ impl Assignment {
 
     /// Whether the followers are aiming at the formation after a planned turn.
     pub fn anticipating(&self) -> bool {
-        self.plan.is_some_and(|p| p.anticipating)
+        self.plan.is_some_and(|p| p.anticipating())
     }
 
     /// Where follower slot `k` (1-based) is aimed at: the slot `now` of the formation as it stands,
     /// or, while a switched turn is anticipated, that slot of the formation with the leader on its path
-    /// at the meeting point, or where it is once past it; with [`TurnPlan::yield_to_leader`], the slot
-    /// as it stands while that one lies in the leader's way.
+    /// at the meeting point, or where it is once past it; with [`Aim::AfterYielding`], the slot as it
+    /// stands while that one lies in the leader's way.
     pub fn goal(&self, k: usize, now: DVec2, ahead: &Ahead) -> DVec2 {
         match self.plan {
-            Some(plan) if plan.anticipating => {
+            Some(plan) if plan.anticipating() => {
                 let after = slot_at(ahead, ahead.s.max(plan.s_meet), k);
-                if plan.yield_to_leader && in_the_leaders_way(ahead, plan.s_meet, after) {
+                if plan.aim == Aim::AfterYielding && in_the_leaders_way(ahead, plan.s_meet, after) {
                     now
                 } else {
                     after
@@ -250,7 +264,7 @@ impl Assignment {
 
     /// While a turn is anticipated: the arc length the leader is planned to meet the formation at.
     pub fn meeting(&self) -> Option<f64> {
-        self.plan.filter(|p| p.anticipating).map(|p| p.s_meet)
+        self.plan.filter(TurnPlan::anticipating).map(|p| p.s_meet)
     }
 
     /// Mirror: slot k <-> N+1-k.
@@ -545,13 +559,13 @@ mod tests {
             let (slots, plan, switched) = plan_corner(side * 90.0, 2);
             assert!(!switched && slots == vec![1, 2], "{side}: {slots:?}");
             assert!(
-                plan.is_some_and(|p| !p.anticipating),
+                plan.is_some_and(|p| !p.anticipating()),
                 "the turn is planned, not anticipated"
             );
             // 150 deg: equal worst transfers, the mirror's sum is shorter.
             let (slots, plan, switched) = plan_corner(side * 150.0, 2);
             assert!(switched && slots == vec![2, 1], "{side}: {slots:?}");
-            assert!(plan.is_some_and(|p| p.anticipating), "the followers anticipate");
+            assert!(plan.is_some_and(|p| p.anticipating()), "the followers anticipate");
             // 180 deg: the mirror's worst transfer is shorter, but its straight transfers pass within
             // the leader's clearance; the plan keeps the slots (the rollouts still try the mirror).
             let (slots, _, switched) = plan_corner(side * 180.0, 2);
@@ -643,7 +657,7 @@ mod tests {
         a.plan_turn(&FormationParams::default(), &ahead);
         // The mirror with the followers anticipating, as the rollouts choose it at this hairpin.
         a.slot_of = vec![2, 1];
-        a.plan.as_mut().expect("planned").anticipating = true;
+        a.plan.as_mut().expect("planned").aim = Aim::After;
         let plan = a.plan.expect("planned");
         assert!(plan.s_meet >= plan.turn.s_end, "{plan:?}");
         for k in 1..=2 {

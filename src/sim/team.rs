@@ -233,7 +233,7 @@ impl World {
             self.robots[ri].slot = team.assignment.slot_of[fi];
         }
         team.hold_phi = match team.assignment.plan {
-            Some(plan) if plan.anticipating => plan.turn.heading_after.to_angle(),
+            Some(plan) if plan.anticipating() => plan.turn.heading_after.to_angle(),
             _ => frame.heading().to_angle(),
         };
         // What each follower aims at moves continuously: towards its goal (its slot or, in a planned
